@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Sets up the project in ./.venv (idempotent) and runs one job:
+#   bash bootstrap.sh compare-models [ARGS...]   -> python -m cosim compare-models ARGS
+#   bash bootstrap.sh test [PYTEST ARGS...]      -> the whole test suite
+#   bash bootstrap.sh cosim ARGS...              -> python -m cosim ARGS
+# Needs only python3 (>= 3.11) and a C compiler.
+set -euo pipefail
+cd "$(dirname "$0")"
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+    "$PY" -m venv .venv
+fi
+stamp=.venv/.installed-$(sha1sum pyproject.toml | cut -c1-12)
+if [ ! -f "$stamp" ]; then
+    .venv/bin/python -m pip install --quiet --upgrade pip
+    .venv/bin/python -m pip install --quiet -e ".[test]"
+    rm -f .venv/.installed-*
+    touch "$stamp"
+fi
+job=${1:-test}
+shift || true
+case "$job" in
+    test) exec .venv/bin/python -m pytest -q "$@" ;;
+    compare-models) exec .venv/bin/python -m cosim compare-models "$@" ;;
+    cosim) exec .venv/bin/python -m cosim "$@" ;;
+    *) echo "bootstrap.sh: unknown job '$job' (expected test, compare-models or cosim)" >&2; exit 2 ;;
+esac

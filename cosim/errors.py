@@ -1,0 +1,47 @@
+"""Error types of the co-simulation.
+
+Every error names the component, and where it applies the variable, the time and
+what was expected, so that the CLI can print it as one line. Configuration errors
+(bad input, refused at set-up) exit with status 2, simulation failures with 1.
+"""
+
+from __future__ import annotations
+
+
+class CosimError(Exception):
+    """Base of all co-simulation errors; carries the component's name."""
+
+    exit_code = 1
+
+    def __init__(self, component: str, message: str, *, variable: str | None = None,
+                 time: float | None = None, expected: str | None = None):
+        self.component = component
+        self.variable = variable
+        self.time = time
+        self.expected = expected
+        self.detail = message
+        parts = [f"component '{component}'"]
+        if variable is not None:
+            parts.append(f"variable '{variable}'")
+        if time is not None:
+            parts.append(f"t={time:.3f} s")
+        text = ", ".join(parts) + ": " + message
+        if expected is not None:
+            text += f" (expected {expected})"
+        super().__init__(text)
+
+
+class ConfigurationError(CosimError, ValueError):
+    """A scenario, signal, period, delay or file refused at set-up."""
+
+    exit_code = 2
+
+
+class SimulationError(CosimError, RuntimeError):
+    """A component failed during the run (NaN, failed step, ...)."""
+
+    exit_code = 1
+
+
+class BallOffPlate(SimulationError):
+    """The ball left the plate's half-sizes."""

@@ -1,0 +1,72 @@
+"""The plate actuator: commanded angles -> smooth alpha, beta with derivatives.
+
+A second-order servo per axis, stepped at the base step h:
+
+    angle'' = wn^2 (clip(cmd, +-angle_max) - angle) - 2 zeta wn angle'
+
+with the acceleration held over each tick and the rate limited to +-rate_max. The
+angle and rate are integrated exactly for the held acceleration, so the plate moves
+with the same piecewise-constant acceleration that the plant adapter assumes
+(cosim.component.ModelPlant): a zero-order-held command never reaches a plant as a
+jump in the angle or its rate. Defaults: wn = 30 rad/s, zeta = 0.9, +-0.35 rad,
+5.2 rad/s (about the 300 deg/s robot of Rentsch §5).
+
+The servo has feedthrough: its acceleration at t_k depends on the command at t_k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .component import Component
+from .errors import ConfigurationError
+
+
+@dataclass(frozen=True)
+class ServoParams:
+    wn: float = 30.0         # rad/s
+    zeta: float = 0.9
+    angle_max: float = 0.35  # rad
+    rate_max: float = 5.2    # rad/s
+
+
+class PlateServo(Component):
+    feedthrough = True
+    inputs = ("alpha_cmd", "beta_cmd")
+    outputs = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
+
+    def __init__(self, name: str = "servo", params: ServoParams = ServoParams(),
+                 alpha0: float = 0.0, beta0: float = 0.0):
+        self.name = name
+        p = self.p = params
+        if not (p.wn > 0 and p.zeta > 0 and p.angle_max > 0 and p.rate_max > 0):
+            raise ConfigurationError(name, f"parameters {p}", variable="servo",
+                                     expected="positive wn, zeta, angle_max, rate_max")
+        self.state = [alpha0, 0.0, beta0, 0.0]
+        self.cmd = [alpha0, beta0]
+        self._y = [alpha0, 0.0, 0.0, beta0, 0.0, 0.0]
+
+    def set_inputs(self, values):
+        self.cmd = list(values)
+
+    def _accel(self, angle, rate, cmd):
+        p, h = self.p, self.h
+        target = min(p.angle_max, max(-p.angle_max, cmd))
+        acc = p.wn * p.wn * (target - angle) - 2.0 * p.zeta * p.wn * rate
+        # hold the rate inside +-rate_max at the end of the tick
+        return min((p.rate_max - rate) / h, max((-p.rate_max - rate) / h, acc))
+
+    def do_step(self, tick, n):
+        h = self.h
+        a, ad, b, bd = self.state
+        for i in range(n):
+            add = self._accel(a, ad, self.cmd[0])
+            bdd = self._accel(b, bd, self.cmd[1])
+            if i == 0:
+                self._y = [a, ad, add, b, bd, bdd]
+            a, ad = a + ad * h + 0.5 * add * h * h, ad + add * h
+            b, bd = b + bd * h + 0.5 * bdd * h * h, bd + bdd * h
+        self.state = [a, ad, b, bd]
+
+    def get_outputs(self):
+        return self._y

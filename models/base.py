@@ -1,0 +1,69 @@
+"""The description every analytic plant model gives.
+
+A model is a set of equations dx/dt = rhs(x, w) with inputs w, states x and
+outputs y = output(x, w). Kinematically driven plate models take the plate angles
+and their first and second derivatives; force-driven ones take actuator forces.
+"""
+
+from __future__ import annotations
+
+import math
+
+KINEMATIC_INPUTS = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
+BEAM_INPUTS = ("alpha", "alpha_dot", "alpha_ddot")
+FORCE_INPUTS = ("F1", "F2")
+
+
+class PlantModel:
+    """Base of the analytic models; subclasses fill in the class attributes and methods.
+
+    Attributes
+    ----------
+    name: registry name of the model (``full``, ``reduced``, ...).
+    inputs, states, outputs: variable names, in the order of the vectors.
+    input_kind: ``"kinematic"`` (angles with derivatives; the adapter extrapolates
+        them within a step by their Taylor polynomial) or ``"force"`` (held).
+    position: names of the two outputs that are the ball position on the plate.
+    half_sizes: plate half-sizes (m) along the two position outputs, or None
+        for an unbounded plate.
+    """
+
+    name = "model"
+    inputs: tuple[str, ...] = KINEMATIC_INPUTS
+    states: tuple[str, ...] = ()
+    outputs: tuple[str, ...] = ()
+    input_kind = "kinematic"
+    position: tuple[str, ...] = ("u", "v")
+    half_sizes: tuple[float, float] | None = None
+
+    def initial_state(self, ic: dict, w0) -> list[float]:
+        raise NotImplementedError
+
+    def rhs(self, x, w) -> list[float]:
+        raise NotImplementedError
+
+    def output(self, x, w) -> list[float]:
+        raise NotImplementedError
+
+    # Helpers shared by the models -------------------------------------------------
+    @staticmethod
+    def _ic(ic: dict, allowed: tuple[str, ...], model: str) -> dict:
+        unknown = sorted(set(ic) - set(allowed))
+        if unknown:
+            raise KeyError(f"{model}: unknown initial condition(s) {unknown}; "
+                           f"available: {', '.join(allowed)}")
+        return {k: float(ic.get(k, 0.0)) for k in allowed}
+
+    def off_plate(self, y) -> tuple[str, float, float] | None:
+        """Return (variable, value, half-size) when the ball is off the plate."""
+        if self.half_sizes is None:
+            return None
+        for name, half in zip(self.position, self.half_sizes):
+            val = y[self.outputs.index(name)]
+            if not abs(val) <= half:
+                return name, val, half
+        return None
+
+
+def finite(values) -> bool:
+    return all(math.isfinite(v) for v in values)

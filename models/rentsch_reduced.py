@@ -1,0 +1,53 @@
+"""Rentsch's reduced ball-on-plate model (Rentsch 1998, §3.3, eq 3.69 = eq 3.73).
+
+Assumptions: contact point and centre coincide (r_C ~ r_B, eq 3.58) and the spin normal
+to the plate is neglected (omega_w ~ 0, eq 3.61), which allows the Lagrange equations
+with the rolling constraint omega = u'/r (eq 3.64). With c = m r^2/(m r^2 + J):
+
+    u'' = c [u beta'^2 + g cos(alpha) sin(beta) + u alpha'^2 sin^2(beta)
+             + (v + d) alpha'' sin(beta) + 2 v' alpha' sin(beta)]
+    v'' = c [(v + d) alpha'^2 - g sin(alpha) - u alpha'' sin(beta)
+             - 2 u alpha' beta' cos(beta) - 2 u' alpha' sin(beta)]
+
+d (m) is the offset of the rotation centre along v (Rentsch Fig 3.2), default 0.
+Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot. States and outputs:
+u, v (m), u_dot, v_dot (m/s). Initial state u0, v0, u_dot0, v_dot0 (default 0).
+"""
+
+from __future__ import annotations
+
+import math
+
+from .ball import Ball, G
+from .base import KINEMATIC_INPUTS, PlantModel
+
+
+class RentschReduced(PlantModel):
+    name = "reduced"
+    inputs = KINEMATIC_INPUTS
+    states = ("u", "v", "u_dot", "v_dot")
+    outputs = states
+    IC = ("u0", "v0", "u_dot0", "v_dot0")
+
+    def __init__(self, ball: Ball = Ball(), d: float = 0.0, g: float = G,
+                 half_sizes: tuple[float, float] | None = None):
+        self.ball, self.d, self.g, self.half_sizes = ball, float(d), float(g), half_sizes
+        self._c = ball.c
+
+    def initial_state(self, ic, w0):
+        ic = self._ic(ic, self.IC, self.name)
+        return [ic["u0"], ic["v0"], ic["u_dot0"], ic["v_dot0"]]
+
+    def rhs(self, x, w):
+        u, v, ud, vd = x
+        a, ad, add, b, bd, bdd = w
+        c, g, vd_ = self._c, self.g, v + self.d
+        sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+        udd = c * (u * bd * bd + g * ca * sb + u * ad * ad * sb * sb
+                   + vd_ * add * sb + 2.0 * vd * ad * sb)
+        vdd = c * (vd_ * ad * ad - g * sa - u * add * sb
+                   - 2.0 * u * ad * bd * cb - 2.0 * ud * ad * sb)
+        return [ud, vd, udd, vdd]
+
+    def output(self, x, w):
+        return list(x)
