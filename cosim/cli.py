@@ -1,0 +1,107 @@
+"""Command line: ``python -m cosim COMMAND ...`` (see ``--help`` of each command)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .errors import CosimError
+
+EPILOG = ("Exit status: 0 success, 1 a simulation that failed (NaN, failed step, ball off "
+          "the plate; what was recorded is written), 2 bad input refused at set-up.")
+
+
+def _cmd_simulate(args) -> int:
+    from .plants import parse_settings
+    from .simulate import simulate
+    summary = simulate(args.plant, args.input, args.stop_time, args.out,
+                       parse_settings(args.set), h=args.h, seed=args.seed)
+    print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
+          f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
+          f"{args.out}/summary.json")
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from .compare import compare_models, format_table
+    from .plants import parse_settings
+    summary = compare_models(args.scenario, args.models.split(","), args.reference, args.out,
+                             parse_settings(args.set), seed=args.seed,
+                             progress=not args.no_progress)
+    print(format_table(summary))
+    print(f"wall time {summary['wall_s']:.2f} s; wrote {args.out}/summary.json, "
+          f"{args.out}/trajectories.csv, {args.out}/compare.png")
+    return 0
+
+
+def _cmd_plants(args) -> int:
+    from .plants import REGISTRY
+    for e in REGISTRY.values():
+        print(f"{e.name:<14} [{e.input_kind}] {e.description}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .plants import REGISTRY
+    from .scenarios import SCENARIOS
+    p = argparse.ArgumentParser(
+        prog="python -m cosim",
+        description="Co-simulation of the ball on a tilting plate: analytic, FMU and "
+                    "multibody plants stepped at a 1 ms base step against discrete "
+                    "controllers.", epilog=EPILOG)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    s = sub.add_parser("simulate", help="replay an input file open loop through one plant",
+                       description="Replay FILE.csv (time and alpha/beta [+ derivatives] in "
+                       "rad, or F1/F2 in N) straight into a plant, no servo. Writes "
+                       "DIR/trajectory.csv every 1 ms and DIR/summary.json.", epilog=EPILOG)
+    s.add_argument("--plant", required=True, metavar="NAME",
+                   help="plant name: " + ", ".join(REGISTRY))
+    s.add_argument("--input", required=True, metavar="FILE.csv", help="input table")
+    s.add_argument("--stop-time", required=True, type=float, metavar="T",
+                   help="end time in s (a multiple of the base step)")
+    s.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="plant setting, one per flag: ball.m, ball.r, ball.hollow, ball.J, "
+                        "u0, v0, u_dot0, v_dot0, d, g, plate.half_u, plate.half_v, "
+                        "substeps, ... (SI units)")
+    s.add_argument("--h", type=float, default=1e-3, help="base step in s (default 0.001)")
+    s.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    s.set_defaults(func=_cmd_simulate)
+
+    c = sub.add_parser("compare-models", help="run a scenario on several models and report "
+                       "their deviation from the reference",
+                       description="Run a closed-loop scenario on each model and report max "
+                       "and RMS deviation of the ball position from the reference model, "
+                       "and the final tracking error. Writes DIR/summary.json, "
+                       "DIR/trajectories.csv and DIR/compare.png.", epilog=EPILOG)
+    c.add_argument("--scenario", default="lqr-step",
+                   help="scenario: " + ", ".join(f"{k} ({v.description})"
+                                                 for k, v in SCENARIOS.items()))
+    c.add_argument("--models", default="full,reduced,linear,linear-di",
+                   help="comma-separated plant names (default: full,reduced,linear,linear-di)")
+    c.add_argument("--reference", default="full", help="reference model (default: full)")
+    c.add_argument("--out", default="results/compare-models", metavar="DIR",
+                   help="output folder (default: ./results/compare-models)")
+    c.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="plant setting applied to every model, one per flag")
+    c.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.set_defaults(func=_cmd_compare)
+
+    pl = sub.add_parser("plants", help="list the plant names", description="List the plants.")
+    pl.set_defaults(func=_cmd_plants)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except CosimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return exc.exit_code
+
+
+if __name__ == "__main__":
+    sys.exit(main())
