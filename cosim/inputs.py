@@ -99,7 +99,7 @@ class InputTable(Component):
         for base in ANGLE_COLUMNS:
             for order, suffix in enumerate(DERIV, start=1):
                 if out == base + suffix and base in data:
-                    spline = make_interp_spline(t, data[base], k=5)
+                    spline = make_interp_spline(t, data[base], k=5 if len(t) > 5 else 3)
                     return lambda x, s=spline, o=order: float(s(x, o))
         if out in ("beta", "beta_dot", "beta_ddot") and "beta" not in data and "alpha" in data:
             return lambda x: 0.0   # a one-axis excitation leaves the other angle level

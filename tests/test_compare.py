@@ -1,0 +1,75 @@
+"""The first closed loop (Rentsch §4.2 LQR at 10 ms through the servo) and compare-models."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from cosim.compare import compare_models, run_scenario
+from cosim.controllers import lqr_axis
+from cosim.models import Ball
+from cosim.scenarios import SCENARIOS, build
+
+HOLLOW = Ball(m=0.01, r=0.02, hollow=True)
+
+
+def test_lqr_gains_are_rentschs():
+    d = lqr_axis(HOLLOW, q=10.0, r=1.0, axis="v")
+    assert d.K == pytest.approx((-3.16, -1.04), abs=0.005)   # Rentsch §4.2
+    assert d.k0 == pytest.approx(-3.16, abs=0.005)
+    du = lqr_axis(HOLLOW, q=10.0, r=1.0, axis="u")
+    assert du.K == pytest.approx((3.16, 1.04), abs=0.005)    # u'' = +c g beta: signs flip
+    assert all(p.real < 0 for p in d.poles)
+
+
+def test_controller_samples_every_10ms_and_servo_keeps_alpha_smooth():
+    master, rec = build(SCENARIOS["lqr-step"], "full")
+    master.run(2.0)
+    cmd = rec.column("alpha_cmd")
+    change = np.flatnonzero(np.diff(cmd)) + 1
+    assert len(change) > 20 and np.all(change % 10 == 0)     # ZOH at 10 ms
+    alpha = rec.column("alpha")
+    rate = np.diff(alpha) / 1e-3
+    assert np.abs(rate).max() <= 5.2 + 1e-9                  # rate limit
+    # the command jumps by ~0.3 rad at the step; the plate angle never does
+    assert np.abs(np.diff(cmd)).max() > 0.2
+    assert np.abs(np.diff(alpha)).max() < 5.3e-3
+
+
+def test_compare_models_report(tmp_path):
+    s = compare_models(out_dir=str(tmp_path), progress=False)
+    on_disk = json.loads((tmp_path / "summary.json").read_text())
+    assert on_disk["scenario"] == "lqr-step" and on_disk["reference"] == "full"
+    assert set(on_disk["models"]) == {"full", "reduced", "linear", "linear-di"}
+    assert (tmp_path / "compare.png").stat().st_size > 10_000
+    m = s["models"]
+    assert m["full"]["max_dev_m"] == 0.0
+    for name, r in m.items():
+        assert r["status"] == "ok"
+        assert r["final_error_m"] < 1e-4, name                # every model settles on the step
+        assert r["rms_dev_m"] <= r["max_dev_m"]
+    # the linearised full model keeps the r*alpha'' term of the contact offset, which the
+    # reduced model and the double integrators drop (Rentsch §3.4): it stays closer
+    assert m["linear"]["max_dev_m"] < 0.5 * m["reduced"]["max_dev_m"]
+    assert m["linear"]["max_dev_m"] < 0.5 * m["linear-di"]["max_dev_m"]
+    # and the models differ by millimetres, not by nothing and not by the step itself
+    assert 1e-4 < m["reduced"]["max_dev_m"] < 0.02
+
+
+def test_same_scenario_same_seed_same_bits():
+    a, _ = run_scenario("lqr-step", "reduced", seed=1)
+    b, _ = run_scenario("lqr-step", "reduced", seed=1)
+    assert a.data[: a.rows].tobytes() == b.data[: b.rows].tobytes()
+
+
+def test_compare_models_cli(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--out", "cm",
+                        "--no-progress"], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "max dev [m]" in r.stdout and "linear-di" in r.stdout
+    r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--models", "full,ker",
+                        "--out", "cm2", "--no-progress"], cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "drives the plate by angles" in r.stderr

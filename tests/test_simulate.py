@@ -1,0 +1,155 @@
+"""`simulate`: accuracy of the master's plant integration, the CSV contract, refusals."""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from cosim.errors import BallOffPlate, ConfigurationError
+from cosim.inputs import InputTable
+from cosim.models import Ball, RentschFull, RentschReduced
+from cosim.simulate import simulate
+from helpers import read_csv_columns, two_axis_excitation, write_input_csv
+
+H = 1e-3
+
+
+def _reference_same_input(model, w, stop, h=H):
+    """Tight-tolerance scipy solution of the same equations with the input the plant
+    sees: values sampled at each tick, angles extrapolated by their Taylor polynomial."""
+    x = model.initial_state({}, w(0.0))
+    pos = [(x[0], x[1])]
+    for k in range(round(stop / h)):
+        wk = w(k * h)
+
+        def f(tau, x, wk=wk):
+            ww = list(wk)
+            for i in (0, 3):
+                a, ad, add = wk[i:i + 3]
+                ww[i], ww[i + 1] = a + ad * tau + 0.5 * add * tau * tau, ad + add * tau
+            return model.rhs(x, ww)
+        x = solve_ivp(f, (0.0, h), x, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+        pos.append((x[0], x[1]))
+    return np.array(pos)
+
+
+@pytest.mark.parametrize("plant,cls", [("full", RentschFull), ("reduced", RentschReduced)])
+def test_default_solver_matches_tight_scipy_solution_over_10s(tmp_path, plant, cls):
+    w = two_axis_excitation()
+    write_input_csv(tmp_path / "in.csv", w, 10.0)
+    simulate(plant, str(tmp_path / "in.csv"), 10.0, str(tmp_path / "a"))
+    simulate(plant, str(tmp_path / "in.csv"), 10.0, str(tmp_path / "b"))
+    a = read_csv_columns(tmp_path / "a" / "trajectory.csv")
+    b = read_csv_columns(tmp_path / "b" / "trajectory.csv")
+    assert all(np.array_equal(a[k], b[k]) for k in a)          # same input, same bits
+    ref = _reference_same_input(cls(Ball()), w, 10.0)
+    dev = np.hypot(a["u"] - ref[:, 0], a["v"] - ref[:, 1])
+    assert np.abs(a["u"]).max() > 1.0                            # the ball really moved
+    assert dev.max() <= 1e-7
+
+
+def test_input_sampling_error_is_first_order_in_the_step(tmp_path):
+    """Against the continuous input the only error left is the held plate acceleration
+    within a tick: it must halve when h halves."""
+    w = two_axis_excitation(A=0.05, f_alpha=1.0, f_beta=1.3)
+    model = RentschFull(Ball())
+    sol = solve_ivp(lambda t, x: model.rhs(x, w(t)), (0, 2.0), model.initial_state({}, w(0.0)),
+                    method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    errs = []
+    for h in (1e-3, 5e-4):
+        write_input_csv(tmp_path / "in.csv", w, 2.0, h=h)
+        simulate("full", str(tmp_path / "in.csv"), 2.0, str(tmp_path / "o"), h=h)
+        tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
+        y = sol.sol(tr["time"])
+        errs.append(np.hypot(tr["u"] - y[0], tr["v"] - y[1]).max())
+    assert 1.8 < errs[0] / errs[1] < 2.2
+    assert errs[0] < 3e-5
+
+
+def test_missing_derivatives_come_from_a_smooth_interpolant(tmp_path):
+    w = two_axis_excitation()
+    write_input_csv(tmp_path / "in.csv", w, 2.0, derivatives=False)
+    table = InputTable(str(tmp_path / "in.csv"), RentschFull.inputs, 2.0)
+    table.setup(H)
+    for k in (100, 777, 1500):
+        table.do_step(k, 1)
+        exact = w(k * H)
+        got = table.get_outputs()
+        assert np.allclose(got, exact, rtol=0, atol=[1e-12, 1e-8, 1e-5] * 2)
+
+
+def test_trajectory_columns_every_millisecond_and_settings(tmp_path):
+    w = two_axis_excitation(A=0.02)
+    write_input_csv(tmp_path / "in.csv", w, 1.0)
+    s = simulate("full", str(tmp_path / "in.csv"), 1.0, str(tmp_path / "o"),
+                 {"ball.m": "0.1", "ball.r": "0.027", "ball.hollow": "false", "u0": "0.3",
+                  "v_dot0": "0.01"})
+    tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
+    assert list(tr)[:5] == ["time", "u", "v", "u_dot", "v_dot"] and "omega_w" in tr
+    assert np.array_equal(tr["time"], np.round(np.arange(1001) * H, 6))
+    assert tr["u"][0] == 0.3 and tr["v_dot"][0] == 0.01
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["status"] == "ok" and summary["t_end_s"] == 1.0
+
+
+def test_force_driven_plant_takes_F1_F2(tmp_path):
+    path = tmp_path / "f.csv"
+    path.write_text("time,F1,F2\n" + "".join(f"{k * 0.01:.2f},0.0,0.0\n" for k in range(101)))
+    simulate("ker", str(path), 0.5, str(tmp_path / "o"), {"u0": "0.05"})
+    tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
+    assert {"theta_x", "theta_y"} <= set(tr)
+    # the ball's weight tips the free plate towards the ball: theta_x grows negative...
+    # in Ker's convention the torque on theta_x is -m g x cos(theta_x)
+    assert tr["theta_x"][-1] < 0 and tr["u"][-1] > 0.05
+
+
+def test_ball_off_the_plate_ends_cleanly_and_keeps_the_record(tmp_path):
+    path = tmp_path / "tilt.csv"
+    path.write_text("time,alpha,beta\n" + "".join(f"{k * 0.1:.1f},0.0,0.2\n" for k in range(31)))
+    with pytest.raises(BallOffPlate, match=r"component 'plant', variable 'u', t=0\.\d+ s: "
+                                           r"ball left the plate at u=0\.20\d+ m "
+                                           r"\(expected \|u\| <= 0.2 m\)"):
+        simulate("reduced", str(path), 3.0, str(tmp_path / "o"),
+                 {"plate.half_u": "0.2", "plate.half_v": "0.2"})
+    tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["status"] == "failed" and "ball left the plate" in summary["error"]
+    # u = c g sin(0.2) t^2 / 2 reaches 0.2 m at t = sqrt(0.4 / (0.6 * 9.81 * sin 0.2))
+    t_off = math.sqrt(0.4 / (0.6 * 9.81 * math.sin(0.2)))
+    assert abs(tr["time"][-1] - t_off) <= 1e-3 and tr["u"][-1] <= 0.2
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "cosim", *args], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+def test_cli_refuses_bad_input_with_one_line_and_status_2(tmp_path):
+    r = _cli("simulate", "--plant", "full", "--input", "nope.csv", "--stop-time", "1",
+             "--out", "o", cwd=tmp_path)
+    assert r.returncode == 2
+    assert r.stderr.strip().count("\n") == 0
+    assert "component 'input', variable 'file': cannot read nope.csv" in r.stderr
+    assert not (tmp_path / "o").exists()
+    (tmp_path / "in.csv").write_text("time,alpha\n0,0\n1,0\n2,0\n3,0\n")
+    r = _cli("simulate", "--plant", "fulll", "--input", "in.csv", "--stop-time", "1",
+             "--out", "o", cwd=tmp_path)
+    assert r.returncode == 2 and "unknown plant 'fulll'" in r.stderr and "full, reduced" in r.stderr
+    r = _cli("simulate", "--plant", "full", "--input", "in.csv", "--stop-time", "1",
+             "--out", "o", "--set", "ball.mass=1", cwd=tmp_path)
+    assert r.returncode == 2 and "unknown setting 'ball.mass'" in r.stderr
+    r = _cli("simulate", "--plant", "full", "--input", "in.csv", "--stop-time", "1.0005",
+             "--out", "o", cwd=tmp_path)
+    assert r.returncode == 2 and "stop time 1.0005 s is not a multiple" in r.stderr
+
+
+def test_cli_ball_off_plate_exits_1_with_record(tmp_path):
+    (tmp_path / "in.csv").write_text("time,alpha\n" + "".join(f"{k},0.3\n" for k in range(5)))
+    r = _cli("simulate", "--plant", "beam", "--input", "in.csv", "--stop-time", "3",
+             "--out", "o", "--set", "plate.half_u=0.5", cwd=tmp_path)
+    assert r.returncode == 1 and "ball left the plate" in r.stderr
+    assert (tmp_path / "o" / "trajectory.csv").exists()
