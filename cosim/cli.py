@@ -34,6 +34,27 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_scenarios(args) -> int:
+    from .scenarios import SCENARIOS
+    for s in SCENARIOS.values():
+        print(f"{s.name:<18} [{s.default_plant}] {s.description}")
+    return 0
+
+
+def _cmd_run(args) -> int:
+    from .plants import parse_settings
+    from .run import run_named
+    s = run_named(args.name, args.out, plant=args.plant, seed=args.seed,
+                  servo=not args.no_servo, settings=parse_settings(args.set))
+    keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
+            "saturated", "amplitude_ratio")
+    print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
+        f"{k}={s[k]:.4g}" if isinstance(s[k], float) else f"{k}={s[k]}" for k in keys if k in s))
+    print(f"paper: {s['paper_claim']}")
+    print(f"wrote {args.out}/trajectory.csv, {args.out}/summary.json, {args.out}/run.png")
+    return 0
+
+
 def _cmd_plants(args) -> int:
     from .plants import REGISTRY
     for e in REGISTRY.values():
@@ -88,6 +109,27 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
     c.set_defaults(func=_cmd_compare)
+
+    sc = sub.add_parser("scenarios", help="list the named scenarios",
+                        description="List the named scenarios, one line each.")
+    sc.set_defaults(func=_cmd_scenarios)
+
+    r = sub.add_parser("run", help="run one named scenario",
+                       description="Run a named scenario and report its figures of merit next "
+                       "to the paper's claim. Writes DIR/trajectory.csv, DIR/summary.json and "
+                       "DIR/run.png.", epilog=EPILOG)
+    r.add_argument("name", metavar="NAME", help="scenario: " + ", ".join(SCENARIOS))
+    r.add_argument("--plant", default=None, metavar="NAME",
+                   help="plant (default: the scenario's own)")
+    r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    r.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    r.add_argument("--no-servo", action="store_true",
+                   help="ideal actuator: the controller's angle goes straight to the plant "
+                        "(Rentsch §4.2 simulations; only for plants that need no angle "
+                        "derivatives, i.e. linear-di)")
+    r.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="plant setting, one per flag")
+    r.set_defaults(func=_cmd_run)
 
     pl = sub.add_parser("plants", help="list the plant names", description="List the plants.")
     pl.set_defaults(func=_cmd_plants)

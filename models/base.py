@@ -26,6 +26,7 @@ class PlantModel:
     position: names of the two outputs that are the ball position on the plate.
     half_sizes: plate half-sizes (m) along the two position outputs, or None
         for an unbounded plate.
+    needs_angle_derivatives: whether rhs uses the angle rates and accelerations.
     """
 
     name = "model"
@@ -35,6 +36,9 @@ class PlantModel:
     input_kind = "kinematic"
     position: tuple[str, ...] = ("u", "v")
     half_sizes: tuple[float, float] | None = None
+    #: False for models whose equations use the angles only (an ideal actuator may
+    #: then feed them a zero-order-held angle)
+    needs_angle_derivatives = True
 
     def initial_state(self, ic: dict, w0) -> list[float]:
         raise NotImplementedError

@@ -47,3 +47,4 @@ class RentschLinear(PlantModel):
 class RentschDoubleIntegrator(RentschLinear):
     name = "linear-di"
     r_term = 0.0
+    needs_angle_derivatives = False

@@ -1,0 +1,95 @@
+"""``run NAME``: one named scenario, its figures of merit next to the paper's claim.
+
+Writes DIR/trajectory.csv (time, u, v, u_ref, v_ref, the controller outputs as they
+reach the servo after any delay, the plate angles), DIR/summary.json (the metrics of
+cosim.metrics, the paper's claim, the plant) and DIR/run.png (x-y path and time plots).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+
+from .errors import ConfigurationError, CosimError
+from .metrics import tracking_metrics
+from .scenarios import ANGLE_LIMIT, SCENARIOS, build
+
+
+def amplitude_ratio(t, y, ref, freq_hz: float, after: float) -> float:
+    """|Y|/|R| at ``freq_hz`` by a least-squares sine fit over t >= after."""
+    sel = t >= after
+    w = 2 * math.pi * freq_hz
+    basis = np.column_stack([np.sin(w * t[sel]), np.cos(w * t[sel]), np.ones(sel.sum())])
+    cy = np.linalg.lstsq(basis, y[sel], rcond=None)[0]
+    cr = np.linalg.lstsq(basis, ref[sel], rcond=None)[0]
+    return float(np.hypot(*cy[:2]) / np.hypot(*cr[:2]))
+
+
+def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
+              servo: bool = True, settings: dict | None = None, plot: bool = True) -> dict:
+    if name not in SCENARIOS:
+        raise ConfigurationError("run", f"unknown scenario '{name}'", variable="scenario",
+                                 expected="one of: " + ", ".join(SCENARIOS))
+    scn = SCENARIOS[name]
+    master, rec = build(scn, plant, settings, seed=seed, servo=servo)
+    error = None
+    try:
+        master.run(scn.stop_time)
+    except CosimError as exc:
+        error = exc
+    d = rec.as_dict()
+    metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
+                               angles=(d["alpha"], d["beta"]), angle_limit=ANGLE_LIMIT)
+    if scn.reference.get("kind") == "sine" and rec.rows > 10:
+        axis = scn.reference.get("axis", "v")
+        metrics["amplitude_ratio"] = amplitude_ratio(d["time"], d[axis], d[f"{axis}_ref"],
+                                                     scn.reference["freq_hz"],
+                                                     after=scn.stop_time / 2)
+    summary = {"scenario": name, "description": scn.description,
+               "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
+               "status": "ok" if error is None else "failed",
+               "error": None if error is None else str(error), **metrics,
+               "paper_claim": scn.paper_claim}
+    os.makedirs(out_dir, exist_ok=True)
+    rec.write_csv(os.path.join(out_dir, "trajectory.csv"))
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    if plot:
+        _plot(os.path.join(out_dir, "run.png"), summary, d)
+    if error is not None:
+        raise error
+    return summary
+
+
+def _plot(path, summary, d):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig = plt.figure(figsize=(11, 6))
+    ax = fig.add_subplot(1, 2, 1)
+    ax.plot(d["u_ref"], d["v_ref"], "k--", lw=0.8, label="reference")
+    ax.plot(d["u"], d["v"], label="ball")
+    ax.set_xlabel("u [m]")
+    ax.set_ylabel("v [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{summary['scenario']} on {summary['plant']}")
+    for i, (key, label) in enumerate((("u", "u [m]"), ("v", "v [m]"), ("alpha", "angle [rad]"))):
+        a = fig.add_subplot(3, 2, 2 * i + 2)
+        if key == "alpha":
+            a.plot(d["time"], d["alpha"], label="alpha")
+            a.plot(d["time"], d["beta"], label="beta")
+        else:
+            a.plot(d["time"], d[f"{key}_ref"], "k--", lw=0.8, label=f"{key}_ref")
+            a.plot(d["time"], d[key], label=key)
+        a.set_ylabel(label)
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=7)
+    a.set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
