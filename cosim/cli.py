@@ -23,14 +23,18 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare_models, format_table
+    from .compare import compare_models, format_claims, format_table
     from .plants import parse_settings
-    summary = compare_models(args.scenario, args.models.split(","), args.reference, args.out,
-                             parse_settings(args.set), seed=args.seed,
-                             progress=not args.no_progress)
-    print(format_table(summary))
-    print(f"wall time {summary['wall_s']:.2f} s; wrote {args.out}/summary.json, "
-          f"{args.out}/trajectories.csv, {args.out}/compare.png")
+    summary = compare_models(args.scenario, args.models.split(",") if args.models else None,
+                             args.reference, args.out, parse_settings(args.set),
+                             seed=args.seed, progress=not args.no_progress, jobs=args.jobs)
+    for name, block in summary["scenarios"].items():
+        print(format_table(block, name))
+        print()
+    if summary["claims"]:
+        print(format_claims(summary["claims"]))
+    print(f"wall time {summary['wall_s']:.2f} s; wrote {args.out}/report.md, "
+          f"{args.out}/summary.json and the plots")
     return 0
 
 
@@ -90,18 +94,25 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     s.set_defaults(func=_cmd_simulate)
 
-    c = sub.add_parser("compare-models", help="run a scenario on several models and report "
+    c = sub.add_parser("compare-models", help="run scenarios on several models and report "
                        "their deviation from the reference",
-                       description="Run a closed-loop scenario on each model and report max "
-                       "and RMS deviation of the ball position from the reference model, "
-                       "and the final tracking error. Writes DIR/summary.json, "
-                       "DIR/trajectories.csv and DIR/compare.png.", epilog=EPILOG)
-    c.add_argument("--scenario", default="lqr-step",
-                   help="scenario: " + ", ".join(f"{k} ({v.description})"
-                                                 for k, v in SCENARIOS.items()))
-    c.add_argument("--models", default="full,reduced,linear,linear-di",
-                   help="comma-separated plant names (default: full,reduced,linear,linear-di)")
-    c.add_argument("--reference", default="full", help="reference model (default: full)")
+                       description="Run the built-in suite (the lqr-step closed loop and "
+                       "Rentsch's §4.1 open-loop experiments on the beam and on the plate) or "
+                       "one scenario on each model; report max and RMS deviation of the ball "
+                       "position from the reference model, the final tracking error and "
+                       "Rentsch's §4.1 claims with numbers. Writes DIR/report.md, "
+                       "DIR/summary.json, DIR/<scenario>.png and DIR/trajectories.csv.",
+                       epilog=EPILOG)
+    c.add_argument("--scenario", default=None, action="append",
+                   help="scenario to run (repeatable; default: the built-in suite); see "
+                        "`python -m cosim scenarios`")
+    c.add_argument("--models", default=None,
+                   help="comma-separated plant names (default: each scenario's own list, "
+                        "e.g. full,reduced,linear,linear-di)")
+    c.add_argument("--reference", default=None,
+                   help="reference model (default: exudyn when listed, else full; beam for "
+                        "the beam experiments)")
+    c.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
     c.add_argument("--out", default="results/compare-models", metavar="DIR",
                    help="output folder (default: ./results/compare-models)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE",

@@ -1,8 +1,11 @@
-"""``compare-models``: one scenario on several plants, measured against a reference.
+"""``compare-models``: scenarios on several models, measured against a reference model.
 
-Per model: max and RMS distance of the ball position (u, v) from the reference model's
-at the same ticks, the distance at the end, and the final tracking error |p(T) - r(T)|.
-Writes DIR/summary.json, DIR/trajectories.csv and DIR/compare.png.
+Per scenario and model: max and RMS distance of the ball position (u, v) from the
+reference model's at the same ticks, the distance at the end, the final tracking error
+and the largest plate angle. Writes DIR/report.md (one table per scenario, Rentsch's
+§4.1 claims with numbers, the plots), DIR/summary.json, DIR/<scenario>.png and
+DIR/trajectories.csv (of the first scenario). Runs in parallel with ``jobs`` > 1; a
+scenario is plain data, so each worker rebuilds it.
 """
 
 from __future__ import annotations
@@ -11,13 +14,19 @@ import csv
 import json
 import os
 import time
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
-from .errors import CosimError
+from .claims import rentsch_41
+from .errors import ConfigurationError, CosimError
+from .plants import REGISTRY
 from .scenarios import SCENARIOS, build
 
 DEFAULT_MODELS = ("full", "reduced", "linear", "linear-di")
+DEFAULT_SUITE = ("lqr-step",) + tuple(
+    f"{w}-{k}" for w in ("beam", "plate")
+    for k in ("step", "step-u0.0", "pulse", "wave", "wave-10deg", "wave-u0.4", "sine"))
 
 
 def run_scenario(scenario: str, plant: str, settings=None, seed: int = 0):
@@ -31,70 +40,137 @@ def run_scenario(scenario: str, plant: str, settings=None, seed: int = 0):
     return rec, error
 
 
-def compare_models(scenario: str = "lqr-step", models=DEFAULT_MODELS, reference: str = "full",
+def _job(args):
+    scenario, plant, settings, seed = args
+    t0 = time.perf_counter()
+    rec, err = run_scenario(scenario, plant, settings, seed)
+    return {k: np.asarray(v).copy() for k, v in rec.as_dict().items()}, \
+        (None if err is None else str(err)), time.perf_counter() - t0
+
+
+def _reference_for(scn, models):
+    if scn.family == "open-loop" and scn.default_plant == "beam":
+        return "beam"
+    return "exudyn" if "exudyn" in models else "full"
+
+
+def compare_models(scenarios=None, models=None, reference: str | None = None,
                    out_dir: str = "results/compare-models", settings=None, seed: int = 0,
-                   progress: bool = True, plot: bool = True) -> dict:
-    if scenario not in SCENARIOS:
-        from .errors import ConfigurationError
-        raise ConfigurationError("compare-models", f"unknown scenario '{scenario}'",
-                                 variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
-    models = list(models)
-    if reference not in models:
-        models.insert(0, reference)
+                   progress: bool = True, plot: bool = True, jobs: int = 1) -> dict:
+    """Run ``scenarios`` (default: the built-in suite) on ``models`` (default: each
+    scenario's own list) and compare with ``reference``."""
+    if isinstance(scenarios, str):
+        scenarios = [scenarios]
+    scenarios = list(scenarios or DEFAULT_SUITE)
+    for s in scenarios:
+        if s not in SCENARIOS:
+            raise ConfigurationError("compare-models", f"unknown scenario '{s}'",
+                                     variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
+    if models is not None:
+        for m in models:
+            if m not in REGISTRY:
+                raise ConfigurationError("compare-models", f"unknown model '{m}'",
+                                         variable="models", expected="one of: " + ", ".join(REGISTRY))
+    plan = {}
+    for s in scenarios:
+        scn = SCENARIOS[s]
+        ms = list(models) if models is not None else list(scn.models)
+        ref = reference or _reference_for(scn, ms)
+        if ref not in ms:
+            ms.insert(0, ref)
+        for m in ms:  # refuse a model that cannot run the scenario before anything runs
+            build(scn, m, settings, seed=seed)
+        plan[s] = (ref, ms)
+    tasks = [(s, m, settings, seed) for s, (_, ms) in plan.items() for m in ms]
     t_start = time.perf_counter()
-    runs = {}
-    iterator = models
+    bar = None
     if progress:
         from tqdm import tqdm
-        iterator = tqdm(models, desc=f"compare-models {scenario}", unit="model")
-    for name in iterator:
-        rec, err = run_scenario(scenario, name, settings, seed)
-        runs[name] = (rec, err)
-    ref_rec, ref_err = runs[reference]
-    if ref_err is not None:
-        raise ref_err
-    ref = np.column_stack([ref_rec.column("u"), ref_rec.column("v")])
-    t = ref_rec.time
-    results = {}
-    for name, (rec, err) in runs.items():
-        n = min(rec.rows, len(t))
-        p = np.column_stack([rec.column("u"), rec.column("v")])[:n]
-        dev = np.linalg.norm(p - ref[:n], axis=1)
-        r_end = np.array([rec.column("u_ref")[n - 1], rec.column("v_ref")[n - 1]])
-        results[name] = {
-            "max_dev_m": float(dev.max()),
-            "rms_dev_m": float(np.sqrt(np.mean(dev ** 2))),
-            "final_dev_m": float(dev[-1]),
-            "final_error_m": float(np.linalg.norm(p[-1] - r_end)),
-            "max_abs_angle_rad": float(max(np.abs(rec.column("alpha")[:n]).max(),
-                                           np.abs(rec.column("beta")[:n]).max())),
-            "t_end_s": float(rec.time[n - 1]),
-            "status": "ok" if err is None else "failed",
-            "error": None if err is None else str(err),
-        }
-    summary = {"scenario": scenario, "description": SCENARIOS[scenario].description,
-               "reference": reference, "models": results,
-               "wall_s": time.perf_counter() - t_start}
+        bar = tqdm(total=len(tasks), desc="compare-models", unit="run")
+    outputs = []
+    if jobs > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for res in pool.map(_job, tasks):
+                outputs.append(res)
+                if bar:
+                    bar.update()
+    else:
+        for t in tasks:
+            outputs.append(_job(t))
+            if bar:
+                bar.update()
+    if bar:
+        bar.close()
+    runs: dict[str, dict] = {s: {} for s in scenarios}
+    errors: dict[tuple, str | None] = {}
+    for (s, m, _, _), (data, err, wall) in zip(tasks, outputs):
+        runs[s][m] = data
+        errors[(s, m)] = err
+    report = {}
+    for s, (ref, ms) in plan.items():
+        if errors[(s, ref)] is not None:
+            raise SimulationFailed(s, ref, errors[(s, ref)])
+        report[s] = {"reference": ref, "description": SCENARIOS[s].description,
+                     "paper_claim": SCENARIOS[s].paper_claim,
+                     "models": {m: _deviation(runs[s][m], runs[s][ref], errors[(s, m)])
+                                for m in ms}}
+    claims = []
+    if all(f"beam-{k}" in runs for k in ("step", "step-u0.0", "wave")):
+        claims += rentsch_41(runs, "beam", "beam", "beam-linear")
+    if all(f"plate-{k}" in runs for k in ("step", "step-u0.0", "wave")):
+        claims += rentsch_41(runs, "plate", "full", "linear")
+        claims += rentsch_41(runs, "plate", "reduced", "linear-di")
+    first = scenarios[0]
+    summary = {"scenario": first, "reference": report[first]["reference"],
+               "models": report[first]["models"], "scenarios": report, "claims": claims,
+               "wall_s": time.perf_counter() - t_start, "jobs": jobs}
     os.makedirs(out_dir, exist_ok=True)
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
-    _write_trajectories(os.path.join(out_dir, "trajectories.csv"), t, runs)
+    _write_trajectories(os.path.join(out_dir, "trajectories.csv"), runs[first])
     if plot:
-        _plot(os.path.join(out_dir, "compare.png"), scenario, runs, reference)
+        for s in scenarios:
+            _plot(os.path.join(out_dir, f"{s}.png"), s, runs[s], report[s]["reference"])
+    with open(os.path.join(out_dir, "report.md"), "w") as fh:
+        fh.write(format_report(summary, plots=plot))
     return summary
 
 
-def _write_trajectories(path, t, runs):
+class SimulationFailed(CosimError, RuntimeError):
+    def __init__(self, scenario, model, message):
+        super().__init__(model, f"reference run of scenario '{scenario}' failed: {message}")
+
+
+def _deviation(run, ref, err) -> dict:
+    n = min(len(run["time"]), len(ref["time"]))
+    p = np.column_stack([run["u"][:n], run["v"][:n]])
+    q = np.column_stack([ref["u"][:n], ref["v"][:n]])
+    dev = np.linalg.norm(p - q, axis=1)
+    r_end = np.array([run["u_ref"][n - 1], run["v_ref"][n - 1]])
+    return {
+        "max_dev_m": float(dev.max()),
+        "rms_dev_m": float(np.sqrt(np.mean(dev ** 2))),
+        "final_dev_m": float(dev[-1]),
+        "final_error_m": float(np.linalg.norm(p[-1] - r_end)),
+        "max_abs_angle_rad": float(max(np.abs(run["alpha"][:n]).max(),
+                                       np.abs(run["beta"][:n]).max())),
+        "t_end_s": float(run["time"][n - 1]),
+        "status": "ok" if err is None else "failed",
+        "error": err,
+    }
+
+
+def _write_trajectories(path, runs):
     names = list(runs)
+    first = runs[names[0]]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time", "u_ref", "v_ref"] + [f"{m}.{c}" for m in names for c in ("u", "v")])
-        first = runs[names[0]][0]
-        for i in range(len(t)):
-            row = [f"{t[i]:.6f}", first.column("u_ref")[i], first.column("v_ref")[i]]
+        for i in range(len(first["time"])):
+            row = [f"{first['time'][i]:.6f}", first["u_ref"][i], first["v_ref"][i]]
             for m in names:
-                rec = runs[m][0]
-                row += ([rec.column("u")[i], rec.column("v")[i]] if i < rec.rows else ["", ""])
+                r = runs[m]
+                row += [r["u"][i], r["v"][i]] if i < len(r["time"]) else ["", ""]
             w.writerow(row)
 
 
@@ -103,37 +179,76 @@ def _plot(path, scenario, runs, reference):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    ref = runs[reference][0]
-    for i, (name, (rec, _err)) in enumerate(runs.items()):
+    ref = runs[reference]
+    for i, (name, r) in enumerate(runs.items()):
         color = f"C{i}"
-        axes[0].plot(rec.time, rec.column("u"), color=color, label=name)
-        axes[1].plot(rec.time, rec.column("v"), color=color, label=name)
-        n = min(rec.rows, ref.rows)
-        dev = np.hypot(rec.column("u")[:n] - ref.column("u")[:n],
-                       rec.column("v")[:n] - ref.column("v")[:n])
+        axes[0].plot(r["time"], r["u"], color=color, label=name)
+        axes[1].plot(r["time"], r["v"], color=color, label=name)
+        n = min(len(r["time"]), len(ref["time"]))
+        dev = np.hypot(r["u"][:n] - ref["u"][:n], r["v"][:n] - ref["v"][:n])
         if name != reference:
-            axes[2].semilogy(rec.time[:n], np.maximum(dev, 1e-12), color=color, label=name)
-    axes[0].plot(ref.time, ref.column("u_ref"), "k--", lw=0.8, label="reference")
-    axes[1].plot(ref.time, ref.column("v_ref"), "k--", lw=0.8, label="reference")
+            axes[2].semilogy(r["time"][:n], np.maximum(dev, 1e-12), color=color, label=name)
+    if np.any(ref["u_ref"]) or np.any(ref["v_ref"]):
+        axes[0].plot(ref["time"], ref["u_ref"], "k--", lw=0.8, label="reference")
+        axes[1].plot(ref["time"], ref["v_ref"], "k--", lw=0.8, label="reference")
     axes[0].set_ylabel("u [m]")
     axes[1].set_ylabel("v [m]")
     axes[2].set_ylabel(f"|p - p_{reference}| [m]")
     axes[2].set_xlabel("time [s]")
     for ax in axes:
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
     axes[0].set_title(f"compare-models: {scenario}")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
-def format_table(summary: dict) -> str:
-    ref = summary["reference"]
-    lines = [f"scenario {summary['scenario']}: deviation of the ball position from '{ref}'",
+def format_table(block: dict, scenario: str) -> str:
+    ref = block["reference"]
+    lines = [f"scenario {scenario}: deviation of the ball position from '{ref}'",
              f"{'model':<12} {'max dev [m]':>12} {'rms dev [m]':>12} {'end dev [m]':>12} "
-             f"{'final err [m]':>13} {'status':>7}"]
-    for name, r in summary["models"].items():
+             f"{'final err [m]':>13} {'max angle':>10} {'status':>7}"]
+    for name, r in block["models"].items():
         lines.append(f"{name:<12} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
-                     f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} {r['status']:>7}")
+                     f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} "
+                     f"{r['max_abs_angle_rad']:>10.4f} {r['status']:>7}")
     return "\n".join(lines)
+
+
+def format_claims(claims) -> str:
+    lines = []
+    for c in claims:
+        nums = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                         for k, v in c["numbers"].items())
+        lines.append(f"[{'agrees' if c['holds'] else 'DISAGREES'}] {c['claim']}: {nums}")
+    return "\n".join(lines)
+
+
+def format_report(summary: dict, plots: bool = True) -> str:
+    out = ["# Model fidelity report", "",
+           f"Wall time {summary['wall_s']:.1f} s with {summary['jobs']} job(s). Deviations "
+           "are distances of the ball position (u, v) from the reference model at the same "
+           "ticks (1 ms).", ""]
+    for s, block in summary["scenarios"].items():
+        out += [f"## {s}", "", block["description"] + ".", "",
+                f"Reference: `{block['reference']}`. Paper: {block['paper_claim']}.", "",
+                "| model | max dev [m] | rms dev [m] | end dev [m] | final error [m] | "
+                "max angle [rad] | status |", "|---|---|---|---|---|---|---|"]
+        for m, r in block["models"].items():
+            out.append(f"| {m} | {r['max_dev_m']:.3e} | {r['rms_dev_m']:.3e} | "
+                       f"{r['final_dev_m']:.3e} | {r['final_error_m']:.3e} | "
+                       f"{r['max_abs_angle_rad']:.4f} | {r['status']} |")
+        if plots:
+            out += ["", f"![{s}]({s}.png)"]
+        out.append("")
+    if summary["claims"]:
+        out += ["## Rentsch §4.1 claims", ""]
+        for c in summary["claims"]:
+            nums = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
+                             for k, v in c["numbers"].items())
+            out.append(f"- **{'agrees' if c['holds'] else 'disagrees'}**: {c['claim']} "
+                       f"({nums})")
+        out.append("")
+    return "\n".join(out)

@@ -15,13 +15,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .component import Signal
+from .component import Constant, Signal
 from .errors import ConfigurationError
 from .master import Master
 from .observers import Recorder
 from .plants import REGISTRY, ball_from_settings, make_plant
 from .servo import PlateServo, ServoParams
-from . import references
+from . import excitations, references
 from cosim.controllers import StateFeedback, lqr_axis
 from cosim.models import Ball
 
@@ -43,6 +43,8 @@ class Scenario:
     ball: dict = field(default_factory=lambda: dict(HOLLOW))
     sensor: dict | None = None            # {"period", "sigma", "pixel"}; None: true state
     paper_claim: str = ""
+    excitation: dict | None = None        # open loop: the plate motion (cosim.excitations)
+    models: tuple[str, ...] = ("full", "reduced", "linear", "linear-di")  # compare-models
 
 
 SCENARIOS: dict[str, Scenario] = {}
@@ -66,6 +68,51 @@ register(Scenario(
     reference={"kind": "sine", "amplitude": 0.1, "freq_hz": 0.5, "axis": "v"},
     paper_claim="Rentsch §4.2, Fig 4.18: amplitude 8.8 cm of a 10 cm, 0.5 Hz reference, "
                 "i.e. an amplitude ratio of 0.88"))
+
+# Rentsch §4.1, beamsim.m: hollow ball, amplitude 20 deg, rise 0.1 s, step duration 1 s,
+# u(0) = 0.6 m, at rest. On the beam the angle is alpha (eq 3.12); on the plate the same
+# experiment tilts by beta = -alpha_beam with alpha = 0, which makes the full model's u
+# equation the beam's (Rentsch p. 23) and the ball roll along u.
+_BEAM_MODELS = ("beam", "beam-linear")
+_A20 = 0.3490658503988659  # 20 deg
+_41 = "Rentsch §4.1"
+for _kind, _stop, _fig in (("step", 1.0, "Fig 4.5"), ("pulse", 2.0, "Fig 4.6"),
+                           ("wave", 3.0, "Fig 4.7"), ("sine", 20.0, "beamsim case 4")):
+    for _where in ("beam", "plate"):
+        _exc = {"kind": _kind, "amplitude_rad": _A20, "rise": 0.1, "sdur": 1.0}
+        if _kind == "sine":
+            _exc = {"kind": "sine", "amplitude_rad": _A20, "omega": 0.4,
+                    "phase": 0.03006763381395341}  # asin(pos0/alpha) with alpha in degrees
+        register(Scenario(
+            f"{_where}-{_kind}", f"{_41} open loop on the {_where}: smoothed {_kind}, 20 deg, "
+            f"u(0) = 0.6 m", family="open-loop", default_plant="beam" if _where == "beam"
+            else "full", stop_time=_stop, excitation=_exc, initial={"u0": 0.6},
+            models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear",
+                                                          "linear-di"),
+            paper_claim=f"{_41}, {_fig}: non-linear and linearised responses"))
+for _where in ("beam", "plate"):
+    register(Scenario(
+        f"{_where}-step-u0.0", f"{_41} open loop on the {_where}: smoothed step, 20 deg, "
+        f"u(0) = 0", family="open-loop", default_plant="beam" if _where == "beam" else "full",
+        stop_time=1.0, excitation={"kind": "step", "amplitude_rad": _A20, "rise": 0.1,
+                                   "sdur": 1.0}, initial={"u0": 0.0},
+        models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear", "linear-di"),
+        paper_claim=f"{_41}, Fig 4.5: with u(0) = 0 the centrifugal term has little effect"))
+    register(Scenario(
+        f"{_where}-wave-10deg", f"{_41} open loop on the {_where}: smoothed wave, 10 deg, "
+        f"u(0) = 0.6 m", family="open-loop", default_plant="beam" if _where == "beam" else "full",
+        stop_time=3.0, excitation={"kind": "wave", "amplitude_rad": _A20 / 2, "rise": 0.1,
+                                   "sdur": 1.0}, initial={"u0": 0.6},
+        models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear", "linear-di"),
+        paper_claim=f"{_41}, Fig 4.8: wave response for 20 deg and 10 deg"))
+    register(Scenario(
+        f"{_where}-wave-u0.4", f"{_41} open loop on the {_where}: smoothed wave, 20 deg, "
+        f"u(0) = 0.4 m", family="open-loop", default_plant="beam" if _where == "beam" else "full",
+        stop_time=3.0, excitation={"kind": "wave", "amplitude_rad": _A20, "rise": 0.1,
+                                   "sdur": 1.0}, initial={"u0": 0.4},
+        models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear", "linear-di"),
+        paper_claim=f"{_41}, Fig 4.9: with u(0) = 0.4 m instead of 0.6 m the ball rolls the "
+                    "opposite way after the transient"))
 
 RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "alpha_cmd", "beta_cmd",
             "alpha", "beta")
@@ -96,6 +143,8 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
           h: float = 1e-3, seed: int = 0, servo: bool = True) -> tuple[Master, Recorder]:
     """The master and recorder of scenario ``scn`` on ``plant`` (default: its own)."""
     plant = plant or scn.default_plant
+    if scn.family == "open-loop":
+        return _build_open_loop(scn, plant, settings, h, seed)
     entry = REGISTRY.get(plant)
     if scn.family == "robot" and entry is not None and entry.input_kind != "kinematic":
         raise ConfigurationError(plant, f"scenario '{scn.name}' drives the plate by angles",
@@ -129,6 +178,45 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     sources = {"u": "plant.u", "v": "plant.v", "u_dot": "plant.u_dot", "v_dot": "plant.v_dot",
                "u_ref": "reference.u_ref", "v_ref": "reference.v_ref", **cmd_sig}
     rec = Recorder([sources[n] for n in RECORDED], names=list(RECORDED))
+    m.observe(rec)
+    return m, rec
+
+
+OPEN_LOOP_RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "alpha", "beta")
+
+
+def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float, seed: int):
+    """Plate motion straight into the plant; beam plants get it as alpha, plate plants
+    as beta = -alpha (see the Rentsch §4.1 scenarios above)."""
+    entry = REGISTRY.get(plant)
+    if entry is not None and entry.input_kind == "force":
+        raise ConfigurationError(plant, f"scenario '{scn.name}' moves the plate by angles",
+                                 variable="plant", expected="a beam or plate plant")
+    f = excitations.excitation(scn.excitation)
+    beam = entry is not None and entry.input_kind == "beam"
+    sign = 1.0 if beam else -1.0
+    signals = {"angle": lambda t: sign * f(t)[0], "rate": lambda t: sign * f(t)[1],
+               "acc": lambda t: sign * f(t)[2]}
+    m = Master(h=h, seed=seed)
+    m.add(Signal("plate", signals))
+    m.add(Constant("level", {"zero": 0.0}))
+    settings = {**scn.ball, **scn.initial, **(settings or {})}
+    if not beam and "u0" in settings and "v0" not in settings:
+        settings["v0"] = 0.0
+    p = m.add(make_plant(plant, settings))
+    moving = ("alpha", "alpha_dot", "alpha_ddot") if beam else ("beta", "beta_dot", "beta_ddot")
+    for port, sig in zip(moving, ("angle", "rate", "acc")):
+        m.connect(f"plate.{sig}", f"plant.{port}")
+    for port in p.inputs:
+        if port not in moving:
+            m.connect("level.zero", f"plant.{port}")
+    pos = {"u": "plant.u", "u_dot": "plant.u_dot",
+           "v": "plant.v" if not beam else "level.zero",
+           "v_dot": "plant.v_dot" if not beam else "level.zero",
+           "u_ref": "level.zero", "v_ref": "level.zero",
+           "alpha": "plate.angle" if beam else "level.zero",
+           "beta": "level.zero" if beam else "plate.angle"}
+    rec = Recorder([pos[n] for n in OPEN_LOOP_RECORDED], names=list(OPEN_LOOP_RECORDED))
     m.observe(rec)
     return m, rec
 

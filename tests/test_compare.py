@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.compare import compare_models, run_scenario
+from cosim.compare import DEFAULT_SUITE, compare_models, run_scenario
 from cosim.controllers import lqr_axis
 from cosim.models import Ball
 from cosim.scenarios import SCENARIOS, build
@@ -39,11 +39,14 @@ def test_controller_samples_every_10ms_and_servo_keeps_alpha_smooth():
 
 
 def test_compare_models_report(tmp_path):
-    s = compare_models(out_dir=str(tmp_path), progress=False)
+    s = compare_models("lqr-step", out_dir=str(tmp_path), progress=False)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["scenario"] == "lqr-step" and on_disk["reference"] == "full"
     assert set(on_disk["models"]) == {"full", "reduced", "linear", "linear-di"}
-    assert (tmp_path / "compare.png").stat().st_size > 10_000
+    assert on_disk["scenarios"]["lqr-step"]["models"] == on_disk["models"]
+    assert (tmp_path / "lqr-step.png").stat().st_size > 10_000
+    report = (tmp_path / "report.md").read_text()
+    assert "## lqr-step" in report and "| linear-di |" in report
     m = s["models"]
     assert m["full"]["max_dev_m"] == 0.0
     for name, r in m.items():
@@ -64,12 +67,32 @@ def test_same_scenario_same_seed_same_bits():
     assert a.data[: a.rows].tobytes() == b.data[: b.rows].tobytes()
 
 
+def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
+    s = compare_models(out_dir=str(tmp_path), progress=False, plot=False, jobs=2)
+    assert set(DEFAULT_SUITE) == set(s["scenarios"])
+    assert s["scenarios"]["beam-wave"]["reference"] == "beam"
+    # the full model tilted by beta alone is the beam (Rentsch p. 23): same numbers
+    beam, plate = s["scenarios"]["beam-wave"]["models"], s["scenarios"]["plate-wave"]["models"]
+    assert plate["linear"]["max_dev_m"] == pytest.approx(beam["beam-linear"]["max_dev_m"],
+                                                        rel=1e-9)
+    claims = s["claims"]
+    assert len(claims) == 12
+    for c in claims:
+        assert c["holds"], c
+    serial = compare_models(["beam-wave", "lqr-step"], out_dir=str(tmp_path / "s"),
+                            progress=False, plot=False, jobs=1)
+    for name in ("beam-wave", "lqr-step"):
+        assert serial["scenarios"][name]["models"] == s["scenarios"][name]["models"]
+
+
 def test_compare_models_cli(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--out", "cm",
-                        "--no-progress"], cwd=tmp_path, capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--scenario",
+                        "lqr-step", "--out", "cm", "--no-progress"], cwd=tmp_path,
+                       capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert "max dev [m]" in r.stdout and "linear-di" in r.stdout
     r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--models", "full,ker",
-                        "--out", "cm2", "--no-progress"], cwd=tmp_path, capture_output=True,
-                       text=True)
+                        "--scenario", "lqr-step", "--out", "cm2", "--no-progress"],
+                       cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 2 and "drives the plate by angles" in r.stderr
+    assert not (tmp_path / "cm2").exists()
