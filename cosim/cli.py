@@ -59,6 +59,32 @@ def _cmd_run(args) -> int:
     return 0
 
 
+def _floats(text: str, option: str) -> list[float]:
+    try:
+        return [float(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        from .errors import ConfigurationError
+        raise ConfigurationError("validity-map", f"{option} {text!r}", variable=option,
+                                 expected="comma-separated numbers") from None
+
+
+def _cmd_validity(args) -> int:
+    import math
+    from .plants import parse_settings
+    from .validity import validity_map
+    s = validity_map([math.radians(a) for a in _floats(args.amplitudes_deg, "--amplitudes-deg")],
+                     _floats(args.frequencies, "--frequencies"),
+                     _floats(args.distances, "--distances"), args.models.split(","),
+                     args.reference, args.horizon, args.tol, args.out, args.jobs,
+                     parse_settings(args.set), progress=not args.no_progress)
+    for m, frac in s["fraction_within_tol"].items():
+        print(f"{m:<10} within {args.tol * 1e3:g} mm of {args.reference} over {args.horizon:g} s "
+              f"at {frac * 100:.0f}% of {s['points']} grid points")
+    print(f"wall time {s['wall_s']:.1f} s ({s['runs']} runs, {args.jobs} job(s)); wrote "
+          f"{args.out}/validity.csv, {args.out}/summary.json and the heat maps")
+    return 0
+
+
 def _cmd_plants(args) -> int:
     from .plants import REGISTRY
     for e in REGISTRY.values():
@@ -141,6 +167,33 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="plant setting, one per flag")
     r.set_defaults(func=_cmd_run)
+
+    v = sub.add_parser("validity-map", help="deviation of the simpler models over a grid of "
+                       "tilt amplitude, frequency and ball distance",
+                       description="Open loop: beta = A sin(2 pi f t), ball at rest at u(0) = "
+                       "distance. For every grid point, the largest distance of each model's "
+                       "ball position from the reference over the horizon. Writes "
+                       "DIR/validity.csv, DIR/summary.json and a heat map per model with the "
+                       "tolerance contour.", epilog=EPILOG)
+    v.add_argument("--amplitudes-deg", default="1,2,5,10,20",
+                   help="tilt amplitudes in degrees (default 1,2,5,10,20)")
+    v.add_argument("--frequencies", default="0.2,0.5,1,2",
+                   help="excitation frequencies in Hz (default 0.2,0.5,1,2)")
+    v.add_argument("--distances", default="0,0.1,0.2,0.4",
+                   help="initial ball distances from the pivot in m (default 0,0.1,0.2,0.4)")
+    v.add_argument("--models", default="reduced,linear,linear-di",
+                   help="models to map (default reduced,linear,linear-di)")
+    v.add_argument("--reference", default="full", help="reference model (default full)")
+    v.add_argument("--horizon", type=float, default=5.0, help="horizon in s (default 5)")
+    v.add_argument("--tol", type=float, default=1e-3, help="tolerance in m (default 0.001)")
+    v.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    v.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="plant setting for every model, one per flag (default ball: hollow, "
+                        "10 g, 20 mm)")
+    v.add_argument("--out", default="results/validity-map", metavar="DIR",
+                   help="output folder (default ./results/validity-map)")
+    v.add_argument("--no-progress", action="store_true", help="no progress bar")
+    v.set_defaults(func=_cmd_validity)
 
     pl = sub.add_parser("plants", help="list the plant names", description="List the plants.")
     pl.set_defaults(func=_cmd_plants)

@@ -1,0 +1,143 @@
+"""``validity-map``: where do the simpler models stay within a tolerance of the reference?
+
+Open loop: the plate tilts by beta = A sin(2 pi f t) (so the ball rolls along u), the
+ball starts at rest at u(0) = distance from the pivot. For every grid point the
+deviation of each model's ball position from the reference model's is the largest
+distance over the horizon. Writes DIR/validity.csv (the raw grid), DIR/<model>.png (heat
+maps of log10 deviation over amplitude x frequency, one panel per distance, with the
+contour where the deviation reaches the tolerance) and DIR/summary.json.
+"""
+
+from __future__ import annotations
+
+import csv
+import itertools
+import json
+import math
+import os
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+
+from .component import Constant, Signal
+from .errors import ConfigurationError, CosimError
+from .master import Master
+from .observers import Recorder
+from .plants import REGISTRY, make_plant
+
+HOLLOW = {"ball.m": "0.01", "ball.r": "0.02", "ball.hollow": "true"}
+
+
+def _run_point(args):
+    model, amp, freq, dist, horizon, settings = args
+    w = 2 * math.pi * freq
+    m = Master()
+    m.add(Signal("plate", {"beta": lambda t: amp * math.sin(w * t),
+                           "beta_dot": lambda t: amp * w * math.cos(w * t),
+                           "beta_ddot": lambda t: -amp * w * w * math.sin(w * t)}))
+    m.add(Constant("level", {"zero": 0.0}))
+    p = m.add(make_plant(model, {**HOLLOW, **settings, "u0": str(dist)}))
+    for port in p.inputs:
+        m.connect(f"plate.{port}" if port.startswith("beta") else "level.zero", f"plant.{port}")
+    rec = Recorder(["plant.u", "plant.v"])
+    m.observe(rec)
+    err = None
+    try:
+        m.run(horizon)
+    except CosimError as exc:
+        err = str(exc)
+    return rec.column("plant.u").copy(), rec.column("plant.v").copy(), err
+
+
+def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear", "linear-di"),
+                 reference: str = "full", horizon: float = 5.0, tol: float = 1e-3,
+                 out_dir: str = "results/validity-map", jobs: int = 1, settings=None,
+                 progress: bool = True, plot: bool = True) -> dict:
+    settings = dict(settings or {})
+    for name in (reference, *models):
+        if name not in REGISTRY or REGISTRY[name].input_kind != "kinematic":
+            raise ConfigurationError("validity-map", f"model '{name}' cannot be tilted by "
+                                     "angles", variable="models",
+                                     expected="kinematic plate plants: " + ", ".join(
+                                         n for n, e in REGISTRY.items()
+                                         if e.input_kind == "kinematic"))
+    grid = list(itertools.product(amplitudes, frequencies, distances))
+    names = [reference, *[m for m in models if m != reference]]
+    tasks = [(m, a, f, d, horizon, settings) for (a, f, d) in grid for m in names]
+    t0 = time.perf_counter()
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(tasks), desc="validity-map", unit="run")
+    results = []
+    if jobs > 1:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            for r in pool.map(_run_point, tasks, chunksize=max(1, len(tasks) // (8 * jobs))):
+                results.append(r)
+                if bar:
+                    bar.update()
+    else:
+        for t in tasks:
+            results.append(_run_point(t))
+            if bar:
+                bar.update()
+    if bar:
+        bar.close()
+    by = {(t[0], t[1], t[2], t[3]): r for t, r in zip(tasks, results)}
+    rows = []
+    for (a, f, d) in grid:
+        ru, rv, rerr = by[(reference, a, f, d)]
+        for m in names[1:]:
+            u, v, err = by[(m, a, f, d)]
+            n = min(len(u), len(ru))
+            dev = float(np.hypot(u[:n] - ru[:n], v[:n] - rv[:n]).max())
+            rows.append({"model": m, "amplitude_rad": a, "frequency_hz": f, "distance_m": d,
+                         "max_dev_m": dev, "within_tol": dev <= tol,
+                         "status": "ok" if err is None and rerr is None else "failed"})
+    wall = time.perf_counter() - t0
+    os.makedirs(out_dir, exist_ok=True)
+    with open(os.path.join(out_dir, "validity.csv"), "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    summary = {"reference": reference, "models": names[1:], "horizon_s": horizon,
+               "tolerance_m": tol, "amplitudes_rad": list(amplitudes),
+               "frequencies_hz": list(frequencies), "distances_m": list(distances),
+               "points": len(grid), "runs": len(tasks), "jobs": jobs, "wall_s": wall,
+               "fraction_within_tol": {m: float(np.mean([r["within_tol"] for r in rows
+                                                         if r["model"] == m]))
+                                       for m in names[1:]}}
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    if plot:
+        for m in names[1:]:
+            _plot(os.path.join(out_dir, f"{m}.png"), m, rows, amplitudes, frequencies,
+                  distances, tol, reference, horizon)
+    return summary
+
+
+def _plot(path, model, rows, amps, freqs, dists, tol, reference, horizon):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, len(dists), figsize=(3.6 * len(dists) + 1.5, 3.6),
+                             squeeze=False, constrained_layout=True)
+    grid = {(r["amplitude_rad"], r["frequency_hz"], r["distance_m"]): r["max_dev_m"]
+            for r in rows if r["model"] == model}
+    A = np.degrees(np.array(amps))
+    F = np.array(freqs)
+    logs = [math.log10(max(v, 1e-12)) for v in grid.values()]
+    vmin, vmax = math.floor(min(logs)), math.ceil(max(logs))
+    for ax, d in zip(axes[0], dists):
+        Z = np.array([[math.log10(max(grid[(a, f, d)], 1e-12)) for a in amps] for f in freqs])
+        im = ax.pcolormesh(A, F, Z, shading="nearest", vmin=vmin, vmax=vmax, cmap="viridis")
+        if len(amps) > 1 and len(freqs) > 1 and Z.min() < math.log10(tol) < Z.max():
+            ax.contour(A, F, Z, levels=[math.log10(tol)], colors="r", linewidths=1.5)
+        ax.set_title(f"u(0) = {d:g} m", fontsize=9)
+        ax.set_xlabel("tilt amplitude [deg]")
+    axes[0][0].set_ylabel("frequency [Hz]")
+    fig.colorbar(im, ax=axes[0].tolist(), label=f"log10 max deviation over {horizon:g} s [m]")
+    fig.suptitle(f"{model} vs {reference}: red line = {tol * 1e3:g} mm", fontsize=10)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
