@@ -1,0 +1,55 @@
+/*
+ * The interface between the shared FMI wrapper (fmu_core.c, fmi2Functions.c,
+ * fmi3Functions.c) and one model (<model>/model.c).
+ *
+ * Every variable of a model lives in one array of doubles indexed by its value
+ * reference (Booleans as 0.0 / 1.0). The build script generates, from the model's
+ * model.json, the header "variables.h" (VR_<name> constants and counts) and the file
+ * "variables.c" (the tables declared below). A model then only fills three callbacks.
+ */
+#ifndef BALLPLATE_MODEL_H
+#define BALLPLATE_MODEL_H
+
+#include <stddef.h>
+
+typedef enum { T_REAL, T_BOOL } VarType;
+
+typedef enum {
+    C_INDEPENDENT, C_PARAMETER, C_CALCULATED_PARAMETER, C_INPUT, C_OUTPUT, C_LOCAL
+} Causality;
+
+typedef enum { V_CONSTANT, V_FIXED, V_TUNABLE, V_DISCRETE, V_CONTINUOUS } Variability;
+
+typedef struct {
+    const char *name;
+    VarType type;
+    Causality causality;
+    Variability variability;
+    double start;            /* start value (0 where the variable has none) */
+} VarInfo;
+
+#include "variables.h"
+
+/* generated tables (variables.c) */
+extern const VarInfo VARS[N_VARS];
+extern const unsigned STATE_VR[N_STATES];        /* continuous states, in state order */
+extern const unsigned DERIV_VR[N_STATES];        /* der(state) variables */
+extern const unsigned STATE_START_VR[N_STATES];  /* parameter holding the initial value */
+extern const unsigned INPUT_VR[N_INPUTS];        /* real inputs, in input order */
+extern const unsigned POSITION_VR[2];            /* ball position on the plate */
+extern const unsigned HALF_VR[2];                /* plate half-sizes along them */
+extern const unsigned INDICATOR_VR[2];           /* event indicators 1 - |pos|/half */
+
+/* ---- the model callbacks ------------------------------------------------------ */
+
+/* NULL when the parameters in v are valid, else a message naming the parameter. */
+const char *model_check(const double *v);
+
+/* Set the calculated parameters in v from the parameters. */
+void model_calculated(double *v);
+
+/* dx = f(x, w) with the parameters in v, states x (state order) and inputs w
+ * (input order, already extrapolated to the evaluation time by the wrapper). */
+void model_derivatives(const double *v, const double *x, const double *w, double *dx);
+
+#endif

@@ -1,0 +1,56 @@
+/* Ker, Lin & Wang (2007), the coupled plant of eq 5-9 (the Python form is
+ * models/ker.py, KerCoupled; the terms are written in its order). States, in the
+ * paper's order X = (x, x', th_x, th_x', y, y', th_y, th_y'):
+ *   (m + J/R^2) x'' - m (x th_x' + y th_y') th_x' = -m g sin th_x      (and y)
+ *   M(x, y) (th_x'', th_y'') = (Q_x, Q_y),  M = [[Jx + m x^2, m x y], [m x y, Jy + m y^2]]
+ *   Q_x = (F1 a1 + F2 a2 - m g x) cos th_x - m (2 x x' th_x' + x y' th_y' + y x' th_y')
+ *   Q_y = (F1 b1 + F2 b2 - m g y) cos th_y - m (2 y y' th_y' + y x' th_x' + x y' th_x')
+ * with Jx = J_px + J_b, Jy = J_py + J_b and A = m / (m + J_b/R^2). */
+
+#include <math.h>
+
+#include "model.h"
+
+const char *model_check(const double *v) {
+    if (!(v[VR_ball_m] > 0.0)) return "ball.m must be positive";
+    if (!(v[VR_ball_r] > 0.0)) return "ball.r must be positive";
+    if (!(v[VR_plate_J_px] > 0.0)) return "plate.J_px must be positive";
+    if (!(v[VR_plate_J_py] > 0.0)) return "plate.J_py must be positive";
+    return NULL;
+}
+
+void model_calculated(double *v) {
+    /* as models/ball.py: J = k m r^2 with k = 2/3 (shell) or 2/5 (solid) */
+    const double r2 = v[VR_ball_r] * v[VR_ball_r], mr2 = v[VR_ball_m] * r2;
+    const double J = (v[VR_ball_hollow] != 0.0 ? 2.0 / 3.0 : 2.0 / 5.0) * v[VR_ball_m] * r2;
+    v[VR_ball_J] = J;
+    v[VR_c] = mr2 / (mr2 + J);
+}
+
+void model_derivatives(const double *p, const double *X, const double *w, double *dx) {
+    const double x = X[0], xd = X[1], tx = X[2], txd = X[3];
+    const double y = X[4], yd = X[5], ty = X[6], tyd = X[7];
+    const double F1 = w[0], F2 = w[1];
+    const double m = p[VR_ball_m], g = p[VR_g], A = p[VR_c];
+    const double Jx = p[VR_plate_J_px] + p[VR_ball_J], Jy = p[VR_plate_J_py] + p[VR_ball_J];
+    const double a1 = p[VR_actuator_a1], b1 = p[VR_actuator_b1];
+    const double a2 = p[VR_actuator_a2], b2 = p[VR_actuator_b2];
+    const double ctx = cos(tx), cty = cos(ty);
+    const double s = x * txd + y * tyd;
+    const double xdd = A * (s * txd - g * sin(tx));
+    const double ydd = A * (s * tyd - g * sin(ty));
+    const double Qx = (F1 * a1 + F2 * a2 - m * g * x) * ctx
+                      - m * (2 * x * xd * txd + x * yd * tyd + y * xd * tyd);
+    const double Qy = (F1 * b1 + F2 * b2 - m * g * y) * cty
+                      - m * (2 * y * yd * tyd + y * xd * txd + x * yd * txd);
+    const double Mxx = Jx + m * x * x, Mxy = m * x * y, Myy = Jy + m * y * y;
+    const double det = Mxx * Myy - Mxy * Mxy;
+    dx[0] = xd;
+    dx[1] = xdd;
+    dx[2] = txd;
+    dx[3] = (Myy * Qx - Mxy * Qy) / det;
+    dx[4] = yd;
+    dx[5] = ydd;
+    dx[6] = tyd;
+    dx[7] = (Mxx * Qy - Mxy * Qx) / det;
+}

@@ -1,0 +1,37 @@
+/* Rentsch's reduced ball-on-plate model, thesis eq 3.69 (= eq 3.73), with c = m r^2 /
+ * (m r^2 + J):
+ *   u'' = c [u beta'^2 + g cos(alpha) sin(beta) + u alpha'^2 sin^2(beta)
+ *            + (v + d) alpha'' sin(beta) + 2 v' alpha' sin(beta)]
+ *   v'' = c [(v + d) alpha'^2 - g sin(alpha) - u alpha'' sin(beta)
+ *            - 2 u alpha' beta' cos(beta) - 2 u' alpha' sin(beta)]
+ * The Python form is models/rentsch_reduced.py; the terms are written in its order. */
+
+#include <math.h>
+
+#include "model.h"
+
+const char *model_check(const double *v) {
+    if (!(v[VR_ball_m] > 0.0)) return "ball.m must be positive";
+    if (!(v[VR_ball_r] > 0.0)) return "ball.r must be positive";
+    return NULL;
+}
+
+void model_calculated(double *v) {
+    /* as models/ball.py: J = k m r^2 with k = 2/3 (shell) or 2/5 (solid) */
+    const double r2 = v[VR_ball_r] * v[VR_ball_r], mr2 = v[VR_ball_m] * r2;
+    const double J = (v[VR_ball_hollow] != 0.0 ? 2.0 / 3.0 : 2.0 / 5.0) * v[VR_ball_m] * r2;
+    v[VR_c] = mr2 / (mr2 + J);
+}
+
+void model_derivatives(const double *p, const double *x, const double *w, double *dx) {
+    const double u = x[0], v = x[1], ud = x[2], vd = x[3];
+    const double a = w[0], ad = w[1], add = w[2], b = w[3], bd = w[4];
+    const double c = p[VR_c], g = p[VR_g], vd_ = v + p[VR_d];
+    const double sa = sin(a), ca = cos(a), sb = sin(b), cb = cos(b);
+    dx[0] = ud;
+    dx[1] = vd;
+    dx[2] = c * (u * bd * bd + g * ca * sb + u * ad * ad * sb * sb
+                 + vd_ * add * sb + 2.0 * vd * ad * sb);
+    dx[3] = c * (vd_ * ad * ad - g * sa - u * add * sb
+                 - 2.0 * u * ad * bd * cb - 2.0 * ud * ad * sb);
+}
