@@ -22,7 +22,6 @@ from .observers import Recorder
 from .plants import REGISTRY, ball_from_settings, make_plant
 from .servo import PlateServo, ServoParams
 from . import excitations, references
-from cosim.controllers import StateFeedback, lqr_axis
 from cosim.models import Ball
 
 HOLLOW = {"ball.m": 0.01, "ball.r": 0.02, "ball.hollow": True}
@@ -130,6 +129,8 @@ def needs_servo_check(plant: str, servo: bool) -> None:
 
 
 def _controller(spec: dict, ball: Ball, period: float):
+    # controllers import python-control (seconds): only when a scenario is built
+    from cosim.controllers import StateFeedback, lqr_axis
     kind = spec.get("kind")
     if kind == "lqr":
         dv = lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="v")
