@@ -180,7 +180,8 @@ class Rentsch44Design:
         """y -> -u, states (x_hat, x_I) (PhiEC, GammaEC, CEC of Appendix D)."""
         Phi, Gam, C, K = self._mats()
         L = np.array(self.L).reshape(2, 1)
-        A = np.block([[Phi - Gam @ K - L @ C, -Gam * self.kI], [np.zeros((1, 2)), np.ones((1, 1))]])
+        A = np.block([[Phi - Gam @ K - L @ C, -Gam * self.kI],
+                      [np.zeros((1, 2)), np.ones((1, 1))]])
         B = np.vstack([L, [[self.T]]])
         return control.ss(A, B, np.hstack([K, [[self.kI]]]), [[0.0]], self.T)
 

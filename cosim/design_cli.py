@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 
 EPILOG = ("Units are SI: m, kg, s, rad, rad/s. Gains: K = (k1 [rad/m], k2 [rad s/m]) of "
@@ -169,14 +170,15 @@ def design_axis(args, ball, axis: str):
         raise D.DesignError(args.method, f"g={g!r}", variable="--g",
                             expected="a positive acceleration in m/s^2")
     meth = args.method
-    if meth == "rise-time":
-        return D.rise_time_axis(ball, args.T, args.zeta, axis, g), D.plate_axis_plant(ball, axis, g)
-    if meth == "itae":
-        return D.itae_axis(ball, args.w0, axis, g), D.plate_axis_plant(ball, axis, g)
-    if meth == "bessel":
-        return D.bessel_axis(ball, args.w0, axis, g), D.plate_axis_plant(ball, axis, g)
-    if meth == "lqr":
-        return D.lqr_axis(ball, args.q, args.r, axis, g), D.plate_axis_plant(ball, axis, g)
+    if meth in CONTINUOUS:
+        plant = D.plate_axis_plant(ball, axis, g)
+        if meth == "rise-time":
+            return D.rise_time_axis(ball, args.T, args.zeta, axis, g), plant
+        if meth == "itae":
+            return D.itae_axis(ball, args.w0, axis, g), plant
+        if meth == "bessel":
+            return D.bessel_axis(ball, args.w0, axis, g), plant
+        return D.lqr_axis(ball, args.q, args.r, axis, g), plant
     if meth == "rentsch-4.4":
         return Dd.design_rentsch_44(ball, args.T, args.wn, args.zeta, args.integrator_pole,
                                     args.estimator_factor, args.estimator_zeta, axis, g), None
@@ -218,7 +220,6 @@ def describe(args, ball, axis: str) -> dict:
         out["gain_at_hz"] = {f"{f:g}": gain_at(cl, 2.0 * math.pi * f) for f in args.gain_at_hz}
     if args.plot:
         from cosim.controllers.plots import write_bode_plots
-        import os
         folder = os.path.join(args.plot, axis) if args.axis == "both" else args.plot
         out["plots"] = write_bode_plots(d, folder, plant)
     return out

@@ -105,7 +105,8 @@ def test_closed_loop_error_dynamics_are_the_intended_ones(derived):
         want = [-c1 * e[0] + e[1],
                 -e[0] - c2 * e[1] - Ag * e[2] + A * lam,
                 Ag * e[1] - c3 * e[2] + e[3] - (c1 + c2) / g * lam,
-                -e[2] - 1.5 * c4 * e[3] - (A * A * g + (1 + c1 * c2 + c1 * c3 + c2 * c3) / g) * lam]
+                -e[2] - 1.5 * c4 * e[3]
+                - (A * A * g + (1 + c1 * c2 + c1 * c3 + c2 * c3) / g) * lam]
         assert de == pytest.approx(want, rel=1e-8, abs=1e-9)
         M = np.array(B.error_dynamics_matrix(c, Ag))
         b = np.array(B.error_dynamics_lambda(c, A, g))
@@ -221,8 +222,8 @@ class PrintedEq28(B.KerBackstepping):
         # e7 = sin x7 - 1/(Ag) (c6 e6 + c5 e7 - c5^2 e5 + e5 - yd'')
         e7 = (math.sin(x3) - k.inv_Ag * (c6 * e6 - c5 * c5 * e5 + e5 - yd[2])) \
             / (1 + k.inv_Ag * c5)
-        # e8 and u' as eq 29/30 with this e7: reuse the law through an equivalent reference
-        # (e3 depends on yd'' linearly: shift yd'' so that the corrected e7 equals it)
+        # e8 and u' of eq 29/30 with this e7: the implemented e3 (= e7) is linear in yd''
+        # and nothing else uses yd'', so shift yd'' until the implemented e7 is this one
         shift = (e7 - (math.sin(x3) - k.inv_Ag * (c6 * e6 + c5 * e6 - c5 * c5 * e5 + e5
                                                   - yd[2]))) / k.inv_Ag
         yd2 = (yd[0], yd[1], yd[2] + shift, yd[3], yd[4])
