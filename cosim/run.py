@@ -41,8 +41,15 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     except CosimError as exc:
         error = exc
     d = rec.as_dict()
-    metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
-                               angles=(d["alpha"], d["beta"]), angle_limit=ANGLE_LIMIT)
+    if scn.family == "ker":
+        from cosim.controllers.backstepping import THETA_LIMITS
+        metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
+                                   angles=(d["theta_x"], d["theta_y"]))
+        metrics["saturated"] = bool(any(np.abs(d[a]).max() >= lim - 1e-4 for a, lim in
+                                        zip(("theta_x", "theta_y"), THETA_LIMITS)))
+    else:
+        metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
+                                   angles=(d["alpha"], d["beta"]), angle_limit=ANGLE_LIMIT)
     if scn.reference.get("kind") == "sine" and rec.rows > 10:
         axis = scn.reference.get("axis", "v")
         metrics["amplitude_ratio"] = amplitude_ratio(d["time"], d[axis], d[f"{axis}_ref"],
@@ -78,11 +85,12 @@ def _plot(path, summary, d):
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(f"{summary['scenario']} on {summary['plant']}")
-    for i, (key, label) in enumerate((("u", "u [m]"), ("v", "v [m]"), ("alpha", "angle [rad]"))):
+    angles = ("theta_x", "theta_y") if "theta_x" in d else ("alpha", "beta")
+    for i, (key, label) in enumerate((("u", "u [m]"), ("v", "v [m]"), ("angle", "angle [rad]"))):
         a = fig.add_subplot(3, 2, 2 * i + 2)
-        if key == "alpha":
-            a.plot(d["time"], d["alpha"], label="alpha")
-            a.plot(d["time"], d["beta"], label="beta")
+        if key == "angle":
+            for n in angles:
+                a.plot(d["time"], d[n], label=n)
         else:
             a.plot(d["time"], d[f"{key}_ref"], "k--", lw=0.8, label=f"{key}_ref")
             a.plot(d["time"], d[key], label=key)

@@ -21,7 +21,7 @@ from .master import Master
 from .observers import Recorder
 from .plants import REGISTRY, ball_from_settings, make_plant
 from .servo import PlateServo, ServoParams
-from . import excitations, references
+from . import excitations, references, sensors
 from cosim.models import Ball
 
 HOLLOW = {"ball.m": 0.01, "ball.r": 0.02, "ball.hollow": True}
@@ -128,16 +128,31 @@ def needs_servo_check(plant: str, servo: bool) -> None:
                                      "(linear-di)")
 
 
-def _controller(spec: dict, ball: Ball, period: float):
+def _controller(spec: dict, ball: Ball, period: float, start: tuple[float, float]):
+    """(component, measured ports, delay the design puts on its output in s)."""
     # controllers import python-control (seconds): only when a scenario is built
-    from cosim.controllers import StateFeedback, lqr_axis
+    from cosim import controllers as C
     kind = spec.get("kind")
     if kind == "lqr":
-        dv = lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="v")
-        du = lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="u")
-        return StateFeedback(du.K, du.k0, dv.K, dv.k0), ("u", "u_dot", "v", "v_dot")
+        dv = C.lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="v")
+        du = C.lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="u")
+        return C.StateFeedback(du.K, du.k0, dv.K, dv.k0), ("u", "u_dot", "v", "v_dot"), 0.0
+    if kind == "rentsch-4.4":
+        kw = {k: v for k, v in spec.items() if k != "kind"}
+        du = C.design_rentsch_44(ball, T=period, axis="u", **kw)
+        dv = C.design_rentsch_44(ball, T=period, axis="v", **kw)
+        ctrl = C.Rentsch44Controller(du, dv, "controller", x_hat0_u=(start[0], 0.0),
+                                     x_hat0_v=(start[1], 0.0))
+        return ctrl, ("u", "v"), 0.0
+    if kind == "rentsch-4.5":
+        kw = {k: v for k, v in spec.items() if k != "kind"}
+        du = C.design_rentsch_45(ball, T=period, axis="u", **kw)
+        dv = C.design_rentsch_45(ball, T=period, axis="v", **kw)
+        ctrl = C.Rentsch45Controller(du, dv, "controller", x_hat0_u=(start[0], 0.0),
+                                     x_hat0_v=(start[1], 0.0))
+        return ctrl, ("u", "v"), ctrl.output_delay_s
     raise ConfigurationError("controller", f"unknown controller kind {kind!r}",
-                             variable="controller", expected="lqr")
+                             variable="controller", expected="lqr, rentsch-4.4 or rentsch-4.5")
 
 
 def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
@@ -146,6 +161,8 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     plant = plant or scn.default_plant
     if scn.family == "open-loop":
         return _build_open_loop(scn, plant, settings, h, seed)
+    if scn.family == "ker":
+        return _build_ker(scn, plant, settings, h, seed)
     entry = REGISTRY.get(plant)
     if scn.family == "robot" and entry is not None and entry.input_kind != "kinematic":
         raise ConfigurationError(plant, f"scenario '{scn.name}' drives the plate by angles",
@@ -156,24 +173,34 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     m = Master(h=h, seed=seed)
     u_ref, v_ref = references.make(scn.reference)
     m.add(Signal("reference", {"u_ref": u_ref, "v_ref": v_ref}), period=scn.controller_period)
-    ctrl, measured = _controller(scn.controller, ball, scn.controller_period)
-    m.add(ctrl, period=scn.controller_period)
+    start = (float(settings.get("u0", 0.0)), float(settings.get("v0", 0.0)))
+    ctrl, measured, design_delay = _controller(scn.controller, ball, scn.controller_period,
+                                               start)
+    delay = scn.actuation_delay + design_delay
     p = m.add(make_plant(plant, settings))
+    if scn.sensor is not None:
+        sen = scn.sensor
+        sensors.camera(m, period=sen.get("period", scn.controller_period),
+                       sigma=sen.get("sigma", 0.0), pixel=sen.get("pixel", 0.0))
+        source = "camera"
+    else:
+        source = "plant"
+    m.add(ctrl, period=scn.controller_period)
     for s in measured:
-        m.connect(f"plant.{s}", f"controller.{s}")
+        m.connect(f"{source}.{s}", f"controller.{s}")
     m.connect("reference.u_ref", "controller.u_ref")
     m.connect("reference.v_ref", "controller.v_ref")
     if servo:
         m.add(PlateServo())
         for cmd in ("alpha_cmd", "beta_cmd"):
-            m.connect(f"controller.{cmd}", f"servo.{cmd}", delay=scn.actuation_delay)
+            m.connect(f"controller.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:
             m.connect(f"servo.{s}", f"plant.{s}")
         cmd_sig = {"alpha_cmd": "servo.alpha_cmd", "beta_cmd": "servo.beta_cmd",
                    "alpha": "servo.alpha", "beta": "servo.beta"}
     else:
-        m.connect("controller.alpha_cmd", "plant.alpha", delay=scn.actuation_delay)
-        m.connect("controller.beta_cmd", "plant.beta", delay=scn.actuation_delay)
+        m.connect("controller.alpha_cmd", "plant.alpha", delay=delay)
+        m.connect("controller.beta_cmd", "plant.beta", delay=delay)
         cmd_sig = {"alpha_cmd": "plant.alpha", "beta_cmd": "plant.beta",
                    "alpha": "plant.alpha", "beta": "plant.beta"}
     sources = {"u": "plant.u", "v": "plant.v", "u_dot": "plant.u_dot", "v_dot": "plant.v_dot",
@@ -223,3 +250,133 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
 
 
 ANGLE_LIMIT = ServoParams().angle_max
+
+
+# --- Rentsch §4.4-4.5: camera-based discrete control of the robot ---------------------
+BILLIARD = {"ball.m": 0.1, "ball.r": 0.027, "ball.hollow": False}
+_STEP_04 = {"kind": "step", "t0": 1.0, "u_from": 0.4, "u_to": 0.5, "v_from": 0.4,
+            "v_to": 0.5}
+register(Scenario(
+    "rentsch-sync", "Rentsch §4.4: synchronous camera at 250 ms (2 mm noise), estimator "
+    "x(k+1|k), integrator, state feedback; 10 cm step from 0.4 m on both axes",
+    stop_time=10.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
+    reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4}, ball=dict(BILLIARD),
+    sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
+    paper_claim="Rentsch §4.4, Fig 4.25/4.26: the 10 cm step settles in about 2 s without "
+                "overshoot worth noting (omega_n = 4 rad/s, zeta = 0.8); with 2 mm position "
+                "noise the loop stays calm"))
+register(Scenario(
+    "rentsch-async", "Rentsch §4.5: asynchronous camera at 200 ms (2 mm noise), the angle "
+    "applied 70 ms after the image; reduced estimator, PI state feedback; 10 cm step "
+    "from 0.4 m", stop_time=10.0, controller={"kind": "rentsch-4.5", "tau": 0.07},
+    controller_period=0.2, reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4},
+    ball=dict(BILLIARD), sensor={"period": 0.2, "sigma": 0.002, "pixel": 0.001},
+    paper_claim="Rentsch §4.5, Fig 4.32/4.33: with the delay designed in, the step "
+                "response matches the synchronous one"))
+register(Scenario(
+    "rentsch-circle", "Rentsch §4.4 controller at 250 ms following a circle (radius 0.1 m, "
+    "period 10 s; Rentsch prints no radius or period for Fig 4.28, these are ours)",
+    stop_time=20.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
+    reference={"kind": "circle", "radius": 0.1, "period": 10.0}, initial={"u0": 0.1},
+    ball=dict(BILLIARD), sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
+    paper_claim="Rentsch §4.4, Fig 4.28/4.29: the ball follows the circle with a phase lag"))
+
+
+# --- Ker et al. §VI: backstepping on the force-driven plant ------------------------------
+KER_BALL = {"ball.m": 0.085, "ball.r": 0.025, "ball.hollow": False}
+
+
+class FourPoints:
+    """Ker eq 32/33: P = (A cos((2n+1) pi/4), A sin((2n+1) pi/4)), n = int(t / T_P)
+    (the printed eq 32 divides by T_i; see docs/controllers.md)."""
+
+    def __init__(self, amplitude: float = 0.1 * 2 ** 0.5, period: float = 20.0):
+        self.amplitude, self.period = amplitude, period
+
+    def __call__(self, t: float):
+        import math
+        n = int(t // self.period)
+        a = (2 * n + 1) * math.pi / 4
+        return ((self.amplitude * math.cos(a), 0.0, 0.0, 0.0, 0.0),
+                (self.amplitude * math.sin(a), 0.0, 0.0, 0.0, 0.0))
+
+
+def _ker_reference(spec: dict):
+    from cosim import controllers as C
+    kind = spec["kind"]
+    if kind == "setpoint":
+        return C.SetPoint(spec.get("x", 0.0), spec.get("y", 0.0))
+    if kind == "four-points":
+        return FourPoints(spec.get("amplitude", 0.1 * 2 ** 0.5), spec.get("period", 20.0))
+    if kind == "circle":
+        return C.CircleReference(spec["radius"], spec["radius"], spec["omega"])
+    raise ConfigurationError("reference", f"unknown reference {kind!r}", variable="reference",
+                             expected="setpoint, four-points or circle")
+
+
+KER_RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "F1", "F2", "theta_x",
+                "theta_y")
+
+
+def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed: int):
+    """Touch panel (10 ms, 0.1 mm, Ker eq 2) and plate-angle sensor -> backstepping
+    (10 ms, Ker §V) -> F1, F2 -> a force-driven plant."""
+    from cosim import controllers as C
+    entry = REGISTRY.get(plant)
+    if entry is not None and entry.input_kind != "force":
+        raise ConfigurationError(plant, f"scenario '{scn.name}' drives the plate by forces",
+                                 variable="plant", expected="a force-driven plant (ker, "
+                                 "ker-decoupled, fmu:ker, exudyn-ker)")
+    settings = {**scn.ball, **scn.initial, **(settings or {})}
+    ref = _ker_reference(scn.reference)
+    m = Master(h=h, seed=seed)
+    T = scn.controller_period
+    m.add(Signal("reference", {"u_ref": lambda t: ref(t)[0][0],
+                               "v_ref": lambda t: ref(t)[1][0]}), period=T)
+    p = m.add(make_plant(plant, settings))
+    sensors.touch_panel(m, period=T, resolution=scn.sensor.get("resolution", 1e-4))
+    sensors.attach_sampler(m, "angles", {"theta_x": "plant.theta_x",
+                                         "theta_y": "plant.theta_y"}, T)
+    gx, gy = scn.controller["gains"]
+    m.add(C.KerBackstepping(gx, gy, reference=ref, dt=T), period=T)
+    for port, src in (("u", "touch.u"), ("v", "touch.v"), ("theta_x", "angles.theta_x"),
+                      ("theta_y", "angles.theta_y")):
+        m.connect(src, f"controller.{port}")
+    for f in ("F1", "F2"):
+        m.connect(f"controller.{f}", f"plant.{f}")
+    sources = {n: f"plant.{n}" for n in KER_RECORDED}
+    sources.update({"u_ref": "reference.u_ref", "v_ref": "reference.v_ref",
+                    "F1": "controller.F1", "F2": "controller.F2"})
+    rec = Recorder([sources[n] for n in KER_RECORDED], names=list(KER_RECORDED))
+    m.observe(rec)
+    return m, rec
+
+
+_KER = "Ker et al. §VI"
+register(Scenario(
+    "ker-test1", f"{_KER} test 1: backstepping at 10 ms stabilises the ball at the centre "
+    "from (0.14, 0.11) m", family="ker", default_plant="ker", stop_time=6.0,
+    controller={"gains": ((3.5, 6.5, 25.0, 10.0), (3.5, 6.5, 25.0, 10.0))},
+    reference={"kind": "setpoint"}, ball=dict(KER_BALL), sensor={"resolution": 1e-4},
+    initial={"u0": 0.14, "theta_x0": -0.04, "v0": 0.11, "theta_y0": -0.04},
+    models=("ker", "ker-decoupled"),
+    paper_claim="Ker §VI.1, Fig 7/8: after three seconds the ball is settled at the centre"))
+register(Scenario(
+    "ker-test2", f"{_KER} test 2: four stable points (+-0.1, +-0.1) m, 20 s each",
+    family="ker", default_plant="ker", stop_time=80.0,
+    controller={"gains": ((3.5, 7.5, 25.0, 13.0), (3.0, 6.0, 22.0, 10.0))},
+    reference={"kind": "four-points", "period": 20.0}, ball=dict(KER_BALL),
+    sensor={"resolution": 1e-4},
+    initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.12, "theta_y0": -0.04},
+    models=("ker", "ker-decoupled"),
+    paper_claim="Ker §VI.2, Fig 9/10: the ball goes through the four points and is held "
+                "for 20 s at each"))
+register(Scenario(
+    "ker-test3", f"{_KER} test 3: circle of radius 0.1 m, period 20 s", family="ker",
+    default_plant="ker", stop_time=40.0,
+    controller={"gains": ((3.5, 9.5, 35.0, 20.0), (2.5, 6.5, 25.0, 11.0))},
+    reference={"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
+    ball=dict(KER_BALL), sensor={"resolution": 1e-4},
+    initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.11, "theta_y0": -0.04},
+    models=("ker", "ker-decoupled"),
+    paper_claim="Ker §VI.3, Fig 11/12: tracking error below +-20 mm after two seconds"))
