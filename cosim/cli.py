@@ -15,7 +15,7 @@ def _cmd_simulate(args) -> int:
     from .plants import parse_settings
     from .simulate import simulate
     summary = simulate(args.plant, args.input, args.stop_time, args.out,
-                       parse_settings(args.set), h=args.h, seed=args.seed)
+                       _with_maps(parse_settings(args.set), args), h=args.h, seed=args.seed)
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -92,6 +92,38 @@ def _cmd_plants(args) -> int:
     return 0
 
 
+def _with_maps(settings: dict, args) -> dict:
+    """``--map OURS=THEIRS`` pairs of an FMU plant, carried as settings ``map:OURS``."""
+    if not getattr(args, "map", None):
+        return settings
+    from .fmu_component import is_fmu_plant, parse_maps
+    if not is_fmu_plant(args.plant):
+        from .errors import ConfigurationError
+        raise ConfigurationError(args.plant, "--map applies to FMU plants only",
+                                 variable="--map", expected="--plant path/to/file.fmu, "
+                                 "fmu:NAME, fmu3:NAME, fmu-me:NAME or fmu3-me:NAME")
+    return {**settings, **parse_maps(args.map)}
+
+
+def _cmd_fmu_build(args) -> int:
+    from .fmu_build import build_all
+    for f in build_all(args.out, force=args.force):
+        print(f.path)
+    return 0
+
+
+def _cmd_fmu_list(args) -> int:
+    import json
+    from .fmu_build import build_all
+    fmus = build_all(args.out)
+    if args.json:
+        print(json.dumps([f.as_dict() for f in fmus], indent=2))
+    else:
+        for f in fmus:
+            print(f"{f.name:<9} FMI {f.fmi_version}  {', '.join(f.kinds):<28} {f.path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .plants import REGISTRY
     from .scenarios import SCENARIOS
@@ -101,6 +133,8 @@ def build_parser() -> argparse.ArgumentParser:
                     "multibody plants stepped at a 1 ms base step against discrete "
                     "controllers.", epilog=EPILOG)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    from .design_cli import add_parser as add_design_parser
+    add_design_parser(sub)
 
     s = sub.add_parser("simulate", help="replay an input file open loop through one plant",
                        description="Replay FILE.csv (time and alpha/beta [+ derivatives] in "
@@ -118,6 +152,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "substeps, ... (SI units)")
     s.add_argument("--h", type=float, default=1e-3, help="base step in s (default 0.001)")
     s.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    s.add_argument("--map", action="append", metavar="OURS=THEIRS",
+                   help="FMU plants: signal OURS is the FMU's variable THEIRS, one pair per "
+                        "flag (names that match need none), e.g. --map alpha=phi")
     s.set_defaults(func=_cmd_simulate)
 
     c = sub.add_parser("compare-models", help="run scenarios on several models and report "
@@ -197,6 +234,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plants", help="list the plant names", description="List the plants.")
     pl.set_defaults(func=_cmd_plants)
+
+    fm = sub.add_parser("fmu", help="build or list the plants' FMUs",
+                        description="The lightweight plants (reduced, linear, ker) as FMUs "
+                        "(FMI 2.0 and 3.0, Co-Simulation and Model Exchange), compiled from "
+                        "models/fmu with the system C compiler; cached and rebuilt when a "
+                        "source changes.", epilog=EPILOG)
+    fsub = fm.add_subparsers(dest="fmu_command", required=True, metavar="ACTION")
+    fb = fsub.add_parser("build", help="build the FMUs and print their paths")
+    fb.add_argument("--out", metavar="DIR", help="output folder (default: the build cache, "
+                    "build/fmu of the checkout or $COSIM_FMU_DIR)")
+    fb.add_argument("--force", action="store_true", help="rebuild even if up to date")
+    fb.set_defaults(func=_cmd_fmu_build)
+    fli = fsub.add_parser("list", help="list the FMUs (building them if needed)")
+    fli.add_argument("--json", action="store_true", help="print a JSON list of "
+                     "{name, path, fmi_version, kinds}")
+    fli.add_argument("--out", metavar="DIR", help="the folder they are built in")
+    fli.set_defaults(func=_cmd_fmu_list)
     return p
 
 

@@ -253,6 +253,11 @@ def _log_xml(version: str) -> list[str]:
 
 def model_description(spec: dict, version: str, token: str, c_files: list[str]) -> str:
     vs = variables(spec)
+    if version == "2.0":
+        # FMI 2.0 makes the independent variable optional, and FMI Library (libcosim's
+        # importer) refuses it without a start value: leave time out, renumber the indices
+        vs = [dict(v, index=i + 1) for i, v in
+              enumerate(v for v in vs if v["causality"] != "independent")]
     by = {v["name"]: v for v in vs}
     ident = spec["model_identifier"]
     n_ind = sum(1 for v in vs if v.get("indicator"))

@@ -122,11 +122,23 @@ for _cls, _desc in ((M.KerCoupled, "Ker et al. coupled plant with plate inertia 
     register(PlantEntry(_cls.name, _desc, _analytic(_cls, _KER_IC, "force", M.ker.KER_BALL),
                         "force"))
 
+# The lightweight plants as FMUs built from models/fmu (cosim.fmu_component): fmu:NAME
+# (FMI 2.0 Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
+from .fmu_component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
+from .fmu_component import fmu_factory, is_fmu_plant  # noqa: E402
+for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
+    for _m in _FMU_BUILT:
+        register(PlantEntry(f"{_pre}:{_m}", f"'{_m}' as an FMU (FMI {_ver} {_kind}), built "
+                            "from models/fmu", fmu_factory(f"{_pre}:{_m}"),
+                            "force" if _m == "ker" else "kinematic"))
+
 
 def make_plant(plant: str, settings: dict | None = None, name: str = "plant",
                initial_inputs: dict | None = None):
     """Build the plant registered as ``plant`` with ``--set`` style settings."""
     entry = REGISTRY.get(plant)
+    if entry is None and is_fmu_plant(plant):  # a user's own FMU: path/to/file.fmu
+        return fmu_factory(plant)(dict(settings or {}), name, initial_inputs)
     if entry is None:
         raise ConfigurationError(name, f"unknown plant '{plant}'", variable="plant",
                                  expected="one of: " + ", ".join(REGISTRY))
