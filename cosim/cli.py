@@ -85,6 +85,18 @@ def _cmd_validity(args) -> int:
     return 0
 
 
+def _cmd_identify(args) -> int:
+    from .identify import identify
+    s = identify(args.scenario, args.plant, args.axis, args.out, seed=args.seed,
+                 servo=not args.no_servo)
+    print(f"{s['scenario']} on {s['plant']}, {s['axis']} axis: gain {s['gain']:.4f} "
+          f"(std {s['gain_std']:.4f}) against -c g = {s['theory']:.4f} (theory): "
+          f"{s['rel_error'] * 100:+.2f} %")
+    print(f"paper: {s['paper']}")
+    print(f"wrote {args.out}/summary.json, {args.out}/identify.png")
+    return 0
+
+
 def _cmd_plants(args) -> int:
     from .plants import REGISTRY
     for e in REGISTRY.values():
@@ -231,6 +243,25 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output folder (default ./results/validity-map)")
     v.add_argument("--no-progress", action="store_true", help="no progress bar")
     v.set_defaults(func=_cmd_validity)
+
+    ident = sub.add_parser("identify", help="estimate the plant gain -c g from closed-loop "
+                           "data (Rentsch §4.6)",
+                           description="Run a robot scenario and estimate the gain of the "
+                           "double integrator from the plate command and the ball position "
+                           "at the sample instants by the filtered regression of Rentsch eq "
+                           "4.35. Writes DIR/summary.json and DIR/identify.png.",
+                           epilog=EPILOG)
+    ident.add_argument("--scenario", default="rentsch-circle",
+                       help="robot scenario giving the data (default rentsch-circle)")
+    ident.add_argument("--plant", default=None, help="plant (default: the scenario's own)")
+    ident.add_argument("--axis", default="v", choices=("u", "v"),
+                       help="axis: v (input alpha, gain -c g) or u (input beta, +c g)")
+    ident.add_argument("--no-servo", action="store_true",
+                       help="ideal actuator (linear-di only)")
+    ident.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    ident.add_argument("--out", default="results/identify", metavar="DIR",
+                       help="output folder (default ./results/identify)")
+    ident.set_defaults(func=_cmd_identify)
 
     pl = sub.add_parser("plants", help="list the plant names", description="List the plants.")
     pl.set_defaults(func=_cmd_plants)
