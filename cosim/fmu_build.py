@@ -446,7 +446,8 @@ def _build_one(model: str, version: str, out_dir: Path, src: Path, cc: str, dige
             (srcs / "buildDescription.xml").write_text(build_description(spec, c_files))
         bindir = tmp / "binaries" / platform_dir(version)
         bindir.mkdir(parents=True)
-        lib = bindir / f"{spec['model_identifier']}.so"
+        import fmpy
+        lib = bindir / f"{spec['model_identifier']}{fmpy.sharedLibraryExtension}"
         cmd = [cc, *CFLAGS, "-I", str(srcs), *[str(srcs / f) for f in c_files], "-o", str(lib),
                "-lm"]
         r = subprocess.run(cmd, capture_output=True, text=True)

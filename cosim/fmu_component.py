@@ -168,7 +168,8 @@ class FMUFile:
                                      variable="kind",
                                      expected="one of the kinds it has: " + ", ".join(self.kinds))
         ident = self.model_identifier(kind)
-        lib = f"binaries/{self.platform}/{ident}.so"
+        import fmpy
+        lib = f"binaries/{self.platform}/{ident}{fmpy.sharedLibraryExtension}"
         if lib not in self._names:
             have = sorted({n.split("/")[1] for n in self._names
                            if n.startswith("binaries/") and n.count("/") >= 2 and n.split("/")[1]})
