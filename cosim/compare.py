@@ -208,10 +208,10 @@ def _plot(path, scenario, runs, reference):
 def format_table(block: dict, scenario: str) -> str:
     ref = block["reference"]
     lines = [f"scenario {scenario}: deviation of the ball position from '{ref}'",
-             f"{'model':<12} {'max dev [m]':>12} {'rms dev [m]':>12} {'end dev [m]':>12} "
+             f"{'model':<16} {'max dev [m]':>12} {'rms dev [m]':>12} {'end dev [m]':>12} "
              f"{'final err [m]':>13} {'max angle':>10} {'status':>7}"]
     for name, r in block["models"].items():
-        lines.append(f"{name:<12} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
+        lines.append(f"{name:<16} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
                      f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} "
                      f"{r['max_abs_angle_rad']:>10.4f} {r['status']:>7}")
     return "\n".join(lines)
