@@ -21,7 +21,6 @@ import functools
 import hashlib
 import json
 import os
-import platform as _platform
 import re
 import shutil
 import subprocess

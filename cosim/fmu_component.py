@@ -27,11 +27,10 @@ from __future__ import annotations
 
 import collections
 import logging
-import math
 import os
 import shutil
 import zipfile
-from ctypes import byref, c_double, c_uint32
+from ctypes import byref, c_double
 from pathlib import Path
 
 from .component import Component
@@ -634,6 +633,8 @@ class FMUComponent(Component):
         t0, t1 = tick * self.h, (tick + n) * self.h
         x, t = self._x, t0
         fmu = self._fmu
+        if self._nx == 0 and self._nz == 0 and self._t_event is None:
+            t = t1  # nothing to integrate: outputs are functions of time and inputs
         while t < t1:
             t_stop = t1
             if self._t_event is not None and t < self._t_event < t1:

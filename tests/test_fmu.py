@@ -660,6 +660,8 @@ def test_refusals_name_the_file_the_variable_and_what_exists(fmus, tmp_path, inp
         (str(src), ("--set", "ball.J=1e-6"),
          ["no parameter or input 'ball.J'", "one of: ball.m, ball.r, ball.hollow, d, g"]),
         ("reduced", ("--map", "alpha=phi"), ["--map applies to FMU plants only"]),
+        (str(src), ("--map", "alpha"), ["--map 'alpha'", "one OURS=THEIRS per --map flag"]),
+        ("fmu3:" + str(src), (), ["is an FMI 2.0 FMU, 'fmu3:' names FMI 3.0"]),
         ("fmu:nosuch", (), ["unknown FMU plant 'fmu:nosuch'", "fmu:reduced"]),
     ]
     for i, (plant, extra, needles) in enumerate(cases):
