@@ -127,11 +127,15 @@ class Master:
         self.observers.append(observer)
 
     # --- read access for observers ---------------------------------------------------
-    def outputs_of(self, name: str) -> list:
-        return self._out[name]
+    @property
+    def output_values(self) -> dict[str, list]:
+        """Component name -> its outputs as last published (read only)."""
+        return self._out
 
-    def inputs_of(self, name: str) -> list:
-        return self._in[name]
+    @property
+    def input_values(self) -> dict[str, list]:
+        """Component name -> its inputs as last delivered (read only)."""
+        return self._in
 
     # --- running ---------------------------------------------------------------------
     def _order(self) -> list[Component]:

@@ -37,10 +37,12 @@ class Recorder:
                                          expected="a component among: "
                                          + ", ".join(master.components))
             comp = master.components[comp_name]
+            # the master's value tables are read directly (no call per value): the
+            # observer runs every tick
             if port in comp.outputs:
-                getters.append((master.outputs_of, comp_name, comp.outputs.index(port)))
+                getters.append((master.output_values, comp_name, comp.outputs.index(port)))
             elif port in comp.inputs:
-                getters.append((master.inputs_of, comp_name, comp.inputs.index(port)))
+                getters.append((master.input_values, comp_name, comp.inputs.index(port)))
             else:
                 raise ConfigurationError(comp_name, "no such signal", variable=port,
                                          expected="one of: " + ", ".join(comp.outputs + comp.inputs))
@@ -52,9 +54,7 @@ class Recorder:
     def observe(self, tick: int) -> None:
         if tick % self.decimation:
             return
-        row = self.data[self.rows]
-        for j, (src, name, idx) in enumerate(self._get):
-            row[j] = src(name)[idx]
+        self.data[self.rows] = [table[name][idx] for table, name, idx in self._get]
         self.ticks[self.rows] = tick
         self.rows += 1
 

@@ -1,0 +1,198 @@
+"""Performance suite: every figure is a ratio against a baseline measured in the same run.
+
+1. Closed loop: the lqr-step scenario (reference and LQR controller at 10 ms, servo and a
+   built FMU plant at 1 ms, every signal recorded each tick) in the master, against a
+   bare fmpy loop on the same FMU (set inputs, doStep, get outputs, nothing else).
+   Target: <= 2x the bare loop's time per step.
+2. The same closed loop with libcosim (libcosimpy, where installed) stepping the FMU and
+   the same Python controller and servo between its steps. Target: master at least as
+   fast.
+3. Real-time factor of each plant at 1 ms in the master (open loop, recorded).
+4. Wall time of the default compare-models suite and of validity-map at its default
+   size, serial and with 2 jobs.
+5. A profile of the closed loop: where the time goes.
+
+Run:  .venv/bin/python -m benchmarks.performance.run [--seconds 10] [--quick]
+Writes results/benchmarks/performance.json and prints the tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import math
+import os
+import pstats
+import tempfile
+import time
+
+from benchmarks.performance.bench_fmu import bare_fmpy
+from benchmarks.performance.bench_plants import in_master as plant_in_master
+from cosim.plants import REGISTRY, make_plant
+from cosim.scenarios import SCENARIOS, build
+
+H = 1e-3
+
+
+def closed_loop_master(plant: str, seconds: float) -> float:
+    m, _ = build(SCENARIOS["lqr-step"], plant)
+    return m.run(seconds).wall_s
+
+
+def closed_loop_libcosim(path: str, seconds: float):
+    """lqr-step with libcosim stepping the FMU; controller and servo in Python between
+    the steps, inputs through an override manipulator, outputs from a last-value
+    observer, every output kept each tick. Returns wall seconds or None."""
+    try:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+        from libcosimpy.CosimManipulator import CosimManipulator
+        from libcosimpy.CosimObserver import CosimObserver
+        from libcosimpy.CosimSlave import CosimLocalSlave
+    except Exception as exc:  # not installed or its native library does not load
+        return None, f"libcosimpy not usable: {type(exc).__name__}: {exc}"
+    from fmpy import read_model_description
+    from cosim.controllers import StateFeedback, lqr_axis
+    from cosim.models import Ball
+    from cosim.servo import PlateServo
+    log_output_level(CosimLogLevel.ERROR)
+    md = read_model_description(path)
+    if not md.fmiVersion.startswith("2"):
+        return None, "libcosim imports FMI 2.0 only"
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    servo = PlateServo()
+    servo.setup(H)
+    in_vr = [vr[n] for n in servo.outputs]
+    out_names = ("u", "u_dot", "v", "v_dot")
+    out_vr = [vr[n] for n in out_names]
+    scn = SCENARIOS["lqr-step"]
+    ball = Ball(m=0.01, r=0.02, hollow=True)
+    du, dv = lqr_axis(ball, scn.q if hasattr(scn, "q") else 10.0, 1.0, "u"), \
+        lqr_axis(ball, 10.0, 1.0, "v")
+    ctrl = StateFeedback(du.K, du.k0, dv.K, dv.k0)
+    ex = CosimExecution.from_step_size(int(round(H * 1e9)))
+    slave = CosimLocalSlave(fmu_path=path, instance_name="plant")
+    idx = ex.add_local_slave(slave)
+    man = CosimManipulator.create_override()
+    ex.add_manipulator(man)
+    obs = CosimObserver.create_last_value()
+    ex.add_observer(obs)
+    n = round(seconds / H)
+    rows = []
+    y = [0.0] * 4
+    t0 = time.perf_counter()
+    for k in range(n):
+        if k % 10 == 0:
+            r = 0.1 if k * H >= 0.5 else 0.0
+            ctrl.set_inputs([y[0], y[1], y[2], y[3], r, r])
+            ctrl.do_step(k, 10)
+        servo.set_inputs(ctrl.get_outputs())
+        servo.do_step(k, 1)
+        man.slave_real_values(idx, in_vr, list(servo.get_outputs()))
+        if not ex.step(1):
+            return None, f"libcosim step {k} failed"
+        y = obs.last_real_values(idx, out_vr)
+        rows.append(y)
+    wall = time.perf_counter() - t0
+    del slave
+    return wall, ""
+
+
+def timed_cli(args: list[str]) -> float:
+    import subprocess
+    import sys
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "cosim", *args], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def profile_closed_loop(plant: str, seconds: float, top: int = 12) -> str:
+    m, _ = build(SCENARIOS["lqr-step"], plant)
+    pr = cProfile.Profile()
+    pr.enable()
+    m.run(seconds)
+    pr.disable()
+    s = io.StringIO()
+    pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
+    return s.getvalue()
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
+    ap.add_argument("--quick", action="store_true",
+                    help="skip the compare-models / validity-map wall times")
+    ap.add_argument("--out", default="results/benchmarks", help="output folder")
+    args = ap.parse_args(argv)
+    T, n = args.seconds, round(args.seconds / H)
+    res = {"seconds": T}
+
+    from cosim.fmu_component import make_fmu_plant
+    fmu = make_fmu_plant("fmu:reduced", {})
+    path = str(fmu.path)
+    t_bare = bare_fmpy(path, "kinematic", T)
+    t_master = closed_loop_master("fmu:reduced", T)
+    t_lc, why = closed_loop_libcosim(path, T)
+    res["closed_loop"] = {"bare_fmpy_us_per_step": 1e6 * t_bare / n,
+                          "master_us_per_step": 1e6 * t_master / n,
+                          "master_over_bare": t_master / t_bare,
+                          "libcosim_us_per_step": None if t_lc is None else 1e6 * t_lc / n,
+                          "master_over_libcosim": None if t_lc is None else t_master / t_lc,
+                          "libcosim_note": why}
+    print(f"1. closed loop lqr-step on fmu:reduced, {T:g} s at 1 ms")
+    c = res["closed_loop"]
+    print(f"   bare fmpy loop {c['bare_fmpy_us_per_step']:.1f} us/step, master "
+          f"{c['master_us_per_step']:.1f} us/step: ratio {c['master_over_bare']:.2f} "
+          f"(target <= 2)")
+    if t_lc is not None:
+        print(f"2. libcosim with the same Python controller and servo "
+              f"{c['libcosim_us_per_step']:.1f} us/step: master/libcosim "
+              f"{c['master_over_libcosim']:.2f} (target <= 1)")
+    else:
+        print(f"2. libcosim: skipped ({why})")
+
+    rtf = {}
+    for name, entry in REGISTRY.items():
+        if entry.input_kind == "beam" or "-me:" in name:
+            continue
+        try:
+            wall = plant_in_master(name, T)
+        except Exception as exc:  # a plant that cannot run here is reported, not hidden
+            rtf[name] = {"error": str(exc)}
+            continue
+        rtf[name] = {"wall_s": wall, "real_time_factor": T / wall}
+    res["real_time_factor"] = rtf
+    print(f"3. real-time factor at 1 ms (open loop in the master, recorded), {T:g} s")
+    for name, r in rtf.items():
+        print(f"   {name:<16}" + (f"{r['real_time_factor']:8.1f}x" if "wall_s" in r
+                                  else f"  error: {r['error']}"))
+
+    if not args.quick:
+        with tempfile.TemporaryDirectory() as tmp:
+            w = {}
+            for jobs in (1, 2):
+                w[f"compare_models_jobs{jobs}_s"] = timed_cli(
+                    ["compare-models", "--no-progress", "--jobs", str(jobs), "--out",
+                     os.path.join(tmp, f"cm{jobs}")])
+                w[f"validity_map_jobs{jobs}_s"] = timed_cli(
+                    ["validity-map", "--no-progress", "--jobs", str(jobs), "--out",
+                     os.path.join(tmp, f"vm{jobs}")])
+        res["wall_times"] = w
+        print("4. wall time (whole command, process start included)")
+        for k, v in w.items():
+            print(f"   {k:<26}{v:8.1f} s")
+
+    prof = profile_closed_loop("fmu:reduced", min(T, 5.0))
+    res["profile"] = prof
+    print("5. profile of the closed loop (cProfile, by own time)")
+    print("\n".join("   " + line for line in prof.splitlines()[:30]))
+    os.makedirs(args.out, exist_ok=True)
+    with open(os.path.join(args.out, "performance.json"), "w") as fh:
+        json.dump(res, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
