@@ -14,12 +14,12 @@ import csv
 import json
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
 from .claims import rentsch_41
 from .errors import ConfigurationError, CosimError
+from .parallel import run_jobs
 from .plants import REGISTRY
 from .scenarios import SCENARIOS, build
 
@@ -83,24 +83,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         plan[s] = (ref, ms)
     tasks = [(s, m, settings, seed) for s, (_, ms) in plan.items() for m in ms]
     t_start = time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc="compare-models", unit="run")
-    outputs = []
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for res in pool.map(_job, tasks):
-                outputs.append(res)
-                if bar:
-                    bar.update()
-    else:
-        for t in tasks:
-            outputs.append(_job(t))
-            if bar:
-                bar.update()
-    if bar:
-        bar.close()
+    outputs = run_jobs(_job, tasks, jobs, "compare-models", progress)
     runs: dict[str, dict] = {s: {} for s in scenarios}
     errors: dict[tuple, str | None] = {}
     for (s, m, _, _), (data, err, wall) in zip(tasks, outputs):

@@ -12,7 +12,6 @@ import argparse
 import json
 import math
 import os
-import sys
 
 EPILOG = ("Units are SI: m, kg, s, rad, rad/s. Gains: K = (k1 [rad/m], k2 [rad s/m]) of "
           "u = -K x + k0 r; the v axis is driven by alpha with v'' = -c g alpha, the u "
@@ -254,20 +253,3 @@ def run_design(args) -> int:
             print(_text(recs[ax]))
     return 0
 
-
-def main(argv=None) -> int:
-    """Stand-alone entry (the same command as ``python -m cosim design``)."""
-    from cosim.errors import CosimError
-    p = argparse.ArgumentParser(prog="python -m cosim")
-    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    add_parser(sub)
-    args = p.parse_args(argv)
-    try:
-        return args.func(args)
-    except CosimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return exc.exit_code
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -16,7 +16,6 @@ import json
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 
@@ -24,6 +23,7 @@ from .component import Constant, Signal
 from .errors import ConfigurationError, CosimError
 from .master import Master
 from .observers import Recorder
+from .parallel import run_jobs
 from .plants import REGISTRY, make_plant
 
 HOLLOW = {"ball.m": "0.01", "ball.r": "0.02", "ball.hollow": "true"}
@@ -66,24 +66,7 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
     names = [reference, *[m for m in models if m != reference]]
     tasks = [(m, a, f, d, horizon, settings) for (a, f, d) in grid for m in names]
     t0 = time.perf_counter()
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(tasks), desc="validity-map", unit="run")
-    results = []
-    if jobs > 1:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            for r in pool.map(_run_point, tasks, chunksize=max(1, len(tasks) // (8 * jobs))):
-                results.append(r)
-                if bar:
-                    bar.update()
-    else:
-        for t in tasks:
-            results.append(_run_point(t))
-            if bar:
-                bar.update()
-    if bar:
-        bar.close()
+    results = run_jobs(_run_point, tasks, jobs, "validity-map", progress)
     by = {(t[0], t[1], t[2], t[3]): r for t, r in zip(tasks, results)}
     rows = []
     for (a, f, d) in grid:

@@ -11,7 +11,8 @@ import pytest
 from cosim.component import Component, Constant, ModelPlant
 from cosim.controllers import design as D
 from cosim.controllers import discrete as Dd
-from cosim.design_cli import add_parser, main as design_main
+from cosim.cli import main as cosim_main
+from cosim.design_cli import add_parser
 from cosim.errors import ConfigurationError
 from cosim.master import Master
 from cosim.models import Ball, RentschDoubleIntegrator
@@ -272,7 +273,7 @@ def test_controller_refuses_wrong_period_and_wrong_axis():
 
 # --- the design command -----------------------------------------------------------------
 def _run_cli(capsys, *argv):
-    rc = design_main(["design", *argv])
+    rc = cosim_main(["design", *argv])
     out = capsys.readouterr()
     return rc, out.out, out.err
 
