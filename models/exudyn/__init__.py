@@ -1,0 +1,158 @@
+"""The multibody ball on plate in Exudyn (installed as ``cosim.models.exudyn``).
+
+The plant every simpler model is measured against: a rigid sphere rolling without slip
+on a rigid plate, with spin about the plate normal and the full coupling of ball and
+plate. Two configurations share one builder (``builder.py``):
+
+* ``make_exudyn_plant(params)`` -- kinematic, Rentsch's robot (§3.2): the plate turns by
+  alpha about the fixed x axis, then by beta about the turned v axis, about a pivot in
+  the plate surface at distance d from the plate origin along v. Inputs alpha,
+  alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot.
+* ``make_exudyn_ker_plant(params)`` -- force-driven, Ker et al. §IV: the plate with Table 1
+  inertias on a central pivot, driven by the actuator forces F1 at (0.225 m, 0) and F2 at
+  (0, 0.185 m), loaded by the ball. Inputs F1, F2. Gimbal: theta_y about the fixed x
+  axis, then theta_x about the turned y axis, with the sign that makes a positive theta_x
+  lift the +x edge (the plate height at (x, y) is x sin(theta_x) cos(theta_y)
+  + y sin(theta_y), Ker's x sin(theta_x) + y sin(theta_y) to second order).
+
+Both are components of the master (no feedthrough) stepped in communication steps of
+whole ticks; the solver is initialised once per run. Outputs: see
+:class:`~cosim.models.exudyn.plant.ExudynBallPlate`. Exudyn is imported only when a plant
+is set up, so ``import cosim.models`` never needs it. No renderer is started.
+
+``params`` (values may be numbers or the strings of ``--set KEY=VALUE``):
+
+* ball: ``ball.m`` (kg), ``ball.r`` (m), ``ball.hollow`` (true/false), ``ball.J`` (kg m^2,
+  overrides the solid/shell inertia); defaults as cosim.models.Ball() (kinematic) and
+  Ker's 85 g, 25 mm solid ball (force-driven);
+* initial state relative to the plate: ``u0``, ``v0`` (m), ``u_dot0``, ``v_dot0`` (m/s),
+  ``omega_w0`` (rad/s, spin relative to the plate's normal rate); kinematic: the initial
+  plate angles and rates are the inputs at t = 0; Ker: ``theta_x0``, ``theta_y0`` (rad),
+  ``theta_x_dot0``, ``theta_y_dot0`` (rad/s);
+* geometry: ``d`` (m, kinematic only), ``plate.half_u``, ``plate.half_v`` (m; default
+  unbounded for the kinematic plant, Table 1's 0.192 m and 0.1515 m for Ker's),
+  ``g`` (m/s^2); Ker only: ``plate.J_px``, ``plate.J_py`` (kg m^2, Table 1) and
+  ``plate.J_pz`` (about the plate normal, default J_py, which makes the plate's kinetic
+  energy exactly Ker's);
+* solver: ``solver.substeps`` (solver steps per tick, default 1), ``solver.spectral_radius``
+  (generalized-alpha rho_inf, default 0.9), ``solver.tolerance`` (Newton's relative
+  tolerance, default 1e-10; the absolute one is 1/100 of it).
+
+Unknown keys raise cosim.errors.ConfigurationError.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cosim.errors import ConfigurationError
+from cosim.models.ball import G, Ball
+from cosim.models.ker import KER_BALL, KerParams
+
+from .plant import KER_OUTPUTS, KINEMATIC_OUTPUTS, ExudynBallPlate, PlantSpec, SolverOptions
+
+BALL_KEYS = ("ball.m", "ball.r", "ball.hollow", "ball.J")
+SOLVER_KEYS = ("solver.substeps", "solver.spectral_radius", "solver.tolerance")
+PLATE_IC = ("u0", "v0", "u_dot0", "v_dot0", "omega_w0")
+KER_IC = ("theta_x0", "theta_y0", "theta_x_dot0", "theta_y_dot0")
+KINEMATIC_KEYS = BALL_KEYS + PLATE_IC + ("d", "g", "plate.half_u", "plate.half_v") + SOLVER_KEYS
+KER_KEYS = (BALL_KEYS + PLATE_IC + KER_IC + ("g", "plate.half_u", "plate.half_v",
+            "plate.J_px", "plate.J_py", "plate.J_pz") + SOLVER_KEYS)
+
+
+def _number(name, key, value):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(name, f"{key}={value!r} is not a number", variable=key,
+                                 expected="a number in SI units") from None
+    if math.isnan(x):
+        raise ConfigurationError(name, f"{key}={value!r}", variable=key, expected="a number")
+    return x
+
+
+def _flag(name, key, value):
+    if isinstance(value, bool):
+        return value
+    t = str(value).strip().lower()
+    if t in ("1", "true", "yes", "on"):
+        return True
+    if t in ("0", "false", "no", "off"):
+        return False
+    raise ConfigurationError(name, f"{key}={value!r}", variable=key, expected="true or false")
+
+
+def _common(params, allowed, name, default_ball):
+    params = dict(params or {})
+    unknown = sorted(set(params) - set(allowed))
+    if unknown:
+        raise ConfigurationError(name, f"unknown parameter '{unknown[0]}'", variable=unknown[0],
+                                 expected="one of: " + ", ".join(allowed))
+    num = {k: _number(name, k, v) for k, v in params.items()
+           if k != "ball.hollow"}
+    try:
+        ball = Ball(m=num.get("ball.m", default_ball.m), r=num.get("ball.r", default_ball.r),
+                    hollow=_flag(name, "ball.hollow", params.get("ball.hollow",
+                                                                  default_ball.hollow)),
+                    J_override=num.get("ball.J", default_ball.J_override))
+    except ValueError as exc:
+        raise ConfigurationError(name, str(exc), variable="ball",
+                                 expected="positive mass and radius") from None
+    if ball.J <= 0 or not math.isfinite(ball.J):
+        raise ConfigurationError(name, f"ball.J={ball.J!r}", variable="ball.J",
+                                 expected="a positive moment of inertia")
+    opts = SolverOptions()
+    if "solver.substeps" in num:
+        opts.substeps = num["solver.substeps"]
+    if "solver.spectral_radius" in num:
+        opts.spectral_radius = num["solver.spectral_radius"]
+    if "solver.tolerance" in num:
+        opts.newton_relative = num["solver.tolerance"]
+        opts.newton_absolute = 1e-2 * num["solver.tolerance"]
+    opts.check(name)
+    for k, v in num.items():
+        if not math.isfinite(v) and not k.startswith("plate.half"):
+            raise ConfigurationError(name, f"{k}={v!r}", variable=k, expected="a finite number")
+    return params, num, ball, opts
+
+
+def _half_sizes(name, num, default):
+    hs = (num.get("plate.half_u", default[0]), num.get("plate.half_v", default[1]))
+    for key, v in zip(("plate.half_u", "plate.half_v"), hs):
+        if not v > 0:
+            raise ConfigurationError(name, f"{key}={v!r}", variable=key,
+                                     expected="a positive half-size in m (inf: unbounded)")
+    return hs
+
+
+def make_exudyn_plant(params: dict | None = None, name: str = "plant",
+                      initial_inputs: dict | None = None) -> ExudynBallPlate:
+    """The kinematically driven multibody plant (Rentsch's gimbal); see the module doc."""
+    params, num, ball, opts = _common(params, KINEMATIC_KEYS, name, Ball())
+    spec = PlantSpec(mode="kinematic", ball=ball, g=num.get("g", G), d=num.get("d", 0.0),
+                     half_sizes=_half_sizes(name, num, (math.inf, math.inf)),
+                     initial={k: num.get(k, 0.0) for k in PLATE_IC}, solver=opts)
+    return ExudynBallPlate(spec, name=name, initial_inputs=initial_inputs)
+
+
+def make_exudyn_ker_plant(params: dict | None = None, name: str = "plant",
+                          initial_inputs: dict | None = None) -> ExudynBallPlate:
+    """The force-driven multibody plant (Ker's actuators and Table 1); see the module doc."""
+    params, num, ball, opts = _common(params, KER_KEYS, name, KER_BALL)
+    table = KerParams()
+    ker = KerParams(J_px=num.get("plate.J_px", table.J_px), J_py=num.get("plate.J_py", table.J_py))
+    for key, v in (("plate.J_px", ker.J_px), ("plate.J_py", ker.J_py),
+                   ("plate.J_pz", num.get("plate.J_pz", 1.0))):
+        if not v > 0:
+            raise ConfigurationError(name, f"{key}={v!r}", variable=key,
+                                     expected="a positive moment of inertia")
+    spec = PlantSpec(mode="ker", ball=ball, g=num.get("g", G), ker=ker,
+                     J_pz=num.get("plate.J_pz"),
+                     half_sizes=_half_sizes(name, num, (table.half_x, table.half_y)),
+                     initial={k: num.get(k, 0.0) for k in PLATE_IC + KER_IC}, solver=opts)
+    return ExudynBallPlate(spec, name=name, initial_inputs=initial_inputs)
+
+
+__all__ = ["make_exudyn_plant", "make_exudyn_ker_plant", "ExudynBallPlate", "PlantSpec",
+           "SolverOptions", "KINEMATIC_OUTPUTS", "KER_OUTPUTS",
+           "KINEMATIC_KEYS", "KER_KEYS"]

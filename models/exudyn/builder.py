@@ -1,0 +1,162 @@
+"""Builds the Exudyn system of the ball on the plate (imports exudyn; keep it lazy).
+
+The ball (both configurations): a homogeneous sphere -- solid or thin shell -- has the
+inertia tensor J I in every orientation, so Euler's equations in global coordinates are
+exactly J omega' = torque (no gyroscopic term, no rotation parameters needed). The ball
+is therefore an ObjectGenericODE2 with mass matrix diag(m, m, m, J, J, J) on two nodes:
+a NodePoint for the centre c and a NodeGenericODE2 "rotor" of three coordinates whose
+velocities are omega in global coordinates (their values, integrals of omega, are never
+used). Gravity is a LoadCoordinate -m g on c_z. This replaces a rigid body on Euler
+parameters, whose Newmark integration of the rotation costs a second-order error that
+grows with the number of turns (measured: 2e-6 m after 2 s on a fixed tilted plate at
+h = 1 ms, against 1e-14 m here).
+
+The plate:
+
+* kinematic -- not a body: its motion is prescribed, so it is a moving surface. Before
+  every solver step the pose and rates at the step's end are evaluated from the held
+  inputs (Taylor polynomial) and written into the contact constraints.
+* ker -- ObjectRigidBody on a NodeRigidBodyRxyz at the pivot (the global origin),
+  A = Rx(p0) Ry(p1) Rz(p2), p0 = theta_y, p1 = -theta_x free; x, y, z and p2 held at zero
+  by CoordinateConstraints; body inertia diag(J_py, J_px, J_pz). The actuator forces are
+  LoadForceVectors in global z at the plate points (a1, b1, 0) and (a2, b2, 0).
+
+The contact (two ObjectConnectorCoordinateVector constraints on the coordinates of
+ball and plate; their Lagrange multipliers are the contact forces):
+
+* normal, index 3: n.(c - x_p) - r = 0. Kinematic: linear in c with the normal n at the
+  step's end, exact. Ker: linearised about the configuration predicted for the step's
+  end, q* = q + h q' + h^2/2 q''; the residual is second order in q - q* = O(h^3).
+* no slip, velocity level: t_k . s = 0, k = 1, 2, linear in the velocities; the rows
+  depend on the configuration and are evaluated at q* (the plate part exactly, in the
+  kinematic case).
+
+Exudyn sees only linear constraints whose matrices change between steps, so every
+solver step runs in C++ (generalized-alpha, modified Newton).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import mat_vec, omega_local, rot_xyz
+
+
+class System:
+    """What the component keeps of a built system (a plain namespace)."""
+
+
+def plate_pose_ker(ic):
+    """Gimbal angles (p0, p1) and their rates for Ker's theta_x, theta_y."""
+    return ic["theta_y0"], -ic["theta_x0"], ic["theta_y_dot0"], -ic["theta_x_dot0"]
+
+
+def build_system(spec, w0, h, name):
+    import exudyn as exu
+    from exudyn import itemInterface as ii
+
+    ball, r = spec.ball, spec.ball.r
+    m, J = ball.m, ball.J
+    ic = spec.initial
+    kin = spec.mode == "kinematic"
+    opts = spec.solver
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    s = System()
+    s.SC, s.mbs, s.OV, s.exu = SC, mbs, exu.OutputVariableType, exu
+    s.hs = h / opts.substeps
+
+    # initial plate pose
+    if kin:
+        p0, p1, p0t, p1t = w0[0], w0[3], w0[1], w0[4]
+    else:
+        p0, p1, p0t, p1t = plate_pose_ker(ic)
+    A = rot_xyz(p0, p1, 0.0)
+    Om = omega_local(p0, p1, 0.0, p0t, p1t, 0.0)
+
+    gnd = mbs.AddNode(ii.NodePointGround())
+    mgc = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=gnd, coordinate=0))
+    mgv = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=gnd))
+    if not kin:
+        k = spec.ker
+        s.plate_inertia = (k.J_py, k.J_px, k.J_py if spec.J_pz is None else spec.J_pz)
+        npl = mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=[0.0] * 6,
+                                               initialCoordinates=[0, 0, 0, p0, p1, 0],
+                                               initialVelocities=[0, 0, 0, p0t, p1t, 0]))
+        opl = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=npl, mass=1.0,
+                                               inertia=[*s.plate_inertia, 0, 0, 0]))
+        s.plate_node, s.plate_body = npl, opl
+        for i in (0, 1, 2, 5):           # translations and the third angle
+            mi = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=npl, coordinate=i))
+            mbs.AddObject(ii.CoordinateConstraint(markerNumbers=[mgc, mi]))
+        s.loads = []
+        for (px, py) in ((k.a1, k.b1), (k.a2, k.b2)):
+            mk = mbs.AddMarker(ii.MarkerBodyPosition(bodyNumber=opl, localPosition=[px, py, 0.0]))
+            s.loads.append(mbs.AddLoad(ii.LoadForceVector(markerNumber=mk, loadVector=[0, 0, 0],
+                                                          bodyFixed=False)))
+
+    # --- ball --------------------------------------------------------------------------
+    u0, v0 = ic.get("u0", 0.0), ic.get("v0", 0.0)
+    ud0, vd0 = ic.get("u_dot0", 0.0), ic.get("v_dot0", 0.0)
+    rho = (u0, v0 + spec.d, r)
+    c0 = mat_vec(A, rho)
+    wr = (Om[1] * rho[2] - Om[2] * rho[1], Om[2] * rho[0] - Om[0] * rho[2],
+          Om[0] * rho[1] - Om[1] * rho[0])
+    vc0 = mat_vec(A, (ud0 + wr[0], vd0 + wr[1], wr[2]))
+    # rolling: u' = r (omega_v - Omega_v), v' = -r (omega_u - Omega_u); spin relative to plate
+    w0l = (Om[0] - vd0 / r, Om[1] + ud0 / r, Om[2] + ic.get("omega_w0", 0.0))
+    wg0 = mat_vec(A, w0l)
+    nc = mbs.AddNode(ii.NodePoint(referenceCoordinates=[0.0, 0.0, 0.0], initialCoordinates=list(c0),
+                                  initialVelocities=list(vc0)))
+    nw = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=3, referenceCoordinates=[0.0] * 3,
+                                        initialCoordinates=[0.0] * 3,
+                                        initialCoordinates_t=list(wg0)))
+    ob = mbs.AddObject(ii.ObjectGenericODE2(nodeNumbers=[nc, nw],
+                                            massMatrix=np.diag([m, m, m, J, J, J])))
+    s.ball_nodes, s.ball_object = (nc, nw), ob
+    mz = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=nc, coordinate=2))
+    mbs.AddLoad(ii.LoadCoordinate(markerNumber=mz, load=-m * spec.g))
+
+    # --- contact -----------------------------------------------------------------------
+    mb = mbs.AddMarker(ii.MarkerObjectODE2Coordinates(objectNumber=ob))
+    m0 = mgv if kin else mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=s.plate_node))
+    n0 = 0 if kin else 6
+    s.normal = mbs.AddObject(ii.ObjectConnectorCoordinateVector(
+        markerNumbers=[m0, mb], scalingMarker0=np.zeros((1, n0)),
+        scalingMarker1=np.zeros((1, 6)), offset=[r if kin else 0.0]))
+    s.slip = mbs.AddObject(ii.ObjectConnectorCoordinateVector(
+        markerNumbers=[m0, mb], scalingMarker0=np.zeros((2, n0)),
+        scalingMarker1=np.zeros((2, 6)), offset=[0.0, 0.0], velocityLevel=True))
+    mbs.Assemble()
+    nq = 6 if kin else 12
+    s.nq = nq
+    s.ball_index = 0 if kin else 6
+    if (mbs.GetNodeODE2Index(nc) != s.ball_index
+            or (not kin and mbs.GetNodeODE2Index(s.plate_node) != 0)):
+        raise RuntimeError("unexpected coordinate order in the Exudyn system")
+
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = 1
+    ti.startTime = 0.0
+    ti.endTime = s.hs                   # the solver step; every step moves it.endTime
+    ti.verboseMode = 0
+    ti.stepInformation = 0
+    ti.automaticStepSize = False
+    ti.adaptiveStep = True              # a failed Newton solve halves the step
+    ti.generalizedAlpha.spectralRadius = opts.spectral_radius
+    ti.generalizedAlpha.computeInitialAccelerations = True
+    ti.newton.useModifiedNewton = True
+    ti.newton.modifiedNewtonJacUpdatePerStep = True
+    ti.newton.relativeTolerance = opts.newton_relative
+    ti.newton.absoluteTolerance = opts.newton_absolute
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
+    ss.solution.file.write = False
+    ss.solution.sensors.active = False
+    ss.solution.restart.write = False
+    ss.show.statistics = False
+    ss.show.computationTime = False
+    s.settings = ss
+    s.solver = exu.MainSolverImplicitSecondOrder()
+    return s

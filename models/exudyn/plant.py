@@ -1,0 +1,366 @@
+"""The Exudyn multibody ball on plate as a component of the master.
+
+One builder (builder.py), two configurations:
+
+* ``kinematic`` -- Rentsch's robot: the plate angles follow the inputs alpha, alpha_dot,
+  alpha_ddot, beta, beta_dot, beta_ddot. Inside a communication step the plate moves on
+  the Taylor polynomial of the inputs held at the step's start,
+  alpha(t0 + tau) = alpha + alpha_dot tau + alpha_ddot tau^2 / 2 (as the ModelPlant
+  adapter does for the analytic models); its pose and rates at every solver step's end
+  go into the contact constraints.
+* ``ker`` -- Ker's MS actuators: the plate is a body, free on its central pivot, carrying
+  the actuator forces F1, F2 (held over the step) as vertical forces at (a1, b1) and
+  (a2, b2); the ball's contact forces load the plate.
+
+The solver is initialised once per run; every solver step moves the end time and calls
+``SolveSteps``, so the generalized-alpha state (the algorithmic accelerations) runs on
+across communication steps. (Re-initialising per step, or SolveDynamic per step, resets
+that state and is far less accurate.)
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cosim.component import Component
+from cosim.errors import BallOffPlate, ConfigurationError, SimulationError
+from cosim.models.ball import Ball, G
+from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
+from cosim.models.ker import KerParams
+
+from .kinematics import (ball_rows, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
+                         plate_velocity_terms, rot_xyz)
+
+KINEMATIC_OUTPUTS = ("u", "v", "u_dot", "v_dot", "omega_u", "omega_v", "omega_w",
+                     "F_n", "F_u", "F_v", "alpha", "beta", "alpha_dot", "beta_dot")
+KER_OUTPUTS = ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot",
+               "theta_y_dot", "omega_u", "omega_v", "omega_w", "F_n", "F_u", "F_v")
+
+
+@dataclass
+class SolverOptions:
+    """Integrator settings of the multibody plant.
+
+    ``substeps``: solver steps per tick (1: the solver step is the 1 ms tick).
+    ``spectral_radius``: generalized-alpha rho_infinity (1: no numerical damping).
+    ``newton_relative``/``newton_absolute``: Newton tolerances.
+    """
+
+    substeps: int = 1
+    spectral_radius: float = 0.9
+    newton_relative: float = 1e-10
+    newton_absolute: float = 1e-12
+
+    def check(self, name: str) -> None:
+        if int(self.substeps) != self.substeps or self.substeps < 1:
+            raise ConfigurationError(name, f"solver.substeps={self.substeps!r}",
+                                     variable="solver.substeps", expected="a positive integer")
+        self.substeps = int(self.substeps)
+        if not 0.0 <= self.spectral_radius <= 1.0:
+            raise ConfigurationError(name, f"solver.spectral_radius={self.spectral_radius!r}",
+                                     variable="solver.spectral_radius",
+                                     expected="a number in [0, 1]")
+        if not 0.0 < self.newton_relative < 1e-2:
+            raise ConfigurationError(name, f"solver.tolerance={self.newton_relative!r}",
+                                     variable="solver.tolerance", expected="a number in (0, 0.01)")
+
+
+@dataclass
+class PlantSpec:
+    """Everything the builder needs; the factories fill it from a params dict."""
+
+    mode: str                       # "kinematic" or "ker"
+    ball: Ball
+    g: float = G
+    d: float = 0.0                  # kinematic: pivot offset along v (m)
+    ker: KerParams = field(default_factory=KerParams)
+    J_pz: float | None = None       # ker: plate inertia about its normal (default J_py)
+    half_sizes: tuple[float, float] = (math.inf, math.inf)
+    initial: dict = field(default_factory=dict)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+
+class ExudynBallPlate(Component):
+    """A rigid ball rolling without slip on a rigid plate, integrated by Exudyn.
+
+    Outputs (kinematic): u, v (m), u_dot, v_dot (m/s, time derivatives of the plate
+    coordinates -- not the plate-frame components of the ball's velocity), omega_u,
+    omega_v, omega_w (rad/s, the ball's absolute angular velocity in plate coordinates;
+    omega_w is the spin), F_n, F_u, F_v (N, contact force of the plate on the ball in
+    plate coordinates), alpha, beta (rad), alpha_dot, beta_dot (rad/s) of the plate.
+    Outputs (ker): u, v, u_dot, v_dot, theta_x, theta_y, theta_x_dot, theta_y_dot as
+    models/ker.py, then omega_u, omega_v, omega_w, F_n, F_u, F_v.
+    """
+
+    feedthrough = False
+
+    def __init__(self, spec: PlantSpec, name: str = "plant", initial_inputs: dict | None = None):
+        self.name = name
+        self.spec = spec
+        spec.solver.check(name)
+        if spec.mode == "kinematic":
+            self.inputs, self.outputs = KINEMATIC_INPUTS, KINEMATIC_OUTPUTS
+        elif spec.mode == "ker":
+            self.inputs, self.outputs = FORCE_INPUTS, KER_OUTPUTS
+        else:
+            raise ConfigurationError(name, f"mode {spec.mode!r}", variable="mode",
+                                     expected="kinematic or ker")
+        w0 = [0.0] * len(self.inputs)
+        for k, val in (initial_inputs or {}).items():
+            w0[self.input_index(k)] = float(val)
+        self.w = w0
+        self._kin = spec.mode == "kinematic"
+        self._sys = None
+        self._built_with = None
+        self._y = None
+        self.h = None
+        self.steps = 0
+        self.cut_steps = 0      # solver steps that Exudyn had to cut (see do_step)
+
+    # --- protocol ----------------------------------------------------------------------
+    def setup(self, h: float) -> None:
+        self.h = float(h)
+        self.steps = 0
+        self.cut_steps = 0
+        self._build(list(self.w))
+
+    def set_inputs(self, values) -> None:
+        self.w = list(values)
+
+    def do_step(self, tick: int, n: int) -> None:
+        if tick == 0 and self._kin and self.w != self._built_with:
+            # the plate's initial angles and rates are the inputs at t = 0
+            self._build(list(self.w))
+        s = self._sys
+        if not self._kin:
+            F1, F2 = self.w
+            s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
+            s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
+        sub = self.spec.solver.substeps
+        hs = s.hs
+        base = tick * sub
+        solver, mbs, settings, it = s.solver, s.mbs, s.settings, s.solver.it
+        for j in range(1, n * sub + 1):
+            t_end = (base + j) * hs
+            if self._kin:
+                self._set_kinematic(j * hs)
+            else:
+                self._set_coupled()
+            it.endTime = t_end
+            try:
+                ok = solver.SolveSteps(mbs, settings)
+            except Exception as exc:  # Exudyn raises on singular systems and the like
+                raise SimulationError(self.name, f"Exudyn step failed: {exc}",
+                                      time=t_end) from exc
+            if not ok:
+                raise SimulationError(self.name, "Exudyn step failed: "
+                                      + solver.GetErrorString().strip(), time=t_end)
+            if it.currentStepSize < 0.999 * hs:
+                # Newton failed and the solver halved the step: the part-steps used the
+                # contact coefficients of the full step's end. Counted, and the step size
+                # is set back so that the next step is whole again.
+                self.cut_steps += 1
+                it.currentStepSize = hs
+            self._read_state()
+        self.steps += n * sub
+        self._y = y = self._compute_outputs()
+        hu, hv = self.spec.half_sizes
+        if not (math.isfinite(sum(y)) and abs(y[0]) <= hu and abs(y[1]) <= hv):
+            self._refuse(y, (tick + n) * self.h)
+
+    def _refuse(self, y, t_end):
+        for nm, val in zip(self.outputs, y):
+            if not math.isfinite(val):
+                raise SimulationError(self.name, "output is not finite", variable=nm,
+                                      time=t_end, expected="a finite value")
+        for var, val, half in (("u", y[0], self.spec.half_sizes[0]),
+                               ("v", y[1], self.spec.half_sizes[1])):
+            if not abs(val) <= half:
+                raise BallOffPlate(self.name, f"ball left the plate at {var}={val:.4f} m "
+                                   f"(u={y[0]:.4f} m, v={y[1]:.4f} m)", variable=var,
+                                   time=t_end, expected=f"|{var}| <= {half} m")
+
+    def get_outputs(self):
+        return self._y
+
+    def terminate(self) -> None:
+        s = self._sys
+        if s is not None and s.initialised:
+            try:
+                s.solver.FinalizeSolver(s.mbs, s.settings)
+            except Exception:
+                pass
+            s.initialised = False
+
+    # --- building ----------------------------------------------------------------------
+    def _build(self, w0) -> None:
+        from .builder import build_system  # imports exudyn
+
+        self.terminate()
+        s = self._sys = build_system(self.spec, w0, self.h, self.name)
+        s.initialised = False
+        self._built_with = list(w0)
+        # constraint rows at the initial configuration, then the solver's initialisation
+        # (initial accelerations); the state it leaves is t = 0
+        sd = s.mbs.systemData
+        s.q = sd.GetODE2Coordinates().tolist()
+        s.v = sd.GetODE2Coordinates_t().tolist()
+        s.a = [0.0] * s.nq
+        if self._kin:
+            self._set_kinematic(0.0, predict=False)
+        else:
+            self._set_coupled(predict=False)
+        if not s.solver.InitializeSolver(s.mbs, s.settings):
+            raise SimulationError(self.name, "Exudyn solver did not initialise: "
+                                  + s.solver.GetErrorString().strip(), time=0.0)
+        s.initialised = True
+        self._read_state()
+        if self._kin:
+            self._set_kinematic(0.0, predict=False)   # pose at t = 0 for the outputs
+        self._y = self._compute_outputs()
+
+    def _read_state(self) -> None:
+        s = self._sys
+        sd = s.mbs.systemData
+        s.q = sd.GetODE2Coordinates().tolist()
+        s.v = sd.GetODE2Coordinates_t().tolist()
+        s.a = sd.GetODE2Coordinates_tt().tolist()
+
+    def _set_kinematic(self, tau: float, predict: bool = True) -> None:
+        """Plate pose at tau after the step's start; contact rows for that instant."""
+        s = self._sys
+        a0, a1, a2, b0, b1, b2 = self.w
+        al = a0 + a1 * tau + 0.5 * a2 * tau * tau
+        be = b0 + b1 * tau + 0.5 * b2 * tau * tau
+        ald, bed = a1 + a2 * tau, b1 + b2 * tau
+        A = rot_xyz(al, be, 0.0)
+        W = omega_local(al, be, 0.0, ald, bed, 0.0)
+        s.pose = (al, be, ald, bed, A, W)
+        q, v, a = s.q, s.v, s.a
+        if predict:
+            dt = s.hs
+            hh = 0.5 * dt * dt
+            c = (q[0] + dt * v[0] + hh * a[0], q[1] + dt * v[1] + hh * a[1],
+                 q[2] + dt * v[2] + hh * a[2])
+        else:
+            c = (q[0], q[1], q[2])
+        r = self.spec.ball.r
+        slip, nrow = ball_rows(A, r)
+        off, _ = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r)
+        mbs = s.mbs
+        mbs.SetObjectParameter(s.normal, "scalingMarker1", np.array((nrow,)))
+        mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(slip))
+        mbs.SetObjectParameter(s.slip, "offset", np.array(off))
+
+    def _set_coupled(self, predict: bool = True) -> None:
+        """Contact rows of the force-driven case at the predicted configuration."""
+        s = self._sys
+        q, v, a = s.q, s.v, s.a
+        if predict:
+            dt = s.hs
+            hh = 0.5 * dt * dt
+            qs = [q[i] + dt * v[i] + hh * a[i] for i in range(12)]
+        else:
+            qs = q
+        sp, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], self.spec.ball.r)
+        # ObjectConnectorCoordinateVector: X1 q1 - X0 q0 - offset = 0 (velocity level for
+        # the slip rows); the normal row is g linearised at qs: grad g . q = grad g . qs - g
+        off = sum(x * y for x, y in zip(npl + nb, qs)) - g
+        mbs = s.mbs
+        mbs.SetObjectParameter(s.normal, "scalingMarker0", -np.array((npl,)))
+        mbs.SetObjectParameter(s.normal, "scalingMarker1", np.array((nb,)))
+        mbs.SetObjectParameter(s.normal, "offset", np.array((off,)))
+        mbs.SetObjectParameter(s.slip, "scalingMarker0", -np.array(sp))
+        mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(sb))
+
+    # --- outputs -----------------------------------------------------------------------
+    def plate_state(self):
+        """(A, Omega_loc, x_p, v_p, angles) of the plate at the current state."""
+        s = self._sys
+        if self._kin:
+            al, be, ald, bed, A, W = s.pose
+            return A, W, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (al, be, ald, bed)
+        q, v = s.q, s.v
+        A = rot_xyz(q[3], q[4], q[5])
+        W = omega_local(q[3], q[4], q[5], v[3], v[4], v[5])
+        return A, W, (q[0], q[1], q[2]), (v[0], v[1], v[2]), (q[3], q[4], v[3], v[4])
+
+    def _compute_outputs(self):
+        s = self._sys
+        A, W, xp, vp, (p0, p1, p0d, p1d) = self.plate_state()
+        i = s.ball_index
+        q, v = s.q, s.v
+        rho = mat_t_vec(A, (q[i] - xp[0], q[i + 1] - xp[1], q[i + 2] - xp[2]))
+        vrel = mat_t_vec(A, (v[i] - vp[0], v[i + 1] - vp[1], v[i + 2] - vp[2]))
+        wxr = cross(W, rho)
+        ud, vd = vrel[0] - wxr[0], vrel[1] - wxr[1]
+        wb = mat_t_vec(A, (v[i + 3], v[i + 4], v[i + 5]))
+        mbs, OV = s.mbs, s.OV
+        fn = mbs.GetObjectOutput(s.normal, OV.Force)    # one equation: a float
+        ft = mbs.GetObjectOutput(s.slip, OV.Force)
+        # the constraint force on the ball is -X1^T lambda: rows are n, t1, t2 (unit)
+        F_n, F_u, F_v = -float(fn), -ft[0], -ft[1]
+        u, vv = rho[0], rho[1] - self.spec.d
+        if self._kin:
+            return [u, vv, ud, vd, wb[0], wb[1], wb[2], F_n, F_u, F_v, p0, p1, p0d, p1d]
+        # ker: theta_y = p0 (about x), theta_x = -p1 (about the turned y axis)
+        return [u, vv, ud, vd, -p1, p0, -p1d, p0d, wb[0], wb[1], wb[2], F_n, F_u, F_v]
+
+    # --- checks (not used in the step loop) --------------------------------------------
+    def diagnostics(self) -> dict:
+        """Contact checks at the current state.
+
+        With dv the velocity of the ball's material point at the contact minus that of the
+        plate's material point there, in plate coordinates: ``slip`` = |(dv_u, dv_v)|
+        (m/s), ``normal_velocity`` = dv_w (m/s, the rate of the gap; the index-3 normal
+        constraint holds the gap, not its rate, so this is the integrator's O(h^2));
+        ``gap``: height of the ball centre above the plate surface minus r (m). For the
+        force-driven plant the plate's velocity comes
+        from Exudyn's body output at that point.
+        """
+        s = self._sys
+        r = self.spec.ball.r
+        A, W, xp, vp, _ = self.plate_state()
+        i = s.ball_index
+        c = tuple(s.q[i:i + 3])
+        vc = tuple(s.v[i:i + 3])
+        w = tuple(s.v[i + 3:i + 6])
+        n = (A[0][2], A[1][2], A[2][2])
+        P = (c[0] - r * n[0], c[1] - r * n[1], c[2] - r * n[2])
+        wxn = cross(w, n)
+        v_ball = (vc[0] - r * wxn[0], vc[1] - r * wxn[1], vc[2] - r * wxn[2])
+        if self._kin:
+            v_plate = cross(mat_vec(A, W), P)
+        else:
+            Ploc = mat_t_vec(A, (P[0] - xp[0], P[1] - xp[1], P[2] - xp[2]))
+            v_plate = tuple(s.mbs.GetObjectOutputBody(s.plate_body, s.OV.Velocity, list(Ploc)))
+        dv = mat_t_vec(A, [v_ball[k] - v_plate[k] for k in range(3)])
+        rho = mat_t_vec(A, (c[0] - xp[0], c[1] - xp[1], c[2] - xp[2]))
+        return {"slip": math.hypot(dv[0], dv[1]), "normal_velocity": dv[2], "gap": rho[2] - r}
+
+    def energy(self) -> float:
+        """Force-driven plant: kinetic plus potential energy of plate and ball (J); the
+        plate's centre of mass is at the pivot, so only the ball has potential energy."""
+        if self._kin:
+            raise ConfigurationError(self.name, "energy() needs the force-driven plant")
+        s = self._sys
+        m, J = self.spec.ball.m, self.spec.ball.J
+        q, v = s.q, s.v
+        W = omega_local(q[3], q[4], q[5], v[3], v[4], v[5])
+        Ixx, Iyy, Izz = s.plate_inertia
+        return (0.5 * (Ixx * W[0] ** 2 + Iyy * W[1] ** 2 + Izz * W[2] ** 2)
+                + 0.5 * m * (v[6] ** 2 + v[7] ** 2 + v[8] ** 2)
+                + 0.5 * J * (v[9] ** 2 + v[10] ** 2 + v[11] ** 2) + m * self.spec.g * q[8])
+
+    def ball_acceleration(self):
+        """Acceleration of the ball centre (global, m/s^2) at the current state."""
+        s = self._sys
+        i = s.ball_index
+        return tuple(s.a[i:i + 3])
+
+
+__all__ = ["ExudynBallPlate", "PlantSpec", "SolverOptions", "KINEMATIC_OUTPUTS",
+           "KER_OUTPUTS"]
