@@ -53,6 +53,13 @@ def unit(kind: str, t: float, rise: float = 0.1, sdur: float = 1.0):
     raise ValueError(f"unknown excitation {kind!r}; expected step, pulse, wave or sine")
 
 
+def tick_mean(rate, h: float):
+    """The acceleration to hold over the tick [t, t + h] for a known rate function: its
+    mean (rate(t + h) - rate(t)) / h. The plant then integrates the exact rate at every
+    tick, which makes the input coupling second order in h (docs/semantics.md)."""
+    return lambda t: (rate(t + h) - rate(t)) / h
+
+
 def excitation(spec: dict):
     """t -> (angle, rate, acc) from {"kind", "amplitude_rad", "rise", "sdur"} or a sine
     {"kind": "sine", "amplitude_rad", "omega", "phase"}."""

@@ -6,7 +6,9 @@ given), or forces ``F1``, ``F2`` (N). Missing derivatives come from a quintic
 interpolating spline of the angle (C^4, so twice differentiable); given derivative
 columns and forces are interpolated by a cubic spline (C^2). The source is sampled at
 every tick; the plant adapter then extrapolates the angle by its Taylor polynomial
-inside the tick.
+inside the tick. A derived acceleration is the spline's mean over the tick,
+(rate(t + h) - rate(t)) / h, so that the plate rate the plant integrates is exact at
+every tick (error O(h^2); a sampled acceleration lags by h/2, error O(h)).
 """
 
 from __future__ import annotations
@@ -46,6 +48,17 @@ def read_csv(path: str, component: str = "input") -> dict[str, np.ndarray]:
             raise ConfigurationError(component, f"{path} line {bad} is not numeric",
                                      variable=name, expected="a number in every cell") from None
     return data
+
+
+class _TickMean:
+    """The mean of d(rate)/dt over the tick [t, t + h]: (rate(t + h) - rate(t)) / h."""
+
+    def __init__(self, rate):
+        self.rate = rate
+        self.h = 1e-3
+
+    def __call__(self, t: float) -> float:
+        return (self.rate(t + self.h) - self.rate(t)) / self.h
 
 
 def _is_float(s: str) -> bool:
@@ -97,10 +110,16 @@ class InputTable(Component):
             spline = make_interp_spline(t, data[out], k=3)
             return lambda x, s=spline: float(s(x))
         for base in ANGLE_COLUMNS:
-            for order, suffix in enumerate(DERIV, start=1):
-                if out == base + suffix and base in data:
-                    spline = make_interp_spline(t, data[base], k=5 if len(t) > 5 else 3)
-                    return lambda x, s=spline, o=order: float(s(x, o))
+            if base not in data:
+                continue
+            spline = make_interp_spline(t, data[base], k=5 if len(t) > 5 else 3)
+            if out == base + "_dot":
+                return lambda x, s=spline: float(s(x, 1))
+            if out == base + "_ddot":
+                if base + "_dot" in data:   # the mean of the rate the file gives
+                    spline = make_interp_spline(t, data[base + "_dot"], k=3)
+                    return _TickMean(lambda x, s=spline: float(s(x)))
+                return _TickMean(lambda x, s=spline: float(s(x, 1)))
         if out in ("beta", "beta_dot", "beta_ddot") and "beta" not in data and "alpha" in data:
             return lambda x: 0.0   # a one-axis excitation leaves the other angle level
         raise ConfigurationError(self.name, f"{path} lacks the input '{out}'", variable=out,
@@ -109,6 +128,9 @@ class InputTable(Component):
 
     def setup(self, h):
         self.h = h
+        for f in self._f:
+            if isinstance(f, _TickMean):
+                f.h = h
         self._y = [f(0.0) for f in self._f]
 
     def set_inputs(self, values):

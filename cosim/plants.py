@@ -133,6 +133,22 @@ for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
                             "force" if _m == "ker" else "kinematic"))
 
 
+# The multibody plants (models/exudyn); Exudyn is imported only when one is built.
+def _exudyn(factory_name: str):
+    def factory(settings: dict, name: str = "plant", initial_inputs=None):
+        from cosim.models import exudyn as X
+        return getattr(X, factory_name)(settings, name=name, initial_inputs=initial_inputs)
+    return factory
+
+
+register(PlantEntry("exudyn", "multibody ball on Rentsch's gimbal plate (Exudyn): rolling "
+                    "without slip, spin, prescribed plate motion", _exudyn("make_exudyn_plant"),
+                    "kinematic"))
+register(PlantEntry("exudyn-ker", "multibody ball on Ker's force-driven plate (Exudyn): plate "
+                    "inertia, contact forces load the plate", _exudyn("make_exudyn_ker_plant"),
+                    "force"))
+
+
 def make_plant(plant: str, settings: dict | None = None, name: str = "plant",
                initial_inputs: dict | None = None):
     """Build the plant registered as ``plant`` with ``--set`` style settings."""

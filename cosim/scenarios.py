@@ -223,8 +223,12 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     f = excitations.excitation(scn.excitation)
     beam = entry is not None and entry.input_kind == "beam"
     sign = 1.0 if beam else -1.0
-    signals = {"angle": lambda t: sign * f(t)[0], "rate": lambda t: sign * f(t)[1],
-               "acc": lambda t: sign * f(t)[2]}
+    # The acceleration held over a tick is the excitation's mean over that tick, so the
+    # plate rate the plant integrates is exact at every tick (the plant extrapolates the
+    # angle with the held acceleration; a sampled acceleration would lag it by h/2).
+    rate = (lambda t: sign * f(t)[1])
+    signals = {"angle": lambda t: sign * f(t)[0], "rate": rate,
+               "acc": excitations.tick_mean(rate, h)}
     m = Master(h=h, seed=seed)
     m.add(Signal("plate", signals))
     m.add(Constant("level", {"zero": 0.0}))

@@ -21,6 +21,7 @@ import numpy as np
 
 from .component import Constant, Signal
 from .errors import ConfigurationError, CosimError
+from .excitations import tick_mean
 from .master import Master
 from .observers import Recorder
 from .parallel import run_jobs
@@ -33,9 +34,9 @@ def _run_point(args):
     model, amp, freq, dist, horizon, settings = args
     w = 2 * math.pi * freq
     m = Master()
-    m.add(Signal("plate", {"beta": lambda t: amp * math.sin(w * t),
-                           "beta_dot": lambda t: amp * w * math.cos(w * t),
-                           "beta_ddot": lambda t: -amp * w * w * math.sin(w * t)}))
+    rate = (lambda t: amp * w * math.cos(w * t))
+    m.add(Signal("plate", {"beta": lambda t: amp * math.sin(w * t), "beta_dot": rate,
+                           "beta_ddot": tick_mean(rate, m.h)}))
     m.add(Constant("level", {"zero": 0.0}))
     p = m.add(make_plant(model, {**HOLLOW, **settings, "u0": str(dist)}))
     for port in p.inputs:

@@ -53,8 +53,9 @@ def test_default_solver_matches_tight_scipy_solution_over_10s(tmp_path, plant, c
 
 
 def test_input_sampling_error_is_first_order_in_the_step(tmp_path):
-    """Against the continuous input the only error left is the held plate acceleration
-    within a tick: it must halve when h halves."""
+    """Against the continuous input, with the file's accelerations sampled as given,
+    the only error left is the held plate acceleration within a tick: it must halve
+    when h halves."""
     w = two_axis_excitation(A=0.05, f_alpha=1.0, f_beta=1.3)
     model = RentschFull(Ball())
     sol = solve_ivp(lambda t, x: model.rhs(x, w(t)), (0, 2.0), model.initial_state({}, w(0.0)),
@@ -71,15 +72,34 @@ def test_input_sampling_error_is_first_order_in_the_step(tmp_path):
 
 
 def test_missing_derivatives_come_from_a_smooth_interpolant(tmp_path):
+    """Angle and rate from the spline at the tick; the acceleration held over the tick
+    is the rate's mean over it, (rate(t + h) - rate(t)) / h."""
     w = two_axis_excitation()
     write_input_csv(tmp_path / "in.csv", w, 2.0, derivatives=False)
     table = InputTable(str(tmp_path / "in.csv"), RentschFull.inputs, 2.0)
     table.setup(H)
     for k in (100, 777, 1500):
         table.do_step(k, 1)
-        exact = w(k * H)
-        got = table.get_outputs()
-        assert np.allclose(got, exact, rtol=0, atol=[1e-12, 1e-8, 1e-5] * 2)
+        exact, after = w(k * H), w((k + 1) * H)
+        mean_acc = [(after[i + 1] - exact[i + 1]) / H for i in (0, 3)]
+        want = [exact[0], exact[1], mean_acc[0], exact[3], exact[4], mean_acc[1]]
+        assert np.allclose(table.get_outputs(), want, rtol=0, atol=[1e-12, 1e-8, 1e-4] * 2)
+
+
+def test_derived_acceleration_makes_the_input_error_second_order(tmp_path):
+    w = two_axis_excitation(A=0.05, f_alpha=1.0, f_beta=1.3)
+    model = RentschFull(Ball())
+    sol = solve_ivp(lambda t, x: model.rhs(x, w(t)), (0, 2.0), model.initial_state({}, w(0.0)),
+                    method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
+    errs = []
+    for h in (1e-3, 5e-4):
+        write_input_csv(tmp_path / "in.csv", w, 2.0, h=h, derivatives=False)
+        simulate("full", str(tmp_path / "in.csv"), 2.0, str(tmp_path / "o"), h=h)
+        tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
+        y = sol.sol(tr["time"])
+        errs.append(np.hypot(tr["u"] - y[0], tr["v"] - y[1]).max())
+    assert 3.5 < errs[0] / errs[1] < 4.5
+    assert errs[0] < 1e-6
 
 
 def test_trajectory_columns_every_millisecond_and_settings(tmp_path):

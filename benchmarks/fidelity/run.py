@@ -24,21 +24,22 @@ import numpy as np
 
 from cosim.component import Component, Signal
 from cosim.errors import CosimError
+from cosim.excitations import tick_mean
 from cosim.master import Master
 from cosim.observers import Recorder
 from cosim.plants import REGISTRY, make_plant
 
-A, FA, FB = 0.1, 0.5, 0.65
+A, FA, FB = 0.05, 0.5, 0.65
 
 
-def plate_motion():
+def plate_motion(h: float = 1e-3):
+    """Two sines; the acceleration held over each tick is the rate's mean over it."""
     wa, wb = 2 * math.pi * FA, 2 * math.pi * FB
-    return {"alpha": lambda t: A * math.sin(wa * t),
-            "alpha_dot": lambda t: A * wa * math.cos(wa * t),
-            "alpha_ddot": lambda t: -A * wa * wa * math.sin(wa * t),
-            "beta": lambda t: A * math.sin(wb * t),
-            "beta_dot": lambda t: A * wb * math.cos(wb * t),
-            "beta_ddot": lambda t: -A * wb * wb * math.sin(wb * t)}
+    ra = (lambda t: A * wa * math.cos(wa * t))
+    rb = (lambda t: A * wb * math.cos(wb * t))
+    return {"alpha": lambda t: A * math.sin(wa * t), "alpha_dot": ra,
+            "alpha_ddot": tick_mean(ra, h), "beta": lambda t: A * math.sin(wb * t),
+            "beta_dot": rb, "beta_ddot": tick_mean(rb, h)}
 
 
 class PlatePD(Component):
