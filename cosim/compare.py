@@ -19,6 +19,7 @@ import numpy as np
 
 from .claims import rentsch_41
 from .errors import ConfigurationError, CosimError
+from .metrics import tracking_metrics
 from .parallel import run_jobs
 from .plants import REGISTRY
 from .scenarios import SCENARIOS, build
@@ -26,7 +27,9 @@ from .scenarios import SCENARIOS, build
 DEFAULT_MODELS = ("full", "reduced", "linear", "linear-di")
 DEFAULT_SUITE = ("lqr-step",) + tuple(
     f"{w}-{k}" for w in ("beam", "plate")
-    for k in ("step", "step-u0.0", "pulse", "wave", "wave-10deg", "wave-u0.4", "sine"))
+    for k in ("step", "step-u0.0", "pulse", "wave", "wave-10deg", "wave-u0.4", "sine")) + (
+    "rentsch-lqr-sine", "rentsch-sync", "rentsch-async", "rentsch-circle", "ker-test1",
+    "ker-test3")
 
 
 def run_scenario(scenario: str, plant: str, settings=None, seed: int = 0):
@@ -49,8 +52,12 @@ def _job(args):
 
 
 def _reference_for(scn, models):
+    """The highest-fidelity model present: Exudyn, else the full model (Ker's coupled
+    model for force-driven scenarios, the nonlinear beam for the beam)."""
     if scn.family == "open-loop" and scn.default_plant == "beam":
         return "beam"
+    if scn.family == "ker":
+        return "exudyn-ker" if "exudyn-ker" in models else "ker"
     return "exudyn" if "exudyn" in models else "full"
 
 
@@ -95,7 +102,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             raise SimulationFailed(s, ref, errors[(s, ref)])
         report[s] = {"reference": ref, "description": SCENARIOS[s].description,
                      "paper_claim": SCENARIOS[s].paper_claim,
-                     "models": {m: _deviation(runs[s][m], runs[s][ref], errors[(s, m)])
+                     "models": {m: _deviation(runs[s][m], runs[s][ref], errors[(s, m)],
+                                              SCENARIOS[s].family != "open-loop")
                                 for m in ms}}
     claims = []
     if all(f"beam-{k}" in runs for k in ("step", "step-u0.0", "wave")):
@@ -124,23 +132,29 @@ class SimulationFailed(CosimError, RuntimeError):
         super().__init__(model, f"reference run of scenario '{scenario}' failed: {message}")
 
 
-def _deviation(run, ref, err) -> dict:
+def _deviation(run, ref, err, closed_loop: bool) -> dict:
     n = min(len(run["time"]), len(ref["time"]))
     p = np.column_stack([run["u"][:n], run["v"][:n]])
     q = np.column_stack([ref["u"][:n], ref["v"][:n]])
     dev = np.linalg.norm(p - q, axis=1)
     r_end = np.array([run["u_ref"][n - 1], run["v_ref"][n - 1]])
-    return {
+    angles = ("theta_x", "theta_y") if "theta_x" in run else ("alpha", "beta")
+    out = {
         "max_dev_m": float(dev.max()),
         "rms_dev_m": float(np.sqrt(np.mean(dev ** 2))),
         "final_dev_m": float(dev[-1]),
         "final_error_m": float(np.linalg.norm(p[-1] - r_end)),
-        "max_abs_angle_rad": float(max(np.abs(run["alpha"][:n]).max(),
-                                       np.abs(run["beta"][:n]).max())),
+        "max_abs_angle_rad": float(max(np.abs(run[a][:n]).max() for a in angles)),
         "t_end_s": float(run["time"][n - 1]),
         "status": "ok" if err is None else "failed",
         "error": err,
     }
+    if closed_loop:  # the scenario's figures of merit on this model
+        m = tracking_metrics(run["time"][:n], run["u"][:n], run["v"][:n], run["u_ref"][:n],
+                             run["v_ref"][:n])
+        out.update({k: m[k] for k in ("settling_time_s", "max_error_after_2s_m",
+                                      "rms_error_m")})
+    return out
 
 
 def _write_trajectories(path, runs):
@@ -218,11 +232,16 @@ def format_report(summary: dict, plots: bool = True) -> str:
         out += [f"## {s}", "", block["description"] + ".", "",
                 f"Reference: `{block['reference']}`. Paper: {block['paper_claim']}.", "",
                 "| model | max dev [m] | rms dev [m] | end dev [m] | final error [m] | "
-                "max angle [rad] | status |", "|---|---|---|---|---|---|---|"]
+                "max angle [rad] | settling [s] | rms tracking error [m] | status |",
+                "|---|---|---|---|---|---|---|---|---|"]
         for m, r in block["models"].items():
+            settle = r.get("settling_time_s", "-")
+            settle = "never" if settle is None else (
+                f"{settle:.2f}" if isinstance(settle, float) else settle)
+            track = f"{r['rms_error_m']:.3e}" if "rms_error_m" in r else "-"
             out.append(f"| {m} | {r['max_dev_m']:.3e} | {r['rms_dev_m']:.3e} | "
                        f"{r['final_dev_m']:.3e} | {r['final_error_m']:.3e} | "
-                       f"{r['max_abs_angle_rad']:.4f} | {r['status']} |")
+                       f"{r['max_abs_angle_rad']:.4f} | {settle} | {track} | {r['status']} |")
         if plots:
             out += ["", f"![{s}]({s}.png)"]
         out.append("")

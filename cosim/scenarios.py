@@ -43,7 +43,7 @@ class Scenario:
     sensor: dict | None = None            # {"period", "sigma", "pixel"}; None: true state
     paper_claim: str = ""
     excitation: dict | None = None        # open loop: the plate motion (cosim.excitations)
-    models: tuple[str, ...] = ("full", "reduced", "linear", "linear-di")  # compare-models
+    models: tuple[str, ...] = ("exudyn", "full", "reduced", "linear", "linear-di")  # compare
 
 
 SCENARIOS: dict[str, Scenario] = {}
@@ -73,6 +73,7 @@ register(Scenario(
 # experiment tilts by beta = -alpha_beam with alpha = 0, which makes the full model's u
 # equation the beam's (Rentsch p. 23) and the ball roll along u.
 _BEAM_MODELS = ("beam", "beam-linear")
+_PLATE_MODELS = ("exudyn", "full", "reduced", "linear", "linear-di")
 _A20 = 0.3490658503988659  # 20 deg
 _41 = "Rentsch §4.1"
 for _kind, _stop, _fig in (("step", 1.0, "Fig 4.5"), ("pulse", 2.0, "Fig 4.6"),
@@ -86,8 +87,7 @@ for _kind, _stop, _fig in (("step", 1.0, "Fig 4.5"), ("pulse", 2.0, "Fig 4.6"),
             f"{_where}-{_kind}", f"{_41} open loop on the {_where}: smoothed {_kind}, 20 deg, "
             f"u(0) = 0.6 m", family="open-loop", default_plant="beam" if _where == "beam"
             else "full", stop_time=_stop, excitation=_exc, initial={"u0": 0.6},
-            models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear",
-                                                          "linear-di"),
+            models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
             paper_claim=f"{_41}, {_fig}: non-linear and linearised responses"))
 for _where in ("beam", "plate"):
     register(Scenario(
@@ -95,21 +95,21 @@ for _where in ("beam", "plate"):
         f"u(0) = 0", family="open-loop", default_plant="beam" if _where == "beam" else "full",
         stop_time=1.0, excitation={"kind": "step", "amplitude_rad": _A20, "rise": 0.1,
                                    "sdur": 1.0}, initial={"u0": 0.0},
-        models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear", "linear-di"),
+        models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
         paper_claim=f"{_41}, Fig 4.5: with u(0) = 0 the centrifugal term has little effect"))
     register(Scenario(
         f"{_where}-wave-10deg", f"{_41} open loop on the {_where}: smoothed wave, 10 deg, "
         f"u(0) = 0.6 m", family="open-loop", default_plant="beam" if _where == "beam" else "full",
         stop_time=3.0, excitation={"kind": "wave", "amplitude_rad": _A20 / 2, "rise": 0.1,
                                    "sdur": 1.0}, initial={"u0": 0.6},
-        models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear", "linear-di"),
+        models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
         paper_claim=f"{_41}, Fig 4.8: wave response for 20 deg and 10 deg"))
     register(Scenario(
         f"{_where}-wave-u0.4", f"{_41} open loop on the {_where}: smoothed wave, 20 deg, "
         f"u(0) = 0.4 m", family="open-loop", default_plant="beam" if _where == "beam" else "full",
         stop_time=3.0, excitation={"kind": "wave", "amplitude_rad": _A20, "rise": 0.1,
                                    "sdur": 1.0}, initial={"u0": 0.4},
-        models=_BEAM_MODELS if _where == "beam" else ("full", "reduced", "linear", "linear-di"),
+        models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
         paper_claim=f"{_41}, Fig 4.9: with u(0) = 0.4 m instead of 0.6 m the ball rolls the "
                     "opposite way after the transient"))
 
@@ -357,13 +357,14 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
 
 
 _KER = "Ker et al. §VI"
+_KER_MODELS = ("exudyn-ker", "ker", "ker-decoupled", "fmu:ker")
 register(Scenario(
     "ker-test1", f"{_KER} test 1: backstepping at 10 ms stabilises the ball at the centre "
     "from (0.14, 0.11) m", family="ker", default_plant="ker", stop_time=6.0,
     controller={"gains": ((3.5, 6.5, 25.0, 10.0), (3.5, 6.5, 25.0, 10.0))},
     reference={"kind": "setpoint"}, ball=dict(KER_BALL), sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.04, "v0": 0.11, "theta_y0": -0.04},
-    models=("ker", "ker-decoupled"),
+    models=_KER_MODELS,
     paper_claim="Ker §VI.1, Fig 7/8: after three seconds the ball is settled at the centre"))
 register(Scenario(
     "ker-test2", f"{_KER} test 2: four stable points (+-0.1, +-0.1) m, 20 s each",
@@ -372,7 +373,7 @@ register(Scenario(
     reference={"kind": "four-points", "period": 20.0}, ball=dict(KER_BALL),
     sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.12, "theta_y0": -0.04},
-    models=("ker", "ker-decoupled"),
+    models=_KER_MODELS,
     paper_claim="Ker §VI.2, Fig 9/10: the ball goes through the four points and is held "
                 "for 20 s at each"))
 register(Scenario(
@@ -382,5 +383,5 @@ register(Scenario(
     reference={"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
     ball=dict(KER_BALL), sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.11, "theta_y0": -0.04},
-    models=("ker", "ker-decoupled"),
+    models=_KER_MODELS,
     paper_claim="Ker §VI.3, Fig 11/12: tracking error below +-20 mm after two seconds"))

@@ -41,14 +41,16 @@ def test_controller_samples_every_10ms_and_servo_keeps_alpha_smooth():
 def test_compare_models_report(tmp_path):
     s = compare_models("lqr-step", out_dir=str(tmp_path), progress=False)
     on_disk = json.loads((tmp_path / "summary.json").read_text())
-    assert on_disk["scenario"] == "lqr-step" and on_disk["reference"] == "full"
-    assert set(on_disk["models"]) == {"full", "reduced", "linear", "linear-di"}
+    assert on_disk["scenario"] == "lqr-step" and on_disk["reference"] == "exudyn"
+    assert set(on_disk["models"]) == {"exudyn", "full", "reduced", "linear", "linear-di"}
     assert on_disk["scenarios"]["lqr-step"]["models"] == on_disk["models"]
     assert (tmp_path / "lqr-step.png").stat().st_size > 10_000
     report = (tmp_path / "report.md").read_text()
     assert "## lqr-step" in report and "| linear-di |" in report
     m = s["models"]
-    assert m["full"]["max_dev_m"] == 0.0
+    assert m["exudyn"]["max_dev_m"] == 0.0
+    # the multibody plant and the analytic full model are the same physics
+    assert m["full"]["max_dev_m"] < 1e-5
     for name, r in m.items():
         assert r["status"] == "ok"
         assert r["final_error_m"] < 1e-4, name                # every model settles on the step
@@ -71,11 +73,19 @@ def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
     s = compare_models(out_dir=str(tmp_path), progress=False, plot=False, jobs=2)
     assert set(DEFAULT_SUITE) == set(s["scenarios"])
     assert s["scenarios"]["beam-wave"]["reference"] == "beam"
-    # the full model tilted by beta alone is the beam (Rentsch p. 23): same numbers
-    beam, plate = s["scenarios"]["beam-wave"]["models"], s["scenarios"]["plate-wave"]["models"]
-    assert plate["linear"]["max_dev_m"] == pytest.approx(beam["beam-linear"]["max_dev_m"],
-                                                        rel=1e-9)
     claims = s["claims"]
+    # the full model tilted by beta alone is the beam (Rentsch p. 23): same numbers
+    beam = {c["claim"].split(": ", 1)[1]: c["numbers"] for c in claims
+            if c["claim"].startswith("beam:")}
+    plate = {c["claim"].split(": ", 1)[1]: c["numbers"] for c in claims
+             if c["claim"].startswith("plate:")
+             and c["numbers"].get("models", [c["numbers"].get("model")])[0] == "full"}
+    assert beam.keys() == plate.keys() and len(beam) == 4
+    for k in beam:
+        for key, val in beam[k].items():
+            if isinstance(val, float):
+                assert plate[k][key] == pytest.approx(val, rel=1e-9), (k, key)
+    assert s["scenarios"]["plate-wave"]["reference"] == "exudyn"
     assert len(claims) == 12
     for c in claims:
         assert c["holds"], c
@@ -90,7 +100,7 @@ def test_compare_models_cli(tmp_path):
                         "lqr-step", "--out", "cm", "--no-progress"], cwd=tmp_path,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert "max dev [m]" in r.stdout and "linear-di" in r.stdout
+    assert "max dev [m]" in r.stdout and "linear-di" in r.stdout and "exudyn" in r.stdout
     r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--models", "full,ker",
                         "--scenario", "lqr-step", "--out", "cm2", "--no-progress"],
                        cwd=tmp_path, capture_output=True, text=True)
