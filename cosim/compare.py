@@ -119,9 +119,10 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     _write_trajectories(os.path.join(out_dir, "trajectories.csv"), runs[first])
-    if plot:
-        for s in scenarios:
-            _plot(os.path.join(out_dir, f"{s}.png"), s, runs[s], report[s]["reference"])
+    if plot:  # about a second a figure: the workers draw them too
+        run_jobs(_plot_job, [(os.path.join(out_dir, f"{s}.png"), s, runs[s],
+                              report[s]["reference"]) for s in scenarios], jobs,
+                 progress=False)
     with open(os.path.join(out_dir, "report.md"), "w") as fh:
         fh.write(format_report(summary, plots=plot))
     return summary
@@ -171,23 +172,30 @@ def _write_trajectories(path, runs):
             w.writerow(row)
 
 
+def _plot_job(args):
+    _plot(*args)
+
+
 def _plot(path, scenario, runs, reference):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     ref = runs[reference]
+    # a plot needs no more than a few thousand points a line; the data files keep all
+    k = max(1, len(ref["time"]) // 4000)
     for i, (name, r) in enumerate(runs.items()):
         color = f"C{i}"
-        axes[0].plot(r["time"], r["u"], color=color, label=name)
-        axes[1].plot(r["time"], r["v"], color=color, label=name)
+        axes[0].plot(r["time"][::k], r["u"][::k], color=color, label=name)
+        axes[1].plot(r["time"][::k], r["v"][::k], color=color, label=name)
         n = min(len(r["time"]), len(ref["time"]))
         dev = np.hypot(r["u"][:n] - ref["u"][:n], r["v"][:n] - ref["v"][:n])
         if name != reference:
-            axes[2].semilogy(r["time"][:n], np.maximum(dev, 1e-12), color=color, label=name)
+            axes[2].semilogy(r["time"][:n:k], np.maximum(dev[::k], 1e-12), color=color,
+                             label=name)
     if np.any(ref["u_ref"]) or np.any(ref["v_ref"]):
-        axes[0].plot(ref["time"], ref["u_ref"], "k--", lw=0.8, label="reference")
-        axes[1].plot(ref["time"], ref["v_ref"], "k--", lw=0.8, label="reference")
+        axes[0].plot(ref["time"][::k], ref["u_ref"][::k], "k--", lw=0.8, label="reference")
+        axes[1].plot(ref["time"][::k], ref["v_ref"][::k], "k--", lw=0.8, label="reference")
     axes[0].set_ylabel("u [m]")
     axes[1].set_ylabel("v [m]")
     axes[2].set_ylabel(f"|p - p_{reference}| [m]")

@@ -9,7 +9,9 @@ from __future__ import annotations
 from concurrent.futures import ProcessPoolExecutor
 
 
-def run_jobs(fn, jobs: list, workers: int = 1, desc: str = "", progress: bool = True) -> list:
+def run_jobs(fn, jobs: list, workers: int = 1, desc: str = "", progress: bool = True,
+             chunksize: int = 1) -> list:
+    """``[fn(j) for j in jobs]``; ``chunksize`` > 1 for many small jobs."""
     bar = None
     if progress:
         from tqdm import tqdm
@@ -18,8 +20,7 @@ def run_jobs(fn, jobs: list, workers: int = 1, desc: str = "", progress: bool = 
     try:
         if workers > 1:
             with ProcessPoolExecutor(max_workers=workers) as pool:
-                chunk = max(1, len(jobs) // (8 * workers))
-                for r in pool.map(fn, jobs, chunksize=chunk):
+                for r in pool.map(fn, jobs, chunksize=chunksize):
                     out.append(r)
                     if bar:
                         bar.update()

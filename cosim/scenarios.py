@@ -337,7 +337,7 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
     T = scn.controller_period
     m.add(Signal("reference", {"u_ref": lambda t: ref(t)[0][0],
                                "v_ref": lambda t: ref(t)[1][0]}), period=T)
-    p = m.add(make_plant(plant, settings))
+    m.add(make_plant(plant, settings))
     sensors.touch_panel(m, period=T, resolution=scn.sensor.get("resolution", 1e-4))
     sensors.attach_sampler(m, "angles", {"theta_x": "plant.theta_x",
                                          "theta_y": "plant.theta_y"}, T)
@@ -378,7 +378,7 @@ register(Scenario(
                 "for 20 s at each"))
 register(Scenario(
     "ker-test3", f"{_KER} test 3: circle of radius 0.1 m, period 20 s", family="ker",
-    default_plant="ker", stop_time=40.0,
+    default_plant="ker", stop_time=20.0,
     controller={"gains": ((3.5, 9.5, 35.0, 20.0), (2.5, 6.5, 25.0, 11.0))},
     reference={"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
     ball=dict(KER_BALL), sensor={"resolution": 1e-4},

@@ -67,7 +67,8 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
     names = [reference, *[m for m in models if m != reference]]
     tasks = [(m, a, f, d, horizon, settings) for (a, f, d) in grid for m in names]
     t0 = time.perf_counter()
-    results = run_jobs(_run_point, tasks, jobs, "validity-map", progress)
+    results = run_jobs(_run_point, tasks, jobs, "validity-map", progress,
+                       chunksize=max(1, len(tasks) // (8 * jobs)))
     by = {(t[0], t[1], t[2], t[3]): r for t, r in zip(tasks, results)}
     rows = []
     for (a, f, d) in grid:

@@ -77,7 +77,7 @@ def test_ker_test3_tracks_the_circle_within_20mm_after_2s(tmp_path):
 
 
 def test_ker_test2_visits_the_four_points(tmp_path):
-    s = run_named("ker-test2", str(tmp_path), plot=False)
+    assert run_named("ker-test2", str(tmp_path), plot=False)["status"] == "ok"
     import csv
     rows = list(csv.DictReader(open(tmp_path / "trajectory.csv")))
     at = {round(float(r["time"]), 3): (float(r["u"]), float(r["v"])) for r in rows}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cosim.errors import BallOffPlate, ConfigurationError
+from cosim.errors import BallOffPlate
 from cosim.inputs import InputTable
 from cosim.models import Ball, RentschFull, RentschReduced
 from cosim.simulate import simulate
@@ -105,9 +105,9 @@ def test_derived_acceleration_makes_the_input_error_second_order(tmp_path):
 def test_trajectory_columns_every_millisecond_and_settings(tmp_path):
     w = two_axis_excitation(A=0.02)
     write_input_csv(tmp_path / "in.csv", w, 1.0)
-    s = simulate("full", str(tmp_path / "in.csv"), 1.0, str(tmp_path / "o"),
-                 {"ball.m": "0.1", "ball.r": "0.027", "ball.hollow": "false", "u0": "0.3",
-                  "v_dot0": "0.01"})
+    simulate("full", str(tmp_path / "in.csv"), 1.0, str(tmp_path / "o"),
+             {"ball.m": "0.1", "ball.r": "0.027", "ball.hollow": "false", "u0": "0.3",
+              "v_dot0": "0.01"})
     tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
     assert list(tr)[:5] == ["time", "u", "v", "u_dot", "v_dot"] and "omega_w" in tr
     assert np.array_equal(tr["time"], np.round(np.arange(1001) * H, 6))

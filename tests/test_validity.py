@@ -12,8 +12,8 @@ from cosim.validity import validity_map
 
 def test_deviation_orders_in_the_amplitude(tmp_path):
     a = [math.radians(0.25), math.radians(0.5)]
-    s = validity_map(a, [0.5], [0.0, 0.2], models=("reduced", "linear"), horizon=2.0,
-                     out_dir=str(tmp_path), progress=False, jobs=2)
+    validity_map(a, [0.5], [0.0, 0.2], models=("reduced", "linear"), horizon=2.0,
+                 out_dir=str(tmp_path), progress=False, jobs=2)
     rows = list(csv.DictReader(open(tmp_path / "validity.csv")))
     dev = {(r["model"], float(r["amplitude_rad"]), float(r["distance_m"])): float(r["max_dev_m"])
            for r in rows}

@@ -22,7 +22,6 @@ import argparse
 import cProfile
 import io
 import json
-import math
 import os
 import pstats
 import tempfile
@@ -30,7 +29,7 @@ import time
 
 from benchmarks.performance.bench_fmu import bare_fmpy
 from benchmarks.performance.bench_plants import in_master as plant_in_master
-from cosim.plants import REGISTRY, make_plant
+from cosim.plants import REGISTRY
 from cosim.scenarios import SCENARIOS, build
 
 H = 1e-3
