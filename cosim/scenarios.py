@@ -13,6 +13,7 @@ axes at t = 0.5 s; 5 s; hollow ball m = 0.01 kg, r = 0.02 m (Rentsch §4.1).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 from .component import Constant, Signal
@@ -76,42 +77,34 @@ _BEAM_MODELS = ("beam", "beam-linear")
 _PLATE_MODELS = ("exudyn", "full", "reduced", "linear", "linear-di")
 _A20 = 0.3490658503988659  # 20 deg
 _41 = "Rentsch §4.1"
-for _kind, _stop, _fig in (("step", 1.0, "Fig 4.5"), ("pulse", 2.0, "Fig 4.6"),
-                           ("wave", 3.0, "Fig 4.7"), ("sine", 20.0, "beamsim case 4")):
-    for _where in ("beam", "plate"):
-        _exc = {"kind": _kind, "amplitude_rad": _A20, "rise": 0.1, "sdur": 1.0}
-        if _kind == "sine":
-            _exc = {"kind": "sine", "amplitude_rad": _A20, "omega": 0.4,
-                    "phase": 0.03006763381395341}  # asin(pos0/alpha) with alpha in degrees
+def _rentsch_41(name: str, kind: str, stop: float, amplitude: float, u0: float,
+                claim: str) -> None:
+    """One §4.1 experiment, on the beam and on the plate."""
+    exc = {"kind": kind, "amplitude_rad": amplitude, "rise": 0.1, "sdur": 1.0}
+    if kind == "sine":  # beamsim case 4: omega 0.4 rad/s, phase asin(pos0/alpha[deg])
+        exc = {"kind": "sine", "amplitude_rad": amplitude, "omega": 0.4,
+               "phase": 0.03006763381395341}
+    for where in ("beam", "plate"):
         register(Scenario(
-            f"{_where}-{_kind}", f"{_41} open loop on the {_where}: smoothed {_kind}, 20 deg, "
-            f"u(0) = 0.6 m", family="open-loop", default_plant="beam" if _where == "beam"
-            else "full", stop_time=_stop, excitation=_exc, initial={"u0": 0.6},
-            models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
-            paper_claim=f"{_41}, {_fig}: non-linear and linearised responses"))
-for _where in ("beam", "plate"):
-    register(Scenario(
-        f"{_where}-step-u0.0", f"{_41} open loop on the {_where}: smoothed step, 20 deg, "
-        f"u(0) = 0", family="open-loop", default_plant="beam" if _where == "beam" else "full",
-        stop_time=1.0, excitation={"kind": "step", "amplitude_rad": _A20, "rise": 0.1,
-                                   "sdur": 1.0}, initial={"u0": 0.0},
-        models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
-        paper_claim=f"{_41}, Fig 4.5: with u(0) = 0 the centrifugal term has little effect"))
-    register(Scenario(
-        f"{_where}-wave-10deg", f"{_41} open loop on the {_where}: smoothed wave, 10 deg, "
-        f"u(0) = 0.6 m", family="open-loop", default_plant="beam" if _where == "beam" else "full",
-        stop_time=3.0, excitation={"kind": "wave", "amplitude_rad": _A20 / 2, "rise": 0.1,
-                                   "sdur": 1.0}, initial={"u0": 0.6},
-        models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
-        paper_claim=f"{_41}, Fig 4.8: wave response for 20 deg and 10 deg"))
-    register(Scenario(
-        f"{_where}-wave-u0.4", f"{_41} open loop on the {_where}: smoothed wave, 20 deg, "
-        f"u(0) = 0.4 m", family="open-loop", default_plant="beam" if _where == "beam" else "full",
-        stop_time=3.0, excitation={"kind": "wave", "amplitude_rad": _A20, "rise": 0.1,
-                                   "sdur": 1.0}, initial={"u0": 0.4},
-        models=_BEAM_MODELS if _where == "beam" else _PLATE_MODELS,
-        paper_claim=f"{_41}, Fig 4.9: with u(0) = 0.4 m instead of 0.6 m the ball rolls the "
-                    "opposite way after the transient"))
+            f"{where}-{name}", f"{_41} open loop on the {where}: smoothed {kind}, "
+            f"{round(math.degrees(amplitude)):g} deg, u(0) = {u0:g} m",
+            family="open-loop", default_plant="beam" if where == "beam" else "full",
+            stop_time=stop, excitation=exc, initial={"u0": u0},
+            models=_BEAM_MODELS if where == "beam" else _PLATE_MODELS,
+            paper_claim=f"{_41}, {claim}"))
+
+
+_rentsch_41("step", "step", 1.0, _A20, 0.6, "Fig 4.5: non-linear and linearised responses")
+_rentsch_41("pulse", "pulse", 2.0, _A20, 0.6, "Fig 4.6: non-linear and linearised responses")
+_rentsch_41("wave", "wave", 3.0, _A20, 0.6, "Fig 4.7: non-linear and linearised responses")
+_rentsch_41("sine", "sine", 20.0, _A20, 0.6, "beamsim case 4: non-linear and linearised "
+            "responses")
+_rentsch_41("step-u0.0", "step", 1.0, _A20, 0.0, "Fig 4.5: with u(0) = 0 the centrifugal "
+            "term has little effect")
+_rentsch_41("wave-10deg", "wave", 3.0, _A20 / 2, 0.6, "Fig 4.8: wave response for 20 deg "
+            "and 10 deg")
+_rentsch_41("wave-u0.4", "wave", 3.0, _A20, 0.4, "Fig 4.9: with u(0) = 0.4 m instead of "
+            "0.6 m the ball rolls the opposite way after the transient")
 
 RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "alpha_cmd", "beta_cmd",
             "alpha", "beta")
@@ -298,7 +291,6 @@ class FourPoints:
         self.amplitude, self.period = amplitude, period
 
     def __call__(self, t: float):
-        import math
         n = int(t // self.period)
         a = (2 * n + 1) * math.pi / 4
         return ((self.amplitude * math.cos(a), 0.0, 0.0, 0.0, 0.0),
