@@ -259,24 +259,27 @@ register(Scenario(
     stop_time=10.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
     reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4}, ball=dict(BILLIARD),
     sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
-    paper_claim="Rentsch §4.4, Fig 4.25/4.26: the 10 cm step settles in about 2 s without "
-                "overshoot worth noting (omega_n = 4 rad/s, zeta = 0.8); with 2 mm position "
-                "noise the loop stays calm"))
+    paper_claim="Rentsch §4.4, Fig 4.25/4.26: simulated step responses with full state "
+                "estimator, state feedback and integrator, without and with 2 mm position "
+                "noise; no figure of merit is printed (design: omega_n = 4 rad/s, zeta = 0.8, "
+                "a 'particularly good' set also on the real plant)"))
 register(Scenario(
     "rentsch-async", "Rentsch §4.5: asynchronous camera at 200 ms (2 mm noise), the angle "
     "applied 70 ms after the image; reduced estimator, PI state feedback; 10 cm step "
     "from 0.4 m", stop_time=10.0, controller={"kind": "rentsch-4.5", "tau": 0.07},
     controller_period=0.2, reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4},
     ball=dict(BILLIARD), sensor={"period": 0.2, "sigma": 0.002, "pixel": 0.001},
-    paper_claim="Rentsch §4.5, Fig 4.32/4.33: with the delay designed in, the step "
-                "response matches the synchronous one"))
+    paper_claim="Rentsch §4.5, Fig 4.32/4.33: 'only minor differences between the "
+                "controllers based on the full and the reduced estimator' (compare with "
+                "rentsch-sync)"))
 register(Scenario(
     "rentsch-circle", "Rentsch §4.4 controller at 250 ms following a circle (radius 0.1 m, "
     "period 10 s; Rentsch prints no radius or period for Fig 4.28, these are ours)",
     stop_time=20.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
     reference={"kind": "circle", "radius": 0.1, "period": 10.0}, initial={"u0": 0.1},
     ball=dict(BILLIARD), sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
-    paper_claim="Rentsch §4.4, Fig 4.28/4.29: the ball follows the circle with a phase lag"))
+    paper_claim="Rentsch §4.4, Fig 4.28/4.29: experimental 'attempt to follow a circle "
+                "trajectory'; no figure of merit is printed"))
 
 
 # --- Ker et al. §VI: backstepping on the force-driven plant ------------------------------
