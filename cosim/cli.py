@@ -25,9 +25,14 @@ def _cmd_simulate(args) -> int:
 def _cmd_compare(args) -> int:
     from .compare import compare_models, format_claims, format_table
     from .plants import parse_settings
+    maps = None
+    if args.map:
+        from .fmu_component import parse_maps
+        maps = parse_maps(args.map)
     summary = compare_models(args.scenario, args.models.split(",") if args.models else None,
                              args.reference, args.out, parse_settings(args.set),
-                             seed=args.seed, progress=not args.no_progress, jobs=args.jobs)
+                             seed=args.seed, progress=not args.no_progress, jobs=args.jobs,
+                             maps=maps)
     for name, block in summary["scenarios"].items():
         print(format_table(block, name))
         print()
@@ -182,12 +187,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="scenario to run (repeatable; default: the built-in suite); see "
                         "`python -m cosim scenarios`")
     c.add_argument("--models", default=None,
-                   help="comma-separated plant names (default: each scenario's own list, "
-                        "e.g. full,reduced,linear,linear-di)")
+                   help="comma-separated plant names or FMU paths (default: each scenario's "
+                        "own list, e.g. exudyn,full,reduced,linear,linear-di)")
     c.add_argument("--reference", default=None,
                    help="reference model (default: exudyn when listed, else full; beam for "
                         "the beam experiments)")
     c.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    c.add_argument("--map", action="append", metavar="OURS=THEIRS",
+                   help="for a model given as path/to/your.fmu: signal OURS is the FMU's "
+                        "variable THEIRS, one pair per flag (names that match need none)")
     c.add_argument("--out", default="results/compare-models", metavar="DIR",
                    help="output folder (default: ./results/compare-models)")
     c.add_argument("--set", action="append", metavar="KEY=VALUE",

@@ -63,9 +63,16 @@ def _reference_for(scn, models):
 
 def compare_models(scenarios=None, models=None, reference: str | None = None,
                    out_dir: str = "results/compare-models", settings=None, seed: int = 0,
-                   progress: bool = True, plot: bool = True, jobs: int = 1) -> dict:
+                   progress: bool = True, plot: bool = True, jobs: int = 1,
+                   maps: dict | None = None) -> dict:
     """Run ``scenarios`` (default: the built-in suite) on ``models`` (default: each
-    scenario's own list) and compare with ``reference``."""
+    scenario's own list) and compare with ``reference``. A model may be a path to a
+    user's FMU; ``maps`` (settings ``map:OURS`` -> THEIRS) then renames its variables."""
+    from .fmu_component import is_fmu_plant
+    settings = dict(settings or {})
+
+    def settings_for(model):
+        return {**settings, **(maps or {})} if is_fmu_plant(model) else settings
     if isinstance(scenarios, str):
         scenarios = [scenarios]
     scenarios = list(scenarios or DEFAULT_SUITE)
@@ -75,9 +82,10 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                                      variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
     if models is not None:
         for m in models:
-            if m not in REGISTRY:
+            if m not in REGISTRY and not is_fmu_plant(m):
                 raise ConfigurationError("compare-models", f"unknown model '{m}'",
-                                         variable="models", expected="one of: " + ", ".join(REGISTRY))
+                                         variable="models", expected="a path to an FMU or one "
+                                         "of: " + ", ".join(REGISTRY))
     plan = {}
     for s in scenarios:
         scn = SCENARIOS[s]
@@ -86,9 +94,9 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         if ref not in ms:
             ms.insert(0, ref)
         for m in ms:  # refuse a model that cannot run the scenario before anything runs
-            build(scn, m, settings, seed=seed)
+            build(scn, m, settings_for(m), seed=seed)
         plan[s] = (ref, ms)
-    tasks = [(s, m, settings, seed) for s, (_, ms) in plan.items() for m in ms]
+    tasks = [(s, m, settings_for(m), seed) for s, (_, ms) in plan.items() for m in ms]
     t_start = time.perf_counter()
     outputs = run_jobs(_job, tasks, jobs, "compare-models", progress)
     runs: dict[str, dict] = {s: {} for s in scenarios}

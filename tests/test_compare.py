@@ -106,3 +106,25 @@ def test_compare_models_cli(tmp_path):
                        cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 2 and "drives the plate by angles" in r.stderr
     assert not (tmp_path / "cm2").exists()
+
+
+def test_a_users_fmu_joins_the_comparison(tmp_path):
+    """An FMU given by its path (here a copy of the built reduced model) is compared like
+    any model, its variables mapped by --map; it matches the Python form it came from."""
+    import shutil
+    from cosim.fmu_component import make_fmu_plant
+    user = tmp_path / "user.fmu"
+    shutil.copy(make_fmu_plant("fmu:reduced", {}).path, user)
+    r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--scenario",
+                        "lqr-step", "--models", f"full,reduced,{user}", "--map", "u=u",
+                        "--out", "cm", "--no-progress"], cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode == 0, r.stderr
+    m = json.loads((tmp_path / "cm" / "summary.json").read_text())["models"]
+    assert m[str(user)]["max_dev_m"] == pytest.approx(m["reduced"]["max_dev_m"], rel=1e-9)
+    r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--scenario",
+                        "lqr-step", "--models", f"full,{user}", "--map", "u=ball_u",
+                        "--out", "cm2", "--no-progress"], cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and "ball_u" in r.stderr and r.stderr.count("\n") == 1
+    assert not (tmp_path / "cm2").exists()
