@@ -15,6 +15,7 @@ import numpy as np
 
 from .errors import ConfigurationError, CosimError
 from .metrics import tracking_metrics
+from .parallel import TickProgress
 from .scenarios import ANGLE_LIMIT, SCENARIOS, build
 
 
@@ -36,10 +37,13 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     scn = SCENARIOS[name]
     master, rec = build(scn, plant, settings, seed=seed, servo=servo)
     error = None
+    bar = TickProgress(name)
     try:
-        master.run(scn.stop_time)
+        master.run(scn.stop_time, progress=bar)
     except CosimError as exc:
         error = exc
+    finally:
+        bar.close()
     d = rec.as_dict()
     if scn.family == "ker":
         from cosim.controllers.backstepping import THETA_LIMITS

@@ -14,6 +14,7 @@ from .errors import CosimError
 from .inputs import InputTable
 from .master import Master, to_ticks
 from .observers import Recorder
+from .parallel import TickProgress
 from .plants import make_plant
 
 
@@ -34,11 +35,14 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     summary = {"plant": plant, "input": os.path.basename(input_path), "stop_time_s": stop_time,
                "h_s": h, "seed": seed, "settings": settings}
     error = None
+    bar = TickProgress(f"simulate {plant}")
     try:
-        result = master.run(stop_time)
+        result = master.run(stop_time, progress=bar)
     except CosimError as exc:
         error = exc
         result = exc.result
+    finally:
+        bar.close()
     summary.update(_summary_of(rec, result, error))
     write_outputs(out_dir, rec, summary)
     if error is not None:
