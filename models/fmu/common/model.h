@@ -52,4 +52,22 @@ void model_calculated(double *v);
  * (input order, already extrapolated to the evaluation time by the wrapper). */
 void model_derivatives(const double *v, const double *x, const double *w, double *dx);
 
+/* ---- the ball, shared by every model (as models/ball.py) ---------------------- */
+
+/* NULL when ball.m and ball.r are valid, else the message. */
+static inline const char *ball_check(const double *v) {
+    if (!(v[VR_ball_m] > 0.0)) return "ball.m must be positive";
+    if (!(v[VR_ball_r] > 0.0)) return "ball.r must be positive";
+    return NULL;
+}
+
+/* J = k m r^2 with k = 2/3 (thin shell) or 2/5 (solid); sets c = m r^2 / (m r^2 + J)
+ * and returns J. */
+static inline double ball_calculated(double *v) {
+    const double mr2 = v[VR_ball_m] * v[VR_ball_r] * v[VR_ball_r];
+    const double J = (v[VR_ball_hollow] != 0.0 ? 2.0 / 3.0 : 2.0 / 5.0) * mr2;
+    v[VR_c] = mr2 / (mr2 + J);
+    return J;
+}
+
 #endif

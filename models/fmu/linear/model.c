@@ -6,16 +6,11 @@
 #include "model.h"
 
 const char *model_check(const double *v) {
-    if (!(v[VR_ball_m] > 0.0)) return "ball.m must be positive";
-    if (!(v[VR_ball_r] > 0.0)) return "ball.r must be positive";
-    return NULL;
+    return ball_check(v);
 }
 
 void model_calculated(double *v) {
-    /* as models/ball.py: J = k m r^2 with k = 2/3 (shell) or 2/5 (solid) */
-    const double r2 = v[VR_ball_r] * v[VR_ball_r], mr2 = v[VR_ball_m] * r2;
-    const double J = (v[VR_ball_hollow] != 0.0 ? 2.0 / 3.0 : 2.0 / 5.0) * v[VR_ball_m] * r2;
-    v[VR_c] = mr2 / (mr2 + J);
+    ball_calculated(v);
 }
 
 void model_derivatives(const double *p, const double *x, const double *w, double *dx) {
