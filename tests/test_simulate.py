@@ -52,21 +52,28 @@ def test_default_solver_matches_tight_scipy_solution_over_10s(tmp_path, plant, c
     assert dev.max() <= 1e-7
 
 
-def test_input_sampling_error_is_first_order_in_the_step(tmp_path):
-    """Against the continuous input, with the file's accelerations sampled as given,
-    the only error left is the held plate acceleration within a tick: it must halve
-    when h halves."""
+def _errors_against_continuous_input(tmp_path, derivatives: bool, steps=(1e-3, 5e-4)):
+    """Largest ball-position error of `simulate full` against the continuous input over
+    2 s, for each base step; the file holds the accelerations or not."""
     w = two_axis_excitation(A=0.05, f_alpha=1.0, f_beta=1.3)
     model = RentschFull(Ball())
     sol = solve_ivp(lambda t, x: model.rhs(x, w(t)), (0, 2.0), model.initial_state({}, w(0.0)),
                     method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
     errs = []
-    for h in (1e-3, 5e-4):
-        write_input_csv(tmp_path / "in.csv", w, 2.0, h=h)
+    for h in steps:
+        write_input_csv(tmp_path / "in.csv", w, 2.0, h=h, derivatives=derivatives)
         simulate("full", str(tmp_path / "in.csv"), 2.0, str(tmp_path / "o"), h=h)
         tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
         y = sol.sol(tr["time"])
         errs.append(np.hypot(tr["u"] - y[0], tr["v"] - y[1]).max())
+    return errs
+
+
+def test_input_sampling_error_is_first_order_in_the_step(tmp_path):
+    """Against the continuous input, with the file's accelerations sampled as given,
+    the only error left is the held plate acceleration within a tick: it must halve
+    when h halves."""
+    errs = _errors_against_continuous_input(tmp_path, derivatives=True)
     assert 1.8 < errs[0] / errs[1] < 2.2
     assert errs[0] < 3e-5
 
@@ -87,17 +94,7 @@ def test_missing_derivatives_come_from_a_smooth_interpolant(tmp_path):
 
 
 def test_derived_acceleration_makes_the_input_error_second_order(tmp_path):
-    w = two_axis_excitation(A=0.05, f_alpha=1.0, f_beta=1.3)
-    model = RentschFull(Ball())
-    sol = solve_ivp(lambda t, x: model.rhs(x, w(t)), (0, 2.0), model.initial_state({}, w(0.0)),
-                    method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
-    errs = []
-    for h in (1e-3, 5e-4):
-        write_input_csv(tmp_path / "in.csv", w, 2.0, h=h, derivatives=False)
-        simulate("full", str(tmp_path / "in.csv"), 2.0, str(tmp_path / "o"), h=h)
-        tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
-        y = sol.sol(tr["time"])
-        errs.append(np.hypot(tr["u"] - y[0], tr["v"] - y[1]).max())
+    errs = _errors_against_continuous_input(tmp_path, derivatives=False)
     assert 3.5 < errs[0] / errs[1] < 4.5
     assert errs[0] < 1e-6
 
