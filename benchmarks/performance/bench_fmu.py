@@ -21,25 +21,12 @@ import os
 import shutil
 import time
 
-from cosim.component import Signal
+from benchmarks.performance.bench_plants import _inputs
+from benchmarks.performance.bench_plants import component_in_master as in_master
 from cosim.fmu_component import make_fmu_plant
-from cosim.master import Master
-from cosim.observers import Recorder
 from cosim.plants import make_plant
 
-A, W = 0.05, 2 * math.pi * 0.5
 H = 1e-3
-
-
-def _inputs(kind):
-    if kind == "force":
-        return {"F1": lambda t: 0.02 * math.sin(W * t), "F2": lambda t: 0.02 * math.cos(W * t)}
-    return {"alpha": lambda t: A * math.sin(W * t), "alpha_dot": lambda t: A * W * math.cos(W * t),
-            "alpha_ddot": lambda t: -A * W * W * math.sin(W * t),
-            "beta": lambda t: A * math.cos(W * t), "beta_dot": lambda t: -A * W * math.sin(W * t),
-            "beta_ddot": lambda t: -A * W * W * math.cos(W * t)}
-
-
 UNBOUNDED = {"plate.half_u": "inf", "plate.half_v": "inf"}
 
 
@@ -96,16 +83,6 @@ def component_alone(plant, kind, seconds):
     wall = time.perf_counter() - t0
     c.terminate()
     return wall
-
-
-def in_master(plant_component, kind, seconds):
-    m = Master(h=H)
-    m.add(Signal("input", _inputs(kind)))
-    p = m.add(plant_component)
-    for s in p.inputs:
-        m.connect(f"input.{s}", f"plant.{s}")
-    m.observe(Recorder([f"plant.{o}" for o in p.outputs]))
-    return m.run(seconds).wall_s
 
 
 def main(argv=None):

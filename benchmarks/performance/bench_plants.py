@@ -26,6 +26,7 @@ A, W = 0.05, 2 * math.pi * 0.5
 
 
 def _inputs(kind):
+    """Sines (with exact derivatives) for the inputs of a plant of ``kind``."""
     if kind == "force":
         return {"F1": lambda t: 0.02 * math.sin(W * t), "F2": lambda t: 0.02 * math.cos(W * t)}
     f = {"alpha": lambda t: A * math.sin(W * t), "alpha_dot": lambda t: A * W * math.cos(W * t),
@@ -53,17 +54,23 @@ def bare(plant_name, seconds):
     return time.perf_counter() - t0
 
 
-def in_master(plant_name, seconds):
-    entry = REGISTRY[plant_name]
+def component_in_master(plant, kind, seconds):
+    """Wall seconds of ``plant`` (named "plant") in the master, driven by the sines of
+    ``kind`` and recorded every tick."""
     m = Master()
-    m.add(Signal("input", _inputs(entry.input_kind)))
-    settings = {"plate.half_u": "inf"} if entry.input_kind == "beam" else \
-        {"plate.half_u": "inf", "plate.half_v": "inf"}
-    p = m.add(make_plant(plant_name, settings))
+    m.add(Signal("input", _inputs(kind)))
+    p = m.add(plant)
     for n in p.inputs:
         m.connect(f"input.{n}", f"plant.{n}")
     m.observe(Recorder([f"plant.{o}" for o in p.outputs]))
     return m.run(seconds).wall_s
+
+
+def in_master(plant_name, seconds):
+    entry = REGISTRY[plant_name]
+    settings = {"plate.half_u": "inf"} if entry.input_kind == "beam" else \
+        {"plate.half_u": "inf", "plate.half_v": "inf"}
+    return component_in_master(make_plant(plant_name, settings), entry.input_kind, seconds)
 
 
 def closed_loop(plant_name, seconds):
