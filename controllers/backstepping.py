@@ -45,9 +45,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..component import Component
-from ..errors import ConfigurationError
-from ..models.ball import Ball, G
+from cosim.core.component import Component
+from cosim.core.errors import ConfigurationError
+from cosim.models.ball import Ball, G
 
 
 @dataclass(frozen=True)

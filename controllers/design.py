@@ -29,8 +29,8 @@ import control
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import ConfigurationError
-from ..models.ball import Ball, G
+from cosim.core.errors import ConfigurationError
+from cosim.models.ball import Ball, G
 
 
 class DesignError(ConfigurationError):

@@ -36,9 +36,9 @@ import control
 import numpy as np
 
 from .design import DesignError, bandwidth, plate_axis_plant, second_order_poles
-from ..component import Component
-from ..errors import ConfigurationError
-from ..models.ball import Ball, G
+from cosim.core.component import Component
+from cosim.core.errors import ConfigurationError
+from cosim.models.ball import Ball, G
 
 #: Rentsch §4.4/4.5 billiard ball (Appendix D, beamDcontrdesign.m)
 SOLID_BALL = Ball(m=0.1, r=0.027, hollow=False)

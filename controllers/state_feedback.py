@@ -6,7 +6,7 @@ of both axes and holds alpha_cmd (v axis) and beta_cmd (u axis) until the next s
 
 from __future__ import annotations
 
-from cosim.component import Component
+from cosim.core.component import Component
 
 
 class StateFeedback(Component):

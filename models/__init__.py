@@ -3,7 +3,7 @@
 Each model only describes equations: names of inputs, states and outputs, an
 initial state, the right-hand side ``rhs(x, w)`` and the outputs ``output(x, w)``.
 Integration, input hold and time belong to the master's plant adapter
-(:class:`cosim.component.ModelPlant`).
+(:class:`cosim.plants.analytic.ModelPlant`).
 """
 
 from .ball import Ball

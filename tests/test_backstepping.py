@@ -9,12 +9,13 @@ import pytest
 import sympy as sp
 from scipy.integrate import solve_ivp
 
-from cosim.component import ModelPlant, Signal
+from cosim.plants.analytic import ModelPlant
+from cosim.blocks.sources import Signal
 from cosim.controllers import backstepping as B
-from cosim.errors import BallOffPlate, ConfigurationError
-from cosim.master import Master
+from cosim.core.errors import BallOffPlate, ConfigurationError
+from cosim.core.master import Master
 from cosim.models import KerCoupled
-from cosim.observers import Recorder
+from cosim.core.observers import Recorder
 
 
 # --- the law, derived again with sympy -----------------------------------------------

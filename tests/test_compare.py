@@ -7,10 +7,10 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.compare import DEFAULT_SUITE, compare_models, run_scenario
+from cosim.studies.compare import DEFAULT_SUITE, compare_models, run_scenario
 from cosim.controllers import lqr_axis
 from cosim.models import Ball
-from cosim.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS, build
 
 HOLLOW = Ball(m=0.01, r=0.02, hollow=True)
 
@@ -112,7 +112,7 @@ def test_a_users_fmu_joins_the_comparison(tmp_path):
     """An FMU given by its path (here a copy of the built reduced model) is compared like
     any model, its variables mapped by --map; it matches the Python form it came from."""
     import shutil
-    from cosim.fmu_component import make_fmu_plant
+    from cosim.fmi.component import make_fmu_plant
     user = tmp_path / "user.fmu"
     shutil.copy(make_fmu_plant("fmu:reduced", {}).path, user)
     r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--scenario",

@@ -8,15 +8,17 @@ import control
 import numpy as np
 import pytest
 
-from cosim.component import Component, Constant, ModelPlant
+from cosim.core.component import Component
+from cosim.blocks.sources import Constant
+from cosim.plants.analytic import ModelPlant
 from cosim.controllers import design as D
 from cosim.controllers import discrete as Dd
 from cosim.cli import main as cosim_main
-from cosim.design_cli import add_parser
-from cosim.errors import ConfigurationError
-from cosim.master import Master
+from cosim.cli.design import add_parser
+from cosim.core.errors import ConfigurationError
+from cosim.core.master import Master
 from cosim.models import Ball, RentschDoubleIntegrator
-from cosim.observers import Recorder
+from cosim.core.observers import Recorder
 
 HOLLOW = Ball(m=0.01, r=0.02, hollow=True)       # Rentsch §4.1, c = 0.6
 SOLID = Dd.SOLID_BALL                             # m = 0.1 kg, r = 0.027 m, c = 5/7

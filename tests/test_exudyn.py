@@ -19,15 +19,17 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from cosim.component import Component, ModelPlant, Signal  # noqa: E402
-from cosim.errors import BallOffPlate, ConfigurationError, SimulationError  # noqa: E402
-from cosim.master import Master  # noqa: E402
+from cosim.core.component import Component  # noqa: E402
+from cosim.plants.analytic import ModelPlant  # noqa: E402
+from cosim.blocks.sources import Signal  # noqa: E402
+from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError  # noqa: E402
+from cosim.core.master import Master  # noqa: E402
 from cosim.models import Ball, KerCoupled, RentschFull  # noqa: E402
 from cosim.models.ball import G  # noqa: E402
 from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant  # noqa: E402
 from cosim.models.exudyn.kinematics import omega_local, rot_xyz  # noqa: E402
 from cosim.models.ker import KerParams  # noqa: E402
-from cosim.observers import Recorder  # noqa: E402
+from cosim.core.observers import Recorder  # noqa: E402
 
 H = 1e-3
 BALL = Ball(m=0.01, r=0.02, hollow=True)      # the analytic models' default ball

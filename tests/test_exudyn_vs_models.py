@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from cosim.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS, build
 
 
 def _u(scn, plant, h):

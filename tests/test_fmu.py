@@ -1,4 +1,4 @@
-"""The plants as FMUs (models/fmu, cosim.fmu_build) and FMUs as components (cosim.fmu_component).
+"""The plants as FMUs (models/fmu, cosim.fmi.build) and FMUs as components (cosim.fmi).
 
 Checks: the build and its cache; fmpy's validator; fmpy's own importer in Co-Simulation
 and Model Exchange (CVode) against the Python models; the master with the FMU components
@@ -22,14 +22,16 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_continuous_are
 
-from cosim import cli, fmu_build
+from cosim import cli
+from cosim.fmi import build as fmu_build
 from cosim import models as M
-from cosim.component import Component, Signal
-from cosim.errors import BallOffPlate, ConfigurationError, CosimError
-from cosim.fmu_component import FMUComponent, make_fmu_plant
-from cosim.master import Master
-from cosim.observers import Recorder
-from cosim.plants import make_plant
+from cosim.core.component import Component
+from cosim.blocks.sources import Signal
+from cosim.core.errors import BallOffPlate, ConfigurationError, CosimError
+from cosim.fmi.component import FMUComponent, make_fmu_plant
+from cosim.core.master import Master
+from cosim.core.observers import Recorder
+from cosim.plants.registry import make_plant
 from helpers import read_csv_columns
 
 KIN = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")

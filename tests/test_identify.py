@@ -2,8 +2,8 @@
 
 import pytest
 
-from cosim.errors import ConfigurationError
-from cosim.identify import identify
+from cosim.core.errors import ConfigurationError
+from cosim.studies.identify import identify
 
 
 @pytest.mark.parametrize("axis,sign", [("u", 1.0), ("v", -1.0)])

@@ -5,12 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from cosim.component import Component, Constant, ModelPlant
-from cosim.connection import GaussianNoise, Quantize
-from cosim.errors import ConfigurationError, SimulationError
-from cosim.master import Master
+from cosim.core.component import Component
+from cosim.blocks.sources import Constant
+from cosim.plants.analytic import ModelPlant
+from cosim.core.connection import GaussianNoise, Quantize
+from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.core.master import Master
 from cosim.models import Ball, RentschFull
-from cosim.observers import Recorder
+from cosim.core.observers import Recorder
 
 
 class Counter(Component):

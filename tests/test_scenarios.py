@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 
 from cosim.controllers import lqr_axis, plate_axis_plant
-from cosim.errors import ConfigurationError
-from cosim.metrics import tracking_metrics
+from cosim.core.errors import ConfigurationError
+from cosim.studies.metrics import tracking_metrics
 from cosim.models import Ball
-from cosim.run import run_named
-from cosim.scenarios import SCENARIOS, build
+from cosim.studies.run import run_named
+from cosim.studies.scenarios import SCENARIOS, build
 
 HOLLOW = Ball(m=0.01, r=0.02, hollow=True)
 

@@ -5,9 +5,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from cosim.errors import ConfigurationError
-from cosim.run import run_named
-from cosim.scenarios import SCENARIOS, build
+from cosim.core.errors import ConfigurationError
+from cosim.studies.run import run_named
+from cosim.studies.scenarios import SCENARIOS, build
 
 ROBOT = [n for n, s in SCENARIOS.items() if s.family == "robot"]
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from cosim.component import Constant
-from cosim.master import Master
-from cosim.observers import Recorder
-from cosim.servo import PlateServo, ServoParams
+from cosim.blocks.sources import Constant
+from cosim.core.master import Master
+from cosim.core.observers import Recorder
+from cosim.blocks.servo import PlateServo, ServoParams
 
 
 def _run(cmd_alpha, cmd_beta=0.0, params=ServoParams(), stop=1.0, alpha0=0.0):

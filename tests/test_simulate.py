@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cosim.errors import BallOffPlate
-from cosim.inputs import InputTable
+from cosim.core.errors import BallOffPlate
+from cosim.studies.inputs import InputTable
 from cosim.models import Ball, RentschFull, RentschReduced
-from cosim.simulate import simulate
+from cosim.studies.simulate import simulate
 from helpers import read_csv_columns, two_axis_excitation, write_input_csv
 
 H = 1e-3

@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from cosim.errors import ConfigurationError
-from cosim.validity import validity_map
+from cosim.core.errors import ConfigurationError
+from cosim.studies.validity import validity_map
 
 
 def test_deviation_orders_in_the_amplitude(tmp_path):

@@ -22,12 +22,13 @@ import time
 
 import numpy as np
 
-from cosim.component import Component, Signal
-from cosim.errors import CosimError
-from cosim.excitations import tick_mean
-from cosim.master import Master
-from cosim.observers import Recorder
-from cosim.plants import REGISTRY, make_plant
+from cosim.core.component import Component
+from cosim.blocks.sources import Signal
+from cosim.core.errors import CosimError
+from cosim.studies.excitations import tick_mean
+from cosim.core.master import Master
+from cosim.core.observers import Recorder
+from cosim.plants.registry import REGISTRY, make_plant
 
 A, FA, FB = 0.05, 0.5, 0.65
 

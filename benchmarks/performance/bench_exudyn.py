@@ -36,13 +36,15 @@ import time
 
 import numpy as np
 
-from cosim.component import Component, ModelPlant, Signal
-from cosim.master import Master
+from cosim.core.component import Component
+from cosim.plants.analytic import ModelPlant
+from cosim.blocks.sources import Signal
+from cosim.core.master import Master
 from cosim.models import Ball, KerCoupled, RentschFull
 from cosim.models.ball import G
 from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant
 from cosim.models.ker import KerParams
-from cosim.observers import Recorder
+from cosim.core.observers import Recorder
 
 H = 1e-3
 A, FA, FB = 0.05, 0.5, 0.65

@@ -23,8 +23,8 @@ import time
 
 from benchmarks.performance.bench_plants import _inputs
 from benchmarks.performance.bench_plants import component_in_master as in_master
-from cosim.fmu_component import make_fmu_plant
-from cosim.plants import make_plant
+from cosim.fmi.component import make_fmu_plant
+from cosim.plants.registry import make_plant
 
 H = 1e-3
 UNBOUNDED = {"plate.half_u": "inf", "plate.half_v": "inf"}

@@ -16,11 +16,11 @@ import math
 import os
 import time
 
-from cosim.component import Signal
-from cosim.master import Master
-from cosim.observers import Recorder
-from cosim.plants import REGISTRY, make_plant
-from cosim.scenarios import SCENARIOS, build
+from cosim.blocks.sources import Signal
+from cosim.core.master import Master
+from cosim.core.observers import Recorder
+from cosim.plants.registry import REGISTRY, make_plant
+from cosim.studies.scenarios import SCENARIOS, build
 
 A, W = 0.05, 2 * math.pi * 0.5
 
@@ -85,7 +85,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     rows = []
     for name, entry in REGISTRY.items():
-        if entry.factory.__module__ != "cosim.plants":
+        if entry.factory.__module__ != "cosim.plants.registry":
             continue  # analytic plants only; FMU and Exudyn plants have their own benchmarks
         tb = bare(name, args.seconds)
         tm = in_master(name, args.seconds)

@@ -29,8 +29,8 @@ import time
 
 from benchmarks.performance.bench_fmu import bare_fmpy
 from benchmarks.performance.bench_plants import in_master as plant_in_master
-from cosim.plants import REGISTRY
-from cosim.scenarios import SCENARIOS, build
+from cosim.plants.registry import REGISTRY
+from cosim.studies.scenarios import SCENARIOS, build
 
 H = 1e-3
 
@@ -55,7 +55,7 @@ def closed_loop_libcosim(path: str, seconds: float):
     from fmpy import read_model_description
     from cosim.controllers import StateFeedback, lqr_axis
     from cosim.models import Ball
-    from cosim.servo import PlateServo
+    from cosim.blocks.servo import PlateServo
     log_output_level(CosimLogLevel.ERROR)
     md = read_model_description(path)
     if not md.fmiVersion.startswith("2"):
@@ -129,7 +129,7 @@ def main(argv=None):
     T, n = args.seconds, round(args.seconds / H)
     res = {"seconds": T}
 
-    from cosim.fmu_component import make_fmu_plant
+    from cosim.fmi.component import make_fmu_plant
     fmu = make_fmu_plant("fmu:reduced", {})
     path = str(fmu.path)
     t_bare = bare_fmpy(path, "kinematic", T)

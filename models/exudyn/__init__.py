@@ -38,14 +38,14 @@ is set up, so ``import cosim.models`` never needs it. No renderer is started.
   (generalized-alpha rho_inf, default 0.9), ``solver.tolerance`` (Newton's relative
   tolerance, default 1e-10; the absolute one is 1/100 of it).
 
-Unknown keys raise cosim.errors.ConfigurationError.
+Unknown keys raise cosim.core.errors.ConfigurationError.
 """
 
 from __future__ import annotations
 
 import math
 
-from cosim.errors import ConfigurationError
+from cosim.core.errors import ConfigurationError
 from cosim.models.ball import G, Ball
 from cosim.models.ker import KER_BALL, KerParams
 

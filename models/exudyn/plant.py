@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.component import Component
-from cosim.errors import BallOffPlate, ConfigurationError, SimulationError
+from cosim.core.component import Component
+from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
 from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
 from cosim.models.ker import KerParams

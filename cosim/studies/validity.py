@@ -19,13 +19,13 @@ import time
 
 import numpy as np
 
-from .component import Constant, Signal
-from .errors import ConfigurationError, CosimError
-from .excitations import tick_mean
-from .master import Master
-from .observers import Recorder
-from .parallel import run_jobs
-from .plants import REGISTRY, make_plant
+from cosim.blocks.sources import Constant, Signal
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.studies.excitations import tick_mean
+from cosim.core.master import Master
+from cosim.core.observers import Recorder
+from cosim.studies.parallel import run_jobs
+from cosim.plants.registry import REGISTRY, make_plant
 
 HOLLOW = {"ball.m": "0.01", "ball.r": "0.02", "ball.hollow": "true"}
 

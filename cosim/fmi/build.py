@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from .errors import ConfigurationError
+from cosim.core.errors import ConfigurationError
 
 MODELS = ("reduced", "linear", "ker")
 VERSIONS = ("2.0", "3.0")

@@ -2,7 +2,7 @@
 
 :class:`Sampler` samples its inputs at its period and holds them (feedthrough). The
 noise, quantisation and delay of a real sensor are put on the connections into and out
-of it (cosim.connection), never inside the model. :func:`camera` and
+of it (cosim.core.connection), never inside the model. :func:`camera` and
 :func:`touch_panel` wire the presets of the seeds:
 
 * Rentsch §2.3 camera: synchronous 250 ms, or asynchronous 200 ms with about 70 ms of
@@ -13,8 +13,8 @@ of it (cosim.connection), never inside the model. :func:`camera` and
 
 from __future__ import annotations
 
-from .component import Component
-from .connection import GaussianNoise, Quantize
+from cosim.core.component import Component
+from cosim.core.connection import GaussianNoise, Quantize
 
 
 class Sampler(Component):

@@ -10,12 +10,12 @@ from __future__ import annotations
 import json
 import os
 
-from .errors import CosimError
-from .inputs import InputTable
-from .master import Master, to_ticks
-from .observers import Recorder
-from .parallel import TickProgress
-from .plants import make_plant
+from cosim.core.errors import CosimError
+from cosim.studies.inputs import InputTable
+from cosim.core.master import Master, to_ticks
+from cosim.core.observers import Recorder
+from cosim.studies.parallel import TickProgress
+from cosim.plants.registry import make_plant
 
 
 def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,

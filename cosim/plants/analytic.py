@@ -1,69 +1,11 @@
-"""The component protocol and the adapter that turns an analytic model into a plant.
-
-A component is anything the master can step (libcosim's slave, FMI's co-simulation
-slave): it has a name, named real inputs and outputs, and five calls
-
-    setup(h)                 once, with the base step h (s)
-    set_inputs(values)       all inputs, in the order of ``inputs``
-    do_step(tick, n)         advance from t = tick*h to (tick + n)*h
-    get_outputs()            all outputs, in the order of ``outputs``
-    terminate()              once, at the end (also after a failure)
-
-``feedthrough`` says when outputs are valid. A component with feedthrough (a discrete
-controller, a sensor, a reference, the servo) samples its inputs at t_k and its outputs
-after ``do_step(k, n)`` are the values it holds over [t_k, t_{k+n}). A component without
-feedthrough (a plant) has outputs that depend on its state only: after ``do_step(k, n)``
-they are the values at t_{k+n}.
-"""
+"""The adapter that turns an analytic model (``cosim.models``) into a plant component."""
 
 from __future__ import annotations
 
 import math
-from typing import Sequence
 
-from .errors import BallOffPlate, ConfigurationError, SimulationError
-
-
-class Component:
-    """Base class with the protocol and by-name helpers; subclasses override the calls."""
-
-    name: str = "component"
-    inputs: tuple[str, ...] = ()
-    outputs: tuple[str, ...] = ()
-    feedthrough: bool = False
-
-    def setup(self, h: float) -> None:
-        self.h = h
-
-    def set_inputs(self, values: Sequence[float]) -> None:
-        raise NotImplementedError
-
-    def do_step(self, tick: int, n: int) -> None:
-        raise NotImplementedError
-
-    def get_outputs(self) -> Sequence[float]:
-        raise NotImplementedError
-
-    def terminate(self) -> None:
-        pass
-
-    # convenience, not used in the step loop
-    def get(self, name: str) -> float:
-        return self.get_outputs()[self.output_index(name)]
-
-    def output_index(self, name: str) -> int:
-        try:
-            return self.outputs.index(name)
-        except ValueError:
-            raise ConfigurationError(self.name, "no such output", variable=name,
-                                     expected="one of: " + ", ".join(self.outputs)) from None
-
-    def input_index(self, name: str) -> int:
-        try:
-            return self.inputs.index(name)
-        except ValueError:
-            raise ConfigurationError(self.name, "no such input", variable=name,
-                                     expected="one of: " + ", ".join(self.inputs)) from None
+from cosim.core.component import Component
+from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
 
 
 class ModelPlant(Component):
@@ -147,56 +89,6 @@ class ModelPlant(Component):
             var, val, half = off
             raise BallOffPlate(self.name, f"ball left the plate at {var}={val:.4f} m",
                                variable=var, time=t_end, expected=f"|{var}| <= {half} m")
-
-    def get_outputs(self):
-        return self._y
-
-
-class Constant(Component):
-    """A source that holds constant outputs."""
-
-    feedthrough = True
-
-    def __init__(self, name: str, values: dict[str, float]):
-        self.name = name
-        self.outputs = tuple(values)
-        self._y = [float(v) for v in values.values()]
-
-    def set_inputs(self, values):
-        pass
-
-    def do_step(self, tick, n):
-        pass
-
-    def get_outputs(self):
-        return self._y
-
-
-class Signal(Component):
-    """A source whose outputs are functions of time, sampled at its ticks.
-
-    ``functions`` maps output names to callables f(t) -> float; t is computed from the
-    integer tick (t = tick * h), never accumulated.
-    """
-
-    feedthrough = True
-
-    def __init__(self, name: str, functions: dict):
-        self.name = name
-        self.outputs = tuple(functions)
-        self._f = list(functions.values())
-        self._y = [0.0] * len(self._f)
-
-    def setup(self, h):
-        self.h = h
-        self._y = [float(f(0.0)) for f in self._f]
-
-    def set_inputs(self, values):
-        pass
-
-    def do_step(self, tick, n):
-        t = tick * self.h
-        self._y = [float(f(t)) for f in self._f]
 
     def get_outputs(self):
         return self._y

@@ -18,8 +18,8 @@ import csv
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
-from .component import Component
-from .errors import ConfigurationError
+from cosim.core.component import Component
+from cosim.core.errors import ConfigurationError
 
 ANGLE_COLUMNS = ("alpha", "beta")
 DERIV = ("_dot", "_ddot")

@@ -5,15 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .errors import CosimError
+from cosim.core.errors import CosimError
 
 EPILOG = ("Exit status: 0 success, 1 a simulation that failed (NaN, failed step, ball off "
           "the plate; what was recorded is written), 2 bad input refused at set-up.")
 
 
 def _cmd_simulate(args) -> int:
-    from .plants import parse_settings
-    from .simulate import simulate
+    from cosim.plants.registry import parse_settings
+    from cosim.studies.simulate import simulate
     summary = simulate(args.plant, args.input, args.stop_time, args.out,
                        _with_maps(parse_settings(args.set), args), h=args.h, seed=args.seed)
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
@@ -23,11 +23,11 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .compare import compare_models, format_claims, format_table
-    from .plants import parse_settings
+    from cosim.studies.compare import compare_models, format_claims, format_table
+    from cosim.plants.registry import parse_settings
     maps = None
     if args.map:
-        from .fmu_component import parse_maps
+        from cosim.fmi.component import parse_maps
         maps = parse_maps(args.map)
     summary = compare_models(args.scenario, args.models.split(",") if args.models else None,
                              args.reference, args.out, parse_settings(args.set),
@@ -44,15 +44,15 @@ def _cmd_compare(args) -> int:
 
 
 def _cmd_scenarios(args) -> int:
-    from .scenarios import SCENARIOS
+    from cosim.studies.scenarios import SCENARIOS
     for s in SCENARIOS.values():
         print(f"{s.name:<18} [{s.default_plant}] {s.description}")
     return 0
 
 
 def _cmd_run(args) -> int:
-    from .plants import parse_settings
-    from .run import run_named
+    from cosim.plants.registry import parse_settings
+    from cosim.studies.run import run_named
     s = run_named(args.name, args.out, plant=args.plant, seed=args.seed,
                   servo=not args.no_servo, settings=parse_settings(args.set))
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
@@ -68,15 +68,15 @@ def _floats(text: str, option: str) -> list[float]:
     try:
         return [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        from .errors import ConfigurationError
+        from cosim.core.errors import ConfigurationError
         raise ConfigurationError("validity-map", f"{option} {text!r}", variable=option,
                                  expected="comma-separated numbers") from None
 
 
 def _cmd_validity(args) -> int:
     import math
-    from .plants import parse_settings
-    from .validity import validity_map
+    from cosim.plants.registry import parse_settings
+    from cosim.studies.validity import validity_map
     s = validity_map([math.radians(a) for a in _floats(args.amplitudes_deg, "--amplitudes-deg")],
                      _floats(args.frequencies, "--frequencies"),
                      _floats(args.distances, "--distances"), args.models.split(","),
@@ -91,7 +91,7 @@ def _cmd_validity(args) -> int:
 
 
 def _cmd_identify(args) -> int:
-    from .identify import identify
+    from cosim.studies.identify import identify
     s = identify(args.scenario, args.plant, args.axis, args.out, seed=args.seed,
                  servo=not args.no_servo)
     print(f"{s['scenario']} on {s['plant']}, {s['axis']} axis: gain {s['gain']:.4f} "
@@ -103,7 +103,7 @@ def _cmd_identify(args) -> int:
 
 
 def _cmd_plants(args) -> int:
-    from .plants import REGISTRY
+    from cosim.plants.registry import REGISTRY
     for e in REGISTRY.values():
         print(f"{e.name:<14} [{e.input_kind}] {e.description}")
     return 0
@@ -113,9 +113,9 @@ def _with_maps(settings: dict, args) -> dict:
     """``--map OURS=THEIRS`` pairs of an FMU plant, carried as settings ``map:OURS``."""
     if not getattr(args, "map", None):
         return settings
-    from .fmu_component import is_fmu_plant, parse_maps
+    from cosim.fmi.component import is_fmu_plant, parse_maps
     if not is_fmu_plant(args.plant):
-        from .errors import ConfigurationError
+        from cosim.core.errors import ConfigurationError
         raise ConfigurationError(args.plant, "--map applies to FMU plants only",
                                  variable="--map", expected="--plant path/to/file.fmu, "
                                  "fmu:NAME, fmu3:NAME, fmu-me:NAME or fmu3-me:NAME")
@@ -123,7 +123,7 @@ def _with_maps(settings: dict, args) -> dict:
 
 
 def _cmd_fmu_build(args) -> int:
-    from .fmu_build import build_all
+    from cosim.fmi.build import build_all
     for f in build_all(args.out, force=args.force):
         print(f.path)
     return 0
@@ -131,7 +131,7 @@ def _cmd_fmu_build(args) -> int:
 
 def _cmd_fmu_list(args) -> int:
     import json
-    from .fmu_build import build_all
+    from cosim.fmi.build import build_all
     fmus = build_all(args.out)
     if args.json:
         print(json.dumps([f.as_dict() for f in fmus], indent=2))
@@ -142,15 +142,15 @@ def _cmd_fmu_list(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .plants import REGISTRY
-    from .scenarios import SCENARIOS
+    from cosim.plants.registry import REGISTRY
+    from cosim.studies.scenarios import SCENARIOS
     p = argparse.ArgumentParser(
         prog="python -m cosim",
         description="Co-simulation of the ball on a tilting plate: analytic, FMU and "
                     "multibody plants stepped at a 1 ms base step against discrete "
                     "controllers.", epilog=EPILOG)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    from .design_cli import add_parser as add_design_parser
+    from cosim.cli.design import add_parser as add_design_parser
     add_design_parser(sub)
 
     s = sub.add_parser("simulate", help="replay an input file open loop through one plant",

@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from .errors import ConfigurationError
+from cosim.core.errors import ConfigurationError
 
 
 class Recorder:

@@ -18,9 +18,9 @@ import os
 import numpy as np
 from scipy import signal
 
-from .errors import ConfigurationError, CosimError
-from .plants import ball_from_settings
-from .scenarios import SCENARIOS, build
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.plants.registry import ball_from_settings
+from cosim.studies.scenarios import SCENARIOS, build
 from cosim.models import Ball
 
 

@@ -16,8 +16,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from .component import ModelPlant
-from .errors import ConfigurationError
+from cosim.plants.analytic import ModelPlant
+from cosim.core.errors import ConfigurationError
 from cosim import models as M
 
 BALL_KEYS = ("ball.m", "ball.r", "ball.hollow", "ball.J")
@@ -122,10 +122,10 @@ for _cls, _desc in ((M.KerCoupled, "Ker et al. coupled plant with plate inertia 
     register(PlantEntry(_cls.name, _desc, _analytic(_cls, _KER_IC, "force", M.ker.KER_BALL),
                         "force"))
 
-# The lightweight plants as FMUs built from models/fmu (cosim.fmu_component): fmu:NAME
+# The lightweight plants as FMUs built from models/fmu (cosim.fmi): fmu:NAME
 # (FMI 2.0 Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
-from .fmu_component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
-from .fmu_component import fmu_factory, is_fmu_plant  # noqa: E402
+from cosim.fmi.component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
+from cosim.fmi.component import fmu_factory, is_fmu_plant  # noqa: E402
 for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
     for _m in _FMU_BUILT:
         register(PlantEntry(f"{_pre}:{_m}", f"'{_m}' as an FMU (FMI {_ver} {_kind}), built "

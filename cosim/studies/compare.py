@@ -17,12 +17,12 @@ import time
 
 import numpy as np
 
-from .claims import rentsch_41
-from .errors import ConfigurationError, CosimError
-from .metrics import tracking_metrics
-from .parallel import run_jobs
-from .plants import REGISTRY
-from .scenarios import SCENARIOS, build
+from cosim.studies.claims import rentsch_41
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.studies.metrics import tracking_metrics
+from cosim.studies.parallel import run_jobs
+from cosim.plants.registry import REGISTRY
+from cosim.studies.scenarios import SCENARIOS, build
 
 DEFAULT_MODELS = ("full", "reduced", "linear", "linear-di")
 DEFAULT_SUITE = ("lqr-step",) + tuple(
@@ -68,7 +68,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     """Run ``scenarios`` (default: the built-in suite) on ``models`` (default: each
     scenario's own list) and compare with ``reference``. A model may be a path to a
     user's FMU; ``maps`` (settings ``map:OURS`` -> THEIRS) then renames its variables."""
-    from .fmu_component import is_fmu_plant
+    from cosim.fmi.component import is_fmu_plant
     settings = dict(settings or {})
 
     def settings_for(model):

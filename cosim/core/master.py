@@ -24,9 +24,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .component import Component
-from .connection import Connection
-from .errors import ConfigurationError, CosimError, SimulationError
+from cosim.core.component import Component
+from cosim.core.connection import Connection
+from cosim.core.errors import ConfigurationError, CosimError, SimulationError
 
 
 def to_ticks(component: str, variable: str, seconds: float, h: float, *,

@@ -2,7 +2,7 @@
 
 Writes DIR/trajectory.csv (time, u, v, u_ref, v_ref, the controller outputs as they
 reach the servo after any delay, the plate angles), DIR/summary.json (the metrics of
-cosim.metrics, the paper's claim, the plant) and DIR/run.png (x-y path and time plots).
+cosim.studies.metrics, the paper's claim, the plant) and DIR/run.png (x-y path and time plots).
 """
 
 from __future__ import annotations
@@ -13,10 +13,10 @@ import os
 
 import numpy as np
 
-from .errors import ConfigurationError, CosimError
-from .metrics import tracking_metrics
-from .parallel import TickProgress
-from .scenarios import ANGLE_LIMIT, SCENARIOS, build
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.studies.metrics import tracking_metrics
+from cosim.studies.parallel import TickProgress
+from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, build
 
 
 def amplitude_ratio(t, y, ref, freq_hz: float, after: float) -> float:

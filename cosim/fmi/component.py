@@ -15,7 +15,7 @@ not exist is refused with a ConfigurationError that names the file, the variable
 exists instead.
 
 Kinematic inputs (``X``, ``X_dot``, ``X_ddot`` under our names) are extrapolated within
-a Model Exchange step by their Taylor polynomial, as :class:`cosim.component.ModelPlant`
+a Model Exchange step by their Taylor polynomial, as :class:`cosim.plants.analytic.ModelPlant`
 does; the project's own Co-Simulation FMUs do the same inside ``doStep``.
 
 ``make_fmu_plant`` builds the plants ``fmu:NAME`` (FMI 2.0 CS), ``fmu3:NAME`` (FMI 3.0 CS),
@@ -33,8 +33,8 @@ import zipfile
 from ctypes import byref, c_double
 from pathlib import Path
 
-from .component import Component
-from .errors import BallOffPlate, ConfigurationError, CosimError, SimulationError
+from cosim.core.component import Component
+from cosim.core.errors import BallOffPlate, ConfigurationError, CosimError, SimulationError
 
 log = logging.getLogger("cosim.fmu")
 
@@ -784,7 +784,7 @@ def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant"
                                  expected="one of: " + ", ".join(
                                      f"{p}:{m}" for p in PREFIXES for m in BUILT)
                                  + ", or path/to/file.fmu")
-    from .fmu_build import build
+    from cosim.fmi.build import build
     model, implied = BUILT[target]
     built = build(model, version)
     starts = {**implied, **starts}

@@ -16,13 +16,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .component import Constant, Signal
-from .errors import ConfigurationError
-from .master import Master
-from .observers import Recorder
-from .plants import REGISTRY, ball_from_settings, make_plant
-from .servo import PlateServo, ServoParams
-from . import excitations, references, sensors
+from cosim.blocks.sources import Constant, Signal
+from cosim.core.errors import ConfigurationError
+from cosim.core.master import Master
+from cosim.core.observers import Recorder
+from cosim.plants.registry import REGISTRY, ball_from_settings, make_plant
+from cosim.blocks.servo import PlateServo, ServoParams
+from cosim.studies import excitations, references
+from cosim.blocks import sensors
 from cosim.models import Ball
 
 HOLLOW = {"ball.m": 0.01, "ball.r": 0.02, "ball.hollow": True}
@@ -43,7 +44,7 @@ class Scenario:
     ball: dict = field(default_factory=lambda: dict(HOLLOW))
     sensor: dict | None = None            # {"period", "sigma", "pixel"}; None: true state
     paper_claim: str = ""
-    excitation: dict | None = None        # open loop: the plate motion (cosim.excitations)
+    excitation: dict | None = None        # open loop: the plate motion (cosim.studies.excitations)
     models: tuple[str, ...] = ("exudyn", "full", "reduced", "linear", "linear-di")  # compare
 
 

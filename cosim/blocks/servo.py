@@ -7,7 +7,7 @@ A second-order servo per axis, stepped at the base step h:
 with the acceleration held over each tick and the rate limited to +-rate_max. The
 angle and rate are integrated exactly for the held acceleration, so the plate moves
 with the same piecewise-constant acceleration that the plant adapter assumes
-(cosim.component.ModelPlant): a zero-order-held command never reaches a plant as a
+(cosim.plants.analytic.ModelPlant): a zero-order-held command never reaches a plant as a
 jump in the angle or its rate. Defaults: wn = 30 rad/s, zeta = 0.9, +-0.35 rad,
 5.2 rad/s (about the 300 deg/s robot of Rentsch §5).
 
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .component import Component
-from .errors import ConfigurationError
+from cosim.core.component import Component
+from cosim.core.errors import ConfigurationError
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,66 @@
+"""The component protocol and the adapter that turns an analytic model into a plant.
+
+A component is anything the master can step (libcosim's slave, FMI's co-simulation
+slave): it has a name, named real inputs and outputs, and five calls
+
+    setup(h)                 once, with the base step h (s)
+    set_inputs(values)       all inputs, in the order of ``inputs``
+    do_step(tick, n)         advance from t = tick*h to (tick + n)*h
+    get_outputs()            all outputs, in the order of ``outputs``
+    terminate()              once, at the end (also after a failure)
+
+``feedthrough`` says when outputs are valid. A component with feedthrough (a discrete
+controller, a sensor, a reference, the servo) samples its inputs at t_k and its outputs
+after ``do_step(k, n)`` are the values it holds over [t_k, t_{k+n}). A component without
+feedthrough (a plant) has outputs that depend on its state only: after ``do_step(k, n)``
+they are the values at t_{k+n}.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
+
+
+class Component:
+    """Base class with the protocol and by-name helpers; subclasses override the calls."""
+
+    name: str = "component"
+    inputs: tuple[str, ...] = ()
+    outputs: tuple[str, ...] = ()
+    feedthrough: bool = False
+
+    def setup(self, h: float) -> None:
+        self.h = h
+
+    def set_inputs(self, values: Sequence[float]) -> None:
+        raise NotImplementedError
+
+    def do_step(self, tick: int, n: int) -> None:
+        raise NotImplementedError
+
+    def get_outputs(self) -> Sequence[float]:
+        raise NotImplementedError
+
+    def terminate(self) -> None:
+        pass
+
+    # convenience, not used in the step loop
+    def get(self, name: str) -> float:
+        return self.get_outputs()[self.output_index(name)]
+
+    def output_index(self, name: str) -> int:
+        try:
+            return self.outputs.index(name)
+        except ValueError:
+            raise ConfigurationError(self.name, "no such output", variable=name,
+                                     expected="one of: " + ", ".join(self.outputs)) from None
+
+    def input_index(self, name: str) -> int:
+        try:
+            return self.inputs.index(name)
+        except ValueError:
+            raise ConfigurationError(self.name, "no such input", variable=name,
+                                     expected="one of: " + ", ".join(self.inputs)) from None
