@@ -6,7 +6,7 @@ Integration, input hold and time belong to the master's plant adapter
 (:class:`cosim.plants.analytic.ModelPlant`).
 """
 
-from .ball import Ball
+from .ball import BILLIARD_BALL, KER_BALL, RENTSCH_BALL, Ball
 from .base import KINEMATIC_INPUTS, FORCE_INPUTS, PlantModel
 from .rentsch_full import RentschFull
 from .rentsch_reduced import RentschReduced
@@ -15,7 +15,7 @@ from .beam import BeamNonlinear, BeamLinear
 from .ker import KerCoupled, KerDecoupled, KerParams
 
 __all__ = [
-    "Ball", "PlantModel", "KINEMATIC_INPUTS", "FORCE_INPUTS",
+    "Ball", "RENTSCH_BALL", "BILLIARD_BALL", "KER_BALL", "PlantModel", "KINEMATIC_INPUTS", "FORCE_INPUTS",
     "RentschFull", "RentschReduced", "RentschLinear", "RentschDoubleIntegrator",
     "BeamNonlinear", "BeamLinear", "KerCoupled", "KerDecoupled", "KerParams",
 ]

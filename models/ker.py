@@ -33,10 +33,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .ball import Ball, G
+from .ball import KER_BALL, Ball, G
 from .base import FORCE_INPUTS, PlantModel
 
-KER_BALL = Ball(m=0.085, r=0.025, hollow=False)
 
 
 @dataclass(frozen=True)

@@ -315,7 +315,7 @@ def test_ball_off_the_plate_ends_the_run():
     t_off = math.sqrt(2 * 0.05 / (BALL.c * G * math.sin(a)))
     assert info.value.variable == "v"
     assert info.value.time == pytest.approx(t_off, abs=2 * H)
-    assert info.value.result.time == pytest.approx(t_off, abs=2 * H)
+    assert info.value.result.t_end == pytest.approx(t_off, abs=2 * H)
 
 
 # --- force-driven plate (Ker) ---------------------------------------------------------------

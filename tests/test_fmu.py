@@ -462,7 +462,7 @@ def test_ball_off_the_plate_ends_the_run_cleanly_cs_and_me(caplog):
         assert (err.component, err.variable, err.time) == ("plant", "u", ref_err.time)
         assert rec.shape == ref.shape and pos_err(rec, ref) <= 1e-12  # record kept
         assert re.search(r"ball left the plate at t = 1\.\d+ s: u = -?0\.19\d+ m", str(err))
-        assert err.result.ticks == round(ref_err.time / H) - 1
+        assert round(err.result.t_end / H) == round(ref_err.time / H) - 1
     for plant in ("fmu-me:ker", "fmu3-me:ker"):
         err, rec = _ker_open_loop(make_fmu_plant(plant))
         assert err.variable == "u" and abs(err.time - ref_err.time) < H  # located crossing

@@ -29,6 +29,11 @@ class Counter(Component):
         self.samples = []  # (tick, input seen)
         self.w = [0.0]
 
+    def setup(self, h):  # the protocol: every run starts afresh
+        self.h = h
+        self.count = 0
+        self.samples = []
+
     def set_inputs(self, values):
         self.w = list(values)
 
@@ -205,3 +210,108 @@ def test_ball_at_rest_on_level_plate_stays_at_rest_in_the_master():
         m.connect(f"plate.{n}", f"plant.{n}")
     m.run(2.0)
     assert p.x == [0.0] * 5
+
+
+# --- the library's run contract: fresh runs, default record, publication timing ------
+
+class SlowPlant(Component):
+    """No feedthrough, stepped every p ticks: its output after the step from t_k is the
+    tick it computed for, k + n (so a reader sees exactly when it was published)."""
+
+    feedthrough = False
+    inputs = ()
+    outputs = ("done_at",)
+
+    def __init__(self, name="slow"):
+        self.name = name
+
+    def setup(self, h):
+        self.h = h
+        self._y = [0.0]
+
+    def set_inputs(self, values):
+        pass
+
+    def do_step(self, tick, n):
+        self._y = [float(tick + n)]
+
+    def get_outputs(self):
+        return self._y
+
+
+def test_plant_with_a_long_period_publishes_at_the_end_of_its_step():
+    # docs/semantics.md: a component without feedthrough and a period of p ticks
+    # publishes what its step from t_k computed at t_{k+p}, not from the next tick on
+    m = Master(h=1e-3)
+    m.add(SlowPlant(), period=0.01)
+    ctrl = m.add(Counter(), period=0.001)
+    m.connect("slow.done_at", "ctrl.seen")
+    r = m.run(0.05, record=["slow.done_at"])
+    seen = dict(ctrl.samples)
+    for k in range(0, 51):
+        # at tick k the last published step is the one that ended at or before k
+        assert seen[k] == 10 * (k // 10), k
+        assert r["slow.done_at"][k] == 10 * (k // 10)
+
+
+def _noisy_loop(seed=3):
+    from cosim.blocks.servo import PlateServo
+    m = Master(h=1e-3, seed=seed)
+    plant = m.add(ModelPlant(RentschFull(Ball()), initial={"u0": 0.05}))
+    servo = m.add(PlateServo())
+    ctrl = m.add(Counter(), period=0.01)
+    m.connect("plant.u", "ctrl.seen", modifiers=[GaussianNoise(1e-3)])
+    m.connect("ctrl.count", "servo.beta_cmd")
+    for s in plant.inputs:
+        m.connect(f"servo.{s}", f"plant.{s}")
+    return m
+
+
+def test_a_second_run_starts_afresh_and_gives_the_same_bits():
+    m = _noisy_loop()
+    a = m.run(0.3)
+    b = m.run(0.3)
+    assert a.signals == b.signals and len(a.signals) > 10
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s]), s
+    assert a["plant.u"][0] == 0.05 and b["plant.u"][0] == 0.05
+    # and the same system built anew gives them too, while another seed does not
+    c = _noisy_loop().run(0.3)
+    for s in a.signals:
+        assert np.array_equal(a[s], c[s]), s
+    d = _noisy_loop(seed=4).run(0.3, record=["ctrl.seen"])
+    e = _noisy_loop(seed=3).run(0.3, record=["ctrl.seen"])
+    assert not np.array_equal(d["ctrl.seen"], e["ctrl.seen"])
+
+
+def test_run_records_every_output_by_default_and_narrows_and_decimates():
+    m = _noisy_loop()
+    r = m.run(0.1)
+    expected = [f"{c.name}.{o}" for c in m.components.values() for o in c.outputs]
+    assert r.signals == expected
+    assert np.array_equal(r.time, np.arange(101) * 1e-3)
+    r2 = m.run(0.1, record={"u": "plant.u", "cmd": "servo.beta_cmd"}, every=10)
+    assert r2.signals == ["u", "cmd"]
+    assert np.array_equal(r2.ticks, np.arange(0, 101, 10))
+    assert np.array_equal(r2["u"], r["plant.u"][::10])
+    with pytest.raises(ConfigurationError, match="variable 'every'.*positive integer"):
+        m.run(0.1, every=0)
+
+
+def test_errors_at_set_up_carry_the_result():
+    class Refuses(SlowPlant):
+        def setup(self, h):
+            raise ConfigurationError(self.name, "instantiation refused", variable="x")
+
+    class Breaks(SlowPlant):
+        def setup(self, h):
+            raise OSError("library not found")
+
+    for cls, kind, text in ((Refuses, ConfigurationError, "instantiation refused"),
+                            (Breaks, SimulationError, "component 'slow'.*set-up failed.*"
+                                                      "library not found")):
+        m = Master()
+        m.add(cls())
+        with pytest.raises(kind, match=text) as info:
+            m.run(0.01)
+        assert info.value.result.status == "failed" and len(info.value.result) == 0

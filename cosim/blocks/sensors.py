@@ -16,8 +16,13 @@ from __future__ import annotations
 from cosim.core.component import Component
 from cosim.core.connection import GaussianNoise, Quantize
 
+__all__ = ["Sampler", "attach_sampler", "camera", "touch_panel"]
+
 
 class Sampler(Component):
+    """Samples its inputs at its period and holds them; its outputs are named as its
+    inputs."""
+
     feedthrough = True
 
     def __init__(self, name: str, signals: tuple[str, ...]):
@@ -25,6 +30,11 @@ class Sampler(Component):
         self.inputs = tuple(signals)
         self.outputs = tuple(signals)
         self.w = [0.0] * len(signals)
+        self._y = list(self.w)
+
+    def setup(self, h):
+        self.h = h
+        self.w = [0.0] * len(self.inputs)
         self._y = list(self.w)
 
     def set_inputs(self, values):

@@ -21,9 +21,13 @@ from dataclasses import dataclass
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError
 
+__all__ = ["PlateServo", "ServoParams"]
+
 
 @dataclass(frozen=True)
 class ServoParams:
+    """Servo parameters: ``wn`` (rad/s), ``zeta``, ``angle_max`` (rad), ``rate_max`` (rad/s)."""
+
     wn: float = 30.0         # rad/s
     zeta: float = 0.9
     angle_max: float = 0.35  # rad
@@ -31,6 +35,30 @@ class ServoParams:
 
 
 class PlateServo(Component):
+    """The plate actuator of the robot scenarios (see the module docstring).
+
+    Parameters
+    ----------
+    name : str
+        Component name (default ``"servo"``).
+    params : ServoParams
+        Natural frequency, damping, angle and rate limits.
+    alpha0, beta0 : float
+        Initial plate angles (rad), at rest.
+
+    Raises
+    ------
+    ConfigurationError
+        for a non-positive parameter.
+
+    Examples
+    --------
+    >>> import cosim
+    >>> servo = cosim.PlateServo(params=cosim.ServoParams(wn=20.0))
+    >>> servo.inputs
+    ('alpha_cmd', 'beta_cmd')
+    """
+
     feedthrough = True
     inputs = ("alpha_cmd", "beta_cmd")
     outputs = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
@@ -42,9 +70,20 @@ class PlateServo(Component):
         if not (p.wn > 0 and p.zeta > 0 and p.angle_max > 0 and p.rate_max > 0):
             raise ConfigurationError(name, f"parameters {p}", variable="servo",
                                      expected="positive wn, zeta, angle_max, rate_max")
-        self.state = [alpha0, 0.0, beta0, 0.0]
-        self.cmd = [alpha0, beta0]
-        self._y = [alpha0, 0.0, 0.0, beta0, 0.0, 0.0]
+        self._start = (float(alpha0), float(beta0))
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to rest at the initial angles."""
+        a0, b0 = self._start
+        self.state = [a0, 0.0, b0, 0.0]
+        self.cmd = [a0, b0]
+        self.w = list(self.cmd)
+        self._y = [a0, 0.0, 0.0, b0, 0.0, 0.0]
+
+    def setup(self, h: float) -> None:
+        self.h = h
+        self.reset()
 
     def set_inputs(self, values):
         self.cmd = list(values)

@@ -14,14 +14,25 @@ from collections import deque
 
 import numpy as np
 
+from cosim.core.errors import ConfigurationError
+
+__all__ = ["Modifier", "GaussianNoise", "Quantize", "Saturate", "Connection"]
+
 
 class Modifier:
-    """Base of connection modifiers: ``apply(value) -> value``."""
+    """Base of connection modifiers: ``apply(value) -> value``.
+
+    A modifier that draws random numbers sets ``needs_rng = True``; the master binds a
+    fresh seeded generator before every run. One with state resets it in ``reset``.
+    """
 
     needs_rng = False
 
     def bind(self, rng: np.random.Generator) -> None:
         self.rng = rng
+
+    def reset(self) -> None:
+        """Called before every run (after ``bind``)."""
 
     def apply(self, value: float) -> float:
         raise NotImplementedError
@@ -34,7 +45,8 @@ class GaussianNoise(Modifier):
 
     def __init__(self, sigma: float):
         if not sigma >= 0:
-            raise ValueError(f"noise sigma must be >= 0, got {sigma}")
+            raise ConfigurationError("noise", f"sigma={sigma!r}", variable="sigma",
+                                     expected="a standard deviation >= 0")
         self.sigma = float(sigma)
 
     def apply(self, value):
@@ -46,7 +58,8 @@ class Quantize(Modifier):
 
     def __init__(self, step: float):
         if not step > 0:
-            raise ValueError(f"quantisation step must be > 0, got {step}")
+            raise ConfigurationError("quantize", f"step={step!r}", variable="step",
+                                     expected="a quantisation step > 0")
         self.step = float(step)
 
     def apply(self, value):
@@ -58,7 +71,8 @@ class Saturate(Modifier):
 
     def __init__(self, lo: float, hi: float):
         if not lo <= hi:
-            raise ValueError(f"saturation needs lo <= hi, got {lo} > {hi}")
+            raise ConfigurationError("saturate", f"lo={lo!r} > hi={hi!r}", variable="lo",
+                                     expected="lo <= hi")
         self.lo, self.hi = float(lo), float(hi)
 
     def apply(self, value):

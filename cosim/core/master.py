@@ -20,13 +20,15 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass
-
 import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.connection import Connection
 from cosim.core.errors import ConfigurationError, CosimError, SimulationError
+from cosim.core.observers import Recorder
+from cosim.core.result import Result
+
+__all__ = ["Master", "to_ticks"]
 
 
 def to_ticks(component: str, variable: str, seconds: float, h: float, *,
@@ -53,28 +55,41 @@ def to_ticks(component: str, variable: str, seconds: float, h: float, *,
     return n
 
 
-@dataclass
-class RunResult:
-    ticks: int          # last tick reached (t = ticks * h)
-    h: float
-    wall_s: float
-    error: CosimError | None = None
-
-    @property
-    def time(self) -> float:
-        return self.ticks * self.h
-
-
 class Master:
-    """Steps components on the tick grid, moves values along connections, calls observers."""
+    """Steps components on the tick grid, moves values along connections, calls observers.
+
+    Parameters
+    ----------
+    h : float
+        Base step in seconds (default 1 ms). Every period, delay and stop time must be
+        a whole multiple of it.
+    seed : int
+        Seeds every noise modifier (one child of ``numpy.random.SeedSequence(seed)``
+        per modifier, in the order the connections were made): the same system and
+        seed give the same bits, run after run.
+
+    Raises
+    ------
+    ConfigurationError
+        for a base step that is not a positive number.
+
+    Examples
+    --------
+    >>> from cosim.core import Master
+    >>> from cosim.blocks import FunctionBlock
+    >>> m = Master(h=0.001)
+    >>> src = m.add(FunctionBlock("ramp", lambda t, u: {"y": 2.0 * t}, [], ["y"]))
+    >>> r = m.run(0.01)
+    >>> float(r["ramp.y"][-1])
+    0.02
+    """
 
     def __init__(self, h: float = 1e-3, seed: int = 0):
-        if not (h > 0 and math.isfinite(h)):
+        if not (isinstance(h, (int, float)) and h > 0 and math.isfinite(h)):
             raise ConfigurationError("master", f"base step {h!r}", variable="h",
                                      expected="a positive number of seconds")
         self.h = float(h)
         self.seed = int(seed)
-        self._seeds = np.random.SeedSequence(self.seed)
         self.components: dict[str, Component] = {}
         self.period: dict[str, int] = {}
         self.connections: list[Connection] = []
@@ -84,7 +99,25 @@ class Master:
 
     # --- building -------------------------------------------------------------------
     def add(self, component: Component, period: float | None = None) -> Component:
-        """Add a component with its period in seconds (default: the base step)."""
+        """Add ``component``, stepped every ``period`` seconds (default: the base step).
+
+        Parameters
+        ----------
+        component : Component
+            Anything with the component protocol (``cosim.core.component``).
+        period : float, optional
+            Sample period in seconds, a whole multiple of ``h``.
+
+        Returns
+        -------
+        Component
+            ``component`` itself, for chaining.
+
+        Raises
+        ------
+        ConfigurationError
+            for a duplicate name or a period that is not a positive multiple of ``h``.
+        """
         name = component.name
         if name in self.components:
             raise ConfigurationError(name, "a component of this name exists already",
@@ -107,7 +140,27 @@ class Master:
         return comp, idx
 
     def connect(self, src: str, dst: str, delay: float = 0.0, modifiers=()) -> Connection:
-        """Connect output ``src`` ("comp.port") to input ``dst`` with a delay in seconds."""
+        """Connect output ``src`` ("comp.port") to input ``dst``.
+
+        Parameters
+        ----------
+        src, dst : str
+            "component.port" of an output and of an input.
+        delay : float
+            Seconds, a whole multiple of ``h``: a value produced at t arrives at t + delay.
+        modifiers : sequence of Modifier
+            Applied in order when ``dst`` samples (noise, quantisation, saturation).
+
+        Returns
+        -------
+        Connection
+
+        Raises
+        ------
+        ConfigurationError
+            for an unknown component or port, an input connected twice, or a delay that
+            is not a non-negative multiple of ``h``.
+        """
         s, si = self._resolve(src, "out")
         d, di = self._resolve(dst, "in")
         for c in self.connections:
@@ -115,21 +168,18 @@ class Master:
                 raise ConfigurationError(d.name, "input is connected twice", variable=dst,
                                          expected="one connection per input")
         ticks = to_ticks(d.name, f"delay of {dst}", delay, self.h, allow_zero=True)
-        mods = list(modifiers)
-        for m in mods:
-            if getattr(m, "needs_rng", False):
-                m.bind(np.random.default_rng(self._seeds.spawn(1)[0]))
-        conn = Connection(s, si, d, di, ticks, mods)
+        conn = Connection(s, si, d, di, ticks, list(modifiers))
         self.connections.append(conn)
         return conn
 
     def observe(self, observer) -> None:
+        """Add an observer (``start(master, n_end)``, ``observe(tick)``, ``finish(tick)``)."""
         self.observers.append(observer)
 
     # --- read access for observers ---------------------------------------------------
     @property
     def output_values(self) -> dict[str, list]:
-        """Component name -> its outputs as last published (read only)."""
+        """Component name -> its outputs as published at the current tick (read only)."""
         return self._out
 
     @property
@@ -157,15 +207,120 @@ class Master:
                 done.add(c.name)
         return order
 
-    def run(self, stop_time: float, progress=None) -> RunResult:
-        """Run from t = 0 to ``stop_time`` (a multiple of h). Errors are re-raised after
-        the observers have finished, so everything recorded so far is kept."""
-        n_end = to_ticks("master", "stop time", stop_time, self.h, allow_zero=True)
+    def _recorder(self, record, every: int) -> Recorder | None:
+        if record is False:
+            return None
+        if record is None:  # every output of every component, as FMPy records by default
+            signals = [f"{c.name}.{o}" for c in self.components.values() for o in c.outputs]
+            return Recorder(signals, decimation=every)
+        if isinstance(record, dict):
+            return Recorder(list(record.values()), names=list(record), decimation=every)
+        if isinstance(record, str):
+            record = [record]
+        return Recorder(list(record), decimation=every)
+
+    def _reseed(self) -> None:
+        """Fresh noise streams: the same seed gives the same draws at every run."""
+        seeds = np.random.SeedSequence(self.seed)
+        for conn in self.connections:
+            for m in conn.modifiers:
+                if getattr(m, "needs_rng", False):
+                    m.bind(np.random.default_rng(seeds.spawn(1)[0]))
+                m.reset()
+
+    def run(self, stop_time: float, record=None, every: int = 1, progress=False) -> Result:
+        """Run from t = 0 to ``stop_time``, afresh: every component and modifier resets.
+
+        Parameters
+        ----------
+        stop_time : float
+            Seconds, a multiple of ``h``; the record holds t = 0 .. stop_time inclusive.
+        record : None, False, list of str or dict of str to str
+            What to record: ``None`` (default) every output of every component, named
+            "comp.port"; a list of "comp.port" (outputs or inputs as delivered); a dict
+            ``{column: "comp.port"}`` to record under other names; ``False`` nothing.
+        every : int
+            Record every ``every``-th tick.
+        progress : bool or callable
+            ``True`` shows a progress bar on a terminal; a callable gets
+            ``(tick, n_end)`` every 100 ticks.
+
+        Returns
+        -------
+        Result
+            The recorded signals, ``status="ok"``, the wall time.
+
+        Raises
+        ------
+        ConfigurationError
+            for a refused stop time, an unknown recorded signal, an algebraic loop, or a
+            component that refuses its set-up; ``exc.result`` holds what was recorded.
+        SimulationError
+            when a component fails or returns a non-finite output during the run;
+            ``exc.result`` holds every row up to the last complete tick.
+        """
         h = self.h
+        self._tick = 0
+        rec = None
+        observers: list = []
+        error = None
+        bar = None
         comps = list(self.components.values())
-        for c in comps:
-            c.setup(h)
-        ft = self._order()
+        t0 = _time.perf_counter()
+        try:
+            n_end = to_ticks("master", "stop time", stop_time, h, allow_zero=True)
+            if int(every) != every or every < 1:
+                raise ConfigurationError("master", f"every={every!r}", variable="every",
+                                         expected="a positive integer")
+            rec = self._recorder(record, int(every))
+            observers = ([rec] if rec is not None else []) + list(self.observers)
+            if progress is True:
+                from cosim.core.progress import TickProgress
+                bar = progress = TickProgress("run")
+            elif progress is False:
+                progress = None
+            self._reseed()
+            ft = self._order()
+            for c in comps:
+                try:
+                    c.setup(h)
+                except CosimError:
+                    raise
+                except Exception as exc:  # the component's own failure, with its name
+                    raise SimulationError(c.name, f"set-up failed: {type(exc).__name__}: "
+                                          f"{exc}", time=0.0) from exc
+            self._loop(comps, ft, n_end, observers, progress)
+        except CosimError as exc:
+            error = exc
+        finally:
+            k = self._tick
+            for ob in observers:
+                try:
+                    ob.finish(k)
+                except Exception:  # an observer must not hide the run's own error
+                    pass
+            for c in comps:
+                try:
+                    c.terminate()
+                except Exception:  # terminate must not hide the run's own error
+                    pass
+            if bar is not None:
+                bar.close()
+        wall = _time.perf_counter() - t0
+        status = "ok" if error is None else getattr(error, "status", "failed")
+        if rec is not None:
+            result = rec.result(status, error, wall)
+            result.h = h
+            result._t_end = k * h
+        else:
+            result = Result(h, [], {}, status=status, error=error, wall_s=wall, t_end=k * h)
+        if error is not None:
+            error.result = result
+            raise error
+        return result
+
+    def _loop(self, comps, ft, n_end, observers, progress) -> int:
+        h = self.h
         plants = [c for c in comps if not c.feedthrough]
         conns_in = {c.name: [] for c in comps}
         conns_out = {c.name: [] for c in comps}
@@ -174,6 +329,8 @@ class Master:
             if conn.delay:
                 conns_out[conn.src.name].append(conn)
         out, inb = self._out, self._in
+        out.clear()
+        inb.clear()
         for c in comps:
             out[c.name] = list(c.get_outputs())
             inb[c.name] = list(getattr(c, "w", [0.0] * len(c.inputs)))
@@ -181,7 +338,7 @@ class Master:
             conn.start(out[conn.src.name][conn.src_port])
             if not conn.src.feedthrough:
                 conn.publish(0, out[conn.src.name][conn.src_port])
-        for ob in self.observers:
+        for ob in observers:
             ob.start(self, n_end)
 
         def deliver(c, k):
@@ -190,7 +347,7 @@ class Master:
                 buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
             c.set_inputs(buf)
 
-        def step(c, k, n, valid):
+        def step(c, k, n):
             try:
                 c.do_step(k, n)
             except CosimError:
@@ -198,52 +355,41 @@ class Master:
             except Exception as exc:  # a component's own failure becomes data with a name
                 raise SimulationError(c.name, f"step failed: {exc}", time=k * h) from exc
             y = c.get_outputs()
+            valid = k if c.feedthrough else k + n
             for i, v in enumerate(y):
                 if not math.isfinite(v):
                     raise SimulationError(c.name, "output is not finite",
                                           variable=c.outputs[i], time=valid * h,
                                           expected="a finite value")
-            out[c.name] = y
             for conn in conns_out[c.name]:
                 conn.publish(valid, y[conn.src_port])
+            return list(y)
 
         ft_sched = [(c, self.period[c.name]) for c in ft]
         pl_sched = [(c, self.period[c.name]) for c in plants]
-        observers = self.observers
+        # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
+        # and published at tick k + p, so a zero-delay reader never sees them early.
+        pending: dict[str, list] = {}
         k = 0
-        t0 = _time.perf_counter()
-        error = None
-        try:
-            while True:
-                for c, p in ft_sched:
-                    if k % p == 0:
-                        deliver(c, k)
-                        step(c, k, p, k)
-                for c, p in pl_sched:
-                    if k % p == 0:
-                        deliver(c, k)
-                for ob in observers:
-                    ob.observe(k)
-                if k >= n_end:
-                    break
-                for c, p in pl_sched:
-                    if k % p == 0:
-                        step(c, k, p, k + p)
-                k += 1
-                if progress is not None and k % 100 == 0:
-                    progress(k, n_end)
-        except CosimError as exc:
-            error = exc
-        finally:
+        while True:
+            for c, p in pl_sched:
+                if k % p == 0 and c.name in pending:
+                    out[c.name] = pending.pop(c.name)
+            for c, p in ft_sched:
+                if k % p == 0:
+                    deliver(c, k)
+                    out[c.name] = step(c, k, p)
+            for c, p in pl_sched:
+                if k % p == 0:
+                    deliver(c, k)
             for ob in observers:
-                ob.finish(k)
-            for c in comps:
-                try:
-                    c.terminate()
-                except Exception:  # terminate must not hide the run's own error
-                    pass
-        result = RunResult(k, h, _time.perf_counter() - t0, error)
-        if error is not None:
-            error.result = result
-            raise error
-        return result
+                ob.observe(k)
+            if k >= n_end:
+                break
+            for c, p in pl_sched:
+                if k % p == 0:
+                    pending[c.name] = step(c, k, p)
+            k += 1
+            self._tick = k
+            if progress is not None and k % 100 == 0:
+                progress(k, n_end)

@@ -1,5 +1,9 @@
 """Observers: read-only views of a run. The step loop never records by itself.
 
+An observer has three calls: ``start(master, n_end)`` before the first tick,
+``observe(tick)`` at every tick after the components due at that tick have sampled,
+``finish(tick)`` once at the end (also after a failure).
+
 :class:`Recorder` keeps chosen signals every ``decimation`` ticks in a preallocated
 array and writes CSV. A signal is "comp.port" where port is an output of the component
 or one of its inputs (the value as delivered to it, after delay and modifiers).
@@ -13,19 +17,40 @@ import os
 import numpy as np
 
 from cosim.core.errors import ConfigurationError
+from cosim.core.result import Result
+
+__all__ = ["Recorder"]
 
 
 class Recorder:
+    """Records ``signals`` ("comp.port") under ``names`` every ``decimation`` ticks.
+
+    Parameters
+    ----------
+    signals : list of str
+        "comp.port", an output or an input of a component of the master.
+    names : list of str, optional
+        Column names (default: the signals themselves).
+    decimation : int
+        Record every ``decimation``-th tick (tick 0 included).
+    """
+
     def __init__(self, signals, names=None, decimation: int = 1):
         self.signals = list(signals)
         self.names = list(names) if names is not None else list(self.signals)
         if len(self.names) != len(self.signals):
-            raise ValueError("names and signals differ in length")
+            raise ConfigurationError("recorder", f"{len(self.names)} names for "
+                                     f"{len(self.signals)} signals", variable="names",
+                                     expected="one name per signal")
         if int(decimation) != decimation or decimation < 1:
             raise ConfigurationError("recorder", f"decimation {decimation!r}",
                                      variable="decimation", expected="a positive integer")
         self.decimation = int(decimation)
         self.rows = 0
+        # empty until start(): a run that fails before its first tick still has a record
+        self.h = 0.0
+        self.ticks = np.zeros(0, dtype=np.int64)
+        self.data = np.zeros((0, len(self.signals)))
 
     def start(self, master, n_end: int) -> None:
         self.h = master.h
@@ -82,3 +107,9 @@ class Recorder:
             t = self.time
             for i in range(self.rows):
                 w.writerow([f"{t[i]:.6f}"] + [repr(float(v)) for v in self.data[i]])
+
+    def result(self, status: str = "ok", error=None, wall_s: float = 0.0) -> Result:
+        """The record as a :class:`~cosim.core.result.Result` (views, no copy)."""
+        n = self.rows
+        cols = {name: self.data[:n, j] for j, name in enumerate(self.names)}
+        return Result(self.h, self.ticks[:n], cols, status=status, error=error, wall_s=wall_s)

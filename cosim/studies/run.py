@@ -15,7 +15,7 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import tracking_metrics
-from cosim.studies.parallel import TickProgress
+from cosim.core.progress import TickProgress
 from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, build
 
 

@@ -14,7 +14,7 @@ from cosim.core.errors import CosimError
 from cosim.studies.inputs import InputTable
 from cosim.core.master import Master, to_ticks
 from cosim.core.observers import Recorder
-from cosim.studies.parallel import TickProgress
+from cosim.core.progress import TickProgress
 from cosim.plants.registry import make_plant
 
 
@@ -37,7 +37,7 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     error = None
     bar = TickProgress(f"simulate {plant}")
     try:
-        result = master.run(stop_time, progress=bar)
+        result = master.run(stop_time, record=False, progress=bar)
     except CosimError as exc:
         error = exc
         result = exc.result
@@ -55,10 +55,10 @@ def _summary_of(rec: Recorder, result, error) -> dict:
     return {
         "status": "ok" if error is None else "failed",
         "error": None if error is None else str(error),
-        "t_end_s": result.time,
+        "t_end_s": result.t_end,
         "rows": rec.rows,
         "wall_s": result.wall_s,
-        "real_time_factor": result.time / result.wall_s if result.wall_s > 0 else None,
+        "real_time_factor": result.t_end / result.wall_s if result.wall_s > 0 else None,
         "final": last,
     }
 
