@@ -7,7 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-from cosim.studies.compare import DEFAULT_SUITE, compare_models, run_scenario
+from cosim.studies.compare import DEFAULT_SUITE, compare_models
+from cosim.studies.run import run_scenario
 from cosim.controllers import lqr_axis
 from cosim.models import Ball
 from cosim.studies.scenarios import SCENARIOS, build
@@ -39,7 +40,8 @@ def test_controller_samples_every_10ms_and_servo_keeps_alpha_smooth():
 
 
 def test_compare_models_report(tmp_path):
-    s = compare_models("lqr-step", out_dir=str(tmp_path), progress=False)
+    s = compare_models("lqr-step")
+    s.write(str(tmp_path))
     on_disk = json.loads((tmp_path / "summary.json").read_text())
     assert on_disk["scenario"] == "lqr-step" and on_disk["reference"] == "exudyn"
     assert set(on_disk["models"]) == {"exudyn", "full", "reduced", "linear", "linear-di"}
@@ -64,13 +66,15 @@ def test_compare_models_report(tmp_path):
 
 
 def test_same_scenario_same_seed_same_bits():
-    a, _ = run_scenario("lqr-step", "reduced", seed=1)
-    b, _ = run_scenario("lqr-step", "reduced", seed=1)
-    assert a.data[: a.rows].tobytes() == b.data[: b.rows].tobytes()
+    a = run_scenario("lqr-step", "reduced", seed=1)
+    b = run_scenario("lqr-step", "reduced", seed=1)
+    assert a.signals == b.signals and len(a) == 5001
+    for s in a.signals:
+        assert a[s].tobytes() == b[s].tobytes(), s
 
 
 def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
-    s = compare_models(out_dir=str(tmp_path), progress=False, plot=False, jobs=2)
+    s = compare_models(jobs=2)
     assert set(DEFAULT_SUITE) == set(s["scenarios"])
     assert s["scenarios"]["beam-wave"]["reference"] == "beam"
     claims = s["claims"]
@@ -89,8 +93,7 @@ def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
     assert len(claims) == 12
     for c in claims:
         assert c["holds"], c
-    serial = compare_models(["beam-wave", "lqr-step"], out_dir=str(tmp_path / "s"),
-                            progress=False, plot=False, jobs=1)
+    serial = compare_models(["beam-wave", "lqr-step"], jobs=1)
     for name in ("beam-wave", "lqr-step"):
         assert serial["scenarios"][name]["models"] == s["scenarios"][name]["models"]
 

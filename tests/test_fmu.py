@@ -31,7 +31,7 @@ from cosim.core.errors import BallOffPlate, ConfigurationError, CosimError
 from cosim.fmi.component import FMUComponent, make_fmu_plant
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
-from cosim.plants.registry import make_plant
+from cosim.plants import registry
 from helpers import read_csv_columns
 
 KIN = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
@@ -144,9 +144,9 @@ def fmus():
 def py_ref():
     """The Python models (ModelPlant, 4 RK4 sub-steps per 1 ms tick = the FMUs' default
     0.25 ms) over 10 s."""
-    out = {name: run_open_loop(make_plant(name, {"substeps": 4}), 10.0)
+    out = {name: run_open_loop(registry.plant(name, {"substeps": 4}), 10.0)
            for name in ("reduced", "linear", "linear-di")}
-    out["ker"] = run_ker_loop(make_plant("ker", {"substeps": 4}), 10.0)
+    out["ker"] = run_ker_loop(registry.plant("ker", {"substeps": 4}), 10.0)
     return out
 
 
@@ -284,7 +284,7 @@ def _python_const(name, values, T, r_term=True):
     plant = "linear-di" if name == "linear" and not r_term else name
     inputs = {k: v for k, v in values.items() if k in KIN + ("F1", "F2")}
     settings = {k: str(v) for k, v in values.items() if k not in inputs}
-    p = make_plant(plant, {**settings, "substeps": 4}, initial_inputs=inputs)
+    p = registry.plant(plant, {**settings, "substeps": 4}, initial_inputs=inputs)
     p.setup(H)
     w = list(p.w)
     rows = [list(p.get_outputs())]
@@ -355,8 +355,8 @@ def test_me_component_matches_python(py_ref, fmus):
 
 
 def test_substeps_set_the_fmus_rk4_step(fmus):
-    ref1 = run_open_loop(make_plant("reduced", {"substeps": 1}), 2.0)
-    ref4 = run_open_loop(make_plant("reduced", {"substeps": 4}), 2.0)
+    ref1 = run_open_loop(registry.plant("reduced", {"substeps": 1}), 2.0)
+    ref4 = run_open_loop(registry.plant("reduced", {"substeps": 4}), 2.0)
     assert pos_err(ref1, ref4) > 0  # 1 ms and 0.25 ms RK4 differ (slightly)
     got = run_open_loop(make_fmu_plant("fmu:reduced", {"substeps": "1"}), 2.0)
     assert pos_err(got, ref1) <= 1e-15 < pos_err(got, ref4)
@@ -455,7 +455,7 @@ def _ker_open_loop(plant, T=3.0):
 
 
 def test_ball_off_the_plate_ends_the_run_cleanly_cs_and_me(caplog):
-    ref_err, ref = _ker_open_loop(make_plant("ker", {"substeps": 4}))
+    ref_err, ref = _ker_open_loop(registry.plant("ker", {"substeps": 4}))
     assert ref_err.variable == "u" and 1.0 < ref_err.time < 1.3
     for plant in ("fmu:ker", "fmu3:ker"):
         err, rec = _ker_open_loop(make_fmu_plant(plant))

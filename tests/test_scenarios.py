@@ -40,9 +40,9 @@ def test_lqr_sine_ideal_actuator_matches_the_sampled_closed_loop(tmp_path):
 
 def test_no_servo_is_refused_for_plants_that_need_angle_derivatives():
     with pytest.raises(ConfigurationError,
-                       match=r"component 'full', variable 'plant': --no-servo feeds the plate "
-                             r"angle without its derivatives \(expected a plant that needs no "
-                             r"angle derivatives \(linear-di\)\)"):
+                       match=r"component 'full', variable 'servo': without the servo the "
+                             r"plate angle reaches the plant without its derivatives \(expected "
+                             r"a plant that needs no angle derivatives \(linear-di\)\)"):
         build(SCENARIOS["rentsch-lqr-sine"], "full", servo=False)
 
 

@@ -28,7 +28,8 @@ from cosim.core.errors import CosimError
 from cosim.studies.excitations import tick_mean
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
-from cosim.plants.registry import REGISTRY, make_plant
+from cosim.plants import registry
+from cosim.plants.registry import REGISTRY
 
 A, FA, FB = 0.05, 0.5, 0.65
 
@@ -81,7 +82,7 @@ def run_plant(name: str, stop: float):
                              "ref_y": lambda t: 0.02 * math.cos(2 * math.pi * 0.3 * t) - 0.02}),
               period=0.001)
         m.add(PlatePD())
-        p = m.add(make_plant(name, {"u0": "0.05", "v0": "-0.03"}))
+        p = m.add(registry.plant(name, {"u0": "0.05", "v0": "-0.03"}))
         for s in ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot",
                   "theta_y_dot"):
             m.connect(f"plant.{s}", f"pd.{s}")
@@ -91,7 +92,7 @@ def run_plant(name: str, stop: float):
         m.connect("pd.F2", "plant.F2")
     else:
         m.add(Signal("input", plate_motion()))
-        p = m.add(make_plant(name))
+        p = m.add(registry.plant(name))
         for s in p.inputs:
             m.connect(f"input.{s}", f"plant.{s}")
     rec = Recorder(["plant.u", "plant.v"])

@@ -24,7 +24,7 @@ import time
 from benchmarks.performance.bench_plants import _inputs
 from benchmarks.performance.bench_plants import component_in_master as in_master
 from cosim.fmi.component import make_fmu_plant
-from cosim.plants.registry import make_plant
+from cosim.plants import registry
 
 H = 1e-3
 UNBOUNDED = {"plate.half_u": "inf", "plate.half_v": "inf"}
@@ -99,7 +99,7 @@ def main(argv=None):
             ta = bare_fmpy(c.path, kind, T)
             tb = component_alone(plant, kind, T)
             tc = in_master(make_fmu_plant(plant, UNBOUNDED), kind, T)
-            td = in_master(make_plant(model, {**UNBOUNDED, "substeps": 4}), kind, T)
+            td = in_master(registry.plant(model, {**UNBOUNDED, "substeps": 4}), kind, T)
             rows.append({"plant": plant, "bare_fmpy_s": ta, "component_s": tb, "master_s": tc,
                          "python_master_s": td, "us_per_step_bare": ta / T * 1e3,
                          "us_per_step_master": tc / T * 1e3, "component_over_bare": tb / ta,

@@ -19,7 +19,8 @@ import time
 from cosim.blocks.sources import Signal
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
-from cosim.plants.registry import REGISTRY, make_plant
+from cosim.plants import registry
+from cosim.plants.registry import REGISTRY
 from cosim.studies.scenarios import SCENARIOS, build
 
 A, W = 0.05, 2 * math.pi * 0.5
@@ -40,7 +41,7 @@ def _inputs(kind):
 
 def bare(plant_name, seconds):
     entry = REGISTRY[plant_name]
-    p = make_plant(plant_name, {"plate.half_u": "inf", "plate.half_v": "inf"}
+    p = registry.plant(plant_name, {"plate.half_u": "inf", "plate.half_v": "inf"}
                    if entry.input_kind != "beam" else {"plate.half_u": "inf"})
     p.setup(1e-3)
     f = list(_inputs(entry.input_kind).values())
@@ -70,7 +71,7 @@ def in_master(plant_name, seconds):
     entry = REGISTRY[plant_name]
     settings = {"plate.half_u": "inf"} if entry.input_kind == "beam" else \
         {"plate.half_u": "inf", "plate.half_v": "inf"}
-    return component_in_master(make_plant(plant_name, settings), entry.input_kind, seconds)
+    return component_in_master(registry.plant(plant_name, settings), entry.input_kind, seconds)
 
 
 def closed_loop(plant_name, seconds):

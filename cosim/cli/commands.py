@@ -5,17 +5,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cosim.core.errors import CosimError
+from cosim.core.errors import ConfigurationError, CosimError
 
 EPILOG = ("Exit status: 0 success, 1 a simulation that failed (NaN, failed step, ball off "
           "the plate; what was recorded is written), 2 bad input refused at set-up.")
 
 
 def _cmd_simulate(args) -> int:
-    from cosim.plants.registry import parse_settings
     from cosim.studies.simulate import simulate
     summary = simulate(args.plant, args.input, args.stop_time, args.out,
-                       _with_maps(parse_settings(args.set), args), h=args.h, seed=args.seed)
+                       _with_maps(_settings(args.set), args), h=args.h, seed=args.seed)
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -24,15 +23,13 @@ def _cmd_simulate(args) -> int:
 
 def _cmd_compare(args) -> int:
     from cosim.studies.compare import compare_models, format_claims, format_table
-    from cosim.plants.registry import parse_settings
-    maps = None
-    if args.map:
-        from cosim.fmi.component import parse_maps
-        maps = parse_maps(args.map)
-    summary = compare_models(args.scenario, args.models.split(",") if args.models else None,
-                             args.reference, args.out, parse_settings(args.set),
-                             seed=args.seed, progress=not args.no_progress, jobs=args.jobs,
-                             maps=maps)
+    comparison = compare_models(args.scenario,
+                                args.models.split(",") if args.models else None,
+                                args.reference, jobs=args.jobs, settings=_settings(args.set),
+                                seed=args.seed, progress=not args.no_progress,
+                                mapping=_mapping(args.map))
+    comparison.write(args.out)
+    summary = comparison.summary()
     for name, block in summary["scenarios"].items():
         print(format_table(block, name))
         print()
@@ -51,10 +48,10 @@ def _cmd_scenarios(args) -> int:
 
 
 def _cmd_run(args) -> int:
-    from cosim.plants.registry import parse_settings
     from cosim.studies.run import run_named
+    args.out = args.out or f"results/run/{args.name}"
     s = run_named(args.name, args.out, plant=args.plant, seed=args.seed,
-                  servo=not args.no_servo, settings=parse_settings(args.set))
+                  servo=not args.no_servo, settings=_settings(args.set))
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
             "saturated", "amplitude_ratio")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
@@ -68,20 +65,18 @@ def _floats(text: str, option: str) -> list[float]:
     try:
         return [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        from cosim.core.errors import ConfigurationError
         raise ConfigurationError("validity-map", f"{option} {text!r}", variable=option,
                                  expected="comma-separated numbers") from None
 
 
 def _cmd_validity(args) -> int:
     import math
-    from cosim.plants.registry import parse_settings
     from cosim.studies.validity import validity_map
     s = validity_map([math.radians(a) for a in _floats(args.amplitudes_deg, "--amplitudes-deg")],
                      _floats(args.frequencies, "--frequencies"),
                      _floats(args.distances, "--distances"), args.models.split(","),
                      args.reference, args.horizon, args.tol, args.out, args.jobs,
-                     parse_settings(args.set), progress=not args.no_progress)
+                     _settings(args.set), progress=not args.no_progress)
     for m, frac in s["fraction_within_tol"].items():
         print(f"{m:<10} within {args.tol * 1e3:g} mm of {args.reference} over {args.horizon:g} s "
               f"at {frac * 100:.0f}% of {s['points']} grid points")
@@ -109,13 +104,42 @@ def _cmd_plants(args) -> int:
     return 0
 
 
+def _settings(pairs: list[str] | None) -> dict[str, str]:
+    """``--set KEY=VALUE`` flags -> a settings dict; each flag holds exactly one pair."""
+    out = {}
+    for p in pairs or []:
+        key, sep, value = p.partition("=")
+        if not sep or not key.strip() or "," in value and "=" in value:
+            raise ConfigurationError("plant", f"--set {p!r}", variable=key or p,
+                                     expected="one KEY=VALUE per --set flag")
+        out[key.strip()] = value.strip()
+    return out
+
+
+def _mapping(pairs: list[str] | None) -> dict[str, str] | None:
+    """``--map OURS=THEIRS`` flags -> ``{ours: theirs}`` (None without flags)."""
+    if not pairs:
+        return None
+    out = {}
+    for p in pairs:
+        ours, sep, theirs = p.partition("=")
+        ours, theirs = ours.strip(), theirs.strip()
+        if not sep or not ours or not theirs or "=" in theirs:
+            raise ConfigurationError("plant", f"--map {p!r}", variable=p,
+                                     expected="one OURS=THEIRS per --map flag")
+        if ours in out:
+            raise ConfigurationError("plant", f"--map {p!r}: '{ours}' is mapped twice",
+                                     variable=ours, expected="one --map per signal")
+        out[ours] = theirs
+    return out
+
+
 def _with_maps(settings: dict, args) -> dict:
     """``--map OURS=THEIRS`` pairs of an FMU plant, carried as settings ``map:OURS``."""
     if not getattr(args, "map", None):
         return settings
     from cosim.fmi.component import is_fmu_plant, parse_maps
     if not is_fmu_plant(args.plant):
-        from cosim.core.errors import ConfigurationError
         raise ConfigurationError(args.plant, "--map applies to FMU plants only",
                                  variable="--map", expected="--plant path/to/file.fmu, "
                                  "fmu:NAME, fmu3:NAME, fmu-me:NAME or fmu3-me:NAME")
@@ -162,7 +186,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--input", required=True, metavar="FILE.csv", help="input table")
     s.add_argument("--stop-time", required=True, type=float, metavar="T",
                    help="end time in s (a multiple of the base step)")
-    s.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    s.add_argument("--out", default="results/simulate", metavar="DIR",
+                   help="output folder (default results/simulate)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="plant setting, one per flag: ball.m, ball.r, ball.hollow, ball.J, "
                         "u0, v0, u_dot0, v_dot0, d, g, plate.half_u, plate.half_v, "
@@ -216,7 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--plant", default=None, metavar="NAME",
                    help="plant (default: the scenario's own)")
     r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    r.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    r.add_argument("--out", default=None, metavar="DIR",
+                   help="output folder (default results/run/NAME)")
     r.add_argument("--no-servo", action="store_true",
                    help="ideal actuator: the controller's angle goes straight to the plant "
                         "(Rentsch §4.2 simulations; only for plants that need no angle "

@@ -12,6 +12,8 @@ class CosimError(Exception):
     """Base of all co-simulation errors; carries the component's name."""
 
     exit_code = 1
+    #: the record of the run it ended (a cosim.core.result.Result), set by the master
+    result = None
 
     def __init__(self, component: str, message: str, *, variable: str | None = None,
                  time: float | None = None, expected: str | None = None):
@@ -45,3 +47,9 @@ class SimulationError(CosimError, RuntimeError):
 
 class BallOffPlate(SimulationError):
     """The ball left the plate's half-sizes."""
+
+    status = "off-plate"
+
+
+class SimulationFailed(SimulationError):
+    """A study (a sweep point, a comparison) whose run failed; names the model."""

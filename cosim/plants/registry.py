@@ -1,14 +1,20 @@
-"""The plants ``simulate`` and the scenarios can use, by name.
+"""Every plant by name, in one registry: analytic models, FMUs, multibody plants.
 
-Each entry builds a component from ``--set KEY=VALUE`` settings. Settings common to the
-analytic models: ``ball.m`` (kg), ``ball.r`` (m), ``ball.hollow`` (true/false),
-``ball.J`` (kg m^2, overrides the solid/hollow inertia), ``g`` (m/s^2), ``substeps``
-(RK4 steps per tick); the initial state ``u0``, ``v0`` (m), ``u_dot0``, ``v_dot0`` (m/s)
-relative to the plate; the plate half-sizes ``plate.half_u``, ``plate.half_v`` (m).
-Kinematic models also take ``d`` (m, rotation-centre offset), the full model
-``omega_w0`` (rad/s, spin relative to the plate). Ker's plants take ``theta_x0``,
-``theta_y0`` (rad), ``theta_x_dot0``, ``theta_y_dot0`` (rad/s); their plate half-sizes
-default to Table 1 (0.192 m, 0.1515 m), the Rentsch plants' to an unbounded plate.
+:func:`plant` builds a component from a registered name (``full``, ``exudyn``,
+``fmu:reduced``, ...) or the path of a user's FMU, with settings as typed values or
+their text. Adding a plant is one :func:`register` call here (or in the module that
+provides it) and nothing else: the scenarios, ``simulate``, ``compare-models`` and the
+CLI read the entry's ``input_kind`` and ``description``.
+
+Settings common to the analytic models: ``ball.m`` (kg), ``ball.r`` (m), ``ball.hollow``
+(true/false), ``ball.J`` (kg m^2, overrides the solid/hollow inertia), ``g`` (m/s^2),
+``substeps`` (RK4 steps per tick); the initial state ``u0``, ``v0`` (m), ``u_dot0``,
+``v_dot0`` (m/s) relative to the plate; the plate half-sizes ``plate.half_u``,
+``plate.half_v`` (m). Kinematic models also take ``d`` (m, rotation-centre offset), the
+full model ``omega_w0`` (rad/s, spin relative to the plate). Ker's plants take
+``theta_x0``, ``theta_y0`` (rad), ``theta_x_dot0``, ``theta_y_dot0`` (rad/s); their plate
+half-sizes default to Table 1 (0.192 m, 0.1515 m), the Rentsch plants' to an unbounded
+plate.
 """
 
 from __future__ import annotations
@@ -16,63 +22,114 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
-from cosim.plants.analytic import ModelPlant
-from cosim.core.errors import ConfigurationError
 from cosim import models as M
+from cosim.core.errors import ConfigurationError
+from cosim.core.settings import check_keys, parse_float, parse_int
+from cosim.models.ball import BALL_KEYS
+from cosim.plants.analytic import ModelPlant
 
-BALL_KEYS = ("ball.m", "ball.r", "ball.hollow", "ball.J")
+__all__ = ["plant", "register", "PlantEntry", "REGISTRY", "entry_for", "input_kind"]
 
 
 @dataclass(frozen=True)
 class PlantEntry:
+    """A registered plant.
+
+    ``factory(settings, name, initial_inputs) -> Component`` builds it; ``input_kind``
+    is ``"kinematic"`` (plate angles with derivatives), ``"beam"`` (one angle) or
+    ``"force"`` (actuator forces F1, F2); ``needs_angle_derivatives`` is False for a
+    model that an ideal actuator may drive with a held angle.
+    """
+
     name: str
     description: str
-    factory: Callable      # factory(settings: dict[str, str], name: str, initial_inputs) -> Component
-    input_kind: str        # "kinematic", "beam" or "force"
+    factory: Callable
+    input_kind: str
+    needs_angle_derivatives: bool = True
 
 
 REGISTRY: dict[str, PlantEntry] = {}
 
 
-def register(entry: PlantEntry) -> None:
+def register(entry: PlantEntry) -> PlantEntry:
+    """Add ``entry`` to the registry (a later entry of the same name replaces it)."""
     REGISTRY[entry.name] = entry
+    return entry
 
 
-def parse_bool(key: str, text: str) -> bool:
-    t = str(text).strip().lower()
-    if t in ("1", "true", "yes", "on"):
-        return True
-    if t in ("0", "false", "no", "off"):
-        return False
-    raise ConfigurationError("plant", f"{key}={text!r}", variable=key, expected="true or false")
+def _is_fmu(kind: str) -> bool:
+    from cosim.fmi.component import is_fmu_plant
+    return is_fmu_plant(kind)
 
 
-def parse_float(key: str, text) -> float:
-    try:
-        return float(text)
-    except (TypeError, ValueError):
-        raise ConfigurationError("plant", f"{key}={text!r} is not a number", variable=key,
-                                 expected="a number in SI units") from None
+def entry_for(kind: str, component: str = "plant") -> PlantEntry | None:
+    """The entry of ``kind``; None for a user's FMU path; refuses an unknown name."""
+    entry = REGISTRY.get(kind)
+    if entry is None and not _is_fmu(kind):
+        raise ConfigurationError(component, f"unknown plant '{kind}'", variable="plant",
+                                 expected="a path to an FMU or one of: " + ", ".join(REGISTRY))
+    return entry
 
 
-def ball_from_settings(settings: dict, default: M.Ball) -> M.Ball:
-    m = parse_float("ball.m", settings.get("ball.m", default.m))
-    r = parse_float("ball.r", settings.get("ball.r", default.r))
-    hollow = parse_bool("ball.hollow", settings.get("ball.hollow", default.hollow))
-    J = settings.get("ball.J", default.J_override)
-    try:
-        return M.Ball(m=m, r=r, hollow=hollow,
-                      J_override=None if J is None else parse_float("ball.J", J))
-    except ValueError as exc:
-        raise ConfigurationError("plant", str(exc), variable="ball",
-                                 expected="positive mass and radius") from None
+def input_kind(kind: str) -> str | None:
+    """``"kinematic"``, ``"beam"`` or ``"force"`` for a registered plant; None for a
+    user's FMU (its inputs are its own)."""
+    entry = entry_for(kind)
+    return None if entry is None else entry.input_kind
 
 
-def _check_keys(settings: dict, allowed: tuple[str, ...], plant: str) -> None:
-    unknown = sorted(set(settings) - set(allowed))
-    if unknown:
-        raise ConfigurationError(plant, f"unknown setting '{unknown[0]}'", variable=unknown[0],
-                                 expected="one of: " + ", ".join(allowed))
+def plant(kind: str, settings: dict | None = None, *, name: str = "plant",
+          mapping: dict | None = None, initial_inputs: dict | None = None):
+    """Build a plant component by name.
+
+    Parameters
+    ----------
+    kind : str
+        A registered name (``full``, ``reduced``, ``linear``, ``linear-di``, ``beam``,
+        ``beam-linear``, ``ker``, ``ker-decoupled``, ``exudyn``, ``exudyn-ker``,
+        ``fmu:reduced``, ``fmu3-me:linear``, ...; see ``python -m cosim plants``) or the
+        path of an FMU (``path/to/plant.fmu``).
+    settings : dict, optional
+        Parameters and initial state by their keys (see the module docstring), typed
+        (``{"ball.m": 0.1, "ball.hollow": False}``) or as text (``{"ball.m": "0.1"}``).
+        For an FMU: start values by the FMU's variable names.
+    name : str
+        Component name.
+    mapping : dict, optional
+        For an FMU whose variables are named otherwise: ``{ours: theirs}``.
+    initial_inputs : dict, optional
+        The inputs at t = 0 (the plate's initial angles and rates).
+
+    Returns
+    -------
+    Component
+        A plant (no feedthrough) with the registered model's inputs and outputs.
+
+    Raises
+    ------
+    ConfigurationError
+        for an unknown plant, an unknown setting or a value that is refused.
+
+    Examples
+    --------
+    >>> import cosim
+    >>> p = cosim.plant("full", {"ball.m": 0.1, "ball.hollow": False, "u0": 0.05})
+    >>> p.inputs[:3], p.outputs[:2]
+    (('alpha', 'alpha_dot', 'alpha_ddot'), ('u', 'v'))
+    """
+    settings = dict(settings or {})
+    entry = entry_for(kind, name)
+    if entry is None or kind.startswith(("fmu", "fmu3")) and ":" in kind:
+        if mapping:
+            from cosim.fmi.component import MAP_PREFIX
+            settings.update({MAP_PREFIX + k: v for k, v in mapping.items()})
+        if entry is None:
+            from cosim.fmi.component import fmu_factory
+            return fmu_factory(kind)(settings, name, initial_inputs)
+    elif mapping:
+        raise ConfigurationError(name, f"plant '{kind}' takes no variable mapping",
+                                 variable="mapping", expected="a mapping for FMU plants only")
+    return entry.factory(settings, name, initial_inputs)
 
 
 def _analytic(cls, ic_keys: tuple[str, ...], kind: str, default_ball=M.Ball()):
@@ -80,27 +137,21 @@ def _analytic(cls, ic_keys: tuple[str, ...], kind: str, default_ball=M.Ball()):
     allowed = BALL_KEYS + ("g", "substeps", "plate.half_u", "plate.half_v") + extra + ic_keys
 
     def factory(settings: dict, name: str = "plant", initial_inputs=None):
-        _check_keys(settings, allowed, cls.name)
-        ball = ball_from_settings(settings, default_ball)
-        kw = {"ball": ball}
+        check_keys(settings, allowed, name)
+        kw = {"ball": M.Ball.from_settings(settings, default_ball, name)}
         if "g" in settings:
-            kw["g"] = parse_float("g", settings["g"])
+            kw["g"] = parse_float("g", settings["g"], name, finite=True)
         if kind != "force":
-            kw["d"] = parse_float("d", settings.get("d", 0.0))
+            kw["d"] = parse_float("d", settings.get("d", 0.0), name, finite=True)
         if "plate.half_u" in settings or "plate.half_v" in settings:
-            hu = parse_float("plate.half_u", settings.get("plate.half_u", "inf"))
-            hv = parse_float("plate.half_v", settings.get("plate.half_v", "inf"))
+            hu = parse_float("plate.half_u", settings.get("plate.half_u", "inf"), name)
+            hv = parse_float("plate.half_v", settings.get("plate.half_v", "inf"), name)
             kw["half_sizes"] = (hu,) if kind == "beam" else (hu, hv)
         model = cls(**kw)
-        ic = {k: parse_float(k, settings[k]) for k in ic_keys if k in settings}
-        sub = settings.get("substeps", 1)
-        try:
-            sub = int(sub)
-        except ValueError:
-            raise ConfigurationError(name, f"substeps={sub!r}", variable="substeps",
-                                     expected="a positive integer") from None
+        ic = {k: parse_float(k, settings[k], name, finite=True) for k in ic_keys
+              if k in settings}
         return ModelPlant(model, name=name, initial=ic, initial_inputs=initial_inputs,
-                          substeps=sub)
+                          substeps=parse_int("substeps", settings.get("substeps", 1), name))
 
     return factory
 
@@ -112,28 +163,20 @@ for _cls, _ic, _desc in (
     (M.RentschLinear, _PLATE_IC, "linearised full model with the r*alpha'' term (eq 3.53/3.54)"),
     (M.RentschDoubleIntegrator, _PLATE_IC, "decoupled double integrators (eq 3.71)"),
 ):
-    register(PlantEntry(_cls.name, _desc, _analytic(_cls, _ic, "kinematic"), "kinematic"))
+    register(PlantEntry(_cls.name, _desc, _analytic(_cls, _ic, "kinematic"), "kinematic",
+                        _cls.needs_angle_derivatives))
 for _cls, _desc in ((M.BeamNonlinear, "ball and beam, nonlinear (eq 3.12)"),
                     (M.BeamLinear, "ball and beam, linearised (eq 3.13)")):
-    register(PlantEntry(_cls.name, _desc, _analytic(_cls, ("u0", "u_dot0"), "beam"), "beam"))
+    register(PlantEntry(_cls.name, _desc, _analytic(_cls, ("u0", "u_dot0"), "beam"), "beam",
+                        _cls.needs_angle_derivatives))
 _KER_IC = _PLATE_IC + ("theta_x0", "theta_y0", "theta_x_dot0", "theta_y_dot0")
 for _cls, _desc in ((M.KerCoupled, "Ker et al. coupled plant with plate inertia (eq 5-9)"),
                     (M.KerDecoupled, "Ker et al. decoupled plant (eq 10-11)")):
-    register(PlantEntry(_cls.name, _desc, _analytic(_cls, _KER_IC, "force", M.ker.KER_BALL),
+    register(PlantEntry(_cls.name, _desc, _analytic(_cls, _KER_IC, "force", M.KER_BALL),
                         "force"))
 
-# The lightweight plants as FMUs built from models/fmu (cosim.fmi): fmu:NAME
-# (FMI 2.0 Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
-from cosim.fmi.component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
-from cosim.fmi.component import fmu_factory, is_fmu_plant  # noqa: E402
-for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
-    for _m in _FMU_BUILT:
-        register(PlantEntry(f"{_pre}:{_m}", f"'{_m}' as an FMU (FMI {_ver} {_kind}), built "
-                            "from models/fmu", fmu_factory(f"{_pre}:{_m}"),
-                            "force" if _m == "ker" else "kinematic"))
 
-
-# The multibody plants (models/exudyn); Exudyn is imported only when one is built.
+# The multibody plants (models/exudyn); Exudyn itself is imported only at set-up.
 def _exudyn(factory_name: str):
     def factory(settings: dict, name: str = "plant", initial_inputs=None):
         from cosim.models import exudyn as X
@@ -148,26 +191,14 @@ register(PlantEntry("exudyn-ker", "multibody ball on Ker's force-driven plate (E
                     "inertia, contact forces load the plate", _exudyn("make_exudyn_ker_plant"),
                     "force"))
 
+# The lightweight plants as FMUs built from models/fmu: fmu:NAME (FMI 2.0
+# Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
+from cosim.fmi.component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
+from cosim.fmi.component import fmu_factory as _fmu_factory  # noqa: E402
 
-def make_plant(plant: str, settings: dict | None = None, name: str = "plant",
-               initial_inputs: dict | None = None):
-    """Build the plant registered as ``plant`` with ``--set`` style settings."""
-    entry = REGISTRY.get(plant)
-    if entry is None and is_fmu_plant(plant):  # a user's own FMU: path/to/file.fmu
-        return fmu_factory(plant)(dict(settings or {}), name, initial_inputs)
-    if entry is None:
-        raise ConfigurationError(name, f"unknown plant '{plant}'", variable="plant",
-                                 expected="one of: " + ", ".join(REGISTRY))
-    return entry.factory(dict(settings or {}), name, initial_inputs)
-
-
-def parse_settings(pairs: list[str] | None) -> dict[str, str]:
-    """``["ball.m=0.1", ...]`` -> dict; each flag holds exactly one KEY=VALUE."""
-    out = {}
-    for p in pairs or []:
-        key, sep, value = p.partition("=")
-        if not sep or not key.strip() or "," in value and "=" in value:
-            raise ConfigurationError("plant", f"--set {p!r}", variable=key or p,
-                                     expected="one KEY=VALUE per --set flag")
-        out[key.strip()] = value.strip()
-    return out
+for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
+    for _m in _FMU_BUILT:
+        register(PlantEntry(f"{_pre}:{_m}", f"'{_m}' as an FMU (FMI {_ver} {_kind}), built "
+                            "from models/fmu", _fmu_factory(f"{_pre}:{_m}"),
+                            "force" if _m == "ker" else "kinematic",
+                            _m != "linear-di"))

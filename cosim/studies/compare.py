@@ -4,8 +4,9 @@ Per scenario and model: max and RMS distance of the ball position (u, v) from th
 reference model's at the same ticks, the distance at the end, the final tracking error
 and the largest plate angle. Writes DIR/report.md (one table per scenario, Rentsch's
 §4.1 claims with numbers, the plots), DIR/summary.json, DIR/<scenario>.png and
-DIR/trajectories.csv (of the first scenario). Runs in parallel with ``jobs`` > 1; a
-scenario is plain data, so each worker rebuilds it.
+DIR/trajectories/NAME.csv (every scenario). Runs in parallel with ``jobs`` > 1; a
+scenario is plain data, so each worker rebuilds it. :func:`compare_models` returns the
+tables as a :class:`Comparison`; its ``write`` produces the files.
 """
 
 from __future__ import annotations
@@ -22,7 +23,11 @@ from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import tracking_metrics
 from cosim.studies.parallel import run_jobs
 from cosim.plants.registry import REGISTRY
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.run import run_scenario
+from cosim.studies.scenarios import SCENARIOS, check_plant
+
+__all__ = ["compare_models", "Comparison", "DEFAULT_SUITE", "DEFAULT_MODELS", "run_case",
+           "format_table", "format_claims", "format_report"]
 
 DEFAULT_MODELS = ("full", "reduced", "linear", "linear-di")
 DEFAULT_SUITE = ("lqr-step",) + tuple(
@@ -32,23 +37,25 @@ DEFAULT_SUITE = ("lqr-step",) + tuple(
     "ker-test3")
 
 
-def run_scenario(scenario: str, plant: str, settings=None, seed: int = 0):
-    scn = SCENARIOS[scenario]
-    master, rec = build(scn, plant, settings, seed=seed)
-    error = None
+def run_case(scenario: str, model: str, settings=None, seed: int = 0,
+             mapping: dict | None = None):
+    """One scenario on one model: (record as a dict of arrays, error text or None,
+    wall time, exit code of the error or 0). A failed run keeps its rows."""
+    t0 = time.perf_counter()
     try:
-        master.run(scn.stop_time)
-    except CosimError as exc:
-        error = exc
-    return rec, error
+        r = run_scenario(scenario, model, seed=seed, settings=settings, mapping=mapping,
+                         raise_on_failure=False)
+    except CosimError as exc:  # refused before the first tick
+        return None, str(exc), time.perf_counter() - t0, exc.exit_code
+    err = r.error
+    data = {k: np.asarray(v).copy() for k, v in r.as_dict().items()}
+    return data, (None if err is None else str(err)), time.perf_counter() - t0, \
+        (0 if err is None else err.exit_code)
 
 
 def _job(args):
-    scenario, plant, settings, seed = args
-    t0 = time.perf_counter()
-    rec, err = run_scenario(scenario, plant, settings, seed)
-    return {k: np.asarray(v).copy() for k, v in rec.as_dict().items()}, \
-        (None if err is None else str(err)), time.perf_counter() - t0
+    scenario, model, settings, seed, mapping = args
+    return run_case(scenario, model, settings, seed, mapping)
 
 
 def _reference_for(scn, models):
@@ -61,18 +68,117 @@ def _reference_for(scn, models):
     return "exudyn" if "exudyn" in models else "full"
 
 
+class RefusedInput(ConfigurationError):
+    """A run refused its input at set-up; carries that run's one-line message."""
+
+    def __init__(self, message: str):
+        CosimError.__init__(self, "compare-models", message)
+        self.args = (message,)
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+class Comparison:
+    """The model-fidelity report as data; :meth:`write` produces the files of the CLI.
+
+    Attributes
+    ----------
+    scenarios : dict
+        Scenario name -> ``{"reference", "description", "paper_claim", "status",
+        "error", "models": {model: row}}``; a row holds ``max_dev_m``, ``rms_dev_m``,
+        ``final_dev_m``, ``final_error_m``, ``max_abs_angle_rad``, ``t_end_s``,
+        ``status``, ``error`` (and the tracking metrics of closed loops).
+    claims : list of dict
+        Rentsch's §4.1 claims with numbers (when the suite has those experiments).
+    runs : dict
+        Scenario name -> model -> record (column name -> numpy array).
+    wall_s : float
+    jobs : int
+    """
+
+    def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int):
+        self.scenarios, self.claims, self.runs = scenarios, claims, runs
+        self.wall_s, self.jobs = wall_s, jobs
+
+    def summary(self) -> dict:
+        """What summary.json holds."""
+        first = next(iter(self.scenarios))
+        block = self.scenarios[first]
+        return {"scenario": first, "reference": block["reference"], "models": block["models"],
+                "scenarios": self.scenarios, "claims": self.claims, "wall_s": self.wall_s,
+                "jobs": self.jobs}
+
+    def __getitem__(self, key):
+        return self.summary()[key]
+
+    def write(self, out_dir: str = "results/compare-models", plot: bool = True,
+              jobs: int | None = None) -> None:
+        """Write DIR/report.md, DIR/summary.json, DIR/trajectories/NAME.csv and (``plot``)
+        one PNG per scenario."""
+        os.makedirs(os.path.join(out_dir, "trajectories"), exist_ok=True)
+        summary = self.summary()
+        with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+            json.dump(summary, fh, indent=2)
+        for s, runs in self.runs.items():
+            if runs:
+                _write_trajectories(os.path.join(out_dir, "trajectories", f"{s}.csv"), runs)
+        plotted = [s for s, b in self.scenarios.items() if b["reference"] in self.runs[s]]
+        if plot:  # about a second a figure: the workers draw them too
+            run_jobs(_plot_job, [(os.path.join(out_dir, f"{s}.png"), s, self.runs[s],
+                                  self.scenarios[s]["reference"]) for s in plotted],
+                     jobs or self.jobs, progress=False)
+        with open(os.path.join(out_dir, "report.md"), "w") as fh:
+            fh.write(format_report(summary, plots=plot, plotted=plotted))
+
+
 def compare_models(scenarios=None, models=None, reference: str | None = None,
-                   out_dir: str = "results/compare-models", settings=None, seed: int = 0,
-                   progress: bool = True, plot: bool = True, jobs: int = 1,
-                   maps: dict | None = None) -> dict:
-    """Run ``scenarios`` (default: the built-in suite) on ``models`` (default: each
-    scenario's own list) and compare with ``reference``. A model may be a path to a
-    user's FMU; ``maps`` (settings ``map:OURS`` -> THEIRS) then renames its variables."""
+                   jobs: int = 1, *, settings=None, seed: int = 0, progress: bool = False,
+                   mapping: dict | None = None) -> Comparison:
+    """Run scenarios on several models and measure each against a reference model.
+
+    Parameters
+    ----------
+    scenarios : str or list of str, optional
+        Scenario names (default: the built-in suite, ``DEFAULT_SUITE``).
+    models : list of str, optional
+        Plant names or FMU paths (default: each scenario's own list).
+    reference : str, optional
+        The model the others are measured against (default: Exudyn where the scenario
+        lists it, else the full model; Ker's coupled model for force-driven scenarios,
+        the nonlinear beam for the beam). It is added to the models if missing.
+    jobs : int
+        Worker processes (1: serial).
+    settings : dict, optional
+        Plant settings for every model (typed or text).
+    seed : int
+        Seeds the sensor noise (the same for every model).
+    progress : bool
+        A progress bar over the runs.
+    mapping : dict, optional
+        ``{ours: theirs}`` variable names for the FMU models.
+
+    Returns
+    -------
+    Comparison
+        The tables as data; ``.write(out_dir)`` writes what the CLI writes.
+
+    Raises
+    ------
+    ConfigurationError
+        for an unknown scenario or model, a model that cannot run a scenario, or a
+        setting every run refuses. A run that fails is a row with ``status: failed``; a
+        failed reference marks its scenario failed.
+
+    Examples
+    --------
+    >>> import cosim
+    >>> c = cosim.compare_models(["lqr-step"], models=["full", "linear"])
+    >>> c.scenarios["lqr-step"]["models"]["linear"]["max_dev_m"] < 0.01
+    True
+    """
     from cosim.fmi.component import is_fmu_plant
     settings = dict(settings or {})
-
-    def settings_for(model):
-        return {**settings, **(maps or {})} if is_fmu_plant(model) else settings
     if isinstance(scenarios, str):
         scenarios = [scenarios]
     scenarios = list(scenarios or DEFAULT_SUITE)
@@ -80,12 +186,11 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         if s not in SCENARIOS:
             raise ConfigurationError("compare-models", f"unknown scenario '{s}'",
                                      variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
-    if models is not None:
-        for m in models:
-            if m not in REGISTRY and not is_fmu_plant(m):
-                raise ConfigurationError("compare-models", f"unknown model '{m}'",
-                                         variable="models", expected="a path to an FMU or one "
-                                         "of: " + ", ".join(REGISTRY))
+    for m in list(models or ()) + ([reference] if reference else []):
+        if m not in REGISTRY and not is_fmu_plant(m):
+            raise ConfigurationError("compare-models", f"unknown model '{m}'",
+                                     variable="models", expected="a path to an FMU or one "
+                                     "of: " + ", ".join(REGISTRY))
     plan = {}
     for s in scenarios:
         scn = SCENARIOS[s]
@@ -94,51 +199,45 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         if ref not in ms:
             ms.insert(0, ref)
         for m in ms:  # refuse a model that cannot run the scenario before anything runs
-            build(scn, m, settings_for(m), seed=seed)
+            check_plant(scn, m)
         plan[s] = (ref, ms)
-    tasks = [(s, m, settings_for(m), seed) for s, (_, ms) in plan.items() for m in ms]
+    tasks = [(s, m, settings, seed, mapping if is_fmu_plant(m) else None)
+             for s, (_, ms) in plan.items() for m in ms]
     t_start = time.perf_counter()
     outputs = run_jobs(_job, tasks, jobs, "compare-models", progress)
+    refused = [err for (_, err, _, code) in outputs if code == 2]
+    if refused:  # bad input (a setting, a mapping), not a model's failure: nothing is written
+        raise RefusedInput(refused[0])
     runs: dict[str, dict] = {s: {} for s in scenarios}
     errors: dict[tuple, str | None] = {}
-    for (s, m, _, _), (data, err, wall) in zip(tasks, outputs):
-        runs[s][m] = data
+    for (s, m, _, _, _), (data, err, wall, code) in zip(tasks, outputs):
+        if data is not None:
+            runs[s][m] = data
         errors[(s, m)] = err
     report = {}
     for s, (ref, ms) in plan.items():
-        if errors[(s, ref)] is not None:
-            raise SimulationFailed(s, ref, errors[(s, ref)])
-        report[s] = {"reference": ref, "description": SCENARIOS[s].description,
-                     "paper_claim": SCENARIOS[s].paper_claim,
-                     "models": {m: _deviation(runs[s][m], runs[s][ref], errors[(s, m)],
-                                              SCENARIOS[s].family != "open-loop")
-                                for m in ms}}
+        block = {"reference": ref, "description": SCENARIOS[s].description,
+                 "paper_claim": SCENARIOS[s].paper_claim, "status": "ok", "error": None,
+                 "models": {}}
+        if ref not in runs[s] or errors[(s, ref)] is not None and len(runs[s][ref]["time"]) < 2:
+            block["status"] = "failed"
+            block["error"] = f"reference '{ref}' failed: {errors[(s, ref)]}"
+        for m in ms:
+            if m in runs[s] and block["status"] == "ok":
+                block["models"][m] = _deviation(runs[s][m], runs[s][ref], errors[(s, m)],
+                                                SCENARIOS[s].family != "open-loop")
+            else:
+                block["models"][m] = {"status": "failed", "error": errors[(s, m)]
+                                      or block["error"]}
+        report[s] = block
     claims = []
-    if all(f"beam-{k}" in runs for k in ("step", "step-u0.0", "wave")):
-        claims += rentsch_41(runs, "beam", "beam", "beam-linear")
-    if all(f"plate-{k}" in runs for k in ("step", "step-u0.0", "wave")):
-        claims += rentsch_41(runs, "plate", "full", "linear")
-        claims += rentsch_41(runs, "plate", "reduced", "linear-di")
-    first = scenarios[0]
-    summary = {"scenario": first, "reference": report[first]["reference"],
-               "models": report[first]["models"], "scenarios": report, "claims": claims,
-               "wall_s": time.perf_counter() - t_start, "jobs": jobs}
-    os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
-    _write_trajectories(os.path.join(out_dir, "trajectories.csv"), runs[first])
-    if plot:  # about a second a figure: the workers draw them too
-        run_jobs(_plot_job, [(os.path.join(out_dir, f"{s}.png"), s, runs[s],
-                              report[s]["reference"]) for s in scenarios], jobs,
-                 progress=False)
-    with open(os.path.join(out_dir, "report.md"), "w") as fh:
-        fh.write(format_report(summary, plots=plot))
-    return summary
-
-
-class SimulationFailed(CosimError, RuntimeError):
-    def __init__(self, scenario, model, message):
-        super().__init__(model, f"reference run of scenario '{scenario}' failed: {message}")
+    ok_runs = {s: r for s, r in runs.items() if report[s]["status"] == "ok"}
+    if all(f"beam-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
+        claims += rentsch_41(ok_runs, "beam", "beam", "beam-linear")
+    if all(f"plate-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
+        claims += rentsch_41(ok_runs, "plate", "full", "linear")
+        claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
+    return Comparison(report, claims, runs, time.perf_counter() - t_start, jobs)
 
 
 def _deviation(run, ref, err, closed_loop: bool) -> dict:
@@ -224,6 +323,9 @@ def format_table(block: dict, scenario: str) -> str:
              f"{'model':<16} {'max dev [m]':>12} {'rms dev [m]':>12} {'end dev [m]':>12} "
              f"{'final err [m]':>13} {'max angle':>10} {'status':>7}"]
     for name, r in block["models"].items():
+        if "max_dev_m" not in r:
+            lines.append(f"{name:<16} failed: {r['error']}")
+            continue
         lines.append(f"{name:<16} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
                      f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} "
                      f"{r['max_abs_angle_rad']:>10.4f} {r['status']:>7}")
@@ -239,18 +341,24 @@ def format_claims(claims) -> str:
     return "\n".join(lines)
 
 
-def format_report(summary: dict, plots: bool = True) -> str:
+def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
     out = ["# Model fidelity report", "",
            f"Wall time {summary['wall_s']:.1f} s with {summary['jobs']} job(s). Deviations "
            "are distances of the ball position (u, v) from the reference model at the same "
            "ticks (1 ms).", ""]
     for s, block in summary["scenarios"].items():
         out += [f"## {s}", "", block["description"] + ".", "",
-                f"Reference: `{block['reference']}`. Paper: {block['paper_claim']}.", "",
+                f"Reference: `{block['reference']}`. Paper: {block['paper_claim']}.", ""]
+        if block.get("status", "ok") != "ok":
+            out += [f"**The scenario failed**: {block['error']}", ""]
+        out += [
                 "| model | max dev [m] | rms dev [m] | end dev [m] | final error [m] | "
                 "max angle [rad] | settling [s] | rms tracking error [m] | status |",
                 "|---|---|---|---|---|---|---|---|---|"]
         for m, r in block["models"].items():
+            if "max_dev_m" not in r:
+                out.append(f"| {m} | - | - | - | - | - | - | - | failed: {r['error']} |")
+                continue
             settle = r.get("settling_time_s", "-")
             settle = "never" if settle is None else (
                 f"{settle:.2f}" if isinstance(settle, float) else settle)
@@ -258,7 +366,7 @@ def format_report(summary: dict, plots: bool = True) -> str:
             out.append(f"| {m} | {r['max_dev_m']:.3e} | {r['rms_dev_m']:.3e} | "
                        f"{r['final_dev_m']:.3e} | {r['final_error_m']:.3e} | "
                        f"{r['max_abs_angle_rad']:.4f} | {settle} | {track} | {r['status']} |")
-        if plots:
+        if plots and (plotted is None or s in plotted):
             out += ["", f"![{s}]({s}.png)"]
         out.append("")
     if summary["claims"]:

@@ -19,9 +19,8 @@ import numpy as np
 from scipy import signal
 
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.plants.registry import ball_from_settings
 from cosim.studies.scenarios import SCENARIOS, build
-from cosim.models import Ball
+from cosim.models import RENTSCH_BALL, Ball
 
 
 def estimate_gain(y: np.ndarray, u: np.ndarray, T: float, prefilter: bool = True):
@@ -69,7 +68,7 @@ def identify(scenario: str = "rentsch-circle", plant: str | None = None, axis: s
     y = rec.column(axis)[idx]
     u = rec.column("alpha_cmd" if axis == "v" else "beta_cmd")[idx]
     gain, std, yf, uf = estimate_gain(y, u, T, prefilter)
-    ball = ball_from_settings({**scn.ball, **scn.initial}, Ball())
+    ball = Ball.from_settings({**scn.ball, **scn.initial}, RENTSCH_BALL)
     theory = (-1.0 if axis == "v" else 1.0) * ball.c * 9.81
     summary = {"scenario": scenario, "plant": plant or scn.default_plant, "axis": axis,
                "servo": servo, "T_s": T, "samples": int(len(yf)), "gain": gain,

@@ -16,7 +16,10 @@ import numpy as np
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import tracking_metrics
 from cosim.core.progress import TickProgress
+from cosim.core.result import Result
 from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, build
+
+__all__ = ["run_scenario", "run_named", "scenario_metrics", "amplitude_ratio"]
 
 
 def amplitude_ratio(t, y, ref, freq_hz: float, after: float) -> float:
@@ -29,22 +32,8 @@ def amplitude_ratio(t, y, ref, freq_hz: float, after: float) -> float:
     return float(np.hypot(*cy[:2]) / np.hypot(*cr[:2]))
 
 
-def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
-              servo: bool = True, settings: dict | None = None, plot: bool = True) -> dict:
-    if name not in SCENARIOS:
-        raise ConfigurationError("run", f"unknown scenario '{name}'", variable="scenario",
-                                 expected="one of: " + ", ".join(SCENARIOS))
-    scn = SCENARIOS[name]
-    master, rec = build(scn, plant, settings, seed=seed, servo=servo)
-    error = None
-    bar = TickProgress(name)
-    try:
-        master.run(scn.stop_time, progress=bar)
-    except CosimError as exc:
-        error = exc
-    finally:
-        bar.close()
-    d = rec.as_dict()
+def scenario_metrics(scn, d: dict) -> dict:
+    """The scenario's figures of merit from its record ``d`` (column name -> array)."""
     if scn.family == "ker":
         from cosim.controllers.backstepping import THETA_LIMITS
         metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
@@ -54,22 +43,113 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     else:
         metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
                                    angles=(d["alpha"], d["beta"]), angle_limit=ANGLE_LIMIT)
-    if scn.reference.get("kind") == "sine" and rec.rows > 10:
+    if scn.reference.get("kind") == "sine" and len(d["time"]) > 10:
         axis = scn.reference.get("axis", "v")
         metrics["amplitude_ratio"] = amplitude_ratio(d["time"], d[axis], d[f"{axis}_ref"],
                                                      scn.reference["freq_hz"],
                                                      after=scn.stop_time / 2)
+    return metrics
+
+
+def run_scenario(name: str, plant: str | None = None, seed: int = 0, servo: bool = True,
+                 controller=None, settings: dict | None = None, progress=False,
+                 raise_on_failure: bool = True, mapping: dict | None = None) -> Result:
+    """Run the named scenario and return its record with the figures of merit.
+
+    Parameters
+    ----------
+    name : str
+        A scenario of ``cosim.SCENARIOS`` (``python -m cosim scenarios`` lists them).
+    plant : str, optional
+        A registered plant or an FMU path (default: the scenario's own).
+    seed : int
+        Seeds the sensor noise.
+    servo : bool
+        False drives the plant with the controller's angle directly (the ideal
+        actuator of Rentsch §4.2; only for plants without angle derivatives).
+    controller : callable, optional
+        ``factory(ball, period) -> component`` replacing the scenario's controller: its
+        inputs among ``u``, ``v``, ``u_dot``, ``v_dot``, ``u_ref``, ``v_ref`` (the
+        scenario's sensor where it has one; ``theta_x``, ``theta_y`` in Ker's
+        scenarios), its outputs ``alpha_cmd``, ``beta_cmd`` (``F1``, ``F2`` in Ker's).
+    settings : dict, optional
+        Plant settings (typed or text), over the scenario's ball and initial state.
+    progress : bool or callable
+        As :meth:`cosim.Master.run`.
+    mapping : dict, optional
+        ``{ours: theirs}`` variable names of an FMU plant.
+    raise_on_failure : bool
+        True (default) raises a failed run's error (with ``exc.result``); False returns
+        the result with ``status`` and ``error`` set.
+
+    Returns
+    -------
+    Result
+        Columns ``u``, ``v``, ``u_dot``, ``v_dot``, ``u_ref``, ``v_ref``, the commands and
+        the plate angles; ``metrics`` holds settling time, errors, angle use.
+
+    Raises
+    ------
+    ConfigurationError
+        for an unknown scenario, a plant that cannot run it, a controller whose ports
+        do not fit.
+    SimulationError
+        when the run fails (``exc.result`` holds the rows so far).
+
+    Examples
+    --------
+    >>> import cosim
+    >>> r = cosim.run_scenario("lqr-step", plant="linear")
+    >>> round(r.metrics["settling_time_s"], 1) < 5.0
+    True
+    """
+    if name not in SCENARIOS:
+        raise ConfigurationError("scenario", f"unknown scenario '{name}'", variable="scenario",
+                                 expected="one of: " + ", ".join(SCENARIOS))
+    scn = SCENARIOS[name]
+    master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
+                        mapping=mapping)
+    error = None
+    try:
+        run = master.run(scn.stop_time, record=False, progress=progress)
+    except CosimError as exc:
+        error, run = exc, exc.result
+    result = rec.result(run.status, error, run.wall_s)
+    result.h, result._t_end = master.h, run.t_end
+    if len(result):
+        result.metrics = scenario_metrics(scn, result.as_dict())
+    if error is not None:
+        error.result = result
+        if raise_on_failure:
+            raise error
+    return result
+
+
+def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
+              servo: bool = True, settings: dict | None = None, plot: bool = True) -> dict:
+    """``run NAME``: run the scenario, write trajectory.csv, summary.json and run.png."""
+    bar = TickProgress(name)
+    error = None
+    try:
+        result = run_scenario(name, plant, seed=seed, servo=servo, settings=settings,
+                              progress=bar)
+    except CosimError as exc:
+        if exc.result is None or isinstance(exc, ConfigurationError) and not len(exc.result):
+            raise  # refused before the first tick: nothing to write
+        error, result = exc, exc.result
+    finally:
+        bar.close()
+    scn = SCENARIOS[name]
     summary = {"scenario": name, "description": scn.description,
                "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
-               "status": "ok" if error is None else "failed",
-               "error": None if error is None else str(error), **metrics,
-               "paper_claim": scn.paper_claim}
+               "status": result.status, "error": None if error is None else str(error),
+               **result.metrics, "paper_claim": scn.paper_claim}
     os.makedirs(out_dir, exist_ok=True)
-    rec.write_csv(os.path.join(out_dir, "trajectory.csv"))
+    result.to_csv(os.path.join(out_dir, "trajectory.csv"))
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     if plot:
-        _plot(os.path.join(out_dir, "run.png"), summary, d)
+        _plot(os.path.join(out_dir, "run.png"), summary, result.as_dict())
     if error is not None:
         raise error
     return summary

@@ -16,17 +16,20 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from cosim.blocks import sensors
+from cosim.blocks.servo import PlateServo, ServoParams
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
-from cosim.plants.registry import REGISTRY, ball_from_settings, make_plant
-from cosim.blocks.servo import PlateServo, ServoParams
+from cosim.models import BILLIARD_BALL, KER_BALL, RENTSCH_BALL, Ball
+from cosim.plants import registry
 from cosim.studies import excitations, references
-from cosim.blocks import sensors
-from cosim.models import Ball
 
-HOLLOW = {"ball.m": 0.01, "ball.r": 0.02, "ball.hollow": True}
+__all__ = ["Scenario", "SCENARIOS", "CONTROLLERS", "register", "register_controller",
+           "build", "check_plant", "controller_factory"]
+
+HOLLOW = RENTSCH_BALL.settings()
 
 
 @dataclass(frozen=True)
@@ -36,6 +39,7 @@ class Scenario:
     family: str = "robot"                 # "robot" (angles via servo) or "ker" (forces)
     default_plant: str = "full"
     stop_time: float = 5.0
+    # the seed's controller: a kind registered in CONTROLLERS and its parameters
     controller: dict = field(default_factory=lambda: {"kind": "lqr", "q": 10.0, "r": 1.0})
     controller_period: float = 0.010
     actuation_delay: float = 0.0          # s, controller -> servo
@@ -111,67 +115,157 @@ RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "alpha_cmd", "beta_cmd
             "alpha", "beta")
 
 
-def needs_servo_check(plant: str, servo: bool) -> None:
-    entry = REGISTRY.get(plant)
-    if not servo and entry is not None and entry.input_kind == "kinematic":
-        probe = make_plant(plant)
-        if getattr(probe.model, "needs_angle_derivatives", True):
-            raise ConfigurationError(plant, "--no-servo feeds the plate angle without its "
-                                     "derivatives", variable="plant",
-                                     expected="a plant that needs no angle derivatives "
-                                     "(linear-di)")
+# --- controllers: factories ``factory(ball, period) -> component`` -----------------------
+#: kind -> maker(spec, start) -> factory(ball, period); the seeds' controllers
+CONTROLLERS: dict = {}
+
+#: what a robot scenario's controller may measure, and its commands
+ROBOT_MEASURED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref")
+ROBOT_COMMANDS = ("alpha_cmd", "beta_cmd")
+#: what a force-driven (Ker) scenario's controller may measure, and its commands
+KER_MEASURED = ("u", "v", "theta_x", "theta_y", "u_ref", "v_ref")
+KER_COMMANDS = ("F1", "F2")
 
 
-def _controller(spec: dict, ball: Ball, period: float, start: tuple[float, float]):
-    """(component, measured ports, delay the design puts on its output in s)."""
-    # controllers import python-control (seconds): only when a scenario is built
-    from cosim import controllers as C
-    kind = spec.get("kind")
-    if kind == "lqr":
-        dv = C.lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="v")
+def register_controller(kind: str):
+    """Register ``maker(spec, start) -> factory`` as the controller ``kind`` of scenarios.
+
+    ``spec`` is the scenario's controller dict, ``start`` the ball's start (u0, v0) (m);
+    the factory it returns is called as ``factory(ball, period) -> component``.
+    """
+    def deco(maker):
+        CONTROLLERS[kind] = maker
+        return maker
+    return deco
+
+
+@register_controller("lqr")
+def _lqr(spec, start):
+    def factory(ball: Ball, period: float):
+        from cosim import controllers as C  # python-control: only when a scenario is built
         du = C.lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="u")
-        return C.StateFeedback(du.K, du.k0, dv.K, dv.k0), ("u", "u_dot", "v", "v_dot"), 0.0
-    if kind == "rentsch-4.4":
+        dv = C.lqr_axis(ball, spec.get("q", 10.0), spec.get("r", 1.0), axis="v")
+        return C.StateFeedback(du.K, du.k0, dv.K, dv.k0)
+    return factory
+
+
+def _rentsch_discrete(which: str):
+    def maker(spec, start):
         kw = {k: v for k, v in spec.items() if k != "kind"}
-        du = C.design_rentsch_44(ball, T=period, axis="u", **kw)
-        dv = C.design_rentsch_44(ball, T=period, axis="v", **kw)
-        ctrl = C.Rentsch44Controller(du, dv, "controller", x_hat0_u=(start[0], 0.0),
-                                     x_hat0_v=(start[1], 0.0))
-        return ctrl, ("u", "v"), 0.0
-    if kind == "rentsch-4.5":
-        kw = {k: v for k, v in spec.items() if k != "kind"}
-        du = C.design_rentsch_45(ball, T=period, axis="u", **kw)
-        dv = C.design_rentsch_45(ball, T=period, axis="v", **kw)
-        ctrl = C.Rentsch45Controller(du, dv, "controller", x_hat0_u=(start[0], 0.0),
-                                     x_hat0_v=(start[1], 0.0))
-        return ctrl, ("u", "v"), ctrl.output_delay_s
-    raise ConfigurationError("controller", f"unknown controller kind {kind!r}",
-                             variable="controller", expected="lqr, rentsch-4.4 or rentsch-4.5")
+
+        def factory(ball: Ball, period: float):
+            from cosim import controllers as C
+            design = C.design_rentsch_44 if which == "4.4" else C.design_rentsch_45
+            cls = C.Rentsch44Controller if which == "4.4" else C.Rentsch45Controller
+            du = design(ball, T=period, axis="u", **kw)
+            dv = design(ball, T=period, axis="v", **kw)
+            return cls(du, dv, "controller", x_hat0_u=(start[0], 0.0),
+                       x_hat0_v=(start[1], 0.0))
+        return factory
+    return maker
+
+
+register_controller("rentsch-4.4")(_rentsch_discrete("4.4"))
+register_controller("rentsch-4.5")(_rentsch_discrete("4.5"))
+
+
+@register_controller("ker-backstepping")
+def _ker(spec, start):
+    gx, gy = spec["gains"]
+    ref_spec = spec["reference"]
+
+    def factory(ball: Ball, period: float):
+        from cosim import controllers as C
+        return C.KerBackstepping(gx, gy, reference=_ker_reference(ref_spec), dt=period)
+    return factory
+
+
+def controller_factory(scn: "Scenario", start: tuple[float, float]):
+    """The factory of the scenario's own controller (``scn.controller['kind']``)."""
+    kind = scn.controller.get("kind")
+    if kind not in CONTROLLERS:
+        raise ConfigurationError("controller", f"unknown controller kind {kind!r}",
+                                 variable="controller",
+                                 expected="one of: " + ", ".join(CONTROLLERS))
+    return CONTROLLERS[kind](scn.controller, start)
+
+
+def _make_controller(factory, ball: Ball, period: float, measured: tuple, commands: tuple,
+                     scenario: str):
+    """Call ``factory`` and check its ports against what the scenario offers."""
+    ctrl = factory(ball, period)
+    for port in ctrl.inputs:
+        if port not in measured:
+            raise ConfigurationError(ctrl.name, f"scenario '{scenario}' cannot feed input "
+                                     f"'{port}'", variable=port,
+                                     expected="inputs among: " + ", ".join(measured))
+    missing = [c for c in commands if c not in ctrl.outputs]
+    if missing:
+        raise ConfigurationError(ctrl.name, f"scenario '{scenario}' needs the output "
+                                 f"'{missing[0]}'", variable=missing[0],
+                                 expected="outputs " + ", ".join(commands))
+    if not ctrl.feedthrough:
+        raise ConfigurationError(ctrl.name, "a controller without feedthrough",
+                                 variable="feedthrough",
+                                 expected="a sampled controller (feedthrough=True)")
+    return ctrl
+
+
+_WANTED = {"robot": (("kinematic",), "drives the plate by angles"),
+           "open-loop": (("kinematic", "beam"), "moves the plate by angles"),
+           "ker": (("force",), "drives the plate by forces")}
+
+
+def check_plant(scn: "Scenario", plant: str, wanted: tuple[str, ...] | None = None,
+                what: str = "") -> None:
+    """Refuse a plant whose kind of input the scenario cannot drive (no plant is built)."""
+    if wanted is None:
+        wanted, what = _WANTED[scn.family]
+    kind = registry.input_kind(plant)
+    if kind is not None and kind not in wanted:
+        raise ConfigurationError(plant, f"scenario '{scn.name}' {what}", variable="plant",
+                                 expected="a plant of kind " + " or ".join(wanted) + ": "
+                                 + ", ".join(n for n, e in registry.REGISTRY.items()
+                                             if e.input_kind in wanted))
 
 
 def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
-          h: float = 1e-3, seed: int = 0, servo: bool = True) -> tuple[Master, Recorder]:
-    """The master and recorder of scenario ``scn`` on ``plant`` (default: its own)."""
+          h: float = 1e-3, seed: int = 0, servo: bool = True,
+          controller=None, mapping: dict | None = None) -> tuple[Master, Recorder]:
+    """The master and recorder of scenario ``scn`` on ``plant`` (default: its own).
+
+    ``controller`` replaces the scenario's own with ``factory(ball, period) ->
+    component`` (inputs among u, v, u_dot, v_dot, u_ref, v_ref — theta_x, theta_y
+    instead of the rates in force-driven scenarios —, outputs alpha_cmd, beta_cmd or
+    F1, F2; a design delay as its ``output_delay_s``).
+    """
     plant = plant or scn.default_plant
     if scn.family == "open-loop":
-        return _build_open_loop(scn, plant, settings, h, seed)
+        if controller is not None:
+            raise ConfigurationError("controller", f"scenario '{scn.name}' is open loop",
+                                     variable="controller", expected="a closed-loop scenario")
+        return _build_open_loop(scn, plant, settings, h, seed, mapping)
     if scn.family == "ker":
-        return _build_ker(scn, plant, settings, h, seed)
-    entry = REGISTRY.get(plant)
-    if scn.family == "robot" and entry is not None and entry.input_kind != "kinematic":
-        raise ConfigurationError(plant, f"scenario '{scn.name}' drives the plate by angles",
-                                 variable="plant", expected="a kinematically driven plate plant")
-    needs_servo_check(plant, servo)
+        return _build_ker(scn, plant, settings, h, seed, controller, mapping)
+    check_plant(scn, plant, ("kinematic",), "drives the plate by angles")
+    entry = registry.REGISTRY.get(plant)
+    if not servo and entry is not None and entry.needs_angle_derivatives:
+        raise ConfigurationError(plant, "without the servo the plate angle reaches the "
+                                 "plant without its derivatives", variable="servo",
+                                 expected="a plant that needs no angle derivatives "
+                                 "(linear-di)")
     settings = {**scn.ball, **scn.initial, **(settings or {})}
-    ball = ball_from_settings(settings, Ball())
+    ball = Ball.from_settings(settings, RENTSCH_BALL)
     m = Master(h=h, seed=seed)
     u_ref, v_ref = references.make(scn.reference)
     m.add(Signal("reference", {"u_ref": u_ref, "v_ref": v_ref}), period=scn.controller_period)
     start = (float(settings.get("u0", 0.0)), float(settings.get("v0", 0.0)))
-    ctrl, measured, design_delay = _controller(scn.controller, ball, scn.controller_period,
-                                               start)
-    delay = scn.actuation_delay + design_delay
-    p = m.add(make_plant(plant, settings))
+    factory = controller if controller is not None else controller_factory(scn, start)
+    measured = ("u", "v", "u_ref", "v_ref") if scn.sensor is not None else ROBOT_MEASURED
+    ctrl = _make_controller(factory, ball, scn.controller_period, measured, ROBOT_COMMANDS,
+                            scn.name)
+    delay = scn.actuation_delay + float(getattr(ctrl, "output_delay_s", 0.0))
+    p = m.add(registry.plant(plant, settings, mapping=mapping))
     if scn.sensor is not None:
         sen = scn.sensor
         sensors.camera(m, period=sen.get("period", scn.controller_period),
@@ -180,21 +274,20 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     else:
         source = "plant"
     m.add(ctrl, period=scn.controller_period)
-    for s in measured:
-        m.connect(f"{source}.{s}", f"controller.{s}")
-    m.connect("reference.u_ref", "controller.u_ref")
-    m.connect("reference.v_ref", "controller.v_ref")
+    c = ctrl.name
+    for s in ctrl.inputs:
+        m.connect(f"reference.{s}" if s.endswith("_ref") else f"{source}.{s}", f"{c}.{s}")
     if servo:
         m.add(PlateServo())
-        for cmd in ("alpha_cmd", "beta_cmd"):
-            m.connect(f"controller.{cmd}", f"servo.{cmd}", delay=delay)
+        for cmd in ROBOT_COMMANDS:
+            m.connect(f"{c}.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:
             m.connect(f"servo.{s}", f"plant.{s}")
         cmd_sig = {"alpha_cmd": "servo.alpha_cmd", "beta_cmd": "servo.beta_cmd",
                    "alpha": "servo.alpha", "beta": "servo.beta"}
     else:
-        m.connect("controller.alpha_cmd", "plant.alpha", delay=delay)
-        m.connect("controller.beta_cmd", "plant.beta", delay=delay)
+        m.connect(f"{c}.alpha_cmd", "plant.alpha", delay=delay)
+        m.connect(f"{c}.beta_cmd", "plant.beta", delay=delay)
         cmd_sig = {"alpha_cmd": "plant.alpha", "beta_cmd": "plant.beta",
                    "alpha": "plant.alpha", "beta": "plant.beta"}
     sources = {"u": "plant.u", "v": "plant.v", "u_dot": "plant.u_dot", "v_dot": "plant.v_dot",
@@ -207,15 +300,13 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
 OPEN_LOOP_RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "alpha", "beta")
 
 
-def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float, seed: int):
+def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float, seed: int,
+                     mapping: dict | None = None):
     """Plate motion straight into the plant; beam plants get it as alpha, plate plants
     as beta = -alpha (see the Rentsch §4.1 scenarios above)."""
-    entry = REGISTRY.get(plant)
-    if entry is not None and entry.input_kind == "force":
-        raise ConfigurationError(plant, f"scenario '{scn.name}' moves the plate by angles",
-                                 variable="plant", expected="a beam or plate plant")
+    check_plant(scn, plant, ("kinematic", "beam"), "moves the plate by angles")
     f = excitations.excitation(scn.excitation)
-    beam = entry is not None and entry.input_kind == "beam"
+    beam = registry.input_kind(plant) == "beam"
     sign = 1.0 if beam else -1.0
     # The acceleration held over a tick is the excitation's mean over that tick, so the
     # plate rate the plant integrates is exact at every tick (the plant extrapolates the
@@ -229,7 +320,7 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     settings = {**scn.ball, **scn.initial, **(settings or {})}
     if not beam and "u0" in settings and "v0" not in settings:
         settings["v0"] = 0.0
-    p = m.add(make_plant(plant, settings))
+    p = m.add(registry.plant(plant, settings, mapping=mapping))
     moving = ("alpha", "alpha_dot", "alpha_ddot") if beam else ("beta", "beta_dot", "beta_ddot")
     for port, sig in zip(moving, ("angle", "rate", "acc")):
         m.connect(f"plate.{sig}", f"plant.{port}")
@@ -251,7 +342,7 @@ ANGLE_LIMIT = ServoParams().angle_max
 
 
 # --- Rentsch §4.4-4.5: camera-based discrete control of the robot ---------------------
-BILLIARD = {"ball.m": 0.1, "ball.r": 0.027, "ball.hollow": False}
+BILLIARD = BILLIARD_BALL.settings()
 _STEP_04 = {"kind": "step", "t0": 1.0, "u_from": 0.4, "u_to": 0.5, "v_from": 0.4,
             "v_to": 0.5}
 register(Scenario(
@@ -284,7 +375,6 @@ register(Scenario(
 
 
 # --- Ker et al. §VI: backstepping on the force-driven plant ------------------------------
-KER_BALL = {"ball.m": 0.085, "ball.r": 0.025, "ball.hollow": False}
 
 
 class FourPoints:
@@ -318,35 +408,35 @@ KER_RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "F1", "F2", "theta
                 "theta_y")
 
 
-def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed: int):
+def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed: int,
+               controller=None, mapping: dict | None = None):
     """Touch panel (10 ms, 0.1 mm, Ker eq 2) and plate-angle sensor -> backstepping
     (10 ms, Ker §V) -> F1, F2 -> a force-driven plant."""
-    from cosim import controllers as C
-    entry = REGISTRY.get(plant)
-    if entry is not None and entry.input_kind != "force":
-        raise ConfigurationError(plant, f"scenario '{scn.name}' drives the plate by forces",
-                                 variable="plant", expected="a force-driven plant (ker, "
-                                 "ker-decoupled, fmu:ker, exudyn-ker)")
+    check_plant(scn, plant, ("force",), "drives the plate by forces")
     settings = {**scn.ball, **scn.initial, **(settings or {})}
+    ball = Ball.from_settings(settings, KER_BALL)
     ref = _ker_reference(scn.reference)
     m = Master(h=h, seed=seed)
     T = scn.controller_period
     m.add(Signal("reference", {"u_ref": lambda t: ref(t)[0][0],
                                "v_ref": lambda t: ref(t)[1][0]}), period=T)
-    m.add(make_plant(plant, settings))
+    m.add(registry.plant(plant, settings, mapping=mapping))
     sensors.touch_panel(m, period=T, resolution=scn.sensor.get("resolution", 1e-4))
     sensors.attach_sampler(m, "angles", {"theta_x": "plant.theta_x",
                                          "theta_y": "plant.theta_y"}, T)
-    gx, gy = scn.controller["gains"]
-    m.add(C.KerBackstepping(gx, gy, reference=ref, dt=T), period=T)
-    for port, src in (("u", "touch.u"), ("v", "touch.v"), ("theta_x", "angles.theta_x"),
-                      ("theta_y", "angles.theta_y")):
-        m.connect(src, f"controller.{port}")
-    for f in ("F1", "F2"):
-        m.connect(f"controller.{f}", f"plant.{f}")
+    factory = controller if controller is not None else controller_factory(scn, (0.0, 0.0))
+    ctrl = _make_controller(factory, ball, T, KER_MEASURED, KER_COMMANDS, scn.name)
+    m.add(ctrl, period=T)
+    c = ctrl.name
+    src = {"u": "touch.u", "v": "touch.v", "theta_x": "angles.theta_x",
+           "theta_y": "angles.theta_y", "u_ref": "reference.u_ref", "v_ref": "reference.v_ref"}
+    for port in ctrl.inputs:
+        m.connect(src[port], f"{c}.{port}")
+    for f in KER_COMMANDS:
+        m.connect(f"{c}.{f}", f"plant.{f}")
     sources = {n: f"plant.{n}" for n in KER_RECORDED}
     sources.update({"u_ref": "reference.u_ref", "v_ref": "reference.v_ref",
-                    "F1": "controller.F1", "F2": "controller.F2"})
+                    "F1": f"{c}.F1", "F2": f"{c}.F2"})
     rec = Recorder([sources[n] for n in KER_RECORDED], names=list(KER_RECORDED))
     m.observe(rec)
     return m, rec
@@ -357,16 +447,19 @@ _KER_MODELS = ("exudyn-ker", "ker", "ker-decoupled", "fmu:ker")
 register(Scenario(
     "ker-test1", f"{_KER} test 1: backstepping at 10 ms stabilises the ball at the centre "
     "from (0.14, 0.11) m", family="ker", default_plant="ker", stop_time=6.0,
-    controller={"gains": ((3.5, 6.5, 25.0, 10.0), (3.5, 6.5, 25.0, 10.0))},
-    reference={"kind": "setpoint"}, ball=dict(KER_BALL), sensor={"resolution": 1e-4},
+    controller={"kind": "ker-backstepping", "reference": {"kind": "setpoint"},
+                "gains": ((3.5, 6.5, 25.0, 10.0), (3.5, 6.5, 25.0, 10.0))},
+    reference={"kind": "setpoint"}, ball=KER_BALL.settings(), sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.04, "v0": 0.11, "theta_y0": -0.04},
     models=_KER_MODELS,
     paper_claim="Ker §VI.1, Fig 7/8: after three seconds the ball is settled at the centre"))
 register(Scenario(
     "ker-test2", f"{_KER} test 2: four stable points (+-0.1, +-0.1) m, 20 s each",
     family="ker", default_plant="ker", stop_time=80.0,
-    controller={"gains": ((3.5, 7.5, 25.0, 13.0), (3.0, 6.0, 22.0, 10.0))},
-    reference={"kind": "four-points", "period": 20.0}, ball=dict(KER_BALL),
+    controller={"kind": "ker-backstepping", "reference": {"kind": "four-points",
+                                                          "period": 20.0},
+                "gains": ((3.5, 7.5, 25.0, 13.0), (3.0, 6.0, 22.0, 10.0))},
+    reference={"kind": "four-points", "period": 20.0}, ball=KER_BALL.settings(),
     sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.12, "theta_y0": -0.04},
     models=_KER_MODELS,
@@ -375,9 +468,11 @@ register(Scenario(
 register(Scenario(
     "ker-test3", f"{_KER} test 3: circle of radius 0.1 m, period 20 s", family="ker",
     default_plant="ker", stop_time=20.0,
-    controller={"gains": ((3.5, 9.5, 35.0, 20.0), (2.5, 6.5, 25.0, 11.0))},
+    controller={"kind": "ker-backstepping",
+                "reference": {"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
+                "gains": ((3.5, 9.5, 35.0, 20.0), (2.5, 6.5, 25.0, 11.0))},
     reference={"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
-    ball=dict(KER_BALL), sensor={"resolution": 1e-4},
+    ball=KER_BALL.settings(), sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.11, "theta_y0": -0.04},
     models=_KER_MODELS,
     paper_claim="Ker §VI.3, Fig 11/12: tracking error below +-20 mm after two seconds"))

@@ -15,16 +15,16 @@ from cosim.studies.inputs import InputTable
 from cosim.core.master import Master, to_ticks
 from cosim.core.observers import Recorder
 from cosim.core.progress import TickProgress
-from cosim.plants.registry import make_plant
+from cosim.plants import registry
 
 
 def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
              settings: dict | None = None, h: float = 1e-3, seed: int = 0) -> dict:
     settings = dict(settings or {})
     to_ticks("master", "stop time", stop_time, h, allow_zero=False)
-    probe = make_plant(plant, settings)
+    probe = registry.plant(plant, settings)
     table = InputTable(input_path, probe.inputs, stop_time)
-    plant_c = make_plant(plant, settings, initial_inputs=table.values_at_zero)
+    plant_c = registry.plant(plant, settings, initial_inputs=table.values_at_zero)
     master = Master(h=h, seed=seed)
     master.add(table)
     master.add(plant_c)

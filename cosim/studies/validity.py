@@ -23,11 +23,12 @@ from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.excitations import tick_mean
 from cosim.core.master import Master
-from cosim.core.observers import Recorder
 from cosim.studies.parallel import run_jobs
-from cosim.plants.registry import REGISTRY, make_plant
+from cosim.models import RENTSCH_BALL
+from cosim.plants import registry
+from cosim.plants.registry import REGISTRY
 
-HOLLOW = {"ball.m": "0.01", "ball.r": "0.02", "ball.hollow": "true"}
+HOLLOW = RENTSCH_BALL.settings()
 
 
 def _run_point(args):
@@ -38,17 +39,15 @@ def _run_point(args):
     m.add(Signal("plate", {"beta": lambda t: amp * math.sin(w * t), "beta_dot": rate,
                            "beta_ddot": tick_mean(rate, m.h)}))
     m.add(Constant("level", {"zero": 0.0}))
-    p = m.add(make_plant(model, {**HOLLOW, **settings, "u0": str(dist)}))
+    p = m.add(registry.plant(model, {**HOLLOW, **settings, "u0": dist}))
     for port in p.inputs:
         m.connect(f"plate.{port}" if port.startswith("beta") else "level.zero", f"plant.{port}")
-    rec = Recorder(["plant.u", "plant.v"])
-    m.observe(rec)
     err = None
     try:
-        m.run(horizon)
+        r = m.run(horizon, record=["plant.u", "plant.v"])
     except CosimError as exc:
-        err = str(exc)
-    return rec.column("plant.u").copy(), rec.column("plant.v").copy(), err
+        err, r = str(exc), exc.result
+    return r["plant.u"].copy(), r["plant.v"].copy(), err
 
 
 def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear", "linear-di"),
