@@ -1,9 +1,95 @@
-"""Co-simulation of the ball on a tilting plate.
+"""Co-simulation of the ball on a tilting plate, as a library.
 
-The master (:mod:`cosim.master`) steps components that follow the small protocol of
-:mod:`cosim.component` on an integer tick grid. Analytic models live in
-:mod:`cosim.models` (repository folder ``models/``), controllers in
-:mod:`cosim.controllers` (folder ``controllers/``).
+A :class:`Master` steps components on an integer tick grid (1 ms by default) with
+zero-order hold, whole-tick delays and seeded noise on the connections; what a run
+records comes back as a :class:`Result`. Plants come from :func:`plant` (Rentsch's model
+hierarchy, Ker's force-driven plant, the Exudyn multibody reference, the FMUs built from
+``models/fmu``) or :func:`fmu` (any FMI 2.0/3.0 FMU, in any role); a controller, a
+reference or a sensor of your own is a :class:`FunctionBlock`. The papers' experiments
+run with :func:`run_scenario`, and :func:`compare_models` measures models against the
+reference.
+
+Examples
+--------
+>>> import cosim
+>>> m = cosim.Master(h=0.001)
+>>> p = m.add(cosim.plant("full", {"u0": 0.05}))
+>>> ctrl = m.add(cosim.FunctionBlock("ctrl", lambda t, x: {"beta_cmd": -0.5 * x["u"],
+...                                  "alpha_cmd": 0.0}, ["u"], ["alpha_cmd", "beta_cmd"]),
+...              period=0.01)
+>>> servo = m.add(cosim.PlateServo())
+>>> m.connect("plant.u", "ctrl.u")
+>>> for c in ("alpha_cmd", "beta_cmd"):
+...     m.connect(f"ctrl.{c}", f"servo.{c}")
+>>> for s in p.inputs:
+...     m.connect(f"servo.{s}", f"plant.{s}")
+>>> r = m.run(1.0, record=["plant.u", "servo.beta"])
+>>> r.signals
+['plant.u', 'servo.beta']
+
+Heavy parts load on first use: ``import cosim`` imports neither Exudyn nor
+python-control nor matplotlib.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
+
+import importlib
+
+from cosim.blocks.sensors import Sampler, camera, touch_panel
+from cosim.blocks.servo import PlateServo, ServoParams
+from cosim.blocks.sources import Constant, FunctionBlock, Signal
+from cosim.core.component import Component
+from cosim.core.connection import GaussianNoise, Modifier, Quantize, Saturate
+from cosim.core.errors import (BallOffPlate, ConfigurationError, CosimError,
+                               SimulationError, SimulationFailed)
+from cosim.core.master import Master
+from cosim.core.result import Result
+
+__version__ = "0.2.0"
+
+# name -> module that defines it, imported on first access (PEP 562)
+_LAZY = {
+    "plant": "cosim.plants.registry",
+    "PLANTS": ("cosim.plants.registry", "REGISTRY"),
+    "fmu": "cosim.fmi",
+    "run_scenario": "cosim.studies.run",
+    "SCENARIOS": "cosim.studies.scenarios",
+    "compare_models": "cosim.studies.compare",
+    "Comparison": "cosim.studies.compare",
+    "controllers": None,
+    "models": None,
+}
+
+__all__ = [
+    # core
+    "Master", "Result", "Component", "Modifier", "GaussianNoise", "Quantize", "Saturate",
+    "CosimError", "ConfigurationError", "SimulationError", "SimulationFailed",
+    "BallOffPlate",
+    # blocks
+    "FunctionBlock", "Signal", "Constant", "PlateServo", "ServoParams", "Sampler",
+    "camera", "touch_panel",
+    # plants and FMUs
+    "plant", "PLANTS", "fmu",
+    # studies
+    "run_scenario", "SCENARIOS", "compare_models", "Comparison",
+    # subpackages
+    "controllers", "models",
+]
+
+
+def __getattr__(name: str):
+    if name not in _LAZY:
+        raise AttributeError(f"module 'cosim' has no attribute {name!r}")
+    where = _LAZY[name]
+    if where is None:
+        value = importlib.import_module(f"cosim.{name}")
+    elif isinstance(where, tuple):
+        value = getattr(importlib.import_module(where[0]), where[1])
+    else:
+        value = getattr(importlib.import_module(where), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -58,7 +58,9 @@ def _modifiers(sigma: float, resolution: float):
 
 def attach_sampler(master, name: str, sources: dict[str, str], period: float,
                    sigma: float = 0.0, resolution: float = 0.0) -> Sampler:
-    """Add a Sampler measuring ``sources`` (port -> "comp.port") with noise and quantisation."""
+    """Add a Sampler measuring ``sources`` (port -> "comp.port") every ``period`` seconds,
+    with noise of standard deviation ``sigma`` and quantisation ``resolution`` on the
+    connections into it."""
     s = master.add(Sampler(name, tuple(sources)), period=period)
     for port, src in sources.items():
         master.connect(src, f"{name}.{port}", modifiers=_modifiers(sigma, resolution))
@@ -67,11 +69,62 @@ def attach_sampler(master, name: str, sources: dict[str, str], period: float,
 
 def camera(master, plant: str = "plant", period: float = 0.25, sigma: float = 0.002,
            pixel: float = 0.0, name: str = "camera") -> Sampler:
+    """Add Rentsch's camera (§2.3, §4.4): the ball position sampled every ``period``.
+
+    Parameters
+    ----------
+    master : Master
+        The system to add it to; ``plant`` must be in it already.
+    plant : str
+        Component whose outputs ``u``, ``v`` are measured.
+    period : float
+        Frame period (s): 0.25 synchronous, 0.2 asynchronous in the seeds.
+    sigma : float
+        Standard deviation of the position noise (m; 2 mm in §4.4).
+    pixel : float
+        Quantisation step (m per pixel; 0: none).
+    name : str
+        Component name; its outputs are ``NAME.u``, ``NAME.v``.
+
+    Returns
+    -------
+    Sampler
+
+    Examples
+    --------
+    >>> import cosim
+    >>> m = cosim.Master()
+    >>> p = m.add(cosim.plant("full"))
+    >>> cam = cosim.camera(m, period=0.2, sigma=0.002, pixel=0.001)
+    >>> cam.outputs
+    ('u', 'v')
+    """
     return attach_sampler(master, name, {"u": f"{plant}.u", "v": f"{plant}.v"}, period,
                           sigma, pixel)
 
 
 def touch_panel(master, plant: str = "plant", period: float = 0.01, resolution: float = 1e-4,
                 sigma: float = 0.0, name: str = "touch") -> Sampler:
+    """Add Ker's touch panel (eq 2): the ball position every 10 ms at 0.1 mm resolution.
+
+    Parameters
+    ----------
+    master : Master
+        The system to add it to; ``plant`` must be in it already.
+    plant : str
+        Component whose outputs ``u``, ``v`` are measured.
+    period : float
+        Sample period (s).
+    resolution : float
+        Quantisation step (m).
+    sigma : float
+        Standard deviation of added noise (m).
+    name : str
+        Component name.
+
+    Returns
+    -------
+    Sampler
+    """
     return attach_sampler(master, name, {"u": f"{plant}.u", "v": f"{plant}.v"}, period,
                           sigma, resolution)
