@@ -102,7 +102,7 @@ def test_import_does_not_need_exudyn():
                                          (make_exudyn_plant, "ball.mass"),
                                          (make_exudyn_ker_plant, "d")])
 def test_unknown_parameter_is_refused(factory, key):
-    with pytest.raises(ConfigurationError, match=f"unknown parameter '{key}'"):
+    with pytest.raises(ConfigurationError, match=f"unknown setting '{key}'"):
         factory({key: 1.0})
 
 

@@ -25,7 +25,7 @@ import numpy as np
 from cosim.core.component import Component
 from cosim.blocks.sources import Signal
 from cosim.core.errors import CosimError
-from cosim.studies.excitations import tick_mean
+from cosim.core.motion import tick_mean
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
 from cosim.plants import registry

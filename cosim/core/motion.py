@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["extrapolate"]
+__all__ = ["extrapolate", "tick_mean"]
 
 
 def extrapolate(w, triples, tau: float):
@@ -21,3 +21,14 @@ def extrapolate(w, triples, tau: float):
         out[i] = a + ad * tau + 0.5 * add * tau * tau
         out[j] = ad + add * tau
     return out
+
+
+def tick_mean(rate, h: float):
+    """The acceleration to hold over the tick [t, t + h] for a known rate function: its
+    mean ``(rate(t + h) - rate(t)) / h``.
+
+    With it the rate a plant integrates is exact at every tick, which makes the input
+    coupling second order in h (docs/semantics.md); a sampled acceleration would lag by
+    h/2 and leave a first-order error.
+    """
+    return lambda t: (rate(t + h) - rate(t)) / h

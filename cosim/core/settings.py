@@ -70,7 +70,8 @@ def parse_int(key: str, value, component: str = "plant", *, minimum: int = 1) ->
         ok = False
     if not ok:
         raise ConfigurationError(component, f"{key}={value!r}", variable=key,
-                                 expected=f"an integer >= {minimum}")
+                                 expected="a positive integer" if minimum == 1
+                                 else f"an integer >= {minimum}")
     return int(x)
 
 

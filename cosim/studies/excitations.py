@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import math
 
+from cosim.core.errors import ConfigurationError
+
 
 def _up(t, t0, rise):
     """(1 - cos(pi (t - t0)/rise)) / 2 and its derivatives on [t0, t0 + rise]."""
@@ -50,14 +52,8 @@ def unit(kind: str, t: float, rise: float = 0.1, sdur: float = 1.0):
             f, fd, fdd = _up(t, 2 * sdur - rise, rise)
             return f - 1.0, fd, fdd
         return 0.0, 0.0, 0.0
-    raise ValueError(f"unknown excitation {kind!r}; expected step, pulse, wave or sine")
-
-
-def tick_mean(rate, h: float):
-    """The acceleration to hold over the tick [t, t + h] for a known rate function: its
-    mean (rate(t + h) - rate(t)) / h. The plant then integrates the exact rate at every
-    tick, which makes the input coupling second order in h (docs/semantics.md)."""
-    return lambda t: (rate(t + h) - rate(t)) / h
+    raise ConfigurationError("excitation", f"unknown excitation {kind!r}", variable="kind",
+                             expected="step, pulse, wave or sine")
 
 
 def excitation(spec: dict):

@@ -21,6 +21,7 @@ from cosim.blocks.servo import PlateServo, ServoParams
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
+from cosim.core.motion import tick_mean
 from cosim.core.observers import Recorder
 from cosim.models import BILLIARD_BALL, KER_BALL, RENTSCH_BALL, Ball
 from cosim.plants import registry
@@ -313,7 +314,7 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     # angle with the held acceleration; a sampled acceleration would lag it by h/2).
     rate = (lambda t: sign * f(t)[1])
     signals = {"angle": lambda t: sign * f(t)[0], "rate": rate,
-               "acc": excitations.tick_mean(rate, h)}
+               "acc": tick_mean(rate, h)}
     m = Master(h=h, seed=seed)
     m.add(Signal("plate", signals))
     m.add(Constant("level", {"zero": 0.0}))

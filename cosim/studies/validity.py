@@ -21,7 +21,7 @@ import numpy as np
 
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.studies.excitations import tick_mean
+from cosim.core.motion import tick_mean
 from cosim.core.master import Master
 from cosim.studies.parallel import run_jobs
 from cosim.models import RENTSCH_BALL

@@ -46,12 +46,12 @@ from __future__ import annotations
 import math
 
 from cosim.core.errors import ConfigurationError
-from cosim.models.ball import G, Ball
+from cosim.core.settings import check_keys, parse_float, parse_int
+from cosim.models.ball import BALL_KEYS, G, Ball
 from cosim.models.ker import KER_BALL, KerParams
 
 from .plant import KER_OUTPUTS, KINEMATIC_OUTPUTS, ExudynBallPlate, PlantSpec, SolverOptions
 
-BALL_KEYS = ("ball.m", "ball.r", "ball.hollow", "ball.J")
 SOLVER_KEYS = ("solver.substeps", "solver.spectral_radius", "solver.tolerance")
 PLATE_IC = ("u0", "v0", "u_dot0", "v_dot0", "omega_w0")
 KER_IC = ("theta_x0", "theta_y0", "theta_x_dot0", "theta_y_dot0")
@@ -60,50 +60,15 @@ KER_KEYS = (BALL_KEYS + PLATE_IC + KER_IC + ("g", "plate.half_u", "plate.half_v"
             "plate.J_px", "plate.J_py", "plate.J_pz") + SOLVER_KEYS)
 
 
-def _number(name, key, value):
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ConfigurationError(name, f"{key}={value!r} is not a number", variable=key,
-                                 expected="a number in SI units") from None
-    if math.isnan(x):
-        raise ConfigurationError(name, f"{key}={value!r}", variable=key, expected="a number")
-    return x
-
-
-def _flag(name, key, value):
-    if isinstance(value, bool):
-        return value
-    t = str(value).strip().lower()
-    if t in ("1", "true", "yes", "on"):
-        return True
-    if t in ("0", "false", "no", "off"):
-        return False
-    raise ConfigurationError(name, f"{key}={value!r}", variable=key, expected="true or false")
-
-
 def _common(params, allowed, name, default_ball):
     params = dict(params or {})
-    unknown = sorted(set(params) - set(allowed))
-    if unknown:
-        raise ConfigurationError(name, f"unknown parameter '{unknown[0]}'", variable=unknown[0],
-                                 expected="one of: " + ", ".join(allowed))
-    num = {k: _number(name, k, v) for k, v in params.items()
-           if k != "ball.hollow"}
-    try:
-        ball = Ball(m=num.get("ball.m", default_ball.m), r=num.get("ball.r", default_ball.r),
-                    hollow=_flag(name, "ball.hollow", params.get("ball.hollow",
-                                                                  default_ball.hollow)),
-                    J_override=num.get("ball.J", default_ball.J_override))
-    except ValueError as exc:
-        raise ConfigurationError(name, str(exc), variable="ball",
-                                 expected="positive mass and radius") from None
-    if ball.J <= 0 or not math.isfinite(ball.J):
-        raise ConfigurationError(name, f"ball.J={ball.J!r}", variable="ball.J",
-                                 expected="a positive moment of inertia")
+    check_keys(params, allowed, name)
+    num = {k: parse_float(k, v, name) for k, v in params.items()
+           if k not in ("ball.hollow", "solver.substeps")}
+    ball = Ball.from_settings(params, default_ball, name)
     opts = SolverOptions()
-    if "solver.substeps" in num:
-        opts.substeps = num["solver.substeps"]
+    if "solver.substeps" in params:
+        opts.substeps = parse_int("solver.substeps", params["solver.substeps"], name)
     if "solver.spectral_radius" in num:
         opts.spectral_radius = num["solver.spectral_radius"]
     if "solver.tolerance" in num:
