@@ -77,7 +77,8 @@ class KerAxisConstants:
         elif axis == "y":
             J, arm = plate.J_py + ball.J, plate.b2
         else:
-            raise ValueError(f"axis must be 'x' or 'y', got {axis!r}")
+            raise ConfigurationError("ker-constants", f"axis {axis!r}", variable="axis",
+                                     expected="'x' or 'y'")
         return cls.consistent(ball.c, g, J, ball.m, arm)
 
 

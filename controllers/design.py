@@ -61,7 +61,7 @@ class AxisDesign:
 def plate_axis_plant(ball: Ball, axis: str = "v", g: float = G) -> control.StateSpace:
     """The double integrator of one plate axis (Rentsch eq 4.8 / 3.71)."""
     if axis not in ("u", "v"):
-        raise ValueError(f"axis must be 'u' or 'v', got {axis!r}")
+        raise DesignError("plant", f"axis {axis!r}", variable="axis", expected="'u' or 'v'")
     b = -ball.c * g if axis == "v" else ball.c * g
     return control.ss([[0.0, 1.0], [0.0, 0.0]], [[0.0], [b]], [[1.0, 0.0]], [[0.0]])
 

@@ -15,6 +15,8 @@ import os
 
 import numpy as np
 
+from cosim.core.errors import ConfigurationError
+
 
 def _pyplot():
     import matplotlib
@@ -55,7 +57,8 @@ def write_bode_plots(design, directory: str, plant=None) -> list[str]:
     paths = []
     if isinstance(design, AxisDesign):
         if plant is None:
-            raise ValueError("a continuous design needs its plant for the Bode plot")
+            raise ConfigurationError("bode", "a continuous design needs its plant",
+                                     variable="plant", expected="the plant of the design")
         cl = closed_loop(plant, design.K, design.k0)
         bw = bandwidth(cl)
         omega = np.geomspace(0.1, 100.0, 600)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from cosim.core.errors import BallOffPlate
+from cosim.core.errors import BallOffPlate, ConfigurationError
 
 __all__ = ["PlantModel", "KINEMATIC_INPUTS", "BEAM_INPUTS", "FORCE_INPUTS",
            "ensure_on_plate", "finite"]
@@ -59,8 +59,9 @@ class PlantModel:
     def _ic(ic: dict, allowed: tuple[str, ...], model: str) -> dict:
         unknown = sorted(set(ic) - set(allowed))
         if unknown:
-            raise KeyError(f"{model}: unknown initial condition(s) {unknown}; "
-                           f"available: {', '.join(allowed)}")
+            raise ConfigurationError(model, f"unknown initial condition '{unknown[0]}'",
+                                     variable=unknown[0],
+                                     expected="one of: " + ", ".join(allowed))
         return {k: float(ic.get(k, 0.0)) for k in allowed}
 
 

@@ -64,10 +64,7 @@ class ModelPlant(Component):
             self._triples = []
         self._half = model.half_sizes
         self._pos = [self.outputs.index(n) for n in model.position] if self._half else []
-        try:
-            self._x0 = [float(v) for v in model.initial_state(self.initial, w0)]
-        except KeyError as exc:
-            raise ConfigurationError(name, str(exc.args[0]), variable="initial") from None
+        self._x0 = [float(v) for v in model.initial_state(self.initial, w0)]
         self.reset()
 
     def reset(self) -> None:
