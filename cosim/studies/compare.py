@@ -38,19 +38,40 @@ DEFAULT_SUITE = ("lqr-step",) + tuple(
 
 
 def run_case(scenario: str, model: str, settings=None, seed: int = 0,
-             mapping: dict | None = None):
-    """One scenario on one model: (record as a dict of arrays, error text or None,
-    wall time, exit code of the error or 0). A failed run keeps its rows."""
+             mapping: dict | None = None) -> dict:
+    """One scenario on one model.
+
+    Returns a dict: ``data`` (column name -> array, None when refused before the first
+    tick), ``error`` (text or None), ``status`` (``ok``, ``failed``, ``off-plate``, ...),
+    ``status_at_s`` (when it happened, None for ok), ``wall_s`` and ``exit_code`` (0, 1
+    for a failed run, 2 for refused input). A failed run keeps its rows.
+    """
     t0 = time.perf_counter()
     try:
         r = run_scenario(scenario, model, seed=seed, settings=settings, mapping=mapping,
                          raise_on_failure=False)
     except CosimError as exc:  # refused before the first tick
-        return None, str(exc), time.perf_counter() - t0, exc.exit_code
+        return {"data": None, "error": str(exc), "status": "failed", "status_at_s": None,
+                "wall_s": time.perf_counter() - t0, "exit_code": exc.exit_code}
     err = r.error
-    data = {k: np.asarray(v).copy() for k, v in r.as_dict().items()}
-    return data, (None if err is None else str(err)), time.perf_counter() - t0, \
-        (0 if err is None else err.exit_code)
+    return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
+            "error": None if err is None else str(err), "status": r.status,
+            "status_at_s": None if err is None else err.time,
+            "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
+
+
+def refined_settings(model: str, settings: dict) -> dict | None:
+    """The settings that run ``model`` at a finer numerical resolution (twice the solver
+    steps per tick), or None where the model has no such knob (a user's FMU)."""
+    from cosim.fmi.component import is_fmu_plant
+    entry = REGISTRY.get(model)
+    if entry is None and is_fmu_plant(model):
+        return None
+    if model.startswith("exudyn"):
+        key = "solver.substeps"
+    else:
+        key = "substeps"
+    return {**settings, key: 2 * int(float(settings.get(key, 1)))}
 
 
 def _job(args):
@@ -203,32 +224,45 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         plan[s] = (ref, ms)
     tasks = [(s, m, settings, seed, mapping if is_fmu_plant(m) else None)
              for s, (_, ms) in plan.items() for m in ms]
+    # the reference once more at twice the solver steps: its own numerical error bar
+    fine = {s: refined_settings(ref, settings) for s, (ref, _) in plan.items()}
+    fine_tasks = [(s, ref, fine[s], seed, None) for s, (ref, _) in plan.items()
+                  if fine[s] is not None]
     t_start = time.perf_counter()
-    outputs = run_jobs(_job, tasks, jobs, "compare-models", progress)
-    refused = [err for (_, err, _, code) in outputs if code == 2]
+    outputs = run_jobs(_job, tasks + fine_tasks, jobs, "compare-models", progress)
+    fine_out = {task[0]: out for task, out in zip(fine_tasks, outputs[len(tasks):])}
+    outputs = outputs[:len(tasks)]
+    refused = [o["error"] for o in outputs if o["exit_code"] == 2]
     if refused:  # bad input (a setting, a mapping), not a model's failure: nothing is written
         raise RefusedInput(refused[0])
     runs: dict[str, dict] = {s: {} for s in scenarios}
-    errors: dict[tuple, str | None] = {}
-    for (s, m, _, _, _), (data, err, wall, code) in zip(tasks, outputs):
-        if data is not None:
-            runs[s][m] = data
-        errors[(s, m)] = err
+    cases: dict[tuple, dict] = {}
+    for (s, m, _, _, _), out in zip(tasks, outputs):
+        if out["data"] is not None:
+            runs[s][m] = out["data"]
+        cases[(s, m)] = out
     report = {}
     for s, (ref, ms) in plan.items():
-        block = {"reference": ref, "description": SCENARIOS[s].description,
-                 "paper_claim": SCENARIOS[s].paper_claim, "status": "ok", "error": None,
-                 "models": {}}
-        if ref not in runs[s] or errors[(s, ref)] is not None and len(runs[s][ref]["time"]) < 2:
+        scn = SCENARIOS[s]
+        rc = cases[(s, ref)]
+        block = {"reference": ref, "description": scn.description,
+                 "paper_claim": scn.paper_claim, "status": "ok", "error": None,
+                 "reference_uncertainty_m": None, "models": {}}
+        if rc["data"] is None or len(rc["data"]["time"]) < 2 or rc["status"] == "failed":
             block["status"] = "failed"
-            block["error"] = f"reference '{ref}' failed: {errors[(s, ref)]}"
+            block["error"] = f"reference '{ref}' failed: {rc['error']}"
+        elif s in fine_out and fine_out[s]["data"] is not None:
+            block["reference_uncertainty_m"] = _uncertainty(rc["data"], fine_out[s]["data"])
         for m in ms:
-            if m in runs[s] and block["status"] == "ok":
-                block["models"][m] = _deviation(runs[s][m], runs[s][ref], errors[(s, m)],
-                                                SCENARIOS[s].family != "open-loop")
+            case = cases[(s, m)]
+            if m in runs[s] and block["status"] == "ok" and len(runs[s][m]["time"]):
+                row = _deviation(runs[s][m], runs[s][ref], case, scn.family != "open-loop")
+                unc = block["reference_uncertainty_m"]
+                row["resolved"] = m == ref or unc is None or row["max_dev_m"] > unc
             else:
-                block["models"][m] = {"status": "failed", "error": errors[(s, m)]
-                                      or block["error"]}
+                row = {"status": "failed", "status_at_s": case["status_at_s"],
+                       "error": case["error"] or block["error"]}
+            block["models"][m] = row
         report[s] = block
     claims = []
     ok_runs = {s: r for s, r in runs.items() if report[s]["status"] == "ok"}
@@ -240,7 +274,28 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     return Comparison(report, claims, runs, time.perf_counter() - t_start, jobs)
 
 
-def _deviation(run, ref, err, closed_loop: bool) -> dict:
+def _uncertainty(ref: dict, fine: dict) -> float:
+    """The reference's own numerical error, estimated as the largest distance between
+    the reference and the same run at twice the solver steps, up to the first tick at
+    which a quantising sensor reads differently in the two (after it the runs part for
+    reasons that are not numerical error)."""
+    n = min(len(ref["time"]), len(fine["time"]), _split(ref, fine) or len(ref["time"]))
+    return float(np.hypot(ref["u"][:n] - fine["u"][:n], ref["v"][:n] - fine["v"][:n]).max())
+
+
+def _split(run: dict, ref: dict) -> int | None:
+    """The first tick at which the two runs' sensor readings differ (None: never, or no
+    sensor)."""
+    if "u_meas" not in run or "u_meas" not in ref:
+        return None
+    n = min(len(run["time"]), len(ref["time"]))
+    differ = np.flatnonzero((run["u_meas"][:n] != ref["u_meas"][:n])
+                            | (run["v_meas"][:n] != ref["v_meas"][:n]))
+    return int(differ[0]) if len(differ) else None
+
+
+def _deviation(run, ref, case: dict, closed_loop: bool) -> dict:
+    """One row of the report: ``run`` against ``ref`` (column name -> array)."""
     n = min(len(run["time"]), len(ref["time"]))
     p = np.column_stack([run["u"][:n], run["v"][:n]])
     q = np.column_stack([ref["u"][:n], ref["v"][:n]])
@@ -254,9 +309,14 @@ def _deviation(run, ref, err, closed_loop: bool) -> dict:
         "final_error_m": float(np.linalg.norm(p[-1] - r_end)),
         "max_abs_angle_rad": float(max(np.abs(run[a][:n]).max() for a in angles)),
         "t_end_s": float(run["time"][n - 1]),
-        "status": "ok" if err is None else "failed",
-        "error": err,
+        "status": case["status"],
+        "status_at_s": case["status_at_s"],
+        "error": case["error"],
     }
+    split = _split(run, ref)
+    if "u_meas" in run:
+        out["sensor_split_at_s"] = None if split is None else float(run["time"][split])
+        out["max_dev_before_split_m"] = float(dev[:split].max()) if split else out["max_dev_m"]
     if closed_loop:  # the scenario's figures of merit on this model
         m = tracking_metrics(run["time"][:n], run["u"][:n], run["v"][:n], run["u_ref"][:n],
                              run["v_ref"][:n])

@@ -293,7 +293,11 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
                    "alpha": "plant.alpha", "beta": "plant.beta"}
     sources = {"u": "plant.u", "v": "plant.v", "u_dot": "plant.u_dot", "v_dot": "plant.v_dot",
                "u_ref": "reference.u_ref", "v_ref": "reference.v_ref", **cmd_sig}
-    rec = Recorder([sources[n] for n in RECORDED], names=list(RECORDED))
+    names = list(RECORDED)
+    if scn.sensor is not None:  # what the controller saw: where two runs part first
+        sources.update({"u_meas": "camera.u", "v_meas": "camera.v"})
+        names += ["u_meas", "v_meas"]
+    rec = Recorder([sources[n] for n in names], names=names)
     m.observe(rec)
     return m, rec
 
@@ -437,8 +441,9 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
         m.connect(f"{c}.{f}", f"plant.{f}")
     sources = {n: f"plant.{n}" for n in KER_RECORDED}
     sources.update({"u_ref": "reference.u_ref", "v_ref": "reference.v_ref",
-                    "F1": f"{c}.F1", "F2": f"{c}.F2"})
-    rec = Recorder([sources[n] for n in KER_RECORDED], names=list(KER_RECORDED))
+                    "F1": f"{c}.F1", "F2": f"{c}.F2", "u_meas": "touch.u", "v_meas": "touch.v"})
+    names = list(KER_RECORDED) + ["u_meas", "v_meas"]
+    rec = Recorder([sources[n] for n in names], names=names)
     m.observe(rec)
     return m, rec
 
