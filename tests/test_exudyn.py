@@ -175,11 +175,15 @@ def two_axis_run():
 
 
 def test_two_axis_agrees_with_rentsch_full(two_axis_run):
-    """Smooth two-axis excitation, 10 s at 1 ms: ball position within 0.1 mm of the
-    analytic full model run by the same master (measured: 1.0e-5 m)."""
-    D, _, _, _ = two_axis_run
+    """Smooth two-axis excitation, 10 s at 1 ms: ball position within 2e-6 m of the
+    analytic full model run by the same master (measured 1.4e-6 m; 3.6e-7 m with two
+    substeps: generalized-alpha's O(h^2)). The sampled inputs do not continue each
+    other's polynomial, so the plate jumps at every tick; both plants carry the ball's
+    state relative to the plate over the jump."""
+    D, _, plant, _ = two_axis_run
     err = np.hypot(D["exu.u"] - D["ref.u"], D["exu.v"] - D["ref.v"])
-    assert err.max() <= 1e-4
+    assert plant.jumps == 9999
+    assert err.max() <= 2e-6
     assert np.abs(D["ref.u"]).max() > 0.03 and np.abs(D["ref.v"]).max() > 0.03  # it moved
     # u_dot, v_dot are the rates of the plate coordinates (not A^T v_ball): 1.1e-5 m/s
     assert np.hypot(D["exu.u_dot"] - D["ref.u_dot"], D["exu.v_dot"] - D["ref.v_dot"]).max() < 1e-4
@@ -189,23 +193,73 @@ def test_two_axis_agrees_with_rentsch_full(two_axis_run):
     assert np.abs(D["exu.alpha"] - [alpha(t) for t in D["time"]]).max() < 1e-8  # plate on track
 
 
-def test_two_axis_agrees_with_exact_integration(two_axis_run):
-    """Against Rentsch's full model integrated with the exact, continuous inputs
-    (DOP853, rtol 1e-12): the multibody plant is within 2e-6 m; the ModelPlant's O(h)
-    error from restarting the input's Taylor polynomial every tick is what the 1e-5 m
-    of the previous test is made of."""
+class JoinedSines(Component):
+    """The sines of :func:`sines` as a servo would deliver them: per tick the mean
+    acceleration of the exact rate, angle and rate integrated exactly with it, so each
+    tick starts where the last tick's polynomial ended (no plate jumps)."""
+
+    feedthrough = True
+    outputs = RentschFull.inputs
+
+    def __init__(self, name="src"):
+        self.name, self.f = name, sines()
+        self._y = [0.0] * 6
+
+    def setup(self, h):
+        self.h = h
+        f = self.f
+        self.state = [f["alpha"](0.0), f["alpha_dot"](0.0), f["beta"](0.0), f["beta_dot"](0.0)]
+
+    def set_inputs(self, values):
+        pass
+
+    def do_step(self, tick, n):
+        h, t, f = self.h, tick * self.h, self.f
+        a, ad, b, bd = self.state
+        add = (f["alpha_dot"](t + h) - f["alpha_dot"](t)) / h
+        bdd = (f["beta_dot"](t + h) - f["beta_dot"](t)) / h
+        self._y = [a, ad, add, b, bd, bdd]
+        self.state = [a + ad * h + 0.5 * add * h * h, ad + add * h,
+                      b + bd * h + 0.5 * bdd * h * h, bd + bdd * h]
+
+    def get_outputs(self):
+        return self._y
+
+
+def _exact_two_axis(ic, t):
+    """Rentsch's full model integrated with the continuous sines (DOP853)."""
     from scipy.integrate import solve_ivp
-    D, _, _, ic = two_axis_run
     model = RentschFull(ball=BALL)
     f = list(sines().values())
     x0 = model.initial_state(ic, [g(0.0) for g in f])
-    t = D["time"]
     sol = solve_ivp(lambda tt, x: model.rhs(x, [g(tt) for g in f]), (0.0, t[-1]), x0,
-                    method="DOP853", rtol=1e-11, atol=1e-13, t_eval=t[::10])
-    e_exu = np.hypot(D["exu.u"][::10] - sol.y[0], D["exu.v"][::10] - sol.y[1]).max()
-    e_ref = np.hypot(D["ref.u"][::10] - sol.y[0], D["ref.v"][::10] - sol.y[1]).max()
-    assert e_exu < 2e-6
-    assert e_exu < 0.5 * e_ref
+                    method="DOP853", rtol=1e-11, atol=1e-13, t_eval=t)
+    return sol.y[0], sol.y[1]
+
+
+def test_two_axis_agrees_with_exact_integration(two_axis_run):
+    """Against Rentsch's full model integrated with the continuous inputs: with the
+    sampled inputs both plants carry the O(h) error of restarting the plate's polynomial
+    every tick (measured 1.2e-5 m, 1.1e-5 m for the analytic plant); fed as a servo would
+    feed them (:class:`JoinedSines`), the multibody plant is within 4e-6 m (measured
+    3.0e-6 m; the analytic plant 1.6e-6 m, the angle's own O(h^2) trapezoid error)."""
+    D, _, _, ic = two_axis_run
+    t = D["time"][::10]
+    u, v = _exact_two_axis(ic, t)
+    e_sampled = np.hypot(D["exu.u"][::10] - u, D["exu.v"][::10] - v).max()
+    m = Master(h=H)
+    m.add(JoinedSines())
+    exu = m.add(make_exudyn_plant({"ball.m": BALL.m, "ball.r": BALL.r, "ball.hollow": True,
+                                   **ic}, name="exu"))
+    for n in exu.inputs:
+        m.connect(f"src.{n}", f"exu.{n}")
+    rec = Recorder(["exu.u", "exu.v"])
+    m.observe(rec)
+    m.run(D["time"][-1])
+    e_joined = np.hypot(rec.column("exu.u")[::10] - u, rec.column("exu.v")[::10] - v).max()
+    assert exu.jumps == 0
+    assert e_joined < 4e-6
+    assert e_joined < 0.5 * e_sampled
 
 
 def test_two_axis_rolls_without_slip_or_lift_off(two_axis_run):

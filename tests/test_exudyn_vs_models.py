@@ -13,11 +13,13 @@ def _u(scn, plant, h):
 
 def test_exudyn_and_full_model_converge_together_on_rentschs_wave():
     """Rentsch's 20 deg two-pulse wave (plate rates up to 5.5 rad/s, u(0) = 0.6 m): the
-    two plants of the same physics differ only by their time discretisation, which is
-    second order in the tick."""
+    two plants of the same physics differ only by the multibody plant's time
+    discretisation (generalized-alpha), which is second order in the tick (measured
+    9.9e-4 m at 1 ms; 2.0e-3 m before the plant carried the ball over the inputs' plate
+    jumps)."""
     d = [np.abs(_u("plate-wave", "exudyn", h) - _u("plate-wave", "full", h)).max()
          for h in (1e-3, 5e-4)]
-    assert d[0] < 3e-3
+    assert d[0] < 1.5e-3
     assert 3.5 < d[0] / d[1] < 4.5
 
 

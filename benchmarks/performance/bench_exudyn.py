@@ -14,6 +14,14 @@ keep it near the middle). For every solver setting of the kinematic plant:
     integrated with the exact, continuous inputs (DOP853, rtol 1e-11); max contact slip
     (m/s) and |gap| (m) from the plant's diagnostics.
 
+(d) per-step cost: the bare loops of the Exudyn plant (default settings) and of the
+    analytic full model, alternated ``--repeat`` times in the same run, best of each, in
+    microseconds per 1 ms tick and as the ratio Exudyn / analytic; once with the sampled
+    inputs of (a) (angle, rate and acceleration of the sines: the next tick's inputs do
+    not continue the last tick's polynomial, so the plant carries the ball over a plate
+    jump every tick) and once with servo-like inputs (angle and rate integrated exactly
+    from the held acceleration, as cosim.servo.PlateServo delivers them: no jumps).
+
 Real-time factor = simulated seconds / wall seconds; CPU seconds (process time) are given
 too, because the two cores of this machine are shared. Then the force-driven plant with
 a PD plate law in the master, a cProfile of the bare kinematic loop and Exudyn's own
@@ -78,11 +86,29 @@ def initial():
             "v_dot0": c * G * A / (2 * math.pi * FA)}
 
 
-def bare(plant, seconds):
-    """Wall and CPU seconds of the plant alone over ``seconds`` at 1 ms."""
+def sampled_inputs(n):
+    """The inputs of n ticks, each sampled from the sines."""
     f = list(excitation().values())
+    return [[g(k * H) for g in f] for k in range(n)]
+
+
+def servo_like_inputs(n):
+    """Angle and rate integrated exactly from the sampled acceleration held over each
+    tick (what the plate servo delivers): tick k + 1 starts where tick k's polynomial
+    ends."""
+    w = sampled_inputs(n)
+    out = [list(w[0])]
+    for k in range(1, n):
+        a, ad, add, b, bd, bdd = out[-1]
+        out.append([a + ad * H + 0.5 * add * H * H, ad + add * H, w[k][2],
+                    b + bd * H + 0.5 * bdd * H * H, bd + bdd * H, w[k][5]])
+    return out
+
+
+def bare(plant, seconds, inputs=None):
+    """Wall and CPU seconds of the plant alone over ``seconds`` at 1 ms."""
     n = round(seconds / H)
-    w = [[g(k * H) for g in f] for k in range(n)]
+    w = sampled_inputs(n) if inputs is None else inputs
     plant.setup(H)
     t0, c0 = time.perf_counter(), time.process_time()
     for k in range(n):
@@ -223,6 +249,29 @@ def ker_closed_loop(seconds):
     return {k: {"wall_s": v["wall_s"], "cpu_s": v["cpu_s"]} for k, v in out.items()}, e
 
 
+def per_step_cost(seconds, repeat):
+    """Best-of-``repeat`` microseconds per tick of the bare loops, Exudyn (default
+    settings) and the analytic full model alternated in one run, for both input kinds."""
+    n = round(seconds / H)
+    out = {}
+    for kind, inputs in (("sampled", sampled_inputs(n)), ("servo-like", servo_like_inputs(n))):
+        w_start = dict(zip(excitation(), inputs[0]))
+        best = {"exudyn": math.inf, "full": math.inf}
+        jumps = None
+        for _ in range(repeat):
+            exu = make_exudyn_plant(initial(), initial_inputs=w_start)
+            wall, _ = bare(exu, seconds, inputs)
+            best["exudyn"] = min(best["exudyn"], wall / n * 1e6)
+            jumps = getattr(exu, "jumps", None)   # counted since the carry exists
+            ana = ModelPlant(RentschFull(ball=BALL), name="plant", initial=initial(),
+                             initial_inputs=w_start)
+            wall, _ = bare(ana, seconds, inputs)
+            best["full"] = min(best["full"], wall / n * 1e6)
+        out[kind] = {"exudyn_us_per_tick": best["exudyn"], "full_us_per_tick": best["full"],
+                     "ratio": best["exudyn"] / best["full"], "jumps_carried": jumps}
+    return out
+
+
 def profile_bare(seconds, top=14):
     plant = make_exudyn_plant(initial(), initial_inputs=w0())
     pr = cProfile.Profile()
@@ -263,6 +312,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
+    ap.add_argument("--repeat", type=int, default=5,
+                    help="runs of each bare loop for the per-step cost (best is kept)")
     args = ap.parse_args(argv)
     T = args.seconds
     exact = exact_solution(T)
@@ -300,6 +351,13 @@ def main(argv=None):
           "against the full model\nintegrated with the continuous inputs (the analytic "
           f"plant itself is {rows[0]['analytic_err_vs_exact_m']:.2e} m off that: its per-tick "
           "restart of the input polynomial).")
+    cost = per_step_cost(min(T, 5.0), args.repeat)
+    print(f"\nPer-step cost, bare loops, best of {args.repeat} ({min(T, 5.0):g} s each, "
+          "Exudyn default settings and the analytic full model alternated):")
+    for kind, c in cost.items():
+        print(f"  {kind:<11} exudyn {c['exudyn_us_per_tick']:6.1f} us/tick, full "
+              f"{c['full_us_per_tick']:6.1f} us/tick, ratio {c['ratio']:.2f} "
+              f"(plate jumps carried: {c['jumps_carried']})")
     ker, ker_err = ker_closed_loop(min(T, 5.0))
     Tk = min(T, 5.0)
     print(f"\nForce-driven, PD plate law in the master, {Tk:g} s:")
@@ -322,7 +380,7 @@ def main(argv=None):
     with open(os.path.join(args.out, "exudyn.json"), "w") as fh:
         json.dump({"seconds": T, "analytic_bare_wall_s": wall_a, "analytic_bare_cpu_s": cpu_a,
                    "analytic_master_wall_s": wall_am, "analytic_master_cpu_s": cpu_am,
-                   "rows": rows, "ker": ker, "ker_err_m": ker_err, "profile": prof,
+                   "rows": rows, "per_step_cost": cost, "ker": ker, "ker_err_m": ker_err, "profile": prof,
                    "solver_timers_s": timers}, fh, indent=2)
 
 

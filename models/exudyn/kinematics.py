@@ -116,3 +116,43 @@ def coupled_rows(qp, qb, r):
                     dn1[0] * d[0] + dn1[1] * d[1] + dn1[2] * d[2], 0.0)
     g = n[0] * d[0] + n[1] * d[1] + n[2] * d[2] - r
     return slip_plate, sb, normal_plate, nb, g
+
+
+def carry_with_plate(A0, W0, A1, W1, q, v):
+    """Ball state (c, rotor; c', omega) moved rigidly with a plate that jumps from pose
+    (A0, Omega_loc W0) to (A1, W1) about the pivot at the origin, keeping the ball's state
+    relative to the plate: position and rate in plate coordinates, omega_u - Omega_u,
+    omega_v - Omega_v (the rolling condition) and the absolute omega_w.
+
+    With R = A1 A0^T and dW = A1 (W1 - W0): c1 = R c0, c1' = R c0' + dW x c1 (the plate's
+    part of the centre velocity follows the new rate), omega1 = R omega0 + dW - n1 dW_w,
+    n1 the new normal. Written out: it runs once per tick whose inputs jump.
+    """
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = A1
+    (b00, b01, b02), (b10, b11, b12), (b20, b21, b22) = A0
+    r00 = a00 * b00 + a01 * b01 + a02 * b02
+    r01 = a00 * b10 + a01 * b11 + a02 * b12
+    r02 = a00 * b20 + a01 * b21 + a02 * b22
+    r10 = a10 * b00 + a11 * b01 + a12 * b02
+    r11 = a10 * b10 + a11 * b11 + a12 * b12
+    r12 = a10 * b20 + a11 * b21 + a12 * b22
+    r20 = a20 * b00 + a21 * b01 + a22 * b02
+    r21 = a20 * b10 + a21 * b11 + a22 * b12
+    r22 = a20 * b20 + a21 * b21 + a22 * b22
+    d0, d1, d2 = W1[0] - W0[0], W1[1] - W0[1], W1[2] - W0[2]
+    w0 = a00 * d0 + a01 * d1 + a02 * d2
+    w1 = a10 * d0 + a11 * d1 + a12 * d2
+    w2 = a20 * d0 + a21 * d1 + a22 * d2
+    x, y, z = q[0], q[1], q[2]
+    c0 = r00 * x + r01 * y + r02 * z
+    c1 = r10 * x + r11 * y + r12 * z
+    c2 = r20 * x + r21 * y + r22 * z
+    x, y, z = v[0], v[1], v[2]
+    v0 = r00 * x + r01 * y + r02 * z + w1 * c2 - w2 * c1
+    v1 = r10 * x + r11 * y + r12 * z + w2 * c0 - w0 * c2
+    v2 = r20 * x + r21 * y + r22 * z + w0 * c1 - w1 * c0
+    x, y, z = v[3], v[4], v[5]
+    o0 = r00 * x + r01 * y + r02 * z + w0 - a02 * d2
+    o1 = r10 * x + r11 * y + r12 * z + w1 - a12 * d2
+    o2 = r20 * x + r21 * y + r22 * z + w2 - a22 * d2
+    return [c0, c1, c2, q[3], q[4], q[5]], [v0, v1, v2, o0, o1, o2]

@@ -31,7 +31,7 @@ from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
 from cosim.models.ker import KerParams
 
-from .kinematics import (ball_rows, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
+from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
                          plate_velocity_terms, rot_xyz)
 
 KINEMATIC_OUTPUTS = ("u", "v", "u_dot", "v_dot", "omega_u", "omega_v", "omega_w",
@@ -111,7 +111,8 @@ class ExudynBallPlate(Component):
         w0 = [0.0] * len(self.inputs)
         for k, val in (initial_inputs or {}).items():
             w0[self.input_index(k)] = float(val)
-        self.w = w0
+        self._w0 = tuple(w0)     # inputs at t = 0; every setup starts from them again
+        self.w = list(w0)
         self._kin = spec.mode == "kinematic"
         self._sys = None
         self._built_with = None
@@ -119,12 +120,16 @@ class ExudynBallPlate(Component):
         self.h = None
         self.steps = 0
         self.cut_steps = 0      # solver steps that Exudyn had to cut (see do_step)
+        self.jumps = 0          # ticks whose inputs moved the plate (see _carry_over_jump)
 
     # --- protocol ----------------------------------------------------------------------
     def setup(self, h: float) -> None:
+        # a new run: the initial inputs and state again, not the last run's inputs
         self.h = float(h)
         self.steps = 0
         self.cut_steps = 0
+        self.jumps = 0
+        self.w = list(self._w0)
         self._build(list(self.w))
 
     def set_inputs(self, values) -> None:
@@ -134,6 +139,8 @@ class ExudynBallPlate(Component):
         if tick == 0 and self._kin and self.w != self._built_with:
             # the plate's initial angles and rates are the inputs at t = 0
             self._build(list(self.w))
+        elif self._kin:
+            self._carry_over_jump()
         s = self._sys
         if not self._kin:
             F1, F2 = self.w
@@ -143,10 +150,13 @@ class ExudynBallPlate(Component):
         hs = s.hs
         base = tick * sub
         solver, mbs, settings, it = s.solver, s.mbs, s.settings, s.solver.it
-        for j in range(1, n * sub + 1):
+        last = n * sub
+        for j in range(1, last + 1):
             t_end = (base + j) * hs
             if self._kin:
-                self._set_kinematic(j * hs)
+                # the last step ends exactly at n h: the pose the next tick starts from
+                # is then bit for bit the one an exactly integrating source delivers
+                self._set_kinematic(n * self.h if j == last else j * hs)
             else:
                 self._set_coupled()
             it.endTime = t_end
@@ -228,6 +238,42 @@ class ExudynBallPlate(Component):
         s.q = sd.GetODE2Coordinates().tolist()
         s.v = sd.GetODE2Coordinates_t().tolist()
         s.a = sd.GetODE2Coordinates_tt().tolist()
+
+    def _carry_over_jump(self) -> None:
+        """Move the ball with the plate where the new inputs do not continue its motion.
+
+        Inside a tick the plate follows the Taylor polynomial of the inputs held at the
+        tick's start. An exactly integrating source (the servo) starts the next tick
+        where the last one ended; a source that samples angle, rate and acceleration of
+        a function does not: with the acceleration held at its tick mean (the open-loop
+        excitations) the angle jumps at every tick by the trapezoid error, -h^3/12 times
+        the angle's third derivative; with a sampled acceleration angle and rate jump by
+        O(h^2). The plate then jumps under the ball. The analytic plants
+        (cosim.component.ModelPlant) integrate the ball's state relative to the plate, so
+        there the ball jumps with the plate: u, v, u', v' and the absolute spin omega_w
+        (plate coordinates) carry over, and omega_u, omega_v follow from the rolling
+        condition with the new plate rate. This does the same to the inertial state of
+        the multibody ball, so that both kinds of plant see one plate motion, and the
+        contact stays closed (no gap, no slip) instead of being restored by an impulse
+        of the solver. Without it the open-loop scenarios differ from the full model by
+        an error that no substep removes (plate-wave: 1e-3 m of its 2e-3 m).
+
+        The generalized-alpha algorithmic accelerations are kept (Exudyn has no setter for
+        them); their misalignment with the jumped pose costs O(h^2 jump) in position.
+        """
+        s = self._sys
+        al, be, ald, bed, A0, W0 = s.pose
+        a0, a1, _, b0, b1, _ = self.w
+        if a0 == al and b0 == be and a1 == ald and b1 == bed:
+            return
+        self.jumps += 1
+        A1 = rot_xyz(a0, b0, 0.0)
+        W1 = omega_local(a0, b0, 0.0, a1, b1, 0.0)
+        s.q, s.v = carry_with_plate(A0, W0, A1, W1, s.q, s.v)
+        sd = s.mbs.systemData
+        sd.SetODE2Coordinates(s.q)
+        sd.SetODE2Coordinates_t(s.v)
+        s.pose = (a0, b0, a1, b1, A1, W1)
 
     def _set_kinematic(self, tau: float, predict: bool = True) -> None:
         """Plate pose at tau after the step's start; contact rows for that instant."""
