@@ -13,9 +13,10 @@ from .rentsch_reduced import RentschReduced
 from .linear import RentschLinear, RentschDoubleIntegrator
 from .beam import BeamNonlinear, BeamLinear
 from .ker import KerCoupled, KerDecoupled, KerParams
+from .ker_full import KerFull
 
 __all__ = [
     "Ball", "PlantModel", "KINEMATIC_INPUTS", "FORCE_INPUTS",
     "RentschFull", "RentschReduced", "RentschLinear", "RentschDoubleIntegrator",
-    "BeamNonlinear", "BeamLinear", "KerCoupled", "KerDecoupled", "KerParams",
+    "BeamNonlinear", "BeamLinear", "KerCoupled", "KerDecoupled", "KerParams", "KerFull",
 ]

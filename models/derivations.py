@@ -24,10 +24,17 @@ Derivations (each cached, computed on first use; sympy is only needed here):
   potential V = m g (x sin th_x + y sin th_y) - (F1 a1 + F2 a2) sin th_x
   - (F1 b1 + F2 b2) sin th_y (``potential_sign=-1`` uses the printed eq 6 instead);
   ``coupled=False`` gives eq 10/11 as the Lagrange equations of one axis alone.
+* :func:`ker_full_lagrange` -- Ker's force-driven plate with the ball as a rolling sphere
+  r above the surface (models/ker_full.py): the plate by Lagrange from its kinetic energy,
+  with the actuator forces and the ball's contact force as generalized forces by virtual
+  work; the ball by the Newton-Euler result of :func:`full_newton_euler` (rolling without
+  slip is nonholonomic, so the ball cannot enter a Lagrangian with the constraint
+  substituted).
 
 Numeric right-hand sides in the state order of the models: :func:`beam_rhs`,
 :func:`reduced_rhs`, :func:`full_rhs` (minimal state of models/rentsch_full.py),
-:func:`full_accelerations` (general state with omega_u, omega_v, omega_w), :func:`ker_rhs`.
+:func:`full_accelerations` (general state with omega_u, omega_v, omega_w), :func:`ker_rhs`,
+:func:`ker_full_rhs`.
 """
 
 from __future__ import annotations
@@ -274,6 +281,44 @@ def ker_lagrange(potential_sign: int = 1, coupled: bool = True):
     return out
 
 
+@lru_cache(maxsize=None)
+def ker_full_lagrange():
+    """The plate equations of Ker's plant with the ball rolling r above the surface.
+
+    Gimbal of models/exudyn (Ker's theta_y about the fixed x axis, then -theta_x about
+    the turned y axis): T = T_alpha T_beta with alpha = theta_y, beta = -theta_x. The plate
+    (inertia diag(J_py, J_px, J_pz) in its own axes, centre of mass at the pivot) has the
+    kinetic energy K = Omega^T J_p Omega / 2, Omega from T^-1 T'. Generalized forces by
+    virtual work, Q_q = sum F . d(position)/dq: the vertical actuator forces F_i at the
+    plate points (a_i, b_i, 0), and the force -T R of the ball on the plate at the plate
+    point (u, v, 0) under the ball, R the contact force on the ball from
+    :func:`full_newton_euler` (d = 0, omega_u and omega_v from the rolling condition).
+    R holds alpha'', beta'' linearly, so the Lagrange equations
+    d/dt dK/dq' - dK/dq - Q_q = 0, q = (alpha, beta), are linear in them.
+
+    Returns a dict with ``M`` (2x2) and ``b`` (2) of M (alpha'', beta'') = b, and ``K``.
+    """
+    Jpz = sp.Symbol("J_pz", positive=True)
+    K_ = plate_kinematics()
+    T, Om = K_["T"], K_["Omega"]
+    Kp = sp.Rational(1, 2) * (Jpy * Om[0] ** 2 + Jpx * Om[1] ** 2 + Jpz * Om[2] ** 2)
+    N = full_newton_euler()
+    G = N["general"]
+    ou_, ov_ = N["omega_uv"]
+    R = sp.Matrix([G[k] for k in ("R_u", "R_v", "R_w")]).subs({d: 0, ou: ou_, ov: ov_})
+    P = sp.Matrix([u, v, 0])
+    eqs = []
+    for q, qd in ((a, ad), (b, bd)):
+        inertia = ddt(sp.diff(Kp, qd)) - sp.diff(Kp, q)
+        dT = T.diff(q)
+        Q_act = sum(Fi * (dT * sp.Matrix([ai, bi, 0]))[2]
+                    for Fi, ai, bi in ((F1, a1, b1), (F2, a2, b2)))
+        Q_ball = -(T * R).dot(dT * P)
+        eqs.append(sp.expand(inertia - Q_act - Q_ball))
+    M, rhs = sp.linear_eq_to_matrix(eqs, [add, bdd])
+    return {"M": M, "b": rhs, "K": Kp, "J_pz": Jpz}
+
+
 # --------------------------------------------------------------------------------------
 # Numeric right-hand sides
 def _lamb(args, exprs):
@@ -383,3 +428,38 @@ def ker_energy(params):
     """Total energy K (eq 5) + m g (x sin th_x + y sin th_y) of Ker's model (F = 0)."""
     f = _ker_energy_fn()
     return lambda X: f(*X, *params)
+
+
+@lru_cache(maxsize=None)
+def _ker_full_fns():
+    L = ker_full_lagrange()
+    args = ((u, v, ud, vd, ow) + KINEMATIC + (F1, F2)
+            + (m, r, J, Jpx, Jpy, L["J_pz"], a1, b1, a2, b2, g))
+    plate = _lamb(args, [L["M"][0, 0], L["M"][0, 1], L["M"][1, 0], L["M"][1, 1],
+                         L["b"][0], L["b"][1]])
+    G = full_newton_euler()["general"]
+    ou_, ov_ = full_newton_euler()["omega_uv"]
+    ball = _lamb((u, v, ud, vd, ow) + KINEMATIC + (m, r, J, g),
+                 [G[k].subs({d: 0, ou: ou_, ov: ov_}) for k in ("u_ddot", "v_ddot",
+                                                              "omega_w_dot")])
+    return plate, ball
+
+
+def ker_full_rhs(m_, r_, J_, J_px_, J_py_, J_pz_, a1_, b1_, a2_, b2_, g_):
+    """rhs(X, F) of the derived model, X = (x, x', th_x, th_x', y, y', th_y, th_y', omega_w),
+    F = (F1, F2); alpha = th_y, beta = -th_x (the gimbal of models/exudyn)."""
+    plate, ball = _ker_full_fns()
+
+    def rhs(X, w):
+        x_, xd_, tx_, txd_, y_, yd_, ty_, tyd_, ow_ = X
+        kin0 = (ty_, tyd_, 0.0, -tx_, -txd_, 0.0)
+        # the 2x2 matrix and right side do not depend on alpha'', beta''
+        m11, m12, m21, m22, c1, c2 = plate(x_, y_, xd_, yd_, ow_, *kin0, w[0], w[1], m_, r_,
+                                           J_, J_px_, J_py_, J_pz_, a1_, b1_, a2_, b2_, g_)
+        det = m11 * m22 - m12 * m21
+        add_ = (c1 * m22 - m12 * c2) / det
+        bdd_ = (m11 * c2 - m21 * c1) / det
+        kin = (ty_, tyd_, add_, -tx_, -txd_, bdd_)
+        xa, ya, owa = ball(x_, y_, xd_, yd_, ow_, *kin, m_, r_, J_, g_)
+        return [xd_, xa, txd_, -bdd_, yd_, ya, tyd_, add_, owa]
+    return rhs

@@ -121,6 +121,7 @@ class ExudynBallPlate(Component):
         self.steps = 0
         self.cut_steps = 0      # solver steps that Exudyn had to cut (see do_step)
         self.jumps = 0          # ticks whose inputs moved the plate (see _carry_over_jump)
+        self.force_jumps = 0    # ticks with new actuator forces (see _apply_forces)
 
     # --- protocol ----------------------------------------------------------------------
     def setup(self, h: float) -> None:
@@ -129,6 +130,7 @@ class ExudynBallPlate(Component):
         self.steps = 0
         self.cut_steps = 0
         self.jumps = 0
+        self.force_jumps = 0
         self.w = list(self._w0)
         self._build(list(self.w))
 
@@ -142,10 +144,8 @@ class ExudynBallPlate(Component):
         elif self._kin:
             self._carry_over_jump()
         s = self._sys
-        if not self._kin:
-            F1, F2 = self.w
-            s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
-            s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
+        if not self._kin and self.w != s.loads_applied:
+            self._apply_forces()
         sub = self.spec.solver.substeps
         hs = s.hs
         base = tick * sub
@@ -227,10 +227,42 @@ class ExudynBallPlate(Component):
             raise SimulationError(self.name, "Exudyn solver did not initialise: "
                                   + s.solver.GetErrorString().strip(), time=0.0)
         s.initialised = True
+        s.loads_applied = [0.0, 0.0]   # the loads the system was built and initialised with
         self._read_state()
         if self._kin:
             self._set_kinematic(0.0, predict=False)   # pose at t = 0 for the outputs
         self._y = self._compute_outputs()
+
+    def _apply_forces(self) -> None:
+        """New actuator forces (held over the step), and the accelerations they cause.
+
+        Generalized-alpha takes the acceleration at a step's start from the end of the
+        last step, which was computed with the old forces: it would integrate a force
+        jump as a ramp over the step and keep a velocity error of (1 - gamma) h times the
+        jump of the acceleration (measured: 1.5e-5 rad in the plate angle after one tick
+        of 3 N, halving only with the step). So the solver's accelerations are computed
+        anew for the current state and the new forces -- Exudyn's initial-acceleration
+        step, which keeps positions and velocities -- and a held force is integrated to
+        second order like a smooth one (1e-11 rad after that tick). The constraints of
+        the force-driven plant do not depend on time, so Exudyn's initial accelerations
+        are consistent (those of the kinematic plant would miss the plate's motion).
+        """
+        s = self._sys
+        F1, F2 = self.w
+        s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
+        s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
+        s.loads_applied = list(self.w)
+        # Exudyn's initial-acceleration step starts from the system's initial state: make
+        # the current state the initial one first
+        sd, initial = s.mbs.systemData, s.exu.ConfigurationType.Initial
+        sd.SetODE2Coordinates(s.q, configuration=initial)
+        sd.SetODE2Coordinates_t(s.v, configuration=initial)
+        it = s.solver.it
+        t, hs = it.currentTime, it.currentStepSize
+        s.solver.InitializeSolverInitialConditions(s.mbs, s.settings)
+        it.currentTime, it.currentStepSize = t, hs   # it also sets the clock back to 0
+        self.force_jumps += 1
+        self._read_state()
 
     def _read_state(self) -> None:
         s = self._sys
