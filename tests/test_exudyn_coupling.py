@@ -18,12 +18,14 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from cosim.component import Component, ModelPlant, Signal  # noqa: E402
-from cosim.master import Master  # noqa: E402
+from cosim.core.component import Component  # noqa: E402
+from cosim.plants.analytic import ModelPlant  # noqa: E402
+from cosim.blocks.sources import Signal  # noqa: E402
+from cosim.core.master import Master  # noqa: E402
 from cosim.models import Ball, RentschFull  # noqa: E402
 from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant  # noqa: E402
-from cosim.observers import Recorder  # noqa: E402
-from cosim.servo import PlateServo  # noqa: E402
+from cosim.core.observers import Recorder  # noqa: E402
+from cosim.blocks.servo import PlateServo  # noqa: E402
 
 H = 1e-3
 BALL = Ball(m=0.01, r=0.02, hollow=True)
@@ -126,7 +128,7 @@ def test_open_loop_remainder_is_the_integrators_second_order_error():
     170 rad/s^2 with the ball 0.6 m from the pivot). With the plate jumps carried, what
     is left between the multibody and the analytic plant is generalized-alpha's O(h_s^2)
     truncation error: halving the solver step divides it by four."""
-    from cosim.scenarios import SCENARIOS, build
+    from cosim.studies.scenarios import SCENARIOS, build
 
     def run(plant, settings=None):
         m, rec = build(SCENARIOS["plate-step"], plant, settings)

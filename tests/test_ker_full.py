@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.component import ModelPlant
+from cosim.plants.analytic import ModelPlant
 from cosim.models import Ball, KerFull
 from cosim.models.ker import KER_BALL, KerParams
 
@@ -54,8 +54,8 @@ def replay():
     loop into a fresh multibody plant and into ModelPlant(KerFull), with 1 and 2 solver
     steps per tick for the multibody plant."""
     pytest.importorskip("exudyn")
-    from cosim.plants import make_plant
-    from cosim.scenarios import SCENARIOS, build
+    from cosim.plants import registry
+    from cosim.studies.scenarios import SCENARIOS, build
     scn = SCENARIOS["ker-test1"]
     m, rec = build(scn, "exudyn-ker")
     m.run(1.0)
@@ -76,7 +76,7 @@ def replay():
     ref = run(ModelPlant(KerFull(ball=ball), initial=scn.initial))
     out = {}
     for sub in (1, 2):
-        plant = make_plant("exudyn-ker", {**settings, "solver.substeps": sub})
+        plant = registry.plant("exudyn-ker", {**settings, "solver.substeps": sub})
         u, v = run(plant)
         out[sub] = np.hypot(u - ref[0], v - ref[1])
     changes = int(np.count_nonzero(np.any(np.diff(F[:-1], axis=0) != 0, axis=1)))  # replayed

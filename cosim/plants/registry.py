@@ -174,6 +174,10 @@ for _cls, _desc in ((M.KerCoupled, "Ker et al. coupled plant with plate inertia 
                     (M.KerDecoupled, "Ker et al. decoupled plant (eq 10-11)")):
     register(PlantEntry(_cls.name, _desc, _analytic(_cls, _KER_IC, "force", M.KER_BALL),
                         "force"))
+register(PlantEntry("ker-full", "Ker's force-driven plate with the ball rolling r above it "
+                    "(the radius terms of eq 5 kept; the physics of exudyn-ker)",
+                    _analytic(M.KerFull, _KER_IC + ("omega_w0",), "force", M.KER_BALL),
+                    "force"))
 
 
 # The multibody plants (models/exudyn); Exudyn itself is imported only at set-up.

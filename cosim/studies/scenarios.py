@@ -449,7 +449,7 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
 
 
 _KER = "Ker et al. §VI"
-_KER_MODELS = ("exudyn-ker", "ker", "ker-decoupled", "fmu:ker")
+_KER_MODELS = ("exudyn-ker", "ker-full", "ker", "ker-decoupled", "fmu:ker")
 register(Scenario(
     "ker-test1", f"{_KER} test 1: backstepping at 10 ms stabilises the ball at the centre "
     "from (0.14, 0.11) m", family="ker", default_plant="ker", stop_time=6.0,

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.core.component import Component
+from cosim.core.motion import extrapolate
 from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
 from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
@@ -33,6 +34,9 @@ from cosim.models.ker import KerParams
 
 from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
                          plate_velocity_terms, rot_xyz)
+
+#: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
+_TRIPLES = ((0, 1, 2), (3, 4, 5))
 
 KINEMATIC_OUTPUTS = ("u", "v", "u_dot", "v_dot", "omega_u", "omega_v", "omega_w",
                      "F_n", "F_u", "F_v", "alpha", "beta", "alpha_dot", "beta_dot")
@@ -310,10 +314,7 @@ class ExudynBallPlate(Component):
     def _set_kinematic(self, tau: float, predict: bool = True) -> None:
         """Plate pose at tau after the step's start; contact rows for that instant."""
         s = self._sys
-        a0, a1, a2, b0, b1, b2 = self.w
-        al = a0 + a1 * tau + 0.5 * a2 * tau * tau
-        be = b0 + b1 * tau + 0.5 * b2 * tau * tau
-        ald, bed = a1 + a2 * tau, b1 + b2 * tau
+        al, ald, _, be, bed, _ = extrapolate(self.w, _TRIPLES, tau)
         A = rot_xyz(al, be, 0.0)
         W = omega_local(al, be, 0.0, ald, bed, 0.0)
         s.pose = (al, be, ald, bed, A, W)
