@@ -27,7 +27,7 @@ def _cmd_compare(args) -> int:
                                 args.models.split(",") if args.models else None,
                                 args.reference, jobs=args.jobs, settings=_settings(args.set),
                                 seed=args.seed, progress=not args.no_progress,
-                                mapping=_mapping(args.map))
+                                mapping=_mapping(args.map), tol=args.tol)
     comparison.write(args.out)
     summary = comparison.summary()
     for name, block in summary["scenarios"].items():
@@ -35,6 +35,9 @@ def _cmd_compare(args) -> int:
         print()
     if summary["claims"]:
         print(format_claims(summary["claims"]))
+        print()
+    for verdict in summary["verdicts"].values():
+        print(verdict)
     print(f"wall time {summary['wall_s']:.2f} s; wrote {args.out}/report.md, "
           f"{args.out}/summary.json and the plots")
     return 0
@@ -218,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reference model (default: exudyn when listed, else full; beam for "
                         "the beam experiments)")
     c.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    c.add_argument("--tol", type=float, default=1e-3, metavar="M",
+                   help="tolerance of the verdicts and the summary heat map (default 1e-3 m)")
     c.add_argument("--map", action="append", metavar="OURS=THEIRS",
                    help="for a model given as path/to/your.fmu: signal OURS is the FMU's "
                         "variable THEIRS, one pair per flag (names that match need none)")

@@ -118,9 +118,40 @@ class Comparison:
     jobs : int
     """
 
-    def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int):
+    def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int,
+                 tol: float = 1e-3):
         self.scenarios, self.claims, self.runs = scenarios, claims, runs
-        self.wall_s, self.jobs = wall_s, jobs
+        self.wall_s, self.jobs, self.tol = wall_s, jobs, tol
+
+    def verdicts(self) -> dict[str, str]:
+        """One sentence per model: in how many scenarios it stays within ``tol`` of the
+        reference, and where it does not."""
+        out = {}
+        models = []
+        for b in self.scenarios.values():
+            models += [m for m in b["models"] if m not in models and m != b["reference"]]
+        for m in models:
+            within, beyond, failed = [], [], []
+            for s, b in self.scenarios.items():
+                r = b["models"].get(m)
+                if r is None or m == b["reference"]:
+                    continue
+                if "max_dev_m" not in r:
+                    failed.append(s)
+                elif r["max_dev_m"] <= self.tol:
+                    within.append(s)
+                else:
+                    beyond.append((r["max_dev_m"], s))
+            n = len(within) + len(beyond) + len(failed)
+            text = (f"{m} stays within {self.tol * 1e3:g} mm of the reference in "
+                    f"{len(within)} of {n} scenarios")
+            if beyond:
+                worst = ", ".join(f"{s} ({d * 1e3:.3g} mm)" for d, s in sorted(beyond)[::-1])
+                text += f"; it leaves that band in {worst}"
+            if failed:
+                text += f"; its run failed in {', '.join(failed)}"
+            out[m] = text + "."
+        return out
 
     def summary(self) -> dict:
         """What summary.json holds."""
@@ -128,7 +159,7 @@ class Comparison:
         block = self.scenarios[first]
         return {"scenario": first, "reference": block["reference"], "models": block["models"],
                 "scenarios": self.scenarios, "claims": self.claims, "wall_s": self.wall_s,
-                "jobs": self.jobs}
+                "jobs": self.jobs, "tol_m": self.tol, "verdicts": self.verdicts()}
 
     def __getitem__(self, key):
         return self.summary()[key]
@@ -145,6 +176,8 @@ class Comparison:
             if runs:
                 _write_trajectories(os.path.join(out_dir, "trajectories", f"{s}.csv"), runs)
         plotted = [s for s, b in self.scenarios.items() if b["reference"] in self.runs[s]]
+        if plot:
+            plot_summary(os.path.join(out_dir, "summary.png"), self.scenarios, self.tol)
         if plot:  # about a second a figure: the workers draw them too
             run_jobs(_plot_job, [(os.path.join(out_dir, f"{s}.png"), s, self.runs[s],
                                   self.scenarios[s]["reference"]) for s in plotted],
@@ -155,7 +188,7 @@ class Comparison:
 
 def compare_models(scenarios=None, models=None, reference: str | None = None,
                    jobs: int = 1, *, settings=None, seed: int = 0, progress: bool = False,
-                   mapping: dict | None = None) -> Comparison:
+                   mapping: dict | None = None, tol: float = 1e-3) -> Comparison:
     """Run scenarios on several models and measure each against a reference model.
 
     Parameters
@@ -178,6 +211,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         A progress bar over the runs.
     mapping : dict, optional
         ``{ours: theirs}`` variable names for the FMU models.
+    tol : float
+        The tolerance (m) of the verdicts and of the summary heat map.
 
     Returns
     -------
@@ -271,7 +306,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     if all(f"plate-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
         claims += rentsch_41(ok_runs, "plate", "full", "linear")
         claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
-    return Comparison(report, claims, runs, time.perf_counter() - t_start, jobs)
+    return Comparison(report, claims, runs, time.perf_counter() - t_start, jobs, tol)
 
 
 def _uncertainty(ref: dict, fine: dict) -> float:
@@ -377,18 +412,77 @@ def _plot(path, scenario, runs, reference):
     plt.close(fig)
 
 
+def status_words(row: dict) -> str:
+    """What became of a run, in words: "ok", "left the plate at t = 0.42 s", ..."""
+    st, at = row.get("status", "ok"), row.get("status_at_s")
+    when = "" if at is None else f" at t = {at:.3f} s"
+    return {"ok": "ok", "off-plate": f"left the plate{when}",
+            "contact-lost": f"contact lost{when}", "slip": f"slipped{when}"}.get(
+                st, f"failed{when}")
+
+
+def plot_summary(path: str, scenarios: dict, tol: float) -> None:
+    """Scenarios x models: log10 of the max deviation from the reference as a heat map;
+    cells above ``tol`` outlined, unresolved ones (below the reference's own error)
+    hatched, failed runs crossed."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Rectangle
+    names = list(scenarios)
+    models = []
+    for b in scenarios.values():
+        models += [m for m in b["models"] if m not in models and m != b["reference"]]
+    data = np.full((len(names), max(1, len(models))), np.nan)
+    for i, s in enumerate(names):
+        for j, m in enumerate(models):
+            r = scenarios[s]["models"].get(m, {})
+            if "max_dev_m" in r and m != scenarios[s]["reference"]:
+                data[i, j] = np.log10(max(r["max_dev_m"], 1e-12))
+    fig, ax = plt.subplots(figsize=(1.6 + 1.1 * len(models), 1.2 + 0.38 * len(names)))
+    im = ax.imshow(data, cmap="viridis", aspect="auto", vmin=-9, vmax=0)
+    for i, s in enumerate(names):
+        for j, m in enumerate(models):
+            r = scenarios[s]["models"].get(m)
+            if r is None or m == scenarios[s]["reference"]:
+                continue
+            if "max_dev_m" not in r:
+                ax.text(j, i, "x", ha="center", va="center", color="red")
+                continue
+            if r["max_dev_m"] > tol:
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2))
+            if not r.get("resolved", True):
+                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//",
+                                       ec="white", lw=0))
+            ax.text(j, i, f"{r['max_dev_m']:.0e}", ha="center", va="center", fontsize=7,
+                    color="white" if data[i, j] < -4 else "black")
+    ax.set_xticks(range(len(models)), models, rotation=30, ha="right")
+    ax.set_yticks(range(len(names)), [f"{s} ({scenarios[s]['reference']})" for s in names])
+    cb = fig.colorbar(im, ax=ax)
+    cb.set_label("log10 max deviation from the reference [m]")
+    cb.ax.axhline(np.log10(tol), color="red", lw=2)
+    ax.set_title(f"max deviation from the reference; red: above {tol * 1e3:g} mm, "
+                 "hatched: below the reference's own error", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
 def format_table(block: dict, scenario: str) -> str:
     ref = block["reference"]
-    lines = [f"scenario {scenario}: deviation of the ball position from '{ref}'",
+    unc = block.get("reference_uncertainty_m")
+    lines = [f"scenario {scenario}: deviation of the ball position from '{ref}'"
+             + ("" if unc is None else f" (its own error about {unc:.1e} m)"),
              f"{'model':<16} {'max dev [m]':>12} {'rms dev [m]':>12} {'end dev [m]':>12} "
-             f"{'final err [m]':>13} {'max angle':>10} {'status':>7}"]
+             f"{'final err [m]':>13} {'max angle':>10}  status"]
     for name, r in block["models"].items():
         if "max_dev_m" not in r:
             lines.append(f"{name:<16} failed: {r['error']}")
             continue
         lines.append(f"{name:<16} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
                      f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} "
-                     f"{r['max_abs_angle_rad']:>10.4f} {r['status']:>7}")
+                     f"{r['max_abs_angle_rad']:>10.4f}  {status_words(r)}"
+                     + ("" if r.get("resolved", True) else " (not resolved)"))
     return "\n".join(lines)
 
 
@@ -402,13 +496,21 @@ def format_claims(claims) -> str:
 
 
 def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
-    out = ["# Model fidelity report", "",
-           f"Wall time {summary['wall_s']:.1f} s with {summary['jobs']} job(s). Deviations "
-           "are distances of the ball position (u, v) from the reference model at the same "
-           "ticks (1 ms).", ""]
+    out = ["# Model fidelity report", ""]
+    if plots:
+        out += ["![summary](summary.png)", ""]
+    out += [f"- {v}" for v in summary.get("verdicts", {}).values()]
+    out += ["", f"Wall time {summary['wall_s']:.1f} s with {summary['jobs']} job(s). "
+            "Deviations are distances of the ball position (u, v) from the reference model "
+            "at the same ticks (1 ms), while both balls are on the plate. The reference's "
+            "own error is estimated by the same run at twice the solver steps; a deviation "
+            "below it is marked *not resolved*.", ""]
     for s, block in summary["scenarios"].items():
         out += [f"## {s}", "", block["description"] + ".", "",
-                f"Reference: `{block['reference']}`. Paper: {block['paper_claim']}.", ""]
+                f"Reference: `{block['reference']}`"
+                + ("" if block.get("reference_uncertainty_m") is None else
+                   f" (its own error about {block['reference_uncertainty_m']:.1e} m)")
+                + f". Paper: {block['paper_claim']}.", ""]
         if block.get("status", "ok") != "ok":
             out += [f"**The scenario failed**: {block['error']}", ""]
         out += [
@@ -423,9 +525,12 @@ def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
             settle = "never" if settle is None else (
                 f"{settle:.2f}" if isinstance(settle, float) else settle)
             track = f"{r['rms_error_m']:.3e}" if "rms_error_m" in r else "-"
-            out.append(f"| {m} | {r['max_dev_m']:.3e} | {r['rms_dev_m']:.3e} | "
+            dev = f"{r['max_dev_m']:.3e}" + ("" if r.get("resolved", True)
+                                             else " (not resolved)")
+            out.append(f"| {m} | {dev} | {r['rms_dev_m']:.3e} | "
                        f"{r['final_dev_m']:.3e} | {r['final_error_m']:.3e} | "
-                       f"{r['max_abs_angle_rad']:.4f} | {settle} | {track} | {r['status']} |")
+                       f"{r['max_abs_angle_rad']:.4f} | {settle} | {track} | "
+                       f"{status_words(r)} |")
         if plots and (plotted is None or s in plotted):
             out += ["", f"![{s}]({s}.png)"]
         out.append("")

@@ -31,6 +31,12 @@ __all__ = ["Scenario", "SCENARIOS", "CONTROLLERS", "register", "register_control
            "build", "check_plant", "controller_factory"]
 
 HOLLOW = RENTSCH_BALL.settings()
+#: Rentsch prints no size of his beam or of the robot's plate; his §4.1 simulations start
+#: the ball 0.6 m from the pivot, so the rig is longer than that. We take edges at +-1 m
+#: (a 2 m beam and plate): our assumption, not the thesis's.
+RENTSCH_PLATE = {"plate.half_u": 1.0, "plate.half_v": 1.0}
+#: Ker et al. Table 1: the plate is 0.384 m x 0.303 m
+KER_PLATE = {"plate.half_u": 0.192, "plate.half_v": 0.1515}
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,8 @@ class Scenario:
     reference: dict = field(default_factory=dict)
     initial: dict = field(default_factory=dict)
     ball: dict = field(default_factory=lambda: dict(HOLLOW))
+    # the plate's edges (settings keys); registered plants stop there with "off-plate"
+    plate: dict = field(default_factory=lambda: dict(RENTSCH_PLATE))
     sensor: dict | None = None            # {"period", "sigma", "pixel"}; None: true state
     paper_claim: str = ""
     excitation: dict | None = None        # open loop: the plate motion (cosim.studies.excitations)
@@ -96,6 +104,8 @@ def _rentsch_41(name: str, kind: str, stop: float, amplitude: float, u0: float,
             f"{round(math.degrees(amplitude)):g} deg, u(0) = {u0:g} m",
             family="open-loop", default_plant="beam" if where == "beam" else "full",
             stop_time=stop, excitation=exc, initial={"u0": u0},
+            plate={"plate.half_u": RENTSCH_PLATE["plate.half_u"]} if where == "beam"
+            else dict(RENTSCH_PLATE),
             models=_BEAM_MODELS if where == "beam" else _PLATE_MODELS,
             paper_claim=f"{_41}, {claim}"))
 
@@ -217,6 +227,13 @@ _WANTED = {"robot": (("kinematic",), "drives the plate by angles"),
            "ker": (("force",), "drives the plate by forces")}
 
 
+def _settings(scn: "Scenario", plant: str, settings: dict | None) -> dict:
+    """The plant's settings: the scenario's ball, start and plate edges under the user's.
+    A user's FMU gets no plate edges (it may not know the keys)."""
+    edges = scn.plate if plant in registry.REGISTRY else {}
+    return {**scn.ball, **scn.initial, **edges, **(settings or {})}
+
+
 def check_plant(scn: "Scenario", plant: str, wanted: tuple[str, ...] | None = None,
                 what: str = "") -> None:
     """Refuse a plant whose kind of input the scenario cannot drive (no plant is built)."""
@@ -255,7 +272,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
                                  "plant without its derivatives", variable="servo",
                                  expected="a plant that needs no angle derivatives "
                                  "(linear-di)")
-    settings = {**scn.ball, **scn.initial, **(settings or {})}
+    settings = _settings(scn, plant, settings)
     ball = Ball.from_settings(settings, RENTSCH_BALL)
     m = Master(h=h, seed=seed)
     u_ref, v_ref = references.make(scn.reference)
@@ -322,7 +339,7 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     m = Master(h=h, seed=seed)
     m.add(Signal("plate", signals))
     m.add(Constant("level", {"zero": 0.0}))
-    settings = {**scn.ball, **scn.initial, **(settings or {})}
+    settings = _settings(scn, plant, settings)
     if not beam and "u0" in settings and "v0" not in settings:
         settings["v0"] = 0.0
     p = m.add(registry.plant(plant, settings, mapping=mapping))
@@ -418,7 +435,7 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
     """Touch panel (10 ms, 0.1 mm, Ker eq 2) and plate-angle sensor -> backstepping
     (10 ms, Ker §V) -> F1, F2 -> a force-driven plant."""
     check_plant(scn, plant, ("force",), "drives the plate by forces")
-    settings = {**scn.ball, **scn.initial, **(settings or {})}
+    settings = _settings(scn, plant, settings)
     ball = Ball.from_settings(settings, KER_BALL)
     ref = _ker_reference(scn.reference)
     m = Master(h=h, seed=seed)
@@ -455,7 +472,8 @@ register(Scenario(
     "from (0.14, 0.11) m", family="ker", default_plant="ker", stop_time=6.0,
     controller={"kind": "ker-backstepping", "reference": {"kind": "setpoint"},
                 "gains": ((3.5, 6.5, 25.0, 10.0), (3.5, 6.5, 25.0, 10.0))},
-    reference={"kind": "setpoint"}, ball=KER_BALL.settings(), sensor={"resolution": 1e-4},
+    reference={"kind": "setpoint"}, ball=KER_BALL.settings(), plate=dict(KER_PLATE),
+    sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.04, "v0": 0.11, "theta_y0": -0.04},
     models=_KER_MODELS,
     paper_claim="Ker §VI.1, Fig 7/8: after three seconds the ball is settled at the centre"))
@@ -466,6 +484,7 @@ register(Scenario(
                                                           "period": 20.0},
                 "gains": ((3.5, 7.5, 25.0, 13.0), (3.0, 6.0, 22.0, 10.0))},
     reference={"kind": "four-points", "period": 20.0}, ball=KER_BALL.settings(),
+    plate=dict(KER_PLATE),
     sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.12, "theta_y0": -0.04},
     models=_KER_MODELS,
@@ -478,7 +497,7 @@ register(Scenario(
                 "reference": {"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
                 "gains": ((3.5, 9.5, 35.0, 20.0), (2.5, 6.5, 25.0, 11.0))},
     reference={"kind": "circle", "radius": 0.1, "omega": 0.3141592653589793},
-    ball=KER_BALL.settings(), sensor={"resolution": 1e-4},
+    ball=KER_BALL.settings(), plate=dict(KER_PLATE), sensor={"resolution": 1e-4},
     initial={"u0": 0.14, "theta_x0": -0.05, "v0": 0.11, "theta_y0": -0.04},
     models=_KER_MODELS,
     paper_claim="Ker §VI.3, Fig 11/12: tracking error below +-20 mm after two seconds"))
