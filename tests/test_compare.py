@@ -92,7 +92,15 @@ def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
     assert s["scenarios"]["plate-wave"]["reference"] == "exudyn"
     assert len(claims) == 12
     for c in claims:
-        assert c["holds"], c
+        # a claim about the motion after the wave cannot be checked where a ball has
+        # left the (assumed 1 m) beam by then; every claim that can be checked holds
+        if c["holds"] is None:
+            assert None in c["numbers"].values(), c
+        else:
+            assert c["holds"], c
+    # the two claims that compare gaps over a common horizon are checkable on every pair
+    gaps = [c for c in claims if "over_s" in c["numbers"]]
+    assert len(gaps) == 6 and all(c["holds"] for c in gaps)
     serial = compare_models(["beam-wave", "lqr-step"], jobs=1)
     for name in ("beam-wave", "lqr-step"):
         assert serial["scenarios"][name]["models"] == s["scenarios"][name]["models"]
@@ -131,3 +139,72 @@ def test_a_users_fmu_joins_the_comparison(tmp_path):
                        text=True)
     assert r.returncode == 2 and "ball_u" in r.stderr and r.stderr.count("\n") == 1
     assert not (tmp_path / "cm2").exists()
+
+
+# --- the report people look at: error bars, statuses, summary, shared motion -----------
+
+def test_report_has_the_references_error_bar_verdicts_and_every_trajectory(tmp_path):
+    c = compare_models(["lqr-step", "beam-sine"], models=None)
+    c.write(str(tmp_path))
+    s = json.loads((tmp_path / "summary.json").read_text())
+    lqr = s["scenarios"]["lqr-step"]
+    # Exudyn's own error (Richardson from 2 solver steps per tick) is sub-micrometre here,
+    # and the full model's deviation from it is no larger: not a finding
+    assert 1e-8 < lqr["reference_uncertainty_m"] < 2e-6
+    assert lqr["models"]["full"]["resolved"] is False
+    assert lqr["models"]["reduced"]["resolved"] is True
+    # the beam experiment runs off the (assumed) 1 m beam: stopped there, said so
+    beam = s["scenarios"]["beam-sine"]["models"]
+    assert beam["beam"]["status"] == "off-plate"
+    u = c.runs["beam-sine"]["beam"]["u"]
+    assert 0.99 < abs(u[-1]) <= 1.0 and beam["beam"]["status_at_s"] < 20.0
+    assert beam["beam"]["t_end_s"] == pytest.approx(beam["beam"]["status_at_s"] - 1e-3, abs=2e-3)
+    report = (tmp_path / "report.md").read_text()
+    head = report.split("## lqr-step")[0]
+    assert "![summary](summary.png)" in head and "reduced stays within 1 mm" in head
+    assert f"left the plate at t = {beam['beam']['status_at_s']:.3f} s" in report
+    assert (tmp_path / "summary.png").stat().st_size > 10_000
+    for name in ("lqr-step", "beam-sine"):
+        rows = (tmp_path / "trajectories" / f"{name}.csv").read_text().splitlines()
+        assert len(rows) > 1000 and rows[0].startswith("time,u_ref,v_ref")
+
+
+def test_camera_loop_is_also_compared_on_the_references_plate_motion():
+    c = compare_models(["rentsch-sync"], models=["exudyn", "full", "reduced"])
+    b = c.scenarios["rentsch-sync"]
+    full, reduced = b["models"]["full"], b["models"]["reduced"]
+    # the 1 mm pixel makes the closed loops part at a flipped reading ...
+    assert full["sensor_split_at_s"] is not None and full["sensor_split_at_s"] > 0.2
+    assert full["max_dev_before_split_m"] < 1e-4 < full["max_dev_m"]
+    # ... while on the same plate motion the two same-physics plants stay together to
+    # within Exudyn's own (second-order) error, and the reduced model does not
+    assert full["shared_motion_max_dev_m"] < 2 * b["reference_uncertainty_m"]
+    assert reduced["shared_motion_max_dev_m"] > 10 * full["shared_motion_max_dev_m"]
+
+
+def test_a_failed_reference_marks_its_scenario_failed_and_the_report_is_written(tmp_path):
+    from cosim.core.errors import SimulationError
+    from cosim.plants import registry
+
+    def broken(settings, name="plant", initial_inputs=None):
+        p = registry.REGISTRY["full"].factory(settings, name, initial_inputs)
+        step = p.do_step
+
+        def do_step(tick, n):
+            if tick == 100:
+                raise SimulationError(name, "solver gave up", time=tick * 1e-3)
+            step(tick, n)
+        p.do_step = do_step
+        return p
+
+    registry.register(registry.PlantEntry("broken-test", "fails at 0.1 s", broken,
+                                          "kinematic"))
+    try:
+        c = compare_models(["lqr-step"], models=["full", "reduced"], reference="broken-test")
+        c.write(str(tmp_path), plot=False)
+    finally:
+        del registry.REGISTRY["broken-test"]
+    b = c.scenarios["lqr-step"]
+    assert b["status"] == "failed" and "solver gave up" in b["error"]
+    assert all(r["status"] == "failed" for r in b["models"].values())
+    assert "**The scenario failed**" in (tmp_path / "report.md").read_text()

@@ -12,7 +12,7 @@ import math
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, SimulationError
 
-__all__ = ["FunctionBlock", "Signal", "Constant"]
+__all__ = ["FunctionBlock", "Signal", "Constant", "Replay"]
 
 
 class FunctionBlock(Component):
@@ -166,6 +166,51 @@ class Signal(Component):
     def do_step(self, tick, n):
         t = tick * self.h
         self._y = [float(f(t)) for f in self._f]
+
+    def get_outputs(self):
+        return self._y
+
+
+class Replay(Component):
+    """Plays recorded values back tick by tick: output ``name`` at tick k is
+    ``columns[name][k // every]`` (the last row is held past the end).
+
+    Parameters
+    ----------
+    name : str
+        Component name.
+    columns : dict of str to array
+        One value per recorded tick, all of the same length.
+    every : int
+        The decimation the record was taken with.
+
+    Examples
+    --------
+    >>> Replay("plate", {"beta": [0.0, 0.1, 0.2], "beta_dot": [0.0, 0.0, 0.0]}).outputs
+    ('beta', 'beta_dot')
+    """
+
+    feedthrough = True
+
+    def __init__(self, name: str, columns: dict, every: int = 1):
+        self.name = name
+        self.outputs = tuple(columns)
+        self._rows = [list(map(float, r)) for r in zip(*columns.values())]
+        if not self._rows:
+            raise ConfigurationError(name, "no recorded rows", variable="columns",
+                                     expected="at least one row per column")
+        self.every = int(every)
+        self._y = list(self._rows[0])
+
+    def setup(self, h):
+        self.h = h
+        self._y = list(self._rows[0])
+
+    def set_inputs(self, values):
+        pass
+
+    def do_step(self, tick, n):
+        self._y = self._rows[min(tick // self.every, len(self._rows) - 1)]
 
     def get_outputs(self):
         return self._y

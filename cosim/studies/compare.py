@@ -74,9 +74,46 @@ def refined_settings(model: str, settings: dict) -> dict | None:
     return {**settings, key: 2 * int(float(settings.get(key, 1)))}
 
 
+def replay_case(scenario: str, model: str, ref: dict, settings=None,
+                mapping: dict | None = None) -> dict:
+    """``model`` driven open loop by the reference run's own plate motion (the servo's
+    angles, rates and accelerations, or the actuator forces of Ker's scenarios): the two
+    plants on the same input, which a quantising sensor cannot make part."""
+    from cosim.blocks.sources import Replay
+    from cosim.core.master import Master
+    from cosim.plants import registry
+    from cosim.studies.scenarios import _settings
+    scn = SCENARIOS[scenario]
+    m = Master()
+    p = m.add(registry.plant(model, _settings(scn, model, settings), mapping=mapping))
+    m.add(Replay("motion", {s: ref[s] for s in p.inputs}))
+    for s in p.inputs:
+        m.connect(f"motion.{s}", f"plant.{s}")
+    stop = float(ref["time"][-1])
+    try:
+        r = m.run(stop, record=["plant.u", "plant.v"])
+        status, at = "ok", None
+    except CosimError as exc:
+        r, status, at = exc.result, getattr(exc, "status", "failed"), exc.time
+    n = min(len(r), len(ref["time"]))
+    dev = np.hypot(r["plant.u"][:n] - ref["u"][:n], r["plant.v"][:n] - ref["v"][:n])
+    return {"shared_motion_max_dev_m": float(dev.max()) if n else None,
+            "shared_motion_t_end_s": float(ref["time"][n - 1]) if n else None,
+            "shared_motion_status": status, "shared_motion_status_at_s": at}
+
+
 def _job(args):
     scenario, model, settings, seed, mapping = args
     return run_case(scenario, model, settings, seed, mapping)
+
+
+def _replay_job(args):
+    scenario, model, ref, settings, mapping = args
+    try:
+        return replay_case(scenario, model, ref, settings, mapping)
+    except CosimError as exc:
+        return {"shared_motion_max_dev_m": None, "shared_motion_status": "failed",
+                "shared_motion_error": str(exc)}
 
 
 def _reference_for(scn, models):
@@ -131,20 +168,26 @@ class Comparison:
         for b in self.scenarios.values():
             models += [m for m in b["models"] if m not in models and m != b["reference"]]
         for m in models:
-            within, beyond, failed = [], [], []
+            within, beyond, failed, unresolved = [], [], [], 0
             for s, b in self.scenarios.items():
                 r = b["models"].get(m)
                 if r is None or m == b["reference"]:
                     continue
-                if "max_dev_m" not in r:
+                # in camera loops the runs part at a flipped reading: judge the model on
+                # the reference's own plate motion
+                dev = r.get("shared_motion_max_dev_m", r.get("max_dev_m"))
+                if dev is None:
                     failed.append(s)
-                elif r["max_dev_m"] <= self.tol:
+                elif dev <= self.tol:
                     within.append(s)
+                    unresolved += not r.get("resolved", True)
                 else:
-                    beyond.append((r["max_dev_m"], s))
+                    beyond.append((dev, s))
             n = len(within) + len(beyond) + len(failed)
             text = (f"{m} stays within {self.tol * 1e3:g} mm of the reference in "
                     f"{len(within)} of {n} scenarios")
+            if unresolved:
+                text += f" ({unresolved} of them below the reference's own error)"
             if beyond:
                 worst = ", ".join(f"{s} ({d * 1e3:.3g} mm)" for d, s in sorted(beyond)[::-1])
                 text += f"; it leaves that band in {worst}"
@@ -259,10 +302,15 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         plan[s] = (ref, ms)
     tasks = [(s, m, settings, seed, mapping if is_fmu_plant(m) else None)
              for s, (_, ms) in plan.items() for m in ms]
-    # the reference once more at twice the solver steps: its own numerical error bar
+    # the reference once more at twice the solver steps: its own numerical error bar.
+    # Where a quantising sensor closes the loop on a kinematic plate the two runs would
+    # part at the first flipped reading, so there the refined reference replays the
+    # reference's own plate motion instead (below).
     fine = {s: refined_settings(ref, settings) for s, (ref, _) in plan.items()}
+    replayed = {s for s in plan if SCENARIOS[s].sensor is not None
+                and SCENARIOS[s].family == "robot"}
     fine_tasks = [(s, ref, fine[s], seed, None) for s, (ref, _) in plan.items()
-                  if fine[s] is not None]
+                  if fine[s] is not None and s not in replayed]
     t_start = time.perf_counter()
     outputs = run_jobs(_job, tasks + fine_tasks, jobs, "compare-models", progress)
     fine_out = {task[0]: out for task, out in zip(fine_tasks, outputs[len(tasks):])}
@@ -287,18 +335,41 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             block["status"] = "failed"
             block["error"] = f"reference '{ref}' failed: {rc['error']}"
         elif s in fine_out and fine_out[s]["data"] is not None:
-            block["reference_uncertainty_m"] = _uncertainty(rc["data"], fine_out[s]["data"])
+            block["reference_uncertainty_m"] = _richardson(
+                ref, _uncertainty(rc["data"], fine_out[s]["data"]))
         for m in ms:
             case = cases[(s, m)]
             if m in runs[s] and block["status"] == "ok" and len(runs[s][m]["time"]):
                 row = _deviation(runs[s][m], runs[s][ref], case, scn.family != "open-loop")
                 unc = block["reference_uncertainty_m"]
-                row["resolved"] = m == ref or unc is None or row["max_dev_m"] > unc
+                row["resolved"] = m == ref or unc is None or row["max_dev_m"] > RESOLUTION * unc
             else:
                 row = {"status": "failed", "status_at_s": case["status_at_s"],
                        "error": case["error"] or block["error"]}
             block["models"][m] = row
         report[s] = block
+    # loops whose quantising sensor makes the runs part: the models on the reference's
+    # own recorded motion as well
+    replays = [(s, m, runs[s][ref], settings, mapping if is_fmu_plant(m) else None)
+               for s, (ref, ms) in plan.items()
+               if report[s]["status"] == "ok" and s in replayed
+               and all(k in runs[s][ref] for k in _motion_columns(runs[s][ref]))
+               for m in ms if m != ref and "max_dev_m" in report[s]["models"][m]]
+    n_models = len(replays)
+    replays += [(s, ref, runs[s][ref], fine[s], None) for s, (ref, _) in plan.items()
+                if s in replayed and report[s]["status"] == "ok" and fine[s] is not None]
+    for i, ((s, m, _, _, _), out) in enumerate(zip(replays, run_jobs(
+            _replay_job, replays, jobs, progress=False))):
+        if i < n_models:
+            report[s]["models"][m].update(out)
+        else:  # the refined reference on the reference's motion
+            unc = None if out["shared_motion_max_dev_m"] is None else _richardson(
+                report[s]["reference"], out["shared_motion_max_dev_m"])
+            report[s]["reference_uncertainty_m"] = unc
+            for m, row in report[s]["models"].items():
+                if m != report[s]["reference"] and "max_dev_m" in row and unc is not None:
+                    row["resolved"] = row.get("shared_motion_max_dev_m",
+                                              row["max_dev_m"]) > RESOLUTION * unc
     claims = []
     ok_runs = {s: r for s, r in runs.items() if report[s]["status"] == "ok"}
     if all(f"beam-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
@@ -307,6 +378,23 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         claims += rentsch_41(ok_runs, "plate", "full", "linear")
         claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
     return Comparison(report, claims, runs, time.perf_counter() - t_start, jobs, tol)
+
+
+#: a deviation counts as a finding only above this many times the reference's own error
+RESOLUTION = 2.0
+
+
+def _richardson(model: str, difference: float) -> float:
+    """The reference's error from its difference to the run at twice the solver steps:
+    difference / (1 - 2^-p), p = 2 for Exudyn's generalized-alpha, 4 for RK4."""
+    p = 2 if model.startswith("exudyn") else 4
+    return difference / (1.0 - 2.0 ** -p)
+
+
+def _motion_columns(ref: dict) -> tuple[str, ...]:
+    if "F1" in ref:
+        return ("F1", "F2")
+    return ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
 
 
 def _uncertainty(ref: dict, fine: dict) -> float:
@@ -479,10 +567,15 @@ def format_table(block: dict, scenario: str) -> str:
         if "max_dev_m" not in r:
             lines.append(f"{name:<16} failed: {r['error']}")
             continue
+        if r.get("shared_motion_max_dev_m") is not None:
+            extra = (f"; readings part at {r['sensor_split_at_s']} s, on the shared plate "
+                     f"motion {r['shared_motion_max_dev_m']:.3e} m")
+        else:
+            extra = ""
         lines.append(f"{name:<16} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
                      f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} "
                      f"{r['max_abs_angle_rad']:>10.4f}  {status_words(r)}"
-                     + ("" if r.get("resolved", True) else " (not resolved)"))
+                     + ("" if r.get("resolved", True) else " (not resolved)") + extra)
     return "\n".join(lines)
 
 
@@ -491,7 +584,8 @@ def format_claims(claims) -> str:
     for c in claims:
         nums = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                          for k, v in c["numbers"].items())
-        lines.append(f"[{'agrees' if c['holds'] else 'DISAGREES'}] {c['claim']}: {nums}")
+        word = {True: "agrees", False: "DISAGREES", None: "not checkable"}[c["holds"]]
+        lines.append(f"[{word}] {c['claim']}: {nums}")
     return "\n".join(lines)
 
 
@@ -503,8 +597,12 @@ def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
     out += ["", f"Wall time {summary['wall_s']:.1f} s with {summary['jobs']} job(s). "
             "Deviations are distances of the ball position (u, v) from the reference model "
             "at the same ticks (1 ms), while both balls are on the plate. The reference's "
-            "own error is estimated by the same run at twice the solver steps; a deviation "
-            "below it is marked *not resolved*.", ""]
+            "own error is estimated by the same run at twice the solver steps (Richardson: "
+            "their difference / (1 - 2^-p), p = 2 for Exudyn, 4 for RK4; in camera loops on "
+            "the reference's own plate motion); a deviation below twice that is marked *not "
+            "resolved*. Where a quantising sensor closes the loop, the runs part at the first "
+            "differing reading; there the models are also compared on the reference's recorded "
+            "plate motion (*shared motion*).", ""]
     for s, block in summary["scenarios"].items():
         out += [f"## {s}", "", block["description"] + ".", "",
                 f"Reference: `{block['reference']}`"
@@ -531,6 +629,20 @@ def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
                        f"{r['final_dev_m']:.3e} | {r['final_error_m']:.3e} | "
                        f"{r['max_abs_angle_rad']:.4f} | {settle} | {track} | "
                        f"{status_words(r)} |")
+        split_rows = [(m, r) for m, r in block["models"].items()
+                      if "sensor_split_at_s" in r and m != block["reference"]]
+        if split_rows:
+            out += ["", "The sensor quantises, so the closed loops part at the first differing "
+                    "reading; on the reference's recorded plate motion (open loop):", "",
+                    "| model | readings part at [s] | max dev before [m] | max dev on the "
+                    "shared motion [m] | shared motion |", "|---|---|---|---|---|"]
+            for m, r in split_rows:
+                at = "never" if r["sensor_split_at_s"] is None else f"{r['sensor_split_at_s']:.3f}"
+                sm = r.get("shared_motion_max_dev_m")
+                smw = status_words({"status": r.get("shared_motion_status", "ok"),
+                                    "status_at_s": r.get("shared_motion_status_at_s")})
+                out.append(f"| {m} | {at} | {r['max_dev_before_split_m']:.3e} | "
+                           f"{'-' if sm is None else f'{sm:.3e}'} | {smw} |")
         if plots and (plotted is None or s in plotted):
             out += ["", f"![{s}]({s}.png)"]
         out.append("")
@@ -539,7 +651,9 @@ def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
         for c in summary["claims"]:
             nums = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
                              for k, v in c["numbers"].items())
-            out.append(f"- **{'agrees' if c['holds'] else 'disagrees'}**: {c['claim']} "
+            word = {True: "agrees", False: "disagrees",
+                    None: "not checkable (the ball left the plate before)"}[c["holds"]]
+            out.append(f"- **{word}**: {c['claim']} "
                        f"({nums})")
         out.append("")
     return "\n".join(out)

@@ -302,7 +302,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
         for s in p.inputs:
             m.connect(f"servo.{s}", f"plant.{s}")
         cmd_sig = {"alpha_cmd": "servo.alpha_cmd", "beta_cmd": "servo.beta_cmd",
-                   "alpha": "servo.alpha", "beta": "servo.beta"}
+                   **{s: f"servo.{s}" for s in p.inputs}}
     else:
         m.connect(f"{c}.alpha_cmd", "plant.alpha", delay=delay)
         m.connect(f"{c}.beta_cmd", "plant.beta", delay=delay)
@@ -310,7 +310,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
                    "alpha": "plant.alpha", "beta": "plant.beta"}
     sources = {"u": "plant.u", "v": "plant.v", "u_dot": "plant.u_dot", "v_dot": "plant.v_dot",
                "u_ref": "reference.u_ref", "v_ref": "reference.v_ref", **cmd_sig}
-    names = list(RECORDED)
+    names = list(RECORDED) + [s for s in p.inputs if s not in RECORDED and servo]
     if scn.sensor is not None:  # what the controller saw: where two runs part first
         sources.update({"u_meas": "camera.u", "v_meas": "camera.v"})
         names += ["u_meas", "v_meas"]
