@@ -28,7 +28,8 @@ from cosim import models as M
 from cosim.core.component import Component
 from cosim.blocks.sources import Signal
 from cosim.core.errors import BallOffPlate, ConfigurationError, CosimError
-from cosim.fmi.component import FMUComponent, make_fmu_plant
+from cosim.fmi.cosim_slave import CoSimulationFMU
+from cosim.plants.fmu_plants import make_fmu_plant
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
 from cosim.plants.registry import make_plant
@@ -369,8 +370,8 @@ def test_tunable_parameter_changes_between_steps(fmus):
     c.set_inputs([0.0] * 6)
     for k in range(100):
         c.do_step(k, 1)
-    c._set_typed(c.file.variables["g"], 0.0)
-    c._set_typed(c.file.variables["d"], 0.1)
+    c.set_value("g", 0.0)
+    c.set_value("d", 0.1)
     c.set_inputs([0.0, 0.0, 0.0, 0.02, 0.0, 0.0])  # tilted, but no gravity
     for k in range(100, 200):
         c.do_step(k, 1)
@@ -541,9 +542,9 @@ def test_state_machine_refuses_calls_out_of_order(fmus, tmp_path):
     md = read_model_description(path)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     d = extract(path, tmp_path / "x")
-    c = FMUComponent(path)
+    c = CoSimulationFMU(path, "plant")
     c._unzip = d
-    c._instantiate("ballplate_reduced")
+    c._instantiate()
     s = c._fmu
     assert isinstance(s, FMU2Slave)
     with pytest.raises(FMICallException):
@@ -655,14 +656,14 @@ def test_refusals_name_the_file_the_variable_and_what_exists(fmus, tmp_path, inp
             r"<ModelExchange.*?</ModelExchange>", "", x, flags=re.S)), (),
          ["cs.fmu has no ModelExchange interface", "the kinds it has: CoSimulation"]),
         (str(src), ("--map", "alpha=nope"),
-         ["ballplate_reduced.fmu", "--map alpha=nope", "no variable 'nope'",
+         ["ballplate_reduced.fmu", "mapping 'alpha' -> 'nope'", "no variable 'nope'",
           "variable 'nope'", "one of: alpha, alpha_dot, alpha_ddot, beta, beta_dot, "
           "beta_ddot, u, v, u_dot, v_dot"]),
-        (str(src), ("--map", "alpha=g"), ["'g' is a parameter Real, not a real input"]),
+        (str(src), ("--map", "alpha=g"), ["'g' is a parameter Real, not an input or output"]),
         (str(src), ("--set", "ball.J=1e-6"),
          ["no parameter or input 'ball.J'", "one of: ball.m, ball.r, ball.hollow, d, g"]),
         ("reduced", ("--map", "alpha=phi"), ["--map applies to FMU plants only"]),
-        (str(src), ("--map", "alpha"), ["--map 'alpha'", "one OURS=THEIRS per --map flag"]),
+        (str(src), ("--map", "alpha"), ["mapping 'alpha'", "one OURS=THEIRS pair per mapping entry"]),
         ("fmu3:" + str(src), (), ["is an FMI 2.0 FMU, 'fmu3:' names FMI 3.0"]),
         ("fmu:nosuch", (), ["unknown FMU plant 'fmu:nosuch'", "fmu:reduced"]),
     ]
@@ -683,17 +684,17 @@ def test_units_are_checked_where_both_sides_declare_them(fmus, tmp_path):
         return re.sub(r'(name="alpha" .*?<Real unit=")rad"', r'\1deg"', x, count=1, flags=re.S)
     bad = _variant(fmus["reduced", "2.0"], tmp_path / "deg.fmu", xml=deg)
     with pytest.raises(ConfigurationError) as info:
-        FMUComponent(bad)
+        make_fmu_plant(bad)
     msg = str(info.value)
     assert "deg.fmu" in msg and "variable 'alpha'" in msg and "'deg'" in msg and "'rad'" in msg
     # mapped onto a signal without a declared unit of ours, it is accepted
-    FMUComponent(bad, mapping={"my_angle": "alpha"})
+    make_fmu_plant(bad, {"map:my_angle": "alpha"})
     # the same base units under another name are accepted
     same = _variant(fmus["reduced", "2.0"], tmp_path / "same.fmu", xml=lambda x: x.replace(
         'unit="m/s"', 'unit="meter per second"').replace(
         "<UnitDefinitions>", '<UnitDefinitions>\n    <Unit name="meter per second">'
         '<BaseUnit m="1" s="-1"/></Unit>', 1))
-    assert FMUComponent(same).outputs == POS
+    assert make_fmu_plant(same).outputs == POS
 
 
 def test_setup_failures_are_configuration_errors(fmus):

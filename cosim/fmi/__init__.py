@@ -1,1 +1,98 @@
+"""FMUs as components of the master: any FMI 2.0 or 3.0 FMU, Co-Simulation or Model Exchange.
 
+Modules: :mod:`~cosim.fmi.archive` (the file and its checks), :mod:`~cosim.fmi.naming`
+(ports, mapping, settings, feedthrough), :mod:`~cosim.fmi.instance` (what both kinds
+share), :mod:`~cosim.fmi.cosim_slave` and :mod:`~cosim.fmi.model_exchange` (the two
+kinds), :mod:`~cosim.fmi.isolated`, :mod:`~cosim.fmi.child` and :mod:`~cosim.fmi.wire`
+(an FMU in a child process), :mod:`~cosim.fmi.build` (the project's own FMUs from C).
+fmpy is imported only inside this package.
+"""
+
+from __future__ import annotations
+
+import math
+
+from cosim.core.errors import ConfigurationError
+
+__all__ = ["fmu"]
+
+
+def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None = None,
+        isolate: bool | None = None, step_timeout: float = 10.0, kind: str | None = None):
+    """An FMU as a component: a plant, a controller, a sensor, anything with ports.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The ``.fmu`` file (FMI 2.0 or 3.0).
+    name : str
+        The component's name in the master.
+    mapping : dict, optional
+        ``{ours: theirs}``: the port ``ours`` is the FMU's variable ``theirs``. Ports that
+        need no other name are named by their variables. Real, Integer and Boolean inputs
+        and outputs (FMI 3.0: Float64/32, Int*/UInt*, Boolean) are all ports, carried as
+        floats.
+    settings : dict, optional
+        ``{variable: value}``: parameters and start values of inputs, set before
+        initialisation; text values are parsed by the variable's type.
+    isolate : bool, optional
+        Run the FMU in a child process, so that a crash or a hang of the FMU ends the run
+        with an error instead of ending this process. Default: isolated, unless the FMU
+        was built by :mod:`cosim.fmi.build` (the project's own).
+    step_timeout : float, optional
+        Isolated FMUs: seconds of wall time a step (or the set-up) may take before the
+        child process is killed and the run fails (default 10).
+    kind : {"CoSimulation", "ModelExchange"}, optional
+        The interface to use (default: Co-Simulation where the FMU has it). A Model
+        Exchange FMU is integrated by :class:`~cosim.fmi.model_exchange.ModelExchangeFMU`.
+
+    Returns
+    -------
+    Component
+        A component with the FMU's ports; its period is given at ``Master.add``. It has
+        feedthrough where the FMU declares an output that depends on an input
+        (ModelStructure; see docs/semantics.md, "FMUs").
+
+    Raises
+    ------
+    ConfigurationError
+        A file that is not a usable FMU (FMI 1.0, no binary for this platform, duplicate
+        variable names, ...), a mapping or setting naming what the FMU does not have, two
+        inputs on one value reference, bad ``isolate`` or ``step_timeout``.
+
+    Examples
+    --------
+    A controller exported by another tool, its ports renamed to the scenario's signals:
+
+    >>> from cosim.core.master import Master
+    >>> from cosim.fmi import fmu
+    >>> m = Master(h=1e-3)
+    >>> ctrl = m.add(fmu("pid.fmu", name="controller", mapping={"e": "error_in"},
+    ...                  settings={"Kp": 2.0}), period=0.01)  # doctest: +SKIP
+    """
+    from cosim.fmi.archive import CS, ME, FMUFile
+    from cosim.fmi.build import is_built
+    from cosim.fmi.cosim_slave import CoSimulationFMU
+    from cosim.fmi.isolated import IsolatedFMU
+    from cosim.fmi.model_exchange import ModelExchangeFMU
+    if isolate is not None and not isinstance(isolate, bool):
+        raise ConfigurationError(name, f"isolate={isolate!r}", variable="isolate",
+                                 expected="True, False or None")
+    try:
+        step_timeout = float(step_timeout)
+    except (TypeError, ValueError):
+        step_timeout = math.nan
+    if not (step_timeout > 0 and math.isfinite(step_timeout)):
+        raise ConfigurationError(name, f"step timeout {step_timeout!r} s is refused",
+                                 variable="step_timeout", expected="a positive number of "
+                                 "seconds")
+    f = FMUFile(path, name)
+    kind = kind or f.default_kind()
+    cls = {CS: CoSimulationFMU, ME: ModelExchangeFMU}.get(kind)
+    if cls is None:
+        f.check_kind(kind)  # refuses it, naming the kinds that exist
+    kw = {"mapping": dict(mapping or {}), "settings": dict(settings or {})}
+    local = cls(f, name, **kw)
+    if isolate is None:
+        isolate = not is_built(f.path)
+    return IsolatedFMU(local, kw, step_timeout) if isolate else local

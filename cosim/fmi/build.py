@@ -16,6 +16,9 @@ The FMI headers are fmpy's (``fmpy/c-code``), not copies kept in this repository
 
 from __future__ import annotations
 
+__all__ = ["build", "build_all", "is_built", "BuiltFMU", "source_dir", "default_out_dir",
+           "compiler", "MODELS", "VERSIONS", "KINDS"]
+
 import contextlib
 import functools
 import hashlib
@@ -329,16 +332,20 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
                      + ders, key=lambda v: v["vr"])
     inds = [v for v in vs if v.get("indicator")]
     body.append("  <ModelStructure>")
+    # the outputs are states: an explicit empty dependency list says they depend on no
+    # input (without it the standard's default is "on all inputs": direct feedthrough)
     if version == "2.0":
         for group, items in (("Outputs", outputs), ("Derivatives", ders),
                              ("InitialUnknowns", initial)):
             body.append(f"    <{group}>")
-            body += [f'      <Unknown index="{v["index"]}"/>' for v in items]
+            dep = ' dependencies=""' if group == "Outputs" else ""
+            body += [f'      <Unknown index="{v["index"]}"{dep}/>' for v in items]
             body.append(f"    </{group}>")
     else:
         for tag, items in (("Output", outputs), ("ContinuousStateDerivative", ders),
                            ("InitialUnknown", initial), ("EventIndicator", inds)):
-            body += [f'    <{tag} valueReference="{v["vr"]}"/>' for v in items]
+            dep = ' dependencies=""' if tag == "Output" else ""
+            body += [f'    <{tag} valueReference="{v["vr"]}"{dep}/>' for v in items]
     body.append("  </ModelStructure>")
     body.append("</fmiModelDescription>")
     return "\n".join(head + body) + "\n"
@@ -494,3 +501,18 @@ def build(model: str, version: str = "2.0", out_dir: str | Path | None = None,
 
 def build_all(out_dir: str | Path | None = None, force: bool = False) -> list[BuiltFMU]:
     return [build(m, v, out_dir, force) for v in VERSIONS for m in MODELS]
+
+
+def is_built(path) -> bool:
+    """Whether ``path`` is an FMU this module built (next to its stamp, with our
+    generator in its model description): the project's own, run in-process by default."""
+    p = Path(path)
+    stamp = p.with_name(p.name + ".sha256")
+    if not (p.is_file() and stamp.is_file()):
+        return False
+    try:
+        with zipfile.ZipFile(p) as zf:
+            head = zf.read("modelDescription.xml")[:2048].decode("utf-8", "replace")
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return False
+    return f'generationTool="{GENERATOR}"' in head

@@ -124,8 +124,8 @@ for _cls, _desc in ((M.KerCoupled, "Ker et al. coupled plant with plate inertia 
 
 # The lightweight plants as FMUs built from models/fmu (cosim.fmi): fmu:NAME
 # (FMI 2.0 Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
-from cosim.fmi.component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
-from cosim.fmi.component import fmu_factory, is_fmu_plant  # noqa: E402
+from cosim.plants.fmu_plants import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
+from cosim.plants.fmu_plants import fmu_factory, is_fmu_plant  # noqa: E402
 for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
     for _m in _FMU_BUILT:
         register(PlantEntry(f"{_pre}:{_m}", f"'{_m}' as an FMU (FMI {_ver} {_kind}), built "

@@ -1,0 +1,95 @@
+"""The child process that runs one FMU for :class:`cosim.fmi.isolated.IsolatedFMU`.
+
+Started as ``python -m cosim.fmi.child READ_FD WRITE_FD`` (a plain subprocess, so that it
+also works under a daemonic parent such as a Dask worker). It builds the same in-process
+component the master would, and answers the messages of :mod:`cosim.fmi.wire` until it is
+told to terminate or its input pipe closes (the master's process has gone).
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import struct
+import sys
+
+__all__ = ["serve"]
+
+
+def serve(rfd: int, wfd: int) -> None:
+    from cosim.core.errors import CosimError, SimulationError
+    from cosim.fmi import wire
+    from cosim.fmi.instance import FMUEnded
+    import fmpy  # noqa: F401  (imported before "ready", so start-up is not step time)
+    import scipy.integrate  # noqa: F401
+
+    def reply(op, payload=b""):
+        wire.send(wfd, wire.pack(op, payload))
+
+    reply(b"V", pickle.dumps("ready"))
+    comp = None
+    step = out = None
+    step_len = -1
+    read = os.read
+    while True:
+        try:
+            data = read(rfd, 1 << 16)
+            if len(data) != step_len:  # not a whole step message: the general path
+                data = wire.recv_exactly(rfd, data)
+        except (EOFError, OSError):
+            break  # the master's process is gone
+        op = data[4:5]
+        try:
+            if op == b"D":
+                tick, n, *w = step.unpack_from(data, 5)
+                comp.set_inputs(w)
+                try:
+                    comp.do_step(tick, n)
+                except FMUEnded as exc:
+                    reply(b"X", pickle.dumps((exc.time, exc.message,
+                                              list(comp.get_outputs()))))
+                    continue
+                except CosimError:
+                    raise
+                except Exception as exc:  # as the master would name it
+                    raise SimulationError(comp.name, f"step failed: {exc}",
+                                          time=tick * comp.h) from exc
+                wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
+            elif op == b"S":
+                body = data[5:]
+                cfg = pickle.loads(body)
+                comp = cfg["cls"](cfg["path"], cfg["name"], **cfg["kw"])
+                extra = cfg["extra"]
+                comp.on_setup = lambda h: extra
+                comp.setup(cfg["h"])
+                step = struct.Struct(f"<qq{len(comp.inputs)}d")
+                step_len = 5 + step.size
+                out = struct.Struct(f"<Ic{len(comp.outputs)}d")
+                out_len = out.size - 4
+                wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
+            elif op == b"R":
+                reply(b"V", pickle.dumps(comp.read(pickle.loads(data[5:]))))
+            elif op == b"W":
+                name, value = pickle.loads(data[5:])
+                comp.set_value(name, value)
+                reply(b"V", pickle.dumps(None))
+            elif op == b"T":
+                if comp is not None:
+                    comp.terminate()
+                reply(b"V", pickle.dumps(None))
+                break
+        except CosimError as exc:
+            reply(b"E", wire.error_fields(exc))
+        except Exception as exc:  # a read of a variable that is not there, ...
+            name = comp.name if comp is not None else "fmu"
+            reply(b"E", wire.error_fields(SimulationError(name, f"{type(exc).__name__}: "
+                                                                f"{exc}")))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) > 3 and int(sys.argv[3]) >= 0:
+        try:  # the master's processor: the two take turns (see cosim.fmi.isolated)
+            os.sched_setaffinity(0, {int(sys.argv[3])})
+        except (AttributeError, OSError):
+            pass
+    serve(int(sys.argv[1]), int(sys.argv[2]))

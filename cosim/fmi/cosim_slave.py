@@ -1,0 +1,80 @@
+"""A Co-Simulation FMU as a component: the FMU integrates itself in ``doStep``.
+
+Each tick costs one call that sets all inputs (at ``set_inputs``), the step, and one call
+that gets all outputs. A component without feedthrough (a plant) publishes the outputs
+after ``doStep``: the values at the step's end. One with feedthrough (a controller or
+sensor that declares its outputs depend on its inputs) publishes the outputs read after
+its inputs are set and before ``doStep``: the values at the sample instant, held until the
+next (see docs/semantics.md).
+
+A step the FMU refuses (Discard, Error, Fatal) ends the run with a SimulationError that
+carries the FMU's last log message; this master does not retry a step with a smaller size.
+An FMU that asks to end the simulation (FMI 2: Discard with the Terminated status, FMI 3:
+``terminateSimulation``) ends it through :func:`cosim.fmi.instance.end_of_simulation`.
+"""
+
+from __future__ import annotations
+
+from ctypes import byref
+
+from cosim.fmi.archive import CS
+from cosim.fmi.instance import FMUInstance
+
+__all__ = ["CoSimulationFMU"]
+
+
+class CoSimulationFMU(FMUInstance):
+    """An FMU stepped through its Co-Simulation interface (FMI 2.0 or 3.0).
+
+    Parameters are those of :class:`cosim.fmi.instance.FMUInstance`.
+    """
+
+    kind = CS
+
+    def _start(self) -> None:
+        from fmpy import fmi3
+        fmu = self._fmu
+        if self.file.fmi3:
+            self._flags = [fmi3.fmi3Boolean() for _ in range(3)]
+            self._t_last = fmi3.fmi3Float64()
+            self._step_args = tuple(byref(b) for b in self._flags) + (byref(self._t_last),)
+            self._do_step_c = fmu.fmi3DoStep
+            self._no_set_prior = fmi3.fmi3Boolean(True)
+        else:
+            self._do_step_c = fmu.fmi2DoStep
+
+    def set_inputs(self, values) -> None:
+        self.w = self._win = values
+        self._push_inputs()
+
+    def do_step(self, tick: int, n: int) -> None:
+        from fmpy.fmi1 import FMICallException
+        h = self.h
+        comp = self._fmu.component
+        if self.feedthrough:
+            self._pull_outputs()
+        try:
+            if self.file.fmi3:
+                self._do_step_c(comp, tick * h, n * h, self._no_set_prior, *self._step_args)
+                if self._flags[1].value:  # terminateSimulation
+                    self._ended((tick + n) * h)
+            else:
+                self._do_step_c(comp, tick * h, n * h, 1)
+        except FMICallException as exc:
+            self._refused(exc, tick, n)
+        if not self.feedthrough:
+            self._pull_outputs()
+
+    def _refused(self, exc, tick: int, n: int):
+        from fmpy import fmi2
+        if self.file.fmi3:
+            if self._flags[1].value:
+                self._ended((tick + n) * self.h)
+        elif exc.status == fmi2.fmi2Discard:
+            try:
+                ended = self._fmu.getBooleanStatus(fmi2.fmi2Terminated)
+            except Exception:  # the status is optional: no answer means "not ended"
+                ended = False
+            if ended:
+                self._ended((tick + n) * self.h)
+        self._step_failed(exc, tick * self.h)

@@ -1,0 +1,348 @@
+"""What every in-process FMU component shares: instantiation, typed values, the log, the end.
+
+:class:`FMUInstance` is the part of a component that is the same for Co-Simulation
+(:mod:`cosim.fmi.cosim_slave`) and Model Exchange (:mod:`cosim.fmi.model_exchange`): it
+loads the FMU through fmpy's ``FMU2Slave``/``FMU3Slave``/``FMU2Model``/``FMU3Model``,
+sets the settings, moves the ports' values in one call per type (buffers made once; the
+all-Real case is one C call each way), keeps the FMU's log and ends the instance.
+
+Two hooks let a layer above add what it knows about a particular FMU without this package
+knowing it: ``on_setup(h)`` returns settings that depend on the base step; ``on_terminate(
+component, t, message)`` is called where the FMU asks to end the simulation and may raise
+a more specific :class:`~cosim.core.errors.SimulationError` than the generic one.
+"""
+
+from __future__ import annotations
+
+import collections
+import logging
+import shutil
+from ctypes import byref
+
+from cosim.core.component import Component
+from cosim.core.errors import ConfigurationError, CosimError, SimulationError
+from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
+                               unregister_log_target)
+from cosim.fmi.naming import REAL_TYPES, Ports, feedthrough, port_type, resolve_settings
+
+__all__ = ["FMUInstance", "FMUEnded", "end_of_simulation"]
+
+log = logging.getLogger("cosim.fmi")
+
+
+class FMUEnded(SimulationError):
+    """The FMU asked to end the simulation (FMI 2 Terminated status, FMI 3
+    terminateSimulation); carries the FMU's last message."""
+
+    def __init__(self, component: str, message: str, *, time: float):
+        super().__init__(component, f"the FMU ended the simulation: {message}", time=time)
+        self.message = message
+
+
+def end_of_simulation(component, t: float, message: str):
+    """Raise the error for an FMU that ended the simulation at ``t``: the component's
+    ``on_terminate`` hook may raise a more specific one, else :class:`FMUEnded`."""
+    hook = getattr(component, "on_terminate", None)
+    if hook is not None:
+        hook(component, t, message)
+    raise FMUEnded(component.name, message, time=t)
+
+
+def _status_label(status: int) -> str:
+    return {1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal"}.get(int(status), str(status))
+
+
+class FMUInstance(Component):
+    """An FMU instance in this process, behind the component protocol (a base class).
+
+    Parameters
+    ----------
+    file : FMUFile or path
+        The FMU.
+    name : str
+        The component's name.
+    mapping : dict, optional
+        ``{ours: theirs}`` port names that differ from the FMU's variable names.
+    settings : dict, optional
+        ``{variable: value}`` parameters and input start values, set before
+        initialisation (text is parsed by the variable's type).
+    initial_inputs : dict, optional
+        ``{port: value}`` inputs at t = 0 (by our names).
+    """
+
+    kind = CS
+
+    def __init__(self, file, name: str, *, mapping: dict | None = None,
+                 settings: dict | None = None, initial_inputs: dict | None = None):
+        self.name = name
+        self.file = f = file if isinstance(file, FMUFile) else FMUFile(file, name)
+        self.path = f.path
+        f.check_kind(self.kind)
+        self.ports = p = Ports(f, mapping, name)
+        self.inputs, self.outputs = p.inputs, p.outputs
+        self.feedthrough = feedthrough(f, self.kind, p.in_vars, p.out_vars)
+        self._settings = resolve_settings(f, settings, name)
+        self.w = p.start_inputs(self._settings, initial_inputs, name)
+        self._y = [0.0] * len(self.outputs)
+        self.on_setup = None
+        self.on_terminate = None
+        self.messages = collections.deque(maxlen=50)
+        self.warned: dict[str, int] = {}
+        self._fmu = None
+        self._unzip = None
+        self._env = None
+        self._started = False
+
+    # --- the FMU's log -----------------------------------------------------------------
+    def on_log(self, status: int, category, message) -> None:
+        """One message of the FMU's log: kept for the errors; a warning shown once."""
+        text = message.decode("utf-8", "replace") if isinstance(message, bytes) else str(message)
+        cat = category.decode("utf-8", "replace") if isinstance(category, bytes) else category
+        self.messages.append(text)
+        if int(status) == 1:  # fmi2Warning / fmi3Warning
+            n = self.warned.get(text, 0)
+            self.warned[text] = n + 1
+            if n == 0:  # an FMU that warns every step would drown the run's own output
+                log.warning("warning: component '%s' (%s): %s", self.name, self.path, text)
+        else:  # discards and errors reach the user in the error the component raises
+            log.debug("%s [%s] %s: %s", self.name, cat, _status_label(status), text)
+
+    def last_message(self) -> str:
+        return self.messages[-1] if self.messages else "(the FMU logged no message)"
+
+    # --- set-up ------------------------------------------------------------------------
+    def setup(self, h: float) -> None:
+        import fmpy
+        from fmpy.fmi1 import FMICallException
+        if self._fmu is not None:  # a second run: start from a fresh instance
+            self.terminate()
+        self.h = h
+        f = self.file
+        self.messages.clear()
+        try:
+            self._unzip = fmpy.extract(f.path)
+            self._instantiate()
+            self._initialise(h)
+        except FMICallException as exc:
+            self._cleanup()
+            raise ConfigurationError(self.name, f"{f.path}: {exc.function} failed during "
+                                     f"set-up: {self.last_message()}",
+                                     variable=exc.function, expected="an FMU that initialises "
+                                     "with these settings") from None
+        except CosimError:
+            self._cleanup()
+            raise
+        except Exception as exc:  # the shared library does not load, a missing symbol, ...
+            self._cleanup()
+            raise ConfigurationError(self.name, f"{f.path}: cannot load the FMU: {exc}",
+                                     variable="binaries/" + f.platform,
+                                     expected="a binary that loads on this machine") from None
+        self._started = True
+
+    def _instantiate(self) -> None:
+        from fmpy import fmi2, fmi3
+        f = self.file
+        me = self.kind != CS
+        kw = dict(guid=f.md.guid, unzipDirectory=self._unzip,
+                  modelIdentifier=f.model_identifier(self.kind), instanceName=self.name)
+        if f.fmi3:
+            self._fmu = fmu = (fmi3.FMU3Model if me else fmi3.FMU3Slave)(**kw)
+
+            def log3(env, status, category, message):
+                self.on_log(status, category, message)
+            call = lambda: fmu.instantiate(logMessage=log3)  # noqa: E731
+            function = "fmi3Instantiate" + ("ModelExchange" if me else "CoSimulation")
+        else:
+            from fmpy import calloc, free
+            self._fmu = fmu = (fmi2.FMU2Model if me else fmi2.FMU2Slave)(**kw)
+            cb = fmi2.fmi2CallbackFunctions()
+            cb.logger = fmi2_logger()
+            cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(calloc)
+            cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(free)
+            self._env = register_log_target(self)
+            cb.componentEnvironment = self._env
+            try:
+                from fmpy.logging import addLoggerProxy
+                addLoggerProxy(byref(cb))  # formats the FMU's printf-style messages
+            except Exception:  # pragma: no cover - the proxy is part of fmpy's wheels
+                pass
+            self._callbacks = cb
+            call = lambda: fmu.instantiate(callbacks=cb)  # noqa: E731
+            function = "fmi2Instantiate"
+        try:
+            call()
+        except Exception:
+            if fmu.component:  # not fmpy's NULL check: something else failed
+                raise
+            raise SimulationError(self.name, f"{f.path}: {function} returned NULL: "
+                                  f"{self.last_message()}", variable=function, time=0.0,
+                                  expected="an FMU that instantiates") from None
+
+    def set_value(self, name: str, value) -> None:
+        """Set one variable by the FMU's name (a tunable parameter during the run)."""
+        var = self.file.variables[name]
+        t = port_type(var, self.file.fmi3) or var.type
+        fmu, vr = self._fmu, [var.valueReference]
+        if t == "Boolean":
+            fmu.setBoolean(vr, [bool(value)])
+        elif t in REAL_TYPES or t == "Float32":
+            getattr(fmu, "set" + t)(vr, [float(value)])
+        elif t == "String":
+            fmu.setString(vr, [str(value)])
+        else:
+            getattr(fmu, "set" + t)(vr, [int(value)])
+
+    def read(self, names) -> list[float]:
+        """Values of the variables ``names`` (the FMU's names) as floats."""
+        out = []
+        for n in names:
+            var = self.file.variables[n]
+            t = port_type(var, self.file.fmi3)
+            out.append(float(getattr(self._fmu, "get" + t)([var.valueReference])[0]))
+        return out
+
+    def _initialise(self, h: float) -> None:
+        f, fmu = self.file, self._fmu
+        if not f.fmi3:
+            fmu.setupExperiment(startTime=0.0)
+        for var, val in self._settings:
+            self.set_value(var.name, val)
+        if self.on_setup is not None:
+            for n, val in self.on_setup(h).items():
+                self.set_value(n, val)
+        if f.fmi3:
+            fmu.enterInitializationMode(startTime=0.0)
+        else:
+            fmu.enterInitializationMode()
+        self._make_io()
+        self._win = list(self.w)
+        self._push_inputs()
+        fmu.exitInitializationMode()
+        self._start()
+        self._pull_outputs()
+
+    # --- moving the ports' values ------------------------------------------------------
+    def _make_io(self) -> None:
+        """Per type one group of value references (outputs deduplicated: aliases are
+        read once); Reals through ctypes buffers made once and fmpy's raw C call."""
+        from fmpy import fmi2, fmi3
+        f, fmu = self.file, self._fmu
+        vt, rt = ((fmi3.fmi3ValueReference, fmi3.fmi3Float64) if f.fmi3 else
+                  (fmi2.fmi2ValueReference, fmi2.fmi2Real))
+        real = "Float64" if f.fmi3 else "Real"
+        self._c_set = fmu.fmi3SetFloat64 if f.fmi3 else fmu.fmi2SetReal
+        self._c_get = fmu.fmi3GetFloat64 if f.fmi3 else fmu.fmi2GetReal
+
+        def groups(variables, unique):
+            by = {}
+            for i, v in enumerate(variables):
+                g = by.setdefault(port_type(v, f.fmi3), ([], []))
+                if unique and v.valueReference in g[0]:
+                    g[1].append(g[0].index(v.valueReference))
+                    continue
+                g[0].append(v.valueReference)
+                g[1].append(len(g[0]) - 1)
+            return by
+        ins = groups(self.ports.in_vars, unique=False)
+        outs = groups(self.ports.out_vars, unique=True)
+        t_in = [port_type(v, f.fmi3) for v in self.ports.in_vars]
+        t_out = [port_type(v, f.fmi3) for v in self.ports.out_vars]
+        self._in_real = [i for i, t in enumerate(t_in) if t == real]
+        self._out_real = [i for i, t in enumerate(t_out) if t == real]
+        vr_in, _ = ins.get(real, ([], []))
+        vr_out, where = outs.get(real, ([], []))
+        self._vr_in, self._n_in = (vt * len(vr_in))(*vr_in), len(vr_in)
+        self._buf_in = (rt * len(vr_in))()
+        self._vr_out, self._n_out = (vt * len(vr_out))(*vr_out), len(vr_out)
+        self._buf_out = (rt * len(vr_out))()
+        self._out_where = where  # position in the buffer of each Real output
+        self._all_real_in = len(self._in_real) == len(t_in)
+        self._plain_out = (len(self._out_real) == len(t_out) and where == list(range(len(where))))
+        self._in_other = [(getattr(fmu, "set" + t), vrs, [i for i, tt in enumerate(t_in)
+                                                          if tt == t], t)
+                          for t, (vrs, _) in ins.items() if t != real]
+        self._out_other = [(getattr(fmu, "get" + t), vrs, pos,
+                            [i for i, tt in enumerate(t_out) if tt == t])
+                           for t, (vrs, pos) in outs.items() if t != real]
+
+    def _push_inputs(self) -> None:
+        w = self._win
+        if self._n_in:
+            self._buf_in[:] = w if self._all_real_in else [w[i] for i in self._in_real]
+            if self.file.fmi3:
+                self._c_set(self._fmu.component, self._vr_in, self._n_in, self._buf_in,
+                            self._n_in)
+            else:
+                self._c_set(self._fmu.component, self._vr_in, self._n_in, self._buf_in)
+        for setter, vrs, idx, t in self._in_other:
+            if t == "Boolean":
+                setter(vrs, [w[i] != 0.0 for i in idx])
+            else:  # integers: the nearest (a float port carries them)
+                setter(vrs, [int(round(w[i])) for i in idx])
+
+    def _pull_outputs(self) -> None:
+        if self._n_out:
+            if self.file.fmi3:
+                self._c_get(self._fmu.component, self._vr_out, self._n_out, self._buf_out,
+                            self._n_out)
+            else:
+                self._c_get(self._fmu.component, self._vr_out, self._n_out, self._buf_out)
+        if self._plain_out:
+            self._y = self._buf_out[:]
+            return
+        y = [0.0] * len(self.outputs)
+        buf, where = self._buf_out, self._out_where
+        for j, i in enumerate(self._out_real):
+            y[i] = buf[where[j]]
+        for getter, vrs, pos, idx in self._out_other:
+            vals = getter(vrs)
+            for j, i in enumerate(idx):
+                y[i] = float(vals[pos[j]])
+        self._y = y
+
+    def get_outputs(self):
+        return self._y
+
+    def _ended(self, t: float):
+        """The FMU asked to end the simulation at ``t``."""
+        try:
+            self._pull_outputs()
+        except Exception:  # outputs may not be readable any more; the end is the news
+            pass
+        end_of_simulation(self, t, self.last_message())
+
+    def _step_failed(self, exc, t: float):
+        """An FMI call failed during the step from ``t``: one SimulationError."""
+        raise SimulationError(self.name, f"{exc.function} returned "
+                              f"{_status_label(exc.status)} at t = {t:g} s ({self.path}): "
+                              f"{self.last_message()}", time=t,
+                              expected="a successful step") from None
+
+    # --- the end -----------------------------------------------------------------------
+    def terminate(self) -> None:
+        fmu = self._fmu
+        try:
+            if fmu is not None and self._started:
+                try:
+                    fmu.terminate()
+                except Exception:  # an FMU in its error state refuses; free it anyway
+                    pass
+        finally:
+            self._cleanup()
+
+    def _cleanup(self) -> None:
+        fmu, self._fmu = self._fmu, None
+        if fmu is not None:
+            try:  # fmpy's freeInstance also unloads the library; without an instance
+                if getattr(fmu, "component", None):  # (instantiate returned NULL) unload it
+                    fmu.freeInstance()
+                else:
+                    fmu.freeLibrary()
+            except Exception:
+                pass
+        unregister_log_target(self._env)
+        self._env = None
+        if self._unzip is not None:
+            shutil.rmtree(self._unzip, ignore_errors=True)
+            self._unzip = None
+        self._started = False

@@ -1,0 +1,305 @@
+"""An FMU in a child process, behind the same component protocol.
+
+Third-party FMUs crash, hang and lie; in a child process a crash or a hang ends the run
+with a SimulationError instead of ending the master's process. The master needs no
+change: :class:`IsolatedFMU` is a component whose ``do_step`` sends the inputs and the
+step to the child and waits for the outputs (one round trip per step, over two pipes,
+see :mod:`cosim.fmi.wire`; ``set_inputs`` and ``get_outputs`` stay local).
+
+- the child dies (a signal, abort, exit) during a call: "the FMU process died with
+  signal SIGSEGV during fmi2DoStep at t = ... s (FILE)", with the time of the step that
+  failed; what the observers recorded up to the last completed step is kept;
+- a call gets no answer within ``step_timeout`` seconds of wall time: "no answer from
+  fmi2DoStep at t = ... s after 10 s (FILE)"; the child is killed.
+
+Both hold for the set-up (instantiation, initialisation) too, at t = 0: the FMU failed,
+not the user's input. Everything that is known from the file alone (ports, settings,
+feedthrough) is checked here, in the master's process, before any child starts.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import select
+import signal
+import struct
+import subprocess
+import sys
+import weakref
+from pathlib import Path
+
+from cosim.core.component import Component
+from cosim.core.errors import SimulationError
+from cosim.fmi import wire
+from cosim.fmi.instance import end_of_simulation
+
+__all__ = ["IsolatedFMU"]
+
+#: seconds allowed for the child's interpreter to start and import fmpy (not step time)
+START_TIMEOUT = 60.0
+
+
+def _current_cpu() -> int:
+    """The processor this process runs on (Linux), else -1.
+
+    Master and child run in lock-step, never at the same time; on one processor the
+    hand-over is a direct switch, while across two each wake-up waits for the other
+    processor (measured: 13 us a step against 50-100 us on a loaded two-core machine).
+    """
+    try:
+        with open("/proc/self/stat") as fh:
+            return int(fh.read().rsplit(")", 1)[1].split()[36])
+    except (OSError, ValueError, IndexError):
+        return -1
+
+
+_PIN = {"count": 0, "saved": None}
+
+
+def _pin_master() -> int:
+    """Pin the master's thread to the processor it runs on, for as long as an isolated
+    FMU is set up (counted), so that master and children share one; the processor, or -1."""
+    cpu = _current_cpu()
+    if cpu < 0 or not hasattr(os, "sched_setaffinity"):
+        return -1
+    if _PIN["count"] == 0:
+        try:
+            _PIN["saved"] = os.sched_getaffinity(0)
+            os.sched_setaffinity(0, {cpu})
+        except OSError:
+            return -1
+    else:
+        cpu = next(iter(os.sched_getaffinity(0)))
+    _PIN["count"] += 1
+    return cpu
+
+
+def _unpin_master() -> None:
+    if _PIN["count"] == 0:
+        return
+    _PIN["count"] -= 1
+    if _PIN["count"] == 0 and _PIN["saved"] is not None:
+        try:
+            os.sched_setaffinity(0, _PIN["saved"])
+        except OSError:
+            pass
+        _PIN["saved"] = None
+
+
+def _reap(proc, fds):
+    """Kill and wait for a child whose component was never terminated."""
+    for fd in fds:
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    if proc.poll() is None:
+        proc.kill()
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            pass
+
+
+class IsolatedFMU(Component):
+    """The in-process component ``local`` (built, not set up), run in a child process.
+
+    Parameters
+    ----------
+    local : FMUInstance
+        A :class:`~cosim.fmi.cosim_slave.CoSimulationFMU` or
+        :class:`~cosim.fmi.model_exchange.ModelExchangeFMU`; its ports, feedthrough and
+        start inputs are this component's; the child builds the same one.
+    kw : dict
+        The keywords ``local`` was made with (the child makes its own from them).
+    step_timeout : float
+        Seconds of wall time a call may take before the child is killed.
+    """
+
+    def __init__(self, local, kw: dict, step_timeout: float = 10.0):
+        self.local = local
+        self.name, self.path, self.file = local.name, local.path, local.file
+        self.kind = local.kind
+        self.inputs, self.outputs = local.inputs, local.outputs
+        self.feedthrough = local.feedthrough
+        self.ports = local.ports
+        self.w = list(local.w)
+        self._y = list(local.get_outputs())
+        self._kw = kw
+        self.step_timeout = float(step_timeout)
+        self.on_setup = None
+        self.on_terminate = None
+        self._proc = None
+        self._pinned = False
+        self._step_fn = "fmi3DoStep" if self.file.fmi3 else "fmi2DoStep"
+        if self.kind != "CoSimulation":
+            self._step_fn = "the Model Exchange integration"
+
+    # --- the child ---------------------------------------------------------------------
+    def _start_child(self) -> None:
+        import cosim
+        r_child, w_parent = os.pipe()
+        r_parent, w_child = os.pipe()
+        env = dict(os.environ)
+        root = str(Path(cosim.__file__).resolve().parent.parent)  # cosim importable there
+        env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"]
+                                    if env.get("PYTHONPATH") else "")
+        cpu = _pin_master()
+        self._pinned = cpu >= 0
+        try:
+            self._proc = subprocess.Popen(
+                [sys.executable, "-m", "cosim.fmi.child", str(r_child), str(w_child),
+                 str(cpu)],
+                pass_fds=(r_child, w_child), stdin=subprocess.DEVNULL, env=env)
+        finally:
+            os.close(r_child)
+            os.close(w_child)
+        self._rfd, self._wfd = r_parent, w_parent
+        self._poll = select.poll()
+        self._poll.register(r_parent, select.POLLIN)
+        self._finalizer = weakref.finalize(self, _reap, self._proc, (r_parent, w_parent))
+
+    def _wait(self, timeout: float, what: str, t: float):
+        def wait():
+            if not self._poll.poll(timeout * 1000.0):
+                self._kill()
+                raise SimulationError(self.name, f"no answer from {what} at t = {t:g} s "
+                                      f"after {timeout:g} s ({self.path}); the FMU process "
+                                      "was killed", time=t, expected="an FMU that answers")
+        return wait
+
+    def _died(self, what: str, t: float):
+        try:
+            rc = self._proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:  # the pipe closed but the process lingers
+            self._kill()
+            rc = self._proc.returncode
+        if rc is not None and rc < 0:
+            try:
+                how = f"signal {signal.Signals(-rc).name}"
+            except ValueError:
+                how = f"signal {-rc}"
+        else:
+            how = f"exit status {rc}"
+        self._close()
+        return SimulationError(self.name, f"the FMU process died with {how} during {what} "
+                               f"at t = {t:g} s ({self.path})", time=t,
+                               expected="an FMU that does not crash")
+
+    def _call(self, message: bytes, what: str, t: float, timeout: float | None = None):
+        """Send one message, wait for the reply: (op, payload)."""
+        if self._proc is None:
+            raise SimulationError(self.name, f"{what} after the FMU process ended", time=t)
+        wait = self._wait(self.step_timeout if timeout is None else timeout, what, t)
+        try:
+            if message:
+                wire.send(self._wfd, message)
+            wait()
+            data = wire.recv_exactly(self._rfd, os.read(self._rfd, 1 << 16), wait)
+        except (EOFError, BrokenPipeError, ConnectionResetError):
+            raise self._died(what, t) from None
+        return data[4:5], data[5:]
+
+    def _answer(self, op, body, t: float):
+        if op == b"E":
+            raise wire.error_from_fields(body)
+        if op == b"X":
+            t_end, message, y = pickle.loads(body)
+            self._y = y
+            end_of_simulation(self, t_end, message)
+        return body
+
+    def _kill(self) -> None:
+        if self._proc is not None and self._proc.poll() is None:
+            self._proc.kill()
+            self._proc.wait()
+        self._close()
+
+    def _close(self) -> None:
+        if self._proc is not None:
+            self._finalizer()
+            self._proc = None
+            if self._pinned:
+                self._pinned = False
+                _unpin_master()
+
+    # --- the protocol ------------------------------------------------------------------
+    def setup(self, h: float) -> None:
+        if self._proc is not None:  # a second run: a fresh child
+            self.terminate()
+        self.h = h
+        self.w = list(self.local.w)
+        self._start_child()
+        op, body = self._call(b"", "the start of the FMU process", 0.0, START_TIMEOUT)
+        extra = dict(self.on_setup(h)) if self.on_setup is not None else {}
+        cfg = {"cls": type(self.local), "path": self.path, "name": self.name, "kw": self._kw,
+               "h": h, "extra": extra}
+        init = "fmi3Instantiate" if self.file.fmi3 else "fmi2Instantiate"
+        op, body = self._call(wire.pack(b"S", pickle.dumps(cfg)),
+                              f"set-up ({init}, initialisation)", 0.0)
+        try:
+            self._answer(op, body, 0.0)
+        except Exception:
+            self._kill()
+            raise
+        self._head = struct.Struct(f"<Icqq{len(self.inputs)}d")
+        self._len = self._head.size - 4
+        self._out = struct.Struct(f"<{len(self.outputs)}d")
+        self._reply_len = 5 + self._out.size
+        self._timeout_ms = self.step_timeout * 1000.0
+        self._y = list(self._out.unpack(body))
+
+    def set_inputs(self, values) -> None:
+        self.w = values
+
+    def do_step(self, tick: int, n: int) -> None:
+        # the hot path, inlined: one write, one poll (the timeout), one read
+        msg = self._head.pack(self._len, b"D", tick, n, *self.w)
+        try:
+            os.write(self._wfd, msg)
+            ready = self._poll.poll(self._timeout_ms)
+            data = os.read(self._rfd, 1 << 16) if ready else b""
+        except (BrokenPipeError, ConnectionResetError):
+            raise self._died(self._step_fn, tick * self.h) from None
+        if len(data) == self._reply_len and data[4] == 79:  # b"O": the outputs
+            self._y = list(self._out.unpack_from(data, 5))
+            return
+        t = tick * self.h
+        if not ready:
+            self._wait(self.step_timeout, self._step_fn, t)()  # raises: no answer
+        if not data:
+            raise self._died(self._step_fn, t)
+        try:
+            data = wire.recv_exactly(self._rfd, data, self._wait(self.step_timeout,
+                                                                 self._step_fn, t))
+        except (EOFError, BrokenPipeError, ConnectionResetError):
+            raise self._died(self._step_fn, t) from None
+        self._answer(data[4:5], data[5:], t)
+
+    def get_outputs(self):
+        return self._y
+
+    def read(self, names) -> list[float]:
+        """Values of FMU variables by name, read in the child."""
+        op, body = self._call(wire.pack(b"R", pickle.dumps(list(names))), "a read", 0.0)
+        return pickle.loads(self._answer(op, body, 0.0))
+
+    def set_value(self, name: str, value) -> None:
+        op, body = self._call(wire.pack(b"W", pickle.dumps((name, value))), "a set", 0.0)
+        self._answer(op, body, 0.0)
+
+    def terminate(self) -> None:
+        if self._proc is None:
+            return
+        try:
+            op, body = self._call(wire.pack(b"T"), "fmiTerminate", 0.0)
+        except SimulationError:
+            pass  # killed or died: nothing left to end
+        finally:
+            if self._proc is not None:
+                try:
+                    self._proc.wait(timeout=self.step_timeout)
+                except subprocess.TimeoutExpired:
+                    self._kill()
+            self._close()

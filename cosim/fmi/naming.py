@@ -1,0 +1,215 @@
+"""How an FMU's variables become a component's ports and settings.
+
+Ports are the FMU's inputs and outputs of type Real, Integer or Boolean (FMI 3.0: Float64,
+Float32, Int8..Int64, UInt8..UInt64, Boolean; enumerations as integers). They appear at
+the component as floats: an integer input takes the nearest integer, a Boolean input is
+true where the value is not zero, and Boolean outputs read 0.0 or 1.0. A port is named by
+its variable unless ``mapping`` (``{ours: theirs}``) gives it our name.
+
+Settings (``{variable: value}``) set parameters and start values of inputs before
+initialisation; a value may be text (as read from a command line) and is parsed by the
+variable's type.
+
+Refused with a ConfigurationError naming the file and the variable: a mapping to a
+variable that is not an input or output, a variable mapped twice, two variables under one
+signal name, two inputs on one value reference (the FMU could not tell them apart;
+aliased *outputs* are legal FMI and are read once), a setting for a variable that cannot
+be set, and a value that is not of the variable's type.
+"""
+
+from __future__ import annotations
+
+from cosim.core.errors import ConfigurationError
+
+__all__ = ["Ports", "port_type", "parse_value", "resolve_settings", "feedthrough",
+           "parse_maps", "split_settings", "MAP_PREFIX"]
+
+_FMI3_PORT = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
+              "Int64", "UInt64", "Boolean")
+REAL_TYPES = ("Real", "Float64")
+MAP_PREFIX = "map:"
+
+
+def port_type(var, fmi3: bool) -> str | None:
+    """fmpy's set/get suffix for a port variable (``setReal``, ``setInt32``, ...), or None
+    for a type that cannot be a port (String, Binary, Clock)."""
+    t = var.type
+    if fmi3:
+        if t == "Enumeration":
+            return "Int64"  # FMI 3.0 enumerations are Int64 at the API
+        return t if t in _FMI3_PORT else None
+    if t in ("Real", "Integer", "Boolean"):
+        return t
+    return "Integer" if t == "Enumeration" else None
+
+
+def _vr_space(var, fmi3: bool) -> str:
+    """FMI 2.0 numbers value references per base type; FMI 3.0 across all variables."""
+    if fmi3:
+        return ""
+    return "Integer" if var.type == "Enumeration" else var.type
+
+
+class Ports:
+    """The inputs and outputs of an FMU under our names.
+
+    Attributes
+    ----------
+    inputs, outputs : tuple of str
+        Port names (ours where ``mapping`` renames, else the FMU's).
+    in_vars, out_vars : list
+        fmpy's variables behind them, in the same order.
+    """
+
+    def __init__(self, file, mapping: dict | None, component: str):
+        f, fmi3 = file, file.fmi3
+        ports = [v for v in f.md.modelVariables if v.causality in ("input", "output")
+                 and port_type(v, fmi3) is not None]
+        theirs_to_ours = {}
+        for ours, theirs in (mapping or {}).items():
+            var = f.variables.get(theirs)
+            if var is None or var not in ports:
+                what = (f"the FMU has no variable '{theirs}'" if var is None else
+                        f"'{theirs}' is a {var.causality} {var.type}, not an input or output "
+                        "of type Real, Integer or Boolean")
+                raise ConfigurationError(component, f"{f.path}: mapping '{ours}' -> "
+                                         f"'{theirs}': {what}", variable=theirs,
+                                         expected="one of: " + ", ".join(v.name for v in ports))
+            if theirs in theirs_to_ours:
+                raise ConfigurationError(component, f"{f.path}: '{theirs}' is mapped twice "
+                                         f"(to '{theirs_to_ours[theirs]}' and '{ours}')",
+                                         variable=theirs, expected="one signal per variable")
+            theirs_to_ours[theirs] = ours
+        self.in_vars = [v for v in ports if v.causality == "input"]
+        self.out_vars = [v for v in ports if v.causality == "output"]
+        self.inputs = tuple(theirs_to_ours.get(v.name, v.name) for v in self.in_vars)
+        self.outputs = tuple(theirs_to_ours.get(v.name, v.name) for v in self.out_vars)
+        for names in (self.inputs, self.outputs):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            if dup:
+                raise ConfigurationError(component, f"{f.path}: two FMU variables map to "
+                                         f"signal '{dup[0]}'", variable=dup[0],
+                                         expected="distinct signal names")
+        seen = {}
+        for v in self.in_vars:
+            key = (_vr_space(v, fmi3), v.valueReference)
+            if key in seen:
+                raise ConfigurationError(component, f"{f.path}: inputs '{seen[key].name}' and "
+                                         f"'{v.name}' share value reference {v.valueReference}",
+                                         variable=v.name,
+                                         expected="one value reference per input")
+            seen[key] = v
+        self.variable = dict(zip(self.inputs + self.outputs, self.in_vars + self.out_vars))
+
+    def start_inputs(self, settings_values: dict, initial_inputs: dict | None,
+                     component: str) -> list[float]:
+        """Input values at t = 0: the FMU's start values, then settings, then
+        ``initial_inputs`` (by our names)."""
+        w = []
+        for v in self.in_vars:
+            try:
+                w.append(float(v.start) if v.start is not None else 0.0)
+            except ValueError:  # "true"/"false" of a Boolean
+                w.append(1.0 if str(v.start).strip().lower() == "true" else 0.0)
+        for var, val in settings_values:
+            if var in self.in_vars:
+                w[self.in_vars.index(var)] = float(val)
+        for k, val in (initial_inputs or {}).items():
+            if k not in self.inputs:
+                raise ConfigurationError(component, "no such input", variable=k,
+                                         expected="one of: " + ", ".join(self.inputs))
+            w[self.inputs.index(k)] = float(val)
+        return w
+
+
+def parse_value(component: str, path: str, var, text):
+    """A setting's value as the Python type of ``var`` (text accepted)."""
+    t = var.type
+    try:
+        if t in REAL_TYPES or t == "Float32":
+            return float(text)
+        if t == "Boolean":
+            if isinstance(text, bool):
+                return text
+            s = str(text).strip().lower()
+            if s in ("1", "1.0", "true", "yes", "on"):
+                return True
+            if s in ("0", "0.0", "false", "no", "off"):
+                return False
+            raise ValueError(text)
+        if t in ("Integer", "Enumeration") or t.startswith(("Int", "UInt")):
+            f = float(text)
+            if f != int(f):
+                raise ValueError(text)
+            return int(f)
+        return str(text)
+    except (TypeError, ValueError, OverflowError):
+        raise ConfigurationError(component, f"{path}: {var.name}={text!r} is not a {t}",
+                                 variable=var.name, expected=f"a {t} value") from None
+
+
+def resolve_settings(file, settings: dict | None, component: str) -> list[tuple]:
+    """``{variable: value}`` -> ``[(fmpy variable, parsed value)]``, refusing what cannot
+    be set before initialisation."""
+    settable = [v.name for v in file.md.modelVariables
+                if v.causality in ("parameter", "input", "structuralParameter")
+                and v.variability != "constant"]
+    out = []
+    for key, text in (settings or {}).items():
+        var = file.variables.get(key)
+        if var is None or var.name not in settable:
+            raise ConfigurationError(component, f"{file.path}: no parameter or input '{key}'",
+                                     variable=key, expected="one of: " + ", ".join(settable))
+        out.append((var, parse_value(component, file.path, var, text)))
+    return out
+
+
+def feedthrough(file, kind: str, in_vars, out_vars) -> bool:
+    """Whether an output depends on an input of the same instant, by the FMU's ModelStructure.
+
+    An output that lists its dependencies depends on the inputs it lists. One that lists
+    none depends, by the standard's default, on all inputs; we take that default for
+    Model Exchange, but for Co-Simulation only an explicit dependency counts, so that an
+    ordinary plant FMU that leaves the list out does not close an algebraic loop.
+    """
+    if not in_vars:
+        return False
+    inputs = set(map(id, in_vars))
+    outs = set(map(id, out_vars))
+    for u in file.md.outputs:
+        if id(u.variable) not in outs:
+            continue
+        if u.dependencies is None:
+            if kind == "ModelExchange":
+                return True
+            continue
+        if any(id(d) in inputs for d in u.dependencies):
+            return True
+    return False
+
+
+def split_settings(settings: dict) -> tuple[dict, dict]:
+    """Settings with ``map:OURS`` entries -> (settings, ``{ours: theirs}`` mapping)."""
+    starts, mapping = {}, {}
+    for k, v in settings.items():
+        if k.startswith(MAP_PREFIX):
+            mapping[k[len(MAP_PREFIX):]] = v
+        else:
+            starts[k] = v
+    return starts, mapping
+
+
+def parse_maps(pairs: list[str] | None) -> dict[str, str]:
+    """``["alpha=phi", ...]`` -> settings ``{"map:alpha": "phi"}`` (one pair per entry)."""
+    out = {}
+    for p in pairs or []:
+        ours, sep, theirs = p.partition("=")
+        ours, theirs = ours.strip(), theirs.strip()
+        if not sep or not ours or not theirs or "=" in theirs:
+            raise ConfigurationError("plant", f"mapping {p!r}", variable=p,
+                                     expected="one OURS=THEIRS pair per mapping entry")
+        if MAP_PREFIX + ours in out:
+            raise ConfigurationError("plant", f"mapping {p!r}: '{ours}' is mapped twice",
+                                     variable=ours, expected="one mapping per signal")
+        out[MAP_PREFIX + ours] = theirs
+    return out

@@ -1,0 +1,174 @@
+"""The ball-on-plate plants as FMUs: the glue between the plant registry and :mod:`cosim.fmi`.
+
+Plant names: ``fmu:NAME`` (FMI 2.0 Co-Simulation), ``fmu3:NAME`` (FMI 3.0), ``fmu-me:NAME``
+and ``fmu3-me:NAME`` (Model Exchange) for NAME in reduced, linear, linear-di, ker (built
+from ``models/fmu`` by :mod:`cosim.fmi.build`), and ``path/to/any.fmu`` (or ``fmu:path``,
+``fmu-me:path``, ...) for a user's own. What only a ball-on-plate plant means is added
+here: the units of our signals checked against the FMU's declared units, ``substeps`` (the
+RK4 sub-steps of the project's FMUs), and a ball off the plate named as
+:class:`~cosim.core.errors.BallOffPlate` from the FMU's ``plate.half_u``/``plate.half_v``.
+
+Settings are ``--set`` style text: the FMU's parameters, ``map:OURS`` entries (mapping),
+``substeps``, and the run options :data:`ISOLATE` and :data:`STEP_TIMEOUT`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cosim.core.errors import BallOffPlate, ConfigurationError
+from cosim.fmi import fmu
+from cosim.fmi.archive import CS, ME, FMUFile
+from cosim.fmi.naming import split_settings
+
+__all__ = ["SIGNAL_UNITS", "BUILT", "PREFIXES", "ISOLATE", "STEP_TIMEOUT", "is_fmu_plant",
+           "make_fmu_plant", "fmu_factory", "check_units", "isolation_settings"]
+
+#: units of the scenario's signals (ours), as a unit name and base-unit exponents
+SIGNAL_UNITS = {}
+for _n in ("alpha", "beta", "theta_x", "theta_y"):
+    SIGNAL_UNITS[_n] = ("rad", {})
+    SIGNAL_UNITS[_n + "_dot"] = ("rad/s", {"s": -1})
+    SIGNAL_UNITS[_n + "_ddot"] = ("rad/s2", {"s": -2})
+for _n in ("u", "v", "x", "y"):
+    SIGNAL_UNITS[_n] = ("m", {"m": 1})
+    SIGNAL_UNITS[_n + "_dot"] = ("m/s", {"m": 1, "s": -1})
+    SIGNAL_UNITS[_n + "_ddot"] = ("m/s2", {"m": 1, "s": -2})
+for _n in ("omega_u", "omega_v", "omega_w"):
+    SIGNAL_UNITS[_n] = ("rad/s", {"s": -1})
+SIGNAL_UNITS["F1"] = SIGNAL_UNITS["F2"] = ("N", {"kg": 1, "m": 1, "s": -2})
+
+#: plant name -> (FMU model, settings it implies)
+BUILT = {"reduced": ("reduced", {}), "linear": ("linear", {"r_term": "true"}),
+         "linear-di": ("linear", {"r_term": "false"}), "ker": ("ker", {})}
+#: prefix -> (FMI version, kind)
+PREFIXES = {"fmu": ("2.0", CS), "fmu3": ("3.0", CS), "fmu-me": ("2.0", ME),
+            "fmu3-me": ("3.0", ME)}
+#: settings keys of the run options (true/false; seconds)
+ISOLATE, STEP_TIMEOUT = "fmu:isolate", "fmu:step_timeout"
+_SUBSTEP = "rk4.h_max"
+
+
+def _exponents(base) -> dict:
+    """Base-unit exponents of an fmpy BaseUnit, without rad (angles are dimensionless)."""
+    return {k: getattr(base, k) for k in ("kg", "m", "s", "A", "K", "mol", "cd")
+            if getattr(base, k)}
+
+
+def check_units(comp) -> None:
+    """Refuse a port whose declared unit is not that of our signal of the same name."""
+    f = comp.file
+    for ours, var in comp.ports.variable.items():
+        theirs = f.unit_of(var)
+        if theirs is None or ours not in SIGNAL_UNITS:
+            continue
+        name, exps = SIGNAL_UNITS[ours]
+        if theirs == name:
+            continue
+        unit = f.units.get(theirs)
+        base = unit.baseUnit if unit is not None else None
+        if base is not None and _exponents(base) == exps and base.factor == 1.0 \
+                and base.offset == 0.0:
+            continue
+        raise ConfigurationError(comp.name, f"{f.path}: variable '{var.name}' is in "
+                                 f"'{theirs}' but signal '{ours}' is in '{name}'",
+                                 variable=var.name, expected=f"unit '{name}' (or one with the "
+                                 "same base units and factor 1)")
+
+
+def _off_plate(comp, t: float, message: str) -> None:
+    """The FMU ended the simulation: a BallOffPlate where the ball is past a half-size."""
+    plate = [(o, f"plate.half_{o}") for o in ("u", "v")
+             if f"plate.half_{o}" in comp.file.variables and o in comp.outputs]
+    if not plate:
+        return
+    y = comp.get_outputs()
+    halves = comp.read([h for _, h in plate])
+    for (o, _), half in zip(plate, halves):
+        val = y[comp.outputs.index(o)]
+        if not abs(val) < half * (1.0 - 1e-9):  # a located crossing sits on the edge
+            raise BallOffPlate(comp.name, f"ball left the plate at {o}={val:.4f} m "
+                               f"(FMU: {message})", variable=o, time=t,
+                               expected=f"|{o}| <= {half:g} m")
+
+
+def is_fmu_plant(plant: str) -> bool:
+    prefix, sep, _ = plant.partition(":")
+    return plant.endswith(".fmu") or (bool(sep) and prefix in PREFIXES)
+
+
+def isolation_settings(isolate: bool | None, step_timeout: float | None) -> dict:
+    """The run options as settings (what the command line passes through)."""
+    out = {}
+    if isolate is not None:
+        out[ISOLATE] = "true" if isolate else "false"
+    if step_timeout is not None:
+        out[STEP_TIMEOUT] = str(step_timeout)
+    return out
+
+
+def _int_setting(name, key, text) -> int:
+    try:
+        n = int(text)
+    except (TypeError, ValueError):
+        n = 0
+    if n < 1 or str(n) != str(text).strip():
+        raise ConfigurationError(name, f"{key}={text!r}", variable=key,
+                                 expected="a positive integer")
+    return n
+
+
+def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant",
+                   initial_inputs: dict | None = None):
+    """Build the FMU plant ``plant`` (see the module doc) from ``--set`` style settings."""
+    from cosim.fmi.build import build
+    from cosim.plants.registry import parse_bool, parse_float
+    starts, mapping = split_settings(dict(settings or {}))
+    isolate = starts.pop(ISOLATE, None)
+    if isolate is not None:
+        isolate = parse_bool(ISOLATE, isolate)
+    timeout = parse_float(STEP_TIMEOUT, starts.pop(STEP_TIMEOUT, 10.0))
+    substeps = starts.pop("substeps", None)
+    if substeps is not None:
+        substeps = _int_setting(name, "substeps", substeps)
+    prefix, sep, rest = plant.partition(":")
+    version, kind = PREFIXES.get(prefix, (None, None)) if sep else (None, None)
+    target = rest if sep and prefix in PREFIXES else plant
+    if target.endswith(".fmu"):
+        path = Path(target)
+        if version is not None:
+            f = FMUFile(path, name)
+            if f.version[0] != version[0]:
+                raise ConfigurationError(name, f"{path} is an FMI {f.version} FMU, "
+                                         f"'{prefix}:' names FMI {version}", variable="plant",
+                                         expected="fmu:/fmu-me: for FMI 2.0, fmu3:/fmu3-me: "
+                                         "for FMI 3.0, or the bare path")
+    elif target in BUILT:
+        model, implied = BUILT[target]
+        path = build(model, version).path
+        starts = {**implied, **starts}
+    else:
+        raise ConfigurationError(name, f"unknown FMU plant '{plant}'", variable="plant",
+                                 expected="one of: " + ", ".join(
+                                     f"{p}:{m}" for p in PREFIXES for m in BUILT)
+                                 + ", or path/to/file.fmu")
+    for k, v in (initial_inputs or {}).items():  # an input's start value, by our name
+        starts[mapping.get(k, k)] = v
+    if substeps is not None and _SUBSTEP not in FMUFile(path, name).variables:
+        raise ConfigurationError(name, f"{path}: 'substeps' applies to the project's own "
+                                 f"FMUs only (no {_SUBSTEP})", variable="substeps",
+                                 expected="an FMU built from models/fmu")
+    comp = fmu(path, name=name, mapping=mapping, settings=starts, isolate=isolate,
+               step_timeout=timeout, kind=kind)
+    check_units(comp)
+    if substeps is not None:
+        comp.on_setup = lambda h: {_SUBSTEP: h / substeps}
+    comp.on_terminate = _off_plate
+    return comp
+
+
+def fmu_factory(plant: str):
+    """A registry factory for ``plant`` (the signature of cosim.plants' factories)."""
+    def factory(settings: dict, name: str = "plant", initial_inputs=None):
+        return make_fmu_plant(plant, settings, name, initial_inputs)
+    return factory
