@@ -34,9 +34,10 @@ class FMUEnded(SimulationError):
     """The FMU asked to end the simulation (FMI 2 Terminated status, FMI 3
     terminateSimulation); carries the FMU's last message."""
 
-    def __init__(self, component: str, message: str, *, time: float):
-        super().__init__(component, f"the FMU ended the simulation: {message}", time=time)
-        self.message = message
+    def __init__(self, component: str, message: str, *, time: float, path: str = ""):
+        super().__init__(component, f"the FMU ended the simulation at t = {time:g} s "
+                         f"({path}): {message}", time=time)
+        self.message, self.path = message, path
 
 
 def end_of_simulation(component, t: float, message: str):
@@ -45,7 +46,7 @@ def end_of_simulation(component, t: float, message: str):
     hook = getattr(component, "on_terminate", None)
     if hook is not None:
         hook(component, t, message)
-    raise FMUEnded(component.name, message, time=t)
+    raise FMUEnded(component.name, message, time=t, path=component.path)
 
 
 def _status_label(status: int) -> str:

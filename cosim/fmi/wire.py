@@ -50,7 +50,8 @@ def error_fields(exc) -> bytes:
     survive pickle's default protocol)."""
     return pickle.dumps({"cls": type(exc).__name__, "component": exc.component,
                          "detail": exc.detail, "variable": exc.variable, "time": exc.time,
-                         "expected": exc.expected, "message": getattr(exc, "message", None)})
+                         "expected": exc.expected, "message": getattr(exc, "message", None),
+                         "path": getattr(exc, "path", "")})
 
 
 def error_from_fields(data: bytes):
@@ -58,7 +59,7 @@ def error_from_fields(data: bytes):
     from cosim.fmi.instance import FMUEnded
     d = pickle.loads(data)
     if d["cls"] == "FMUEnded":
-        return FMUEnded(d["component"], d["message"], time=d["time"])
+        return FMUEnded(d["component"], d["message"], time=d["time"], path=d["path"])
     cls = getattr(errors, d["cls"], None)
     if not (isinstance(cls, type) and issubclass(cls, errors.CosimError)):
         cls = errors.SimulationError
