@@ -14,8 +14,11 @@ EPILOG = ("Exit status: 0 success, 1 a simulation that failed (NaN, failed step,
 def _cmd_simulate(args) -> int:
     from cosim.plants.registry import parse_settings
     from cosim.studies.simulate import simulate
-    summary = simulate(args.plant, args.input, args.stop_time, args.out,
-                       _with_maps(parse_settings(args.set), args), h=args.h, seed=args.seed)
+    from cosim.plants.fmu_plants import isolation_settings
+    settings = {**_with_maps(parse_settings(args.set), args),
+                **isolation_settings(args.isolate, args.step_timeout)}
+    summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
+                       seed=args.seed)
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -172,6 +175,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--map", action="append", metavar="OURS=THEIRS",
                    help="FMU plants: signal OURS is the FMU's variable THEIRS, one pair per "
                         "flag (names that match need none), e.g. --map alpha=phi")
+    s.add_argument("--isolate", action=argparse.BooleanOptionalAction, default=None,
+                   help="FMU plants: run the FMU in a child process, so that its crash or "
+                        "hang fails the run (default: a user's FMU isolated, ours not)")
+    s.add_argument("--step-timeout", type=float, default=None, metavar="S",
+                   help="isolated FMU plants: seconds of wall time per step (default 10)")
     s.set_defaults(func=_cmd_simulate)
 
     c = sub.add_parser("compare-models", help="run scenarios on several models and report "
