@@ -23,7 +23,7 @@ import time
 
 from benchmarks.performance.bench_plants import _inputs
 from benchmarks.performance.bench_plants import component_in_master as in_master
-from cosim.fmi.component import make_fmu_plant
+from cosim.plants.fmu_plants import make_fmu_plant
 from cosim.plants.registry import make_plant
 
 H = 1e-3

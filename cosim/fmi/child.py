@@ -93,3 +93,6 @@ if __name__ == "__main__":
         except (AttributeError, OSError):
             pass
     serve(int(sys.argv[1]), int(sys.argv[2]))
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)  # no interpreter teardown: the master waits for this exit at terminate
