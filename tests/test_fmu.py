@@ -470,6 +470,23 @@ def test_ball_off_the_plate_ends_the_run_cleanly_cs_and_me(caplog):
         assert len(rec) == len(ref)
 
 
+@pytest.mark.parametrize("pre", ["fmu", "fmu3", "fmu3-me"])
+def test_ball_off_the_plate_of_a_users_copy_in_a_child_process(fmus, tmp_path, pre):
+    """A copy of the built FMU is a user's FMU: isolated by default, same error, same
+    record (the half-sizes read from the child)."""
+    from cosim.fmi.isolated import IsolatedFMU
+    ver = "2.0" if pre == "fmu" else "3.0"
+    copy = tmp_path / "ker.fmu"
+    shutil.copy(fmus["ker", ver], copy)
+    ref_err, ref = _ker_open_loop(make_fmu_plant(f"{pre}:ker"))
+    plant = make_fmu_plant(f"{pre}:{copy}")
+    assert isinstance(plant, IsolatedFMU)
+    err, rec = _ker_open_loop(plant)
+    assert (type(err), err.variable, err.time) == (BallOffPlate, "u", ref_err.time)
+    assert str(err) == str(ref_err).replace(str(fmus["ker", ver]), str(copy))
+    assert rec.shape == ref.shape and pos_err(rec, ref) == 0.0
+
+
 def test_ball_off_the_plate_in_simulate_writes_the_record(tmp_path, capsys):
     csv = tmp_path / "in.csv"
     with open(csv, "w") as fh:
