@@ -724,3 +724,14 @@ def test_setup_failures_are_configuration_errors(fmus):
         c.setup(H)
     with pytest.raises(CosimError, match="substeps"):
         make_fmu_plant("fmu:reduced", {"substeps": "x"})
+
+
+def test_setup_failures_of_an_isolated_fmu_are_configuration_errors(fmus, tmp_path):
+    """The child's refusal at initialisation comes back as the same ConfigurationError."""
+    copy = tmp_path / "ker.fmu"
+    shutil.copy(fmus["ker", "3.0"], copy)
+    c = make_fmu_plant(str(copy), {"u0": "0.5"})
+    assert c._proc is None  # nothing runs before set-up
+    with pytest.raises(ConfigurationError, match="the ball starts off the plate: u = 0.5 m"):
+        c.setup(H)
+    assert c._proc is None  # the child is gone with its refusal

@@ -146,15 +146,22 @@ class IsolatedFMU(Component):
         env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"]
                                     if env.get("PYTHONPATH") else "")
         cpu = _pin_master()
-        self._pinned = cpu >= 0
         try:
             self._proc = subprocess.Popen(
                 [sys.executable, "-m", "cosim.fmi.child", str(r_child), str(w_child),
                  str(cpu)],
                 pass_fds=(r_child, w_child), stdin=subprocess.DEVNULL, env=env)
+        except OSError as exc:
+            if cpu >= 0:
+                _unpin_master()
+            for fd in (r_parent, w_parent):
+                os.close(fd)
+            raise SimulationError(self.name, f"cannot start the FMU process: {exc}",
+                                  time=0.0, expected="a Python that can run cosim") from None
         finally:
             os.close(r_child)
             os.close(w_child)
+        self._pinned = cpu >= 0
         self._rfd, self._wfd = r_parent, w_parent
         self._poll = select.poll()
         self._poll.register(r_parent, select.POLLIN)
