@@ -349,3 +349,92 @@ def test_isolate_and_step_timeout_are_checked(make):
         fmu(path, name="probe", step_timeout=0)
     with pytest.raises(ConfigurationError, match="isolate"):
         fmu(path, name="probe", isolate="yes")
+
+
+def _xml_only(path, xml):
+    import zipfile
+    with zipfile.ZipFile(path, "w") as zf:
+        zf.writestr("modelDescription.xml", xml)
+    return str(path)
+
+
+FMI3_PORTS = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="3.0" modelName="typed" instantiationToken="{{typed}}">
+  <CoSimulation modelIdentifier="typed"/>
+  <ModelVariables>
+    <Float64 name="time" valueReference="0" causality="independent" variability="continuous"/>
+    <Float32 name="f" valueReference="1" causality="input" start="0"/>
+    <Int32 name="i" valueReference="2" causality="input" variability="discrete" start="0"/>
+    <UInt8 name="u8" valueReference="3" causality="output" variability="discrete"/>
+    <Boolean name="b" valueReference="4" causality="output" variability="discrete"/>
+    <String name="s" valueReference="5" causality="output" variability="discrete"/>
+    <Float64 name="y" valueReference="6" causality="output"/>
+    {extra}
+  </ModelVariables>
+  <ModelStructure>
+    <Output valueReference="3"/><Output valueReference="4"/><Output valueReference="5"/>
+    <Output valueReference="6"/>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def test_fmi3_ports_of_every_numeric_type_and_one_value_reference_space(tmp_path):
+    """Float32, Int32, UInt8, Boolean and Float64 are ports with fmpy's set/get of their
+    type; a String is not. FMI 3.0 numbers value references across all types, FMI 2.0 per
+    type, so only FMI 3.0 refuses two inputs of different types on one number."""
+    from cosim.fmi.archive import FMUFile
+    from cosim.fmi.naming import Ports, port_type
+    f = FMUFile(_xml_only(tmp_path / "typed.fmu", FMI3_PORTS.format(extra="")), "typed")
+    p = Ports(f, {"force": "f"}, "typed")
+    assert p.inputs == ("force", "i") and p.outputs == ("u8", "b", "y")
+    assert [port_type(v, True) for v in p.in_vars + p.out_vars] == [
+        "Float32", "Int32", "UInt8", "Boolean", "Float64"]
+    clash = FMI3_PORTS.format(extra='<Boolean name="b_in" valueReference="2" '
+                              'causality="input" variability="discrete" start="false"/>')
+    f = FMUFile(_xml_only(tmp_path / "clash.fmu", clash), "typed")
+    with pytest.raises(ConfigurationError, match="inputs 'i' and 'b_in' share value "
+                       "reference 2"):
+        Ports(f, None, "typed")
+    fmi2 = VARIABLES + [("b2", "Boolean", 2, "input", "discrete", {"start": "false"}),
+                        ("i2", "Integer", 2, "input", "discrete", {"start": "0"})]
+    f = FMUFile(_xml_only(tmp_path / "fmi2.fmu", model_description(fmi2)), "typed")
+    assert Ports(f, None, "typed").inputs == ("x", "n", "on", "b2", "i2")
+
+
+def _alive(pid: int) -> bool:
+    """Running (not gone, not a zombie waiting for a reaper)."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+def test_a_hung_fmu_does_not_outlive_a_killed_master(make, tmp_path):
+    """The master's process killed while the FMU hangs in doStep: the child goes too."""
+    import signal
+    import subprocess
+    import sys
+    import time
+    path = make("hang_step 0")
+    script = ("import sys\nfrom cosim.fmi import fmu\n"
+              f"c = fmu({path!r}, name='probe', step_timeout=60)\nc.setup(1e-3)\n"
+              "print(c._proc.pid, flush=True)\nc.set_inputs([0.0, 0.0, 0.0])\nc.do_step(0, 1)\n")
+    master = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, text=True)
+    child = None
+    try:
+        child = int(master.stdout.readline())
+        assert _alive(child)
+        time.sleep(0.2)  # the step is sent: the child is stuck in doStep
+        master.send_signal(signal.SIGKILL)
+        master.wait(10)
+        deadline = time.monotonic() + 5
+        while _alive(child) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not _alive(child)
+    finally:
+        if master.poll() is None:
+            master.kill()
+        if child is not None and _alive(child):  # this test's own orphan, if it failed
+            os.kill(child, signal.SIGKILL)

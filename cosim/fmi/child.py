@@ -86,7 +86,19 @@ def serve(rfd: int, wfd: int) -> None:
                                                                 f"{exc}")))
 
 
+def _die_with_parent() -> None:
+    """Linux: be killed when the master's thread ends, so that an FMU stuck in a call
+    does not outlive a master that was itself killed (its pipes cannot tell it then)."""
+    try:
+        import ctypes
+        import signal
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 if __name__ == "__main__":
+    _die_with_parent()
     if len(sys.argv) > 3 and int(sys.argv[3]) >= 0:
         try:  # the master's processor: the two take turns (see cosim.fmi.isolated)
             os.sched_setaffinity(0, {int(sys.argv[3])})
