@@ -15,6 +15,14 @@ see :mod:`cosim.fmi.wire`; ``set_inputs`` and ``get_outputs`` stay local).
 Both hold for the set-up (instantiation, initialisation) too, at t = 0: the FMU failed,
 not the user's input. Everything that is known from the file alone (ports, settings,
 feedthrough) is checked here, in the master's process, before any child starts.
+
+Transport: two pipes, lock-step, a blocking ``poll`` with the step timeout (no spinning).
+Pipes and semaphores both need a wake-up of the other process per hand-over; what costs
+is a wake-up across processors (tens of microseconds on a loaded machine), so while an
+isolated FMU is set up the master's thread and its children share one processor
+(:data:`PIN_TO_ONE_PROCESSOR`). ``benchmarks/performance/bench_isolation.py`` measures
+the cost per step. The child is started with :mod:`subprocess`, not multiprocessing, so a
+daemonic parent (a Dask worker) can isolate too.
 """
 
 from __future__ import annotations
@@ -54,6 +62,10 @@ def _current_cpu() -> int:
         return -1
 
 
+#: pin the master's thread and the children to one processor while an isolated FMU is set
+#: up (see :func:`_pin_master`); threads started meanwhile inherit the pin, so a master
+#: that also runs multi-threaded components may set this to False (and pay the wake-ups)
+PIN_TO_ONE_PROCESSOR = True
 _PIN = {"count": 0, "saved": None}
 
 
@@ -61,7 +73,7 @@ def _pin_master() -> int:
     """Pin the master's thread to the processor it runs on, for as long as an isolated
     FMU is set up (counted), so that master and children share one; the processor, or -1."""
     cpu = _current_cpu()
-    if cpu < 0 or not hasattr(os, "sched_setaffinity"):
+    if cpu < 0 or not PIN_TO_ONE_PROCESSOR or not hasattr(os, "sched_setaffinity"):
         return -1
     if _PIN["count"] == 0:
         try:
