@@ -438,3 +438,22 @@ def test_a_hung_fmu_does_not_outlive_a_killed_master(make, tmp_path):
             master.kill()
         if child is not None and _alive(child):  # this test's own orphan, if it failed
             os.kill(child, signal.SIGKILL)
+
+
+def test_two_connected_model_exchange_fmus(make):
+    """y1 = X t feeds the second integrator, held over each step: y2(t_N) = X h^2 N(N-1)/2."""
+    path = make(xml=model_description(cs=False))
+    m = Master(h=H)
+    m.add(Signal("input", {"x": lambda t: X, "n": lambda t: 0.0, "on": lambda t: 0.0}))
+    a = m.add(fmu(path, name="a"))
+    b = m.add(fmu(path, name="b", isolate=False))
+    for s in a.inputs:
+        m.connect(f"input.{s}", f"a.{s}")
+    m.connect("a.y", "b.x")
+    rec = Recorder(["a.y", "b.y"])
+    m.observe(rec)
+    m.run(0.5)
+    n = rec.ticks[:rec.rows]
+    assert abs(rec.column("a.y") - X * rec.time).max() < 1e-12
+    assert abs(rec.column("b.y") - X * H * H * n * (n - 1) / 2).max() < 1e-12
+    assert rec.column("b.y")[-1] > 0.05
