@@ -32,6 +32,16 @@ H = 1e-3
 X, N, ON = 0.7, 2.0, 1.0
 
 
+@pytest.fixture(autouse=True, scope="module")
+def no_core_files():
+    """The crashes here are expected: no core files from the children that inherit this."""
+    import resource
+    soft, hard = resource.getrlimit(resource.RLIMIT_CORE)
+    resource.setrlimit(resource.RLIMIT_CORE, (0, hard))
+    yield
+    resource.setrlimit(resource.RLIMIT_CORE, (soft, hard))
+
+
 @pytest.fixture(scope="session")
 def lib(tmp_path_factory):
     return compile_probe(tmp_path_factory.mktemp("probe"))
@@ -457,3 +467,17 @@ def test_two_connected_model_exchange_fmus(make):
     assert abs(rec.column("a.y") - X * rec.time).max() < 1e-12
     assert abs(rec.column("b.y") - X * H * H * n * (n - 1) / 2).max() < 1e-12
     assert rec.column("b.y")[-1] > 0.05
+
+
+def test_no_isolate_runs_the_fmu_in_the_masters_process(make, tmp_path):
+    """What isolation prevents: in-process, the FMU's segfault is the whole process's."""
+    import signal
+    import subprocess
+    import sys
+    csv = input_csv(tmp_path / "in.csv")
+    cmd = [sys.executable, "-m", "cosim", "simulate", "--plant", make("segv_step 0.1"),
+           "--input", csv, "--stop-time", "1", "--out", str(tmp_path / "out")]
+    r = subprocess.run(cmd + ["--no-isolate"], capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == -signal.SIGSEGV
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 1 and "SIGSEGV" in r.stderr
