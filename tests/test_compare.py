@@ -123,7 +123,7 @@ def test_a_users_fmu_joins_the_comparison(tmp_path):
     """An FMU given by its path (here a copy of the built reduced model) is compared like
     any model, its variables mapped by --map; it matches the Python form it came from."""
     import shutil
-    from cosim.fmi.component import make_fmu_plant
+    from cosim.plants.fmu_plants import make_fmu_plant
     user = tmp_path / "user.fmu"
     shutil.copy(make_fmu_plant("fmu:reduced", {}).path, user)
     r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--scenario",

@@ -5,8 +5,12 @@ import numpy as np
 from cosim.studies.scenarios import SCENARIOS, build
 
 
+UNBOUNDED = {"plate.half_u": float("inf"), "plate.half_v": float("inf")}
+
+
 def _u(scn, plant, h):
-    m, rec = build(SCENARIOS[scn], plant, h=h)
+    # a numerical comparison over the whole run: past the rig's edge too
+    m, rec = build(SCENARIOS[scn], plant, UNBOUNDED, h=h)
     m.run(SCENARIOS[scn].stop_time)
     return rec.column("u")[:: round(1e-3 / h)]
 

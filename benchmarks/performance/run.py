@@ -129,7 +129,7 @@ def main(argv=None):
     T, n = args.seconds, round(args.seconds / H)
     res = {"seconds": T}
 
-    from cosim.fmi.component import make_fmu_plant
+    from cosim.plants.fmu_plants import make_fmu_plant
     fmu = make_fmu_plant("fmu:reduced", {})
     path = str(fmu.path)
     t_bare = bare_fmpy(path, "kinematic", T)

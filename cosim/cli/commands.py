@@ -13,8 +13,11 @@ EPILOG = ("Exit status: 0 success, 1 a simulation that failed (NaN, failed step,
 
 def _cmd_simulate(args) -> int:
     from cosim.studies.simulate import simulate
-    summary = simulate(args.plant, args.input, args.stop_time, args.out,
-                       _with_maps(_settings(args.set), args), h=args.h, seed=args.seed)
+    from cosim.plants.fmu_plants import isolation_settings
+    settings = {**_with_maps(_settings(args.set), args),
+                **isolation_settings(args.isolate, args.step_timeout)}
+    summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
+                       seed=args.seed)
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -141,7 +144,8 @@ def _with_maps(settings: dict, args) -> dict:
     """``--map OURS=THEIRS`` pairs of an FMU plant, carried as settings ``map:OURS``."""
     if not getattr(args, "map", None):
         return settings
-    from cosim.fmi.component import is_fmu_plant, parse_maps
+    from cosim.fmi.naming import parse_maps
+    from cosim.plants.fmu_plants import is_fmu_plant
     if not is_fmu_plant(args.plant):
         raise ConfigurationError(args.plant, "--map applies to FMU plants only",
                                  variable="--map", expected="--plant path/to/file.fmu, "
@@ -200,6 +204,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--map", action="append", metavar="OURS=THEIRS",
                    help="FMU plants: signal OURS is the FMU's variable THEIRS, one pair per "
                         "flag (names that match need none), e.g. --map alpha=phi")
+    s.add_argument("--isolate", action=argparse.BooleanOptionalAction, default=None,
+                   help="FMU plants: run the FMU in a child process, so that its crash or "
+                        "hang fails the run (default: a user's FMU isolated, ours not)")
+    s.add_argument("--step-timeout", type=float, default=None, metavar="S",
+                   help="isolated FMU plants: seconds of wall time per step (default 10)")
     s.set_defaults(func=_cmd_simulate)
 
     c = sub.add_parser("compare-models", help="run scenarios on several models and report "

@@ -58,7 +58,7 @@ def register(entry: PlantEntry) -> PlantEntry:
 
 
 def _is_fmu(kind: str) -> bool:
-    from cosim.fmi.component import is_fmu_plant
+    from cosim.plants.fmu_plants import is_fmu_plant
     return is_fmu_plant(kind)
 
 
@@ -121,10 +121,10 @@ def plant(kind: str, settings: dict | None = None, *, name: str = "plant",
     entry = entry_for(kind, name)
     if entry is None or kind.startswith(("fmu", "fmu3")) and ":" in kind:
         if mapping:
-            from cosim.fmi.component import MAP_PREFIX
+            from cosim.fmi.naming import MAP_PREFIX
             settings.update({MAP_PREFIX + k: v for k, v in mapping.items()})
         if entry is None:
-            from cosim.fmi.component import fmu_factory
+            from cosim.plants.fmu_plants import fmu_factory
             return fmu_factory(kind)(settings, name, initial_inputs)
     elif mapping:
         raise ConfigurationError(name, f"plant '{kind}' takes no variable mapping",
@@ -197,8 +197,8 @@ register(PlantEntry("exudyn-ker", "multibody ball on Ker's force-driven plate (E
 
 # The lightweight plants as FMUs built from models/fmu: fmu:NAME (FMI 2.0
 # Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
-from cosim.fmi.component import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
-from cosim.fmi.component import fmu_factory as _fmu_factory  # noqa: E402
+from cosim.plants.fmu_plants import BUILT as _FMU_BUILT, PREFIXES as _FMU_PREFIXES  # noqa: E402
+from cosim.plants.fmu_plants import fmu_factory as _fmu_factory  # noqa: E402
 
 for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
     for _m in _FMU_BUILT:

@@ -63,7 +63,7 @@ def run_case(scenario: str, model: str, settings=None, seed: int = 0,
 def refined_settings(model: str, settings: dict) -> dict | None:
     """The settings that run ``model`` at a finer numerical resolution (twice the solver
     steps per tick), or None where the model has no such knob (a user's FMU)."""
-    from cosim.fmi.component import is_fmu_plant
+    from cosim.plants.fmu_plants import is_fmu_plant
     entry = REGISTRY.get(model)
     if entry is None and is_fmu_plant(model):
         return None
@@ -276,7 +276,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     >>> c.scenarios["lqr-step"]["models"]["linear"]["max_dev_m"] < 0.01
     True
     """
-    from cosim.fmi.component import is_fmu_plant
+    from cosim.plants.fmu_plants import is_fmu_plant
     settings = dict(settings or {})
     if isinstance(scenarios, str):
         scenarios = [scenarios]

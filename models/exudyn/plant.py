@@ -27,9 +27,9 @@ import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.motion import extrapolate
-from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
+from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.models.ball import Ball, G
-from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
+from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS, ensure_on_plate
 from cosim.models.ker import KerParams
 
 from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
@@ -190,12 +190,7 @@ class ExudynBallPlate(Component):
             if not math.isfinite(val):
                 raise SimulationError(self.name, "output is not finite", variable=nm,
                                       time=t_end, expected="a finite value")
-        for var, val, half in (("u", y[0], self.spec.half_sizes[0]),
-                               ("v", y[1], self.spec.half_sizes[1])):
-            if not abs(val) <= half:
-                raise BallOffPlate(self.name, f"ball left the plate at {var}={val:.4f} m "
-                                   f"(u={y[0]:.4f} m, v={y[1]:.4f} m)", variable=var,
-                                   time=t_end, expected=f"|{var}| <= {half} m")
+        ensure_on_plate(self.name, (("u", y[0]), ("v", y[1])), self.spec.half_sizes, t_end)
 
     def get_outputs(self):
         return self._y
