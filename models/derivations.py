@@ -383,3 +383,49 @@ def ker_energy(params):
     """Total energy K (eq 5) + m g (x sin th_x + y sin th_y) of Ker's model (F = 0)."""
     f = _ker_energy_fn()
     return lambda X: f(*X, *params)
+
+
+# ======================================================================================
+# Contact demand of the full model (issue "contact": lift-off and friction demand)
+#
+# Self-contained section: the force the plate exerts on the ball while the ball rolls
+# without slip, from Newton's law for the ball centre in the inertial frame,
+#     F_contact = m a_centre - m g_vec            (Rentsch eq 3.31 solved for R),
+# written in plate axes: F = m (T^-1 d^2/dt^2 (T rho) - T^-1 (0, 0, -g)), rho = (u, v+d, r),
+# with u'', v'' those of the full model itself (``full_newton_euler()["minimal"]``), so
+# the forces are expressions of the minimal state (u, v, u', v', omega_w) and the
+# kinematic inputs only -- no multiplier, no differentiation of a signal. F_n (= F_w,
+# positive pressing the ball away from the plate) does not contain u'', v'' at all, so
+# the same expression is the normal force of a ball sliding on the plate.
+@lru_cache(maxsize=None)
+def full_contact_forces():
+    """Contact force on the ball (plate axes) of Rentsch's full model, in symbols.
+
+    Returns a dict with ``F_u``, ``F_v`` (tangential), ``F_n`` (normal, along the plate
+    normal w) in the symbols u, v, u_dot, v_dot, omega_w, the kinematic inputs and
+    m, r, J, g, d; ``F_n_estimate`` = m (g cos a cos b - u b'' + (v + d) a''), the terms
+    of F_n linear in the plate's angular acceleration and in the offsets (the estimate of
+    the issue, for d = 0); and ``R_general``, the reaction of the general solution with
+    omega_u, omega_v eliminated by the rolling constraint (must equal F).
+    """
+    N = full_newton_euler()
+    M = N["minimal"]
+    acc = N["acc"].subs({udd: M["u_ddot"], vdd: M["v_ddot"]})
+    F = (m * (acc - N["grav"])).applyfunc(lambda e: sp.cancel(trig_reduce(e)))
+    ouv = dict(zip((ou, ov), N["omega_uv"]))
+    R_gen = [sp.cancel(trig_reduce(N["general"][k].subs(ouv))) for k in ("R_u", "R_v", "R_w")]
+    est = m * (g * sp.cos(a) * sp.cos(b) - u * bdd + (v + d) * add)
+    return {"F_u": F[0], "F_v": F[1], "F_n": F[2], "R_general": R_gen, "F_n_estimate": est}
+
+
+@lru_cache(maxsize=None)
+def _full_contact_fn():
+    C = full_contact_forces()
+    return _lamb((u, v, ud, vd, ow) + KINEMATIC + (m, r, J, g, d),
+                 [C["F_n"], C["F_u"], C["F_v"]])
+
+
+def full_contact_rhs(m_, r_, J_, g_, d_=0.0):
+    """f(x5, w) -> (F_n, F_u, F_v) of the derived full model, x5 = (u, v, u', v', omega_w)."""
+    f = _full_contact_fn()
+    return lambda X, w: list(f(*X, *w, m_, r_, J_, g_, d_))

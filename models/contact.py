@@ -1,0 +1,141 @@
+"""Contact demand: the force the plate must exert on a ball that rolls without slip.
+
+Every model of the hierarchy keeps the ball on the plate and rolling. Whether that is
+physically possible follows from the force the contact has to carry, which is an
+expression of the model's state and inputs (no Lagrange multiplier, so nothing rings
+after an acceleration jump of the inputs):
+
+    F = m a_centre - m g_vec                      (Newton for the ball centre; Rentsch eq 3.31)
+
+in plate axes (u, v, w), with the centre at rho = (u, v + d, r) and (Rentsch eq 3.28)
+
+    a_centre = rho'' + Omega' x rho + Omega x (Omega x rho) + 2 Omega x rho',
+    g_p = T^-1 (0, 0, -g) = g (cos a sin b, -sin a, -cos a cos b),
+
+Omega = (alpha' cos b, beta', alpha' sin b) (eq 3.25). The normal component F_n = F_w
+(positive: the plate pushes the ball) contains no u'', v'':
+
+    F_n / m = g cos a cos b + (Omega' x rho + Omega x (Omega x rho) + 2 Omega x rho')_w
+            = g cos a cos b - u beta'' + (v + d) alpha'' cos b + ...   (velocity terms)
+
+so it is the normal force of a sliding ball as well. The tangential components use the
+model's own u'', v''. The ball lifts off where F_n < 0 and slides where
+|F_t| = sqrt(F_u^2 + F_v^2) > mu F_n. The expressions are checked against the symbolic
+derivation ``models.derivations.full_contact_forces`` and against the Exudyn constraint
+multipliers (tests/test_contact_demand.py).
+
+Functions (plain floats; ``state`` is a dict with the keys u, v, u_dot, v_dot and
+omega_w, or a sequence in that order; ``inputs`` are the six kinematic inputs alpha,
+alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot):
+
+* :func:`contact_forces_kinematic` -- Rentsch's full model (rolling, spin included);
+* :func:`contact_forces_given_accel` -- the same Newton law with u'', v'' supplied, for a
+  simpler model to evaluate on its own state and accelerations (the reduced and beam
+  models: pass their u'', v''; the ball is then still assumed at height r, as in the full
+  model -- say so where used);
+* :func:`friction_demand` -- |F_t| / F_n while F_n > 0, else inf.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+from .ball import Ball, G
+from .rentsch_full import RentschFull
+
+STATE_KEYS = ("u", "v", "u_dot", "v_dot", "omega_w")
+
+#: default Coulomb friction coefficient of the contact (issue "contact": contact.mu)
+MU_DEFAULT = 0.4
+#: default coefficient of restitution (contact.restitution)
+RESTITUTION_DEFAULT = 0.5
+
+
+def _state(state):
+    if isinstance(state, Mapping):
+        return tuple(float(state.get(k, 0.0)) for k in STATE_KEYS)
+    s = tuple(float(x) for x in state)
+    if len(s) == 4:
+        return s + (0.0,)
+    if len(s) != 5:
+        raise ValueError(f"state: expected (u, v, u_dot, v_dot[, omega_w]), got {len(s)} values")
+    return s
+
+
+def _frame_terms(u, v, ud, vd, w, r, d):
+    """(a_u, a_v, a_w) = Omega' x rho + Omega x (Omega x rho) + 2 Omega x rho' (eq 3.28
+    without rho''), and the plate rates (Omega, Omega')."""
+    a, ad, add, b, bd, bdd = w
+    sb, cb = math.sin(b), math.cos(b)
+    Wu, Wv, Ww = ad * cb, bd, ad * sb
+    Wdu, Wdv, Wdw = add * cb - ad * bd * sb, bdd, add * sb + ad * bd * cb
+    py = v + d
+    c1 = Wv * r - Ww * py          # Omega x rho
+    c2 = Ww * u - Wu * r
+    c3 = Wu * py - Wv * u
+    Au = (Wdv * r - Wdw * py) + (Wv * c3 - Ww * c2) - 2.0 * Ww * vd
+    Av = (Wdw * u - Wdu * r) + (Ww * c1 - Wu * c3) + 2.0 * Ww * ud
+    Aw = (Wdu * py - Wdv * u) + (Wu * c2 - Wv * c1) + 2.0 * (Wu * vd - Wv * ud)
+    return Au, Av, Aw
+
+
+def gravity_plate(g, w):
+    """g_p = T^-1 (0, 0, -g) in plate axes (Rentsch eq 3.31's gravity term)."""
+    a, b = w[0], w[3]
+    ca = math.cos(a)
+    return (g * ca * math.sin(b), -g * math.sin(a), -g * ca * math.cos(b))
+
+
+def normal_force(ball: Ball, g: float, d: float, state, inputs: Sequence[float]) -> float:
+    """F_n = m (a_centre - g_p)_w (N), the normal force a ball at height r needs to stay on
+    the plate, rolling or sliding (it does not depend on u'', v'')."""
+    u, v, ud, vd, _ = _state(state)
+    _, _, Aw = _frame_terms(u, v, ud, vd, inputs, ball.r, d)
+    return ball.m * (Aw - gravity_plate(g, inputs)[2])
+
+
+def contact_forces_given_accel(ball: Ball, g: float, d: float, state, inputs: Sequence[float],
+                               u_ddot: float, v_ddot: float):
+    """(F_n, F_u, F_v) = m (a_centre - g_p) in plate axes for given u'', v'' (N)."""
+    u, v, ud, vd, _ = _state(state)
+    Au, Av, Aw = _frame_terms(u, v, ud, vd, inputs, ball.r, d)
+    gu, gv, gw = gravity_plate(g, inputs)
+    m = ball.m
+    return m * (Aw - gw), m * (u_ddot + Au - gu), m * (v_ddot + Av - gv)
+
+
+def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0, 0, 0, 0, 0),
+                             inputs: Sequence[float] = (0, 0, 0, 0, 0, 0)):
+    """(F_n, F_u, F_v) (N) of Rentsch's full model: the force of the plate on the rolling
+    ball in plate axes, with u'', v'' from the model's own equations (eq 3.50/3.51 as
+    derived in models/rentsch_full.py). ``state`` = (u, v, u_dot, v_dot, omega_w),
+    omega_w the absolute spin in plate axes (as RentschFull's state)."""
+    x = list(_state(state))
+    w = [float(z) for z in inputs]
+    if len(w) != 6:
+        raise ValueError(f"inputs: expected the 6 kinematic inputs, got {len(w)}")
+    _, _, udd, vdd, _ = RentschFull(ball=ball, d=d, g=g).rhs(x, w)
+    return contact_forces_given_accel(ball, g, d, x, w, udd, vdd)
+
+
+def tangential_magnitude(F_u: float, F_v: float) -> float:
+    return math.hypot(F_u, F_v)
+
+
+def friction_demand(F_n: float, F_u: float, F_v: float) -> float:
+    """|F_t| / F_n while the plate pushes (F_n > 0); inf where it would have to pull."""
+    if not F_n > 0.0:
+        return math.inf
+    return math.hypot(F_u, F_v) / F_n
+
+
+def rolling_limit_tan(ball: Ball, mu: float) -> float:
+    """tan(theta) of the steepest fixed incline on which the ball still rolls:
+    mu (1 + m r^2 / J) (rolling needs F_t = m g sin(theta) J / (J + m r^2) <= mu m g cos)."""
+    return mu * (1.0 + ball.m * ball.r ** 2 / ball.J)
+
+
+__all__ = ["contact_forces_kinematic", "contact_forces_given_accel", "normal_force",
+           "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",
+           "MU_DEFAULT", "RESTITUTION_DEFAULT", "STATE_KEYS"]
