@@ -255,6 +255,7 @@ class ExudynContactPlate(Component):
         self._built_with = list(w0)
         self.w = list(w0)
         self._t0 = 0.0
+        self.phase = None
         self.events = []
         self.reinits = 0
         self.steps = 0
@@ -330,6 +331,19 @@ class ExudynContactPlate(Component):
             phase = self._contact_phase(q, v, 0.0)
         self._restart(q, v, 0.0, phase, s.hs)
         self._y = self._compute_outputs(0.0)
+
+    def set_ball_state(self, centre, velocity, omega) -> None:
+        """Put the ball (centre, its velocity and the angular velocity, all global) at the
+        current instant, after ``setup``; the phase follows: fly above the plate, else
+        what the contact demands (slide if it slips). For studies and tests of states the
+        initial conditions cannot give (a ball that slips)."""
+        s = self._sys
+        q = [float(x) for x in centre] + list(s.q[3:6])
+        v = [float(x) for x in velocity] + [float(x) for x in omega]
+        tau = self._tau_now()
+        phase = FLY if self._gap(q, tau) > 0.0 else self._contact_phase(q, v, tau)
+        self._restart(q, v, tau, phase, s.hs)
+        self._y = self._compute_outputs(tau)
 
     # --- phases ------------------------------------------------------------------------
     def _contact_phase(self, q, v, tau):

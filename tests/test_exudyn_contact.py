@@ -1,0 +1,251 @@
+"""Checks of the unilateral-contact multibody plant ``exudyn-contact`` (models/exudyn/contact.py).
+
+Closed forms (the plant is driven tick by tick with exact plate motion):
+
+* free flight: a ball at rest on a plate whose surface under it accelerates away at more
+  than g follows the parabola; gap(t) = n(t).c(t) - r in closed form;
+* sliding down a fixed incline steeper than the rolling limit tan(theta) > mu (1 + m r^2/J):
+  u(t) = g (sin theta - mu cos theta) t^2 / 2, spin-up rate mu F_n r / J;
+* rolling below the limit: u(t) = c g sin(theta) t^2 / 2 (Rentsch eq 3.50 on a fixed plate);
+* bouncing on a level plate at rest: successive apex heights in the ratio e^2, no energy
+  gained over 10 s, the ball at rest at the end;
+* lift-off in the tick where the ``exudyn`` plant's normal force crosses zero;
+* while it rolls, the same ball positions as the ``exudyn`` plant.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+pytest.importorskip("exudyn")
+
+from cosim.core.errors import BallOffPlate, ConfigurationError  # noqa: E402
+from cosim.models.ball import G, Ball  # noqa: E402
+from cosim.models.contact import contact_forces_kinematic, rolling_limit_tan  # noqa: E402
+from cosim.models.exudyn import make_exudyn_plant  # noqa: E402
+from cosim.models.exudyn.contact import (CONTACT_OUTPUTS, FLY, ROLL, SLIDE,  # noqa: E402
+                                         make_exudyn_contact_plant)
+
+H = 1e-3
+NAMES = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
+IX = {k: i for i, k in enumerate(CONTACT_OUTPUTS)}
+
+
+def drive(plant, inputs, n, each=None):
+    """Step ``plant`` n ticks with inputs(t) (the 6 kinematic inputs at t); rows of outputs
+    at t = 0, h, ..., n h. ``each(k, plant)`` is called after every tick."""
+    plant.setup(H)
+    rows = []
+    for k in range(n):
+        plant.set_inputs(inputs(k * H))
+        plant.do_step(k, 1)
+        if k == 0:
+            rows.append(None)          # outputs at t = 0 come from the rebuilt system
+        rows.append(list(plant.get_outputs()))
+        if each is not None:
+            each(k, plant)
+    plant.terminate()
+    return rows
+
+
+def init_inputs(inputs):
+    return dict(zip(NAMES, inputs(0.0)))
+
+
+def test_free_flight_follows_the_parabola():
+    """alpha = A t^2/2 with A = -300 rad/s^2: at v = 0.1 m the surface drops at 30 m/s^2."""
+    A, v0, r = -300.0, 0.1, Ball().r
+    inputs = lambda t: (0.5 * A * t * t, A * t, A, 0.0, 0.0, 0.0)  # noqa: E731
+    # the plate would have to pull at once: the full model's own contact force
+    F_n0, _, _ = contact_forces_kinematic(Ball(), G, 0.0, (0, v0, 0, 0, 0), inputs(0.0))
+    assert F_n0 < 0.0
+    p = make_exudyn_contact_plant({"v0": v0}, initial_inputs=init_inputs(inputs))
+    rows = drive(p, inputs, 60)
+    worst = 0.0
+    for k, y in enumerate(rows[1:], start=1):
+        t = k * H
+        a = 0.5 * A * t * t
+        # centre at (0, v0, r) - g t^2/2 e_z; the plate normal (0, -sin a, cos a)
+        gap = -math.sin(a) * v0 + math.cos(a) * (r - 0.5 * G * t * t) - r
+        worst = max(worst, abs(y[IX["gap"]] - gap))
+        assert y[IX["F_n"]] == 0.0
+    assert p.phase == FLY and [e[2] for e in p.events] == [FLY]
+    assert rows[-1][IX["gap"]] > 0.02
+    assert worst <= 1e-6, worst
+
+
+@pytest.mark.parametrize("ball", [Ball(), Ball(m=0.05, r=0.015, hollow=False)],
+                         ids=["hollow", "solid"])
+def test_sliding_down_a_steep_incline(ball):
+    mu = 0.1
+    theta = math.atan(1.25 * rolling_limit_tan(ball, mu))      # 25 % past the limit
+    inputs = lambda t: (0.0, 0.0, 0.0, theta, 0.0, 0.0)  # noqa: E731
+    p = make_exudyn_contact_plant({"ball.m": ball.m, "ball.r": ball.r,
+                                   "ball.hollow": ball.hollow, "contact.mu": mu},
+                                  initial_inputs=init_inputs(inputs))
+    n = 500
+    rows = drive(p, inputs, n)
+    F_n = ball.m * G * math.cos(theta)
+    acc = G * (math.sin(theta) - mu * math.cos(theta))
+    spin_rate = mu * F_n * ball.r / ball.J
+    eu = es = ef = 0.0
+    for k, y in enumerate(rows[1:], start=1):
+        t = k * H
+        eu = max(eu, abs(y[IX["u"]] - 0.5 * acc * t * t))
+        es = max(es, abs(y[IX["omega_v"]] - spin_rate * t))
+        ef = max(ef, abs(y[IX["F_n"]] - F_n), abs(y[IX["F_u"]] + mu * F_n))
+        assert y[IX["slip_speed"]] > 0.0
+    assert p.phase == SLIDE
+    assert eu <= 1e-9 and es <= 1e-7 * spin_rate and ef <= 1e-9 * F_n, (eu, es, ef)
+
+
+def test_rolling_below_the_limit():
+    ball, mu = Ball(), 0.4
+    theta = math.atan(0.8 * rolling_limit_tan(ball, mu))
+    inputs = lambda t: (0.0, 0.0, 0.0, theta, 0.0, 0.0)  # noqa: E731
+    p = make_exudyn_contact_plant({"contact.mu": mu}, initial_inputs=init_inputs(inputs))
+    rows = drive(p, inputs, 500)
+    acc = ball.c * G * math.sin(theta)
+    eu = max(abs(y[IX["u"]] - 0.5 * acc * (k * H) ** 2) for k, y in enumerate(rows) if y)
+    slip = max(y[IX["slip_speed"]] for y in rows if y)
+    assert p.phase == ROLL and len(p.events) == 1
+    assert eu <= 1e-9 and slip <= 1e-9, (eu, slip)
+
+
+def test_bouncing_on_a_level_plate():
+    ball, e, h0 = Ball(), 0.5, 0.05
+    inputs = lambda t: (0.0,) * 6  # noqa: E731
+    p = make_exudyn_contact_plant({"gap0": h0, "contact.restitution": e})
+    samples = []     # (t, phase, apex estimate, energy)
+
+    def each(k, plant):
+        s = plant._sys
+        z, vz = s.q[2] - ball.r, s.v[2]
+        energy = (0.5 * ball.m * sum(x * x for x in s.v[:3])
+                  + 0.5 * ball.J * sum(x * x for x in s.v[3:]) + ball.m * G * z)
+        samples.append(((k + 1) * H, plant.phase, z + vz * vz / (2 * G), energy))
+
+    drive(p, inputs, 10000, each)
+    impacts = [t for t, a, b in p.events if b == "impact"]
+    assert len(impacts) >= 4
+    # apex of each flight: every sample between two impacts gives the same one
+    apexes = []
+    for lo, hi in zip([0.0] + impacts, impacts):
+        seg = [a for t, ph, a, _ in samples if lo < t < hi and ph == FLY]
+        if seg:
+            assert max(seg) - min(seg) <= 1e-12
+            apexes.append(seg[0])
+    assert abs(apexes[0] - h0) <= 1e-12
+    ratios = [b / a for a, b in zip(apexes, apexes[1:])]
+    assert all(abs(q / e ** 2 - 1.0) <= 1e-9 for q in ratios), ratios
+    E = [s[3] for s in samples]
+    E0 = ball.m * G * h0
+    assert max(E[i + 1] - E[i] for i in range(len(E) - 1)) <= 1e-12 * E0
+    assert p.phase == ROLL and abs(E[-1]) <= 1e-9 * E0
+    assert samples[-1][0] > impacts[-1] + 5.0        # at rest for the last seconds
+
+
+def sine_plate(A, f):
+    w = 2 * math.pi * f
+    return lambda t: (A * math.sin(w * t), A * w * math.cos(w * t), -A * w * w * math.sin(w * t),
+                      0.0, 0.0, 0.0)
+
+
+def test_lift_off_in_the_tick_where_the_constraint_force_crosses_zero():
+    """A 8 Hz, 0.05 rad sine: at v = 0.1 m the plate's acceleration exceeds g."""
+    inputs = sine_plate(0.05, 8.0)
+    prm = {"v0": 0.1}
+    glued = drive(make_exudyn_plant(prm, initial_inputs=init_inputs(inputs)), inputs, 60)
+
+    def F_n(k):
+        # the glued plant's normal force from its own motion at t_k, with the inputs
+        # delivered at t_k (its multiplier rings from tick to tick here: +-0.1 N)
+        y = glued[k]
+        x = [y[IX[n]] for n in ("u", "v", "u_dot", "v_dot", "omega_w")]
+        return contact_forces_kinematic(Ball(), G, 0.0, x, inputs(k * H))[0]
+    k_cross = next(k for k in range(1, 61) if F_n(k) <= 0.0)
+    assert F_n(k_cross - 1) > 0.0 and 10 < k_cross < 30
+    p = make_exudyn_contact_plant({**prm, "contact.mu": "inf"},
+                                  initial_inputs=init_inputs(inputs))
+    rows = drive(p, inputs, 60)
+    (t_lift,) = [t for t, a, b in p.events if b == FLY]
+    assert (k_cross - 1) * H < t_lift <= k_cross * H, (t_lift, k_cross)
+    # glued until then: the same ball as the constraint plant
+    for y, z in zip(rows[1:k_cross], glued[1:k_cross]):
+        assert abs(y[0] - z[0]) + abs(y[1] - z[1]) <= 1e-12
+    assert rows[k_cross + 1][IX["gap"]] > 0.0 and rows[-1][IX["gap"]] > 1e-4
+    # with the default mu (sliding possible) it is airborne in the same tick at the latest
+    p = make_exudyn_contact_plant(prm, initial_inputs=init_inputs(inputs))
+    drive(p, inputs, 60)
+    t_fly = next(t for t, a, b in p.events if b == FLY)
+    assert t_fly <= k_cross * H, p.events
+
+
+def test_agrees_with_exudyn_while_it_rolls():
+    """Smooth two-axis sines (0.05 rad at 0.5 and 0.65 Hz) for 3 s: the ball never needs
+    more than mu F_n, and the two plants give the same ball."""
+    A, wa, wb = 0.05, 2 * math.pi * 0.5, 2 * math.pi * 0.65
+
+    def inputs(t):
+        return (A * math.sin(wa * t), A * wa * math.cos(wa * t), -A * wa * wa * math.sin(wa * t),
+                A * math.sin(wb * t), A * wb * math.cos(wb * t), -A * wb * wb * math.sin(wb * t))
+    prm = {"u0": 0.02, "v0": -0.03}
+    a = drive(make_exudyn_plant(prm, initial_inputs=init_inputs(inputs)), inputs, 3000)
+    p = make_exudyn_contact_plant(prm, initial_inputs=init_inputs(inputs))
+    b = drive(p, inputs, 3000)
+    assert p.phase == ROLL and len(p.events) == 1
+    pos = max(max(abs(y[0] - z[0]), abs(y[1] - z[1])) for y, z in zip(a[1:], b[1:]))
+    # the contact force: the model's own (from its motion) against Exudyn's multiplier
+    force = max(abs(y[i] - z[i]) for y, z in zip(a[1:], b[1:]) for i in (7, 8, 9))
+    assert pos <= 1e-5 and force <= 0.01 * Ball().m * G, (pos, force)
+    assert max(y[IX["gap"]] for y in b[1:]) == 0.0
+
+
+@pytest.mark.parametrize("key,value", [("contact.mu", -0.1), ("contact.restitution", 1.5),
+                                       ("gap0", -1e-3), ("contact.mu", "x"),
+                                       ("contact.frobnicate", 1)])
+def test_settings_refused(key, value):
+    with pytest.raises(ConfigurationError) as exc:
+        make_exudyn_contact_plant({key: value})
+    assert exc.value.variable == key
+
+
+def test_sliding_ball_leaves_the_plate_edge():
+    ball, mu = Ball(), 0.1
+    theta = math.atan(2 * rolling_limit_tan(ball, mu))
+    inputs = lambda t: (0.0, 0.0, 0.0, theta, 0.0, 0.0)  # noqa: E731
+    p = make_exudyn_contact_plant({"contact.mu": mu, "plate.half_u": 0.01},
+                                  initial_inputs=init_inputs(inputs))
+    with pytest.raises(BallOffPlate) as exc:
+        drive(p, inputs, 1000)
+    assert exc.value.variable == "u"
+
+
+def test_sliding_ball_stops_slipping_and_rolls():
+    """Level plate at rest, a ball pushed at V0 without spin: friction slows it at mu g
+    and spins it up at mu m g r / J until the slip is zero at t_s = V0 / (mu g (1 + m r^2/J)),
+    then it rolls on at c V0 (angular momentum about the contact point is kept)."""
+    ball, mu, V0 = Ball(), 0.4, 0.3
+    p = make_exudyn_contact_plant({"contact.mu": mu})
+    p.setup(H)
+    p.set_ball_state((0.0, 0.0, ball.r), (V0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert p.phase == SLIDE
+    t_s = V0 / (mu * G * (1 + ball.m * ball.r ** 2 / ball.J))
+    n = 200
+    eu = 0.0
+    for k in range(n):
+        p.set_inputs([0.0] * 6)
+        p.do_step(k, 1)
+        y = p.get_outputs()
+        t = (k + 1) * H
+        if t < t_s:
+            u_exact = V0 * t - 0.5 * mu * G * t * t
+        else:
+            u_exact = V0 * t_s - 0.5 * mu * G * t_s ** 2 + ball.c * V0 * (t - t_s)
+        eu = max(eu, abs(y[IX["u"]] - u_exact))
+    (t_stick,) = [t for t, a, b in p.events if a == SLIDE and b == ROLL]
+    assert abs(t_stick - t_s) <= 1e-9, (t_stick, t_s)
+    assert p.phase == ROLL and abs(y[IX["u_dot"]] - ball.c * V0) <= 1e-9
+    assert y[IX["slip_speed"]] <= 1e-9 and eu <= 1e-9, eu
