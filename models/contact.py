@@ -39,6 +39,7 @@ alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot):
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Mapping, Sequence
 
 from .ball import Ball, G
@@ -53,6 +54,8 @@ RESTITUTION_DEFAULT = 0.5
 
 
 def _state(state):
+    if type(state) in (list, tuple) and len(state) == 5:
+        return state                   # the fast path: the plant calls this every step
     if isinstance(state, Mapping):
         return tuple(float(state.get(k, 0.0)) for k in STATE_KEYS)
     s = tuple(float(x) for x in state)
@@ -111,12 +114,18 @@ def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0,
     ball in plate axes, with u'', v'' from the model's own equations (eq 3.50/3.51 as
     derived in models/rentsch_full.py). ``state`` = (u, v, u_dot, v_dot, omega_w),
     omega_w the absolute spin in plate axes (as RentschFull's state)."""
-    x = list(_state(state))
-    w = [float(z) for z in inputs]
+    x = _state(state)
+    w = inputs
     if len(w) != 6:
         raise ValueError(f"inputs: expected the 6 kinematic inputs, got {len(w)}")
-    _, _, udd, vdd, _ = RentschFull(ball=ball, d=d, g=g).rhs(x, w)
+    _, _, udd, vdd, _ = _full(ball, float(d), float(g)).rhs(x, w)
     return contact_forces_given_accel(ball, g, d, x, w, udd, vdd)
+
+
+@lru_cache(maxsize=64)
+def _full(ball, d, g):
+    # the model object is a few attributes; cached because the plant calls this per step
+    return RentschFull(ball=ball, d=d, g=g)
 
 
 def tangential_magnitude(F_u: float, F_v: float) -> float:

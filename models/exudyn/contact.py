@@ -382,8 +382,10 @@ class ExudynContactPlate(Component):
         # constraint rows and friction at the restart instant (initial accelerations)
         self._set_phase_terms(tau, 0.0)
         ti = s.settings.timeIntegration
+        # the solver's step size is set by its initialisation (end - start): always the
+        # full solver step; a shorter first step is the solver stopping at it.endTime
         ti.startTime = self._t0 + tau
-        ti.endTime = self._t0 + tau + dt
+        ti.endTime = self._t0 + tau + s.hs
         if not s.solver.InitializeSolver(mbs, s.settings):
             raise SimulationError(self.name, "Exudyn solver did not initialise: "
                                   + s.solver.GetErrorString().strip(), time=self._t0 + tau)
