@@ -166,6 +166,8 @@ class ExudynContactPlate(Component):
         s = self._sys
         hs = s.hs
         self._t0 = tick * self.h
+        self._tau = 0.0          # the state is at t0: step-relative time, kept here (not
+        #                          Exudyn's currentTime, a running sum of step sizes)
         for j in range(1, n * s.sub + 1):
             self._solve_to(j * hs)
         self.steps += n * s.sub
@@ -329,7 +331,8 @@ class ExudynContactPlate(Component):
             phase = FLY
         else:
             phase = self._contact_phase(q, v, 0.0)
-        self._restart(q, v, 0.0, phase, s.hs)
+        self._tau = 0.0
+        self._restart(q, v, 0.0, phase)
         self._y = self._compute_outputs(0.0)
 
     def set_ball_state(self, centre, velocity, omega) -> None:
@@ -340,9 +343,9 @@ class ExudynContactPlate(Component):
         s = self._sys
         q = [float(x) for x in centre] + list(s.q[3:6])
         v = [float(x) for x in velocity] + [float(x) for x in omega]
-        tau = self._tau_now()
+        tau = self._tau
         phase = FLY if self._gap(q, tau) > 0.0 else self._contact_phase(q, v, tau)
-        self._restart(q, v, tau, phase, s.hs)
+        self._restart(q, v, tau, phase)
         self._y = self._compute_outputs(tau)
 
     # --- phases ------------------------------------------------------------------------
@@ -360,9 +363,8 @@ class ExudynContactPlate(Component):
             return SLIDE
         return ROLL
 
-    def _restart(self, q, v, tau, phase, dt):
-        """Set the state (q, v) at tau in the phase and initialise the solver there, with
-        its first step dt long."""
+    def _restart(self, q, v, tau, phase):
+        """Set the state (q, v) at tau in the phase and initialise the solver there."""
         s = self._sys
         exu, mbs, sd = s.exu, s.mbs, s.mbs.systemData
         if phase != self.phase:
@@ -459,7 +461,7 @@ class ExudynContactPlate(Component):
         """Advance from the current state to tau1 (step-relative time), phase changes
         located and handled on the way."""
         s = self._sys
-        ta = self._tau_now()
+        ta = self._tau
         for _ in range(MAX_EVENTS):
             dt = tau1 - ta
             if dt <= 1e-15:
@@ -480,18 +482,14 @@ class ExudynContactPlate(Component):
             self._read_state()
             ev = self._event(ta, q0, v0, a0, tau1)
             if ev is None:
+                self._tau = tau1
                 return
             te, q, v, phase = ev
-            self._restart(q, v, te, phase, tau1 - te if tau1 - te > 1e-15 else s.hs)
-            ta = te
+            self._restart(q, v, te, phase)
+            ta = self._tau = te
         raise SimulationError(self.name, f"more than {MAX_EVENTS} contact events in one "
                               "solver step", time=self._t0 + tau1,
                               expected="a finite number of impacts (check contact.restitution)")
-
-    def _tau_now(self):
-        # step-relative time of the current state: the end of the previous solver step
-        # (or of an event) within this communication step
-        return self._sys.solver.it.currentTime - self._t0
 
     def _event(self, ta, q0, v0, a0, tb):
         """First phase change in (ta, tb] or None: (t_event, q, v, new phase)."""
