@@ -249,3 +249,55 @@ def test_sliding_ball_stops_slipping_and_rolls():
     assert abs(t_stick - t_s) <= 1e-9, (t_stick, t_s)
     assert p.phase == ROLL and abs(y[IX["u_dot"]] - ball.c * V0) <= 1e-9
     assert y[IX["slip_speed"]] <= 1e-9 and eu <= 1e-9, eu
+
+
+def test_sliding_on_a_moving_plate_against_an_independent_integration():
+    """A ball pushed sideways (0.3 m/s, no spin) on a plate tilted by 0.35 rad about v
+    that turns about x with alpha = 0.3 t + t^2 (constant alpha'': the inputs' Taylor
+    polynomial is exact, so both sides see the same plate). Reference: Newton-Euler in
+    global coordinates with the normal force from n.c = r differentiated twice and Coulomb
+    friction, DOP853. Second order in the solver step."""
+    import numpy as np
+    from scipy.integrate import solve_ivp
+
+    from cosim.models.exudyn.kinematics import rot_xyz
+    ball, mu, th, g = Ball(), 0.1, 0.35, G
+    m, r, J = ball.m, ball.r, ball.J
+    inputs = lambda t: (0.3 * t + t * t, 0.3 + 2 * t, 2.0, th, 0.0, 0.0)  # noqa: E731
+
+    def plate(t):
+        al, ad, add, be = inputs(t)[:4]
+        A = np.array(rot_xyz(al, be, 0.0))
+        sb, cb = math.sin(be), math.cos(be)
+        return A, A @ np.array([ad * cb, 0.0, ad * sb]), A @ np.array([add * cb, 0.0, add * sb])
+
+    def rhs(t, x):
+        A, Om, Omd = plate(t)
+        c, v, om = x[:3], x[3:6], x[6:]
+        n = A[:, 2]
+        nd = np.cross(Om, n)
+        ndd = np.cross(Omd, n) + np.cross(Om, nd)
+        F_n = m * (g * n[2] - ndd @ c - 2 * nd @ v)
+        s = v + np.cross(om, -r * n) - np.cross(Om, c - r * n)
+        s = s - (s @ n) * n
+        f = -mu * F_n * s / np.linalg.norm(s)
+        return np.r_[v, np.array([0, 0, -g]) + (F_n * n + f) / m, np.cross(-r * n, f) / J]
+
+    A0, Om0, _ = plate(0.0)
+    c0 = A0 @ np.array([0.0, 0.0, r])
+    v0 = A0 @ np.array([0.0, 0.3, 0.0]) + np.cross(Om0, c0)
+    n = 300
+    ref = solve_ivp(rhs, (0, n * H), np.r_[c0, v0, np.zeros(3)], method="DOP853",
+                    rtol=1e-12, atol=1e-15).y[:, -1]
+    err = {}
+    for sub in (1, 2):
+        p = make_exudyn_contact_plant({"contact.mu": mu, "solver.substeps": sub},
+                                      initial_inputs=init_inputs(inputs))
+        p.setup(H)
+        p.set_ball_state(c0, v0, (0.0, 0.0, 0.0))
+        for k in range(n):
+            p.set_inputs(inputs(k * H))
+            p.do_step(k, 1)
+        assert p.phase == SLIDE and len(p.events) == 1
+        err[sub] = float(np.linalg.norm(np.array(p._sys.q[:3]) - ref[:3]))
+    assert err[1] <= 1e-6 and err[2] <= err[1] / 3.0, err

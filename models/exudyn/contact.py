@@ -405,8 +405,9 @@ class ExudynContactPlate(Component):
     def _set_phase_terms(self, tau, dt):
         """Before a solver step from tau - dt to tau (dt = 0: at the restart instant):
         roll and slide, the contact rows with the plate pose at tau and the ball position
-        predicted there; slide, the friction force at the state predicted for the
-        middle of the step."""
+        predicted there; slide, the friction force at the state predicted for the step's
+        end (the solver satisfies the equations of motion there: second order, checked
+        against an independent integration in the tests)."""
         s = self._sys
         mbs = s.mbs
         q, v, a = s.q, s.v, s.a
@@ -425,26 +426,34 @@ class ExudynContactPlate(Component):
             mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(slip))
             mbs.SetObjectParameter(s.slip, "offset", np.array(off))
             return
-        # slide: Coulomb friction at the state predicted for the step's middle
-        tm, hm = tau - 0.5 * dt, 0.5 * dt
+        # slide: Coulomb friction at the state predicted for the step's end (the
+        # generalized-alpha solver satisfies the equations of motion at the step's end)
+        tm, hm = tau, dt
         qm = [q[i] + hm * v[i] + 0.5 * hm * hm * a[i] for i in range(6)]
         vm = [v[i] + hm * a[i] for i in range(6)]
-        f_loc = self._friction(qm, vm, tm)
+        s_now = self._relative(q, v, tau - dt)[6] if dt > 0.0 else None
+        f_loc = self._friction(qm, vm, tm, s_now)
         _, Am, _ = self._pose(tm)
         F = mat_vec(Am, f_loc)
         n = (Am[0][2], Am[1][2], Am[2][2])
         M = cross((-r * n[0], -r * n[1], -r * n[2]), F)
         mbs.SetObjectParameter(s.ball_object, "forceVector", list(F) + list(M))
 
-    def _friction(self, q, v, tau):
+    def _friction(self, q, v, tau, s_start=None):
         """Coulomb friction on a sliding ball in plate axes (u, v, 0): mu F_n against the
-        slip; at vanishing slip, along the force that rolling would need."""
+        slip; at vanishing slip, along the force that rolling would need. ``s_start``: the
+        slip at the step's start; where the slip predicted at (q, v) has turned against it,
+        the slip ends inside the step and the friction keeps the starting direction (the
+        reversal is then located as the slide -> roll event)."""
         _, _, _, rho, rd, wl, dv = self._relative(q, v, tau)
         sp = self.spec
         mn = self._minimal(rho, rd, wl)
         Fn = normal_force(sp.ball, sp.g, sp.d, mn, self._inputs_at(tau))
         if Fn <= 0.0:
             return (0.0, 0.0, 0.0)
+        if (s_start is not None and math.hypot(s_start[0], s_start[1]) > SLIP_EPS
+                and s_start[0] * dv[0] + s_start[1] * dv[1] <= 0.0):
+            dv = s_start
         sn = math.hypot(dv[0], dv[1])
         if sn > SLIP_EPS:
             k = -self.mu * Fn / sn
