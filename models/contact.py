@@ -33,6 +33,9 @@ alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot):
   simpler model to evaluate on its own state and accelerations (the reduced and beam
   models: pass their u'', v''; the ball is then still assumed at height r, as in the full
   model -- say so where used);
+* :func:`contact_forces_ker` -- Ker's force-driven models (KerCoupled, KerDecoupled) on
+  their own state and forces: their accelerations in the same Newton law, the centre in
+  the plate plane as in Ker's eq 5;
 * :func:`friction_demand` -- |F_t| / F_n while F_n > 0, else inf.
 """
 
@@ -99,10 +102,12 @@ def normal_force(ball: Ball, g: float, d: float, state, inputs: Sequence[float])
 
 
 def contact_forces_given_accel(ball: Ball, g: float, d: float, state, inputs: Sequence[float],
-                               u_ddot: float, v_ddot: float):
-    """(F_n, F_u, F_v) = m (a_centre - g_p) in plate axes for given u'', v'' (N)."""
+                               u_ddot: float, v_ddot: float, height: float | None = None):
+    """(F_n, F_u, F_v) = m (a_centre - g_p) in plate axes for given u'', v'' (N).
+    ``height``: of the centre above the plate surface (default r; 0 for models that put
+    the centre in the plate plane, as Ker's eq 5)."""
     u, v, ud, vd, _ = _state(state)
-    Au, Av, Aw = _frame_terms(u, v, ud, vd, inputs, ball.r, d)
+    Au, Av, Aw = _frame_terms(u, v, ud, vd, inputs, ball.r if height is None else height, d)
     gu, gv, gw = gravity_plate(g, inputs)
     m = ball.m
     return m * (Aw - gw), m * (u_ddot + Au - gu), m * (v_ddot + Av - gv)
@@ -128,6 +133,29 @@ def _full(ball, d, g):
     return RentschFull(ball=ball, d=d, g=g)
 
 
+def ker_plate_inputs(X, accel):
+    """Ker's plate angles as Rentsch's gimbal: theta_y about the fixed x axis is alpha,
+    theta_x about the turned y axis is -beta (the plate height at (x, y) is then
+    x sin(theta_x) cos(theta_y) + y sin(theta_y), Ker's x sin th_x + y sin th_y to second
+    order; the convention of the force-driven Exudyn plant)."""
+    x, xd, tx, txd, y, yd, ty, tyd = X
+    txdd, tydd = accel
+    return (ty, tyd, tydd, -tx, -txd, -txdd)
+
+
+def contact_forces_ker(model, X: Sequence[float], forces: Sequence[float]):
+    """(F_n, F_u, F_v) (N, plate axes u = x, v = y) that Ker's plant model ``model``
+    (``KerCoupled`` or ``KerDecoupled``) implies at state X = (x, x', th_x, th_x', y, y',
+    th_y, th_y') under the actuator forces (F1, F2): its own x'', y'', th_x'', th_y''
+    (eq 7-11) in Newton's law for the ball centre, which Ker's eq 5 puts in the plate
+    plane (centre height 0, as the model's kinetic energy does)."""
+    d = model.rhs(list(X), list(forces))
+    w = ker_plate_inputs(X, (d[3], d[7]))
+    state = (X[0], X[4], X[1], X[5], 0.0)
+    return contact_forces_given_accel(model.ball, model.g, 0.0, state, w, d[1], d[5],
+                                      height=0.0)
+
+
 def tangential_magnitude(F_u: float, F_v: float) -> float:
     return math.hypot(F_u, F_v)
 
@@ -146,5 +174,6 @@ def rolling_limit_tan(ball: Ball, mu: float) -> float:
 
 
 __all__ = ["contact_forces_kinematic", "contact_forces_given_accel", "normal_force",
+           "contact_forces_ker", "ker_plate_inputs",
            "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",
            "MU_DEFAULT", "RESTITUTION_DEFAULT", "STATE_KEYS"]

@@ -429,3 +429,27 @@ def full_contact_rhs(m_, r_, J_, g_, d_=0.0):
     """f(x5, w) -> (F_n, F_u, F_v) of the derived full model, x5 = (u, v, u', v', omega_w)."""
     f = _full_contact_fn()
     return lambda X, w: list(f(*X, *w, m_, r_, J_, g_, d_))
+
+
+@lru_cache(maxsize=None)
+def contact_force_general():
+    """m (T^-1 d^2/dt^2 (T rho) - T^-1 (0, 0, -g)) with u'', v'' left as symbols
+    (u_ddot, v_ddot): the contact force for any model's own accelerations, rho =
+    (u, v + d, r); substitute r = 0 for a model with the centre in the plate plane (Ker's
+    eq 5, whose plate angles map to alpha = theta_y, beta = -theta_x)."""
+    N = full_newton_euler()
+    F = (m * (N["acc"] - N["grav"])).applyfunc(sp.expand)
+    return {"F_u": F[0], "F_v": F[1], "F_n": F[2]}
+
+
+@lru_cache(maxsize=None)
+def _contact_general_fn():
+    C = contact_force_general()
+    return _lamb((u, v, ud, vd, udd, vdd) + KINEMATIC + (m, r, g, d),
+                 [C["F_n"], C["F_u"], C["F_v"]])
+
+
+def contact_general_rhs(m_, r_, g_, d_=0.0):
+    """f(u, v, u', v', u'', v'', w) -> (F_n, F_u, F_v); r_ is the centre's height."""
+    f = _contact_general_fn()
+    return lambda X4, acc, w: list(f(*X4, *acc, *w, m_, r_, g_, d_))

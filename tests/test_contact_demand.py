@@ -126,3 +126,61 @@ def test_simpler_models_on_their_own_accelerations():
     _, _, udd, vdd, _ = RentschFull(ball=ball, d=d).rhs(list(x), list(w))
     assert contact_forces_given_accel(ball, G, d, x, w, udd, vdd) == \
         contact_forces_kinematic(ball, G, d, x, w)
+
+
+@pytest.mark.parametrize("height", [None, 0.0])
+def test_given_accelerations_match_the_symbolic_newton_law(height):
+    ball, d = Ball(m=0.085, r=0.025, hollow=False), 0.01
+    f = D.contact_general_rhs(ball.m, ball.r if height is None else height, G, d)
+    rng = random.Random(3)
+    worst = 0.0
+    for _ in range(100):
+        x = [rng.uniform(-0.2, 0.2) for _ in range(4)]
+        acc = [rng.uniform(-3, 3) for _ in range(2)]
+        w = [rng.uniform(-0.5, 0.5), rng.uniform(-2, 2), rng.uniform(-20, 20),
+             rng.uniform(-0.5, 0.5), rng.uniform(-2, 2), rng.uniform(-20, 20)]
+        a = f(x, acc, w)
+        b = contact_forces_given_accel(ball, G, d, x + [0.0], w, *acc, height=height)
+        worst = max(worst, max(abs(p - q) for p, q in zip(a, b)) / (ball.m * G))
+    assert worst <= 1e-12, worst
+
+
+@pytest.mark.parametrize("r", [1e-3, 0.025])
+def test_ker_type_against_the_force_driven_exudyn_plant(r):
+    """Ker's coupled model's own accelerations at the multibody plant's state and forces
+    (a PD law turning the plate on 0.02 rad sines, 3 s) against the plant's constraint
+    forces: the O(r) terms Ker's eq 5 drops and its small angles stay below 1 % of the
+    ball's weight."""
+    pytest.importorskip("exudyn")
+    from cosim.models.contact import contact_forces_ker
+    from cosim.models.exudyn import make_exudyn_ker_plant
+    from cosim.models.ker import KerCoupled, KerParams
+    H, A, fx, fy = 1e-3, 0.02, 0.5, 0.35
+    ball = Ball(m=0.085, r=r, hollow=False)
+    c = ball.c
+    ic = {"u0": -0.03, "v0": 0.02, "u_dot0": c * G * A / (2 * math.pi * fx),
+          "v_dot0": c * G * A / (2 * math.pi * fy)}
+    p = make_exudyn_ker_plant({"ball.m": ball.m, "ball.r": r, "ball.hollow": False, **ic})
+    p.setup(H)
+    o = {n: i for i, n in enumerate(p.outputs)}
+    model, P = KerCoupled(ball=ball), KerParams()
+    Jx, Jy, wn, z = P.J_px + ball.J, P.J_py + ball.J, 60.0, 0.7
+    y = p.get_outputs()
+    worst = 0.0
+    for k in range(3000):
+        rx, ry = A * math.sin(2 * math.pi * fx * k * H), A * math.sin(2 * math.pi * fy * k * H)
+        tx, ty = y[o["theta_x"]], y[o["theta_y"]]
+        txd, tyd = y[o["theta_x_dot"]], y[o["theta_y_dot"]]
+        F = [Jx * (wn * wn * (rx - tx) - 2 * z * wn * txd) / P.a1,
+             Jy * (wn * wn * (ry - ty) - 2 * z * wn * tyd) / P.b2]
+        p.set_inputs(F)
+        p.do_step(k, 1)
+        y = p.get_outputs()
+        if k < 50:
+            continue              # the multipliers' start-up transient
+        X = [y[o[n]] for n in ("u", "u_dot", "theta_x", "theta_x_dot", "v", "v_dot",
+                               "theta_y", "theta_y_dot")]
+        Fk = contact_forces_ker(model, X, F)
+        worst = max(worst, max(abs(Fk[i] - y[o[n]]) for i, n in enumerate(("F_n", "F_u", "F_v"))))
+    p.terminate()
+    assert worst <= 0.01 * ball.m * G, worst
