@@ -108,8 +108,6 @@ def test_against_the_exudyn_constraint_forces():
         w = inputs(k * H)
         p.set_inputs(w)
         p.do_step(k, 1)
-        if k < 50:
-            continue              # the multipliers' start-up transient
         y = p.get_outputs()
         x = [y[o[n]] for n in ("u", "v", "u_dot", "v_dot", "omega_w")]
         we = [y[o["alpha"]], y[o["alpha_dot"]], w[2], y[o["beta"]], y[o["beta_dot"]], w[5]]
@@ -176,8 +174,6 @@ def test_ker_type_against_the_force_driven_exudyn_plant(r):
         p.set_inputs(F)
         p.do_step(k, 1)
         y = p.get_outputs()
-        if k < 50:
-            continue              # the multipliers' start-up transient
         X = [y[o[n]] for n in ("u", "u_dot", "theta_x", "theta_x_dot", "v", "v_dot",
                                "theta_y", "theta_y_dot")]
         Fk = contact_forces_ker(model, X, F)
