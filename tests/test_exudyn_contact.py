@@ -301,3 +301,29 @@ def test_sliding_on_a_moving_plate_against_an_independent_integration():
         assert p.phase == SLIDE and len(p.events) == 1
         err[sub] = float(np.linalg.norm(np.array(p._sys.q[:3]) - ref[:3]))
     assert err[1] <= 1e-6 and err[2] <= err[1] / 3.0, err
+
+
+def test_landing_inside_a_step_is_not_missed():
+    """A ball 1 um above the plate, at rest, at v = 0.1 m, while the plate surface there
+    comes up at 1 cm/s and turns back at 30 m/s^2 (alpha = 0.1 t - 150 t^2): the gap dips
+    below zero and is positive again within the first 1 ms step. The impact must be found
+    at the closed-form root of gap(t) = -0.1 sin(alpha) + cos(alpha) (r + 1e-6 - g t^2/2) - r."""
+    from scipy.optimize import brentq
+    ball, v0, g0 = Ball(), 0.1, 1e-6
+    inputs = lambda t: (0.1 * t - 150 * t * t, 0.1 - 300 * t, -300.0, 0.0, 0.0, 0.0)  # noqa: E731
+
+    def gap(t):
+        a = inputs(t)[0]
+        return -v0 * math.sin(a) + math.cos(a) * (ball.r + g0 - 0.5 * G * t * t) - ball.r
+    assert gap(H) > 0.0 and gap(0.5 * H) < 0.0
+    t_exact = brentq(gap, 0.0, 0.5 * H, xtol=1e-16)
+    p = make_exudyn_contact_plant({"contact.restitution": 0.5},
+                                  initial_inputs=init_inputs(inputs))
+    p.setup(H)
+    p.set_ball_state((0.0, v0, ball.r + g0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    assert p.phase == FLY
+    p.set_inputs(inputs(0.0))
+    p.do_step(0, 1)
+    impacts = [t for t, a, b in p.events if b == "impact"]
+    assert impacts and abs(impacts[0] - t_exact) <= 1e-12, (impacts, t_exact)
+    assert p.get_outputs()[IX["gap"]] >= 0.0

@@ -110,7 +110,8 @@ class ExudynContactPlate(Component):
 
     Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot (as ``exudyn``).
     Outputs: ``CONTACT_OUTPUTS``. Attributes after a run: ``phase`` (roll/slide/fly),
-    ``events`` (list of (t, from, to, what)), ``reinits`` (solver re-initialisations).
+    ``events`` (list of (t, from, to): phase changes, and (t, "fly", "impact") for every
+    landing, also one whose rebound is absorbed), ``reinits`` (solver initialisations).
     """
 
     feedthrough = False
@@ -514,8 +515,6 @@ class ExudynContactPlate(Component):
             return q, v
 
         if phase == FLY:
-            if self._gap(q1, tb) >= 0.0:
-                return None
             # exact parabola from the step's start (gravity only) against the exact pose
             g = self.spec.g
 
@@ -530,9 +529,28 @@ class ExudynContactPlate(Component):
                 v[2] = v0[2] - g * x
                 return q, v
 
+            def gap(t):
+                return self._gap(fly(t)[0], t)
+            gap_b = self._gap(q1, tb)
+            if gap_b >= 0.0:
+                # both ends above the plate: a ball that approached and recedes again may
+                # still have grazed through it inside the step (a fast plate)
+                if not (self._relative(q0, v0, ta)[6][2] < 0.0 < self._relative(q1, v1, tb)[6][2]):
+                    return None
+                lo, hi = ta, tb
+                for _ in range(60):          # golden section for the lowest point
+                    m1, m2 = lo + 0.382 * (hi - lo), lo + 0.618 * (hi - lo)
+                    if gap(m1) < gap(m2):
+                        hi = m2
+                    else:
+                        lo = m1
+                tmin = 0.5 * (lo + hi)
+                if gap(tmin) >= 0.0:
+                    return None
+                tb, gap_b = tmin, gap(tmin)
             gap_a = self._gap(q0, ta)
-            te = _root(lambda t: self._gap(fly(t)[0], t), ta, max(gap_a, 0.0), tb,
-                       self._gap(fly(tb)[0], tb))
+            fb = gap(tb)
+            te = _root(gap, ta, max(gap_a, 0.0), tb, fb if fb < 0.0 else gap_b)
             q, v = fly(te)
             return (te,) + self._impact(q, v, te)
 
@@ -618,8 +636,8 @@ class ExudynContactPlate(Component):
         Pn = -(1.0 + self.e) * m * vn
         v, stuck = self._apply_impulse(v, A, (dv[0], dv[1]), Pn, full_stick=False)
         rebound = -self.e * vn
+        self.events.append((self._t0 + tau, FLY, "impact"))
         if rebound > self.spec.g * self._sys.hs:
-            self.events.append((self._t0 + tau, FLY, "impact"))
             return q, v, FLY
         # too slow to leave again: stays in contact with zero normal rate, on the surface
         n = (A[0][2], A[1][2], A[2][2])
