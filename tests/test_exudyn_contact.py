@@ -327,3 +327,25 @@ def test_landing_inside_a_step_is_not_missed():
     impacts = [t for t, a, b in p.events if b == "impact"]
     assert impacts and abs(impacts[0] - t_exact) <= 1e-12, (impacts, t_exact)
     assert p.get_outputs()[IX["gap"]] >= 0.0
+
+
+def test_bouncing_with_substeps_and_long_communication_steps():
+    """The bounce sequence does not depend on the solver step or the communication step:
+    2 solver steps per tick and 10-tick communication steps give the same impact times
+    (each located on the exact parabola) as the 1 ms default (to the root's tolerance)."""
+    def impacts(params, n_comm):
+        p = make_exudyn_contact_plant({"gap0": 0.05, **params})
+        p.setup(H)
+        for k in range(0, 1000, n_comm):
+            p.set_inputs([0.0] * 6)
+            p.do_step(k, n_comm)
+        return [t for t, a, b in p.events if b == "impact"], p.phase
+    ref, ph = impacts({}, 1)
+    t0 = math.sqrt(2 * 0.05 / G)
+    assert abs(ref[0] - t0) <= 1e-12 and ph == ROLL
+    for params, n_comm in (({"solver.substeps": 2}, 1), ({}, 10)):
+        other, ph = impacts(params, n_comm)
+        # bounces that last longer than the rest threshold of both settings agree
+        k = min(len(ref), len(other)) - 1
+        assert k >= 4 and ph == ROLL
+        assert max(abs(a - b) for a, b in zip(ref[:k], other[:k])) <= 1e-10
