@@ -371,6 +371,7 @@ class ExudynContactPlate(Component):
         if phase != self.phase:
             self.events.append((self._t0 + tau, self.phase, phase))
         self.phase = phase
+        self._F_end = None
         if phase != SLIDE:
             mbs.SetObjectParameter(s.ball_object, "forceVector", [0.0] * 6)
         mbs.SetObjectParameter(s.normal, "activeConnector", phase != FLY)
@@ -477,6 +478,7 @@ class ExudynContactPlate(Component):
             if dt <= 1e-15:
                 return
             q0, v0, a0 = s.q, s.v, s.a
+            self._F_end = None
             self._set_phase_terms(tau1, dt)
             it = s.solver.it
             it.currentStepSize = dt
@@ -556,7 +558,7 @@ class ExudynContactPlate(Component):
 
         candidates = []
         if phase == ROLL:
-            Fn1, Fu1, Fv1 = self._roll_forces(q1, v1, tb)
+            Fn1, Fu1, Fv1 = self._F_end = self._roll_forces(q1, v1, tb)
             lift = lambda t: self._roll_forces(*state(t), t)[0]  # noqa: E731
 
             def stick_margin(t):
@@ -657,7 +659,10 @@ class ExudynContactPlate(Component):
         sp = self.spec
         mn = self._minimal(rho, rd, wl)
         if self.phase == ROLL:
-            F_n, F_u, F_v = contact_forces_kinematic(sp.ball, sp.g, sp.d, mn, w)
+            F = self._F_end
+            # the event check of the last solver step computed them at this very state
+            F_n, F_u, F_v = F if F is not None else contact_forces_kinematic(
+                sp.ball, sp.g, sp.d, mn, w)
             gap = 0.0
         elif self.phase == SLIDE:
             F_n = normal_force(sp.ball, sp.g, sp.d, mn, w)
