@@ -55,7 +55,8 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_force
                                   normal_force)
 
 from . import KINEMATIC_KEYS, _common, _half_sizes, _number
-from .kinematics import ball_rows, cross, mat_t_vec, mat_vec, omega_local, plate_velocity_terms, rot_xyz
+from .kinematics import (ball_rows, cross, mat_t_vec, mat_vec, omega_local,
+                         plate_velocity_terms, rot_xyz)
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
 CONTACT_OUTPUTS = KINEMATIC_OUTPUTS + ("gap", "slip_speed")
@@ -340,7 +341,9 @@ class ExudynContactPlate(Component):
         """Put the ball (centre, its velocity and the angular velocity, all global) at the
         current instant, after ``setup``; the phase follows: fly above the plate, else
         what the contact demands (slide if it slips). For studies and tests of states the
-        initial conditions cannot give (a ball that slips)."""
+        initial conditions cannot give (a ball that slips). Give the inputs at t = 0 as
+        ``initial_inputs``: otherwise the first step rebuilds the system from the settings
+        and this state is lost."""
         s = self._sys
         q = [float(x) for x in centre] + list(s.q[3:6])
         v = [float(x) for x in velocity] + [float(x) for x in omega]
