@@ -118,6 +118,8 @@ class ExudynContactPlate(Component):
     feedthrough = False
     inputs = KINEMATIC_INPUTS
     outputs = CONTACT_OUTPUTS
+    #: index of the ball's first coordinate among Exudyn's ODE2 coordinates
+    _bi = 0
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
@@ -202,38 +204,50 @@ class ExudynContactPlate(Component):
         W = omega_local(w[0], w[3], 0.0, w[1], w[4], 0.0)
         return w, A, W
 
+    def _plate(self, q, v, tau):
+        """(A, Omega in plate axes) of the plate at tau; here prescribed (q, v unused)."""
+        _, A, W = self._pose(tau)
+        return A, W
+
     def _relative(self, q, v, tau):
-        """Ball relative to the plate at tau: (w, A, W, rho, rho', omega_loc, dv), with
-        rho the centre in plate axes, rho' its plate-frame rate and dv the velocity of the
-        ball's lowest point minus that of the plate point under it (plate axes)."""
-        w, A, W = self._pose(tau)
+        """Ball relative to the plate at tau: (A, W, rho, rho', omega_loc, dv), with rho
+        the centre in plate axes (plate origin at the pivot), rho' its plate-frame rate
+        and dv the velocity of the ball's lowest point minus that of the plate point under
+        it (plate axes)."""
+        A, W = self._plate(q, v, tau)
         r = self.spec.ball.r
-        rho = mat_t_vec(A, q[0:3])
-        vl = mat_t_vec(A, v[0:3])
+        i = self._bi
+        rho = mat_t_vec(A, q[i:i + 3])
+        vl = mat_t_vec(A, v[i:i + 3])
         wr = cross(W, rho)
         rd = (vl[0] - wr[0], vl[1] - wr[1], vl[2] - wr[2])
-        wl = mat_t_vec(A, v[3:6])
+        wl = mat_t_vec(A, v[i + 3:i + 6])
         P = (rho[0], rho[1], rho[2] - r)
         wp = cross(W, P)
         dv = (vl[0] - r * wl[1] - wp[0], vl[1] + r * wl[0] - wp[1], vl[2] - wp[2])
-        return w, A, W, rho, rd, wl, dv
+        return A, W, rho, rd, wl, dv
 
     def _minimal(self, rho, rd, wl):
         return (rho[0], rho[1] - self.spec.d, rd[0], rd[1], wl[2])
 
     def _roll_forces(self, q, v, tau):
-        w, A, W, rho, rd, wl, dv = self._relative(q, v, tau)
+        """(F_n, F_u, F_v) that rolling needs at (q, v, tau): the full model's own force."""
+        A, W, rho, rd, wl, dv = self._relative(q, v, tau)
         sp = self.spec
-        return contact_forces_kinematic(sp.ball, sp.g, sp.d, self._minimal(rho, rd, wl), w)
+        return contact_forces_kinematic(sp.ball, sp.g, sp.d, self._minimal(rho, rd, wl),
+                                        self._inputs_at(tau))
 
     def _slide_normal(self, q, v, tau):
-        w, A, W, rho, rd, wl, dv = self._relative(q, v, tau)
+        """F_n of a sliding ball at (q, v, tau) (no u'', v'' in it)."""
+        A, W, rho, rd, wl, dv = self._relative(q, v, tau)
         sp = self.spec
-        return normal_force(sp.ball, sp.g, sp.d, self._minimal(rho, rd, wl), w)
+        return normal_force(sp.ball, sp.g, sp.d, self._minimal(rho, rd, wl),
+                            self._inputs_at(tau))
 
     def _gap(self, q, tau):
-        _, A, _ = self._pose(tau)
-        return mat_t_vec(A, q[0:3])[2] - self.spec.ball.r
+        A, _ = self._plate(q, None, tau)
+        i = self._bi
+        return mat_t_vec(A, q[i:i + 3])[2] - self.spec.ball.r
 
     # --- building ----------------------------------------------------------------------
     def _build(self, w0) -> None:
@@ -345,8 +359,10 @@ class ExudynContactPlate(Component):
         ``initial_inputs``: otherwise the first step rebuilds the system from the settings
         and this state is lost."""
         s = self._sys
-        q = [float(x) for x in centre] + list(s.q[3:6])
-        v = [float(x) for x in velocity] + [float(x) for x in omega]
+        i = self._bi
+        q, v = list(s.q), list(s.v)
+        q[i:i + 3] = [float(x) for x in centre]
+        v[i:i + 6] = [float(x) for x in velocity] + [float(x) for x in omega]
         tau = self._tau
         phase = FLY if self._gap(q, tau) > 0.0 else self._contact_phase(q, v, tau)
         self._restart(q, v, tau, phase)
@@ -357,7 +373,7 @@ class ExudynContactPlate(Component):
         """Phase of a ball touching the plate with zero normal rate: fly if the plate would
         have to pull, slide if rolling would need more than mu F_n, else roll (slide also
         if it slips)."""
-        _, _, _, rho, rd, wl, dv = self._relative(q, v, tau)
+        dv = self._relative(q, v, tau)[5]
         if math.hypot(dv[0], dv[1]) > SLIP_EPS:
             return FLY if self._slide_normal(q, v, tau) < 0.0 else SLIDE
         F_n, F_u, F_v = self._roll_forces(q, v, tau)
@@ -376,7 +392,7 @@ class ExudynContactPlate(Component):
         self.phase = phase
         self._F_end = None
         if phase != SLIDE:
-            mbs.SetObjectParameter(s.ball_object, "forceVector", [0.0] * 6)
+            self._clear_friction()
         mbs.SetObjectParameter(s.normal, "activeConnector", phase != FLY)
         mbs.SetObjectParameter(s.slip, "activeConnector", phase == ROLL)
         CT = exu.ConfigurationType
@@ -385,7 +401,7 @@ class ExudynContactPlate(Component):
         sd.SetODE2Coordinates(list(q), configuration=CT.Current)
         sd.SetODE2Coordinates_t(list(v), configuration=CT.Current)
         s.q, s.v = list(q), list(v)
-        s.a = [0.0] * 6
+        s.a = [0.0] * len(q)
         # constraint rows and friction at the restart instant (initial accelerations)
         self._set_phase_terms(tau, 0.0)
         ti = s.settings.timeIntegration
@@ -434,9 +450,9 @@ class ExudynContactPlate(Component):
         # slide: Coulomb friction at the state predicted for the step's end (the
         # generalized-alpha solver satisfies the equations of motion at the step's end)
         tm, hm = tau, dt
-        qm = [q[i] + hm * v[i] + 0.5 * hm * hm * a[i] for i in range(6)]
-        vm = [v[i] + hm * a[i] for i in range(6)]
-        s_now = self._relative(q, v, tau - dt)[6] if dt > 0.0 else None
+        qm = [q[i] + hm * v[i] + 0.5 * hm * hm * a[i] for i in range(len(q))]
+        vm = [v[i] + hm * a[i] for i in range(len(q))]
+        s_now = self._relative(q, v, tau - dt)[5] if dt > 0.0 else None
         f_loc = self._friction(qm, vm, tm, s_now)
         _, Am, _ = self._pose(tm)
         F = mat_vec(Am, f_loc)
@@ -450,10 +466,8 @@ class ExudynContactPlate(Component):
         slip at the step's start; where the slip predicted at (q, v) has turned against it,
         the slip ends inside the step and the friction keeps the starting direction (the
         reversal is then located as the slide -> roll event)."""
-        _, _, _, rho, rd, wl, dv = self._relative(q, v, tau)
-        sp = self.spec
-        mn = self._minimal(rho, rd, wl)
-        Fn = normal_force(sp.ball, sp.g, sp.d, mn, self._inputs_at(tau))
+        dv = self._relative(q, v, tau)[5]
+        Fn = self._slide_normal(q, v, tau)
         if Fn <= 0.0:
             return (0.0, 0.0, 0.0)
         if (s_start is not None and math.hypot(s_start[0], s_start[1]) > SLIP_EPS
@@ -463,7 +477,7 @@ class ExudynContactPlate(Component):
         if sn > SLIP_EPS:
             k = -self.mu * Fn / sn
             return (k * dv[0], k * dv[1], 0.0)
-        _, Fu, Fv = contact_forces_kinematic(sp.ball, sp.g, sp.d, mn, self._inputs_at(tau))
+        _, Fu, Fv = self._roll_forces(q, v, tau)
         ft = math.hypot(Fu, Fv)
         if ft == 0.0:
             return (0.0, 0.0, 0.0)
@@ -523,15 +537,19 @@ class ExudynContactPlate(Component):
             # exact parabola from the step's start (gravity only) against the exact pose
             g = self.spec.g
 
+            bi = self._bi
+
             def fly(t):
+                # the ball on its parabola; a plate body (coordinates before the ball's)
+                # on the step's Hermite interpolant
                 x = t - ta
-                q = list(q0)
-                v = list(v0)
-                for i in range(3):
+                q, v = state(t) if bi else (list(q0), list(v0))
+                for i in range(bi, bi + 3):
                     q[i] = q0[i] + v0[i] * x
                     q[i + 3] = q0[i + 3] + v0[i + 3] * x
-                q[2] -= 0.5 * g * x * x
-                v[2] = v0[2] - g * x
+                    v[i], v[i + 3] = v0[i], v0[i + 3]
+                q[bi + 2] -= 0.5 * g * x * x
+                v[bi + 2] = v0[bi + 2] - g * x
                 return q, v
 
             def gap(t):
@@ -540,7 +558,9 @@ class ExudynContactPlate(Component):
             if gap_b >= 0.0:
                 # both ends above the plate: a ball that approached and recedes again may
                 # still have grazed through it inside the step (a fast plate)
-                if not (self._relative(q0, v0, ta)[6][2] < 0.0 < self._relative(q1, v1, tb)[6][2]):
+                vn_a = self._relative(q0, v0, ta)[5][2]
+                vn_b = self._relative(q1, v1, tb)[5][2]
+                if not vn_a < 0.0 < vn_b:
                     return None
                 lo, hi = ta, tb
                 for _ in range(60):          # golden section for the lowest point
@@ -575,14 +595,14 @@ class ExudynContactPlate(Component):
             Fn1 = self._slide_normal(q1, v1, tb)
             if Fn1 < 0.0:
                 candidates.append((lambda t: self._slide_normal(*state(t), t), FLY))
-            s0 = self._relative(q0, v0, ta)[6]
-            s1 = self._relative(q1, v1, tb)[6]
+            s0 = self._relative(q0, v0, ta)[5]
+            s1 = self._relative(q1, v1, tb)[5]
             n0 = math.hypot(s0[0], s0[1])
             if n0 > SLIP_EPS and s0[0] * s1[0] + s0[1] * s1[1] <= 0.0:
                 e0 = (s0[0] / n0, s0[1] / n0)
 
                 def along(t):
-                    dv = self._relative(*state(t), t)[6]
+                    dv = self._relative(*state(t), t)[5]
                     return dv[0] * e0[0] + dv[1] * e0[1]
                 candidates.append((along, ROLL))
         if not candidates:
@@ -606,13 +626,13 @@ class ExudynContactPlate(Component):
 
     def _stick_impulse(self, q, v, tau):
         """Velocities after the tangential impulse at the contact that makes the slip zero."""
-        _, A, _, _, _, _, dv = self._relative(q, v, tau)
-        return self._apply_impulse(v, A, (dv[0], dv[1]), 0.0, full_stick=True)[0]
+        A, W, _, _, _, dv = self._relative(q, v, tau)
+        return self._apply_impulse(q, v, tau, A, (dv[0], dv[1]), 0.0, full_stick=True)[0]
 
-    def _apply_impulse(self, v, A, s, Pn, full_stick):
+    def _apply_impulse(self, q, v, tau, A, s, Pn, full_stick):
         """Impulse (P_u, P_v, P_n) at the contact point (plate axes): the tangential part
         stops the slip s if Coulomb allows (|P_t| <= mu P_n) or full_stick, else
-        -mu P_n s/|s|. Returns (new v, stuck)."""
+        -mu P_n s/|s|. Returns (new v, stuck). The prescribed plate takes any impulse."""
         m, J, r = self.spec.ball.m, self.spec.ball.J, self.spec.ball.r
         k = 1.0 / m + r * r / J
         Pu, Pv = -s[0] / k, -s[1] / k
@@ -635,30 +655,40 @@ class ExudynContactPlate(Component):
 
     def _impact(self, q, v, tau):
         """Landing at tau: Newton's restitution with Coulomb-limited tangential impulse."""
-        m = self.spec.ball.m
-        _, A, _, rho, _, _, dv = self._relative(q, v, tau)
+        A, W, rho, _, _, dv = self._relative(q, v, tau)
         vn = min(dv[2], 0.0)
-        Pn = -(1.0 + self.e) * m * vn
-        v, stuck = self._apply_impulse(v, A, (dv[0], dv[1]), Pn, full_stick=False)
+        Pn = -(1.0 + self.e) * self._normal_mass(q, tau, A) * vn
+        v, stuck = self._apply_impulse(q, v, tau, A, (dv[0], dv[1]), Pn, full_stick=False)
         rebound = -self.e * vn
         self.events.append((self._t0 + tau, FLY, "impact"))
         if rebound > self.spec.g * self._sys.hs:
             return q, v, FLY
         # too slow to leave again: stays in contact with zero normal rate, on the surface
+        # (the ball's normal rate set to the plate's: a plate body keeps its velocity)
         n = (A[0][2], A[1][2], A[2][2])
-        dn = -rebound
+        dn = -self._relative(q, v, tau)[5][2]
         q = list(q)
         gap = rho[2] - self.spec.ball.r
+        bi = self._bi
         for i in range(3):
-            v[i] += dn * n[i]
-            q[i] -= gap * n[i]
+            v[bi + i] += dn * n[i]
+            q[bi + i] -= gap * n[i]
         return q, v, self._contact_phase(q, v, tau)
+
+    def _normal_mass(self, q, tau, A):
+        """Effective mass of the contact along the normal (the prescribed plate: m)."""
+        return self.spec.ball.m
+
+    def _clear_friction(self):
+        s = self._sys
+        s.mbs.SetObjectParameter(s.ball_object, "forceVector", [0.0] * 6)
 
     # --- outputs -----------------------------------------------------------------------
     def _compute_outputs(self, tau):
         s = self._sys
         q, v = s.q, s.v
-        w, A, W, rho, rd, wl, dv = self._relative(q, v, tau)
+        A, W, rho, rd, wl, dv = self._relative(q, v, tau)
+        w = self._inputs_at(tau)
         sp = self.spec
         mn = self._minimal(rho, rd, wl)
         if self.phase == ROLL:
