@@ -349,3 +349,109 @@ def test_bouncing_with_substeps_and_long_communication_steps():
         k = min(len(ref), len(other)) - 1
         assert k >= 4 and ph == ROLL
         assert max(abs(a - b) for a, b in zip(ref[:k], other[:k])) <= 1e-10
+
+
+# --- the force-driven twin (models/exudyn/contact_ker.py) ------------------------------
+def _ker_pd_run(plant, n=3000, A=0.02, fx=0.5, fy=0.35, wn=60.0, zeta=0.7):
+    """The plant under a PD plate law on 0.02 rad sines (as tests/test_exudyn.py)."""
+    from cosim.models.ker import KerParams
+    P = KerParams()
+    J_b = plant.spec.ball.J
+    Jx, Jy = P.J_px + J_b, P.J_py + J_b
+    plant.setup(H)
+    o = {nm: i for i, nm in enumerate(plant.outputs)}
+    y, rows = plant.get_outputs(), []
+    for k in range(n):
+        rx, ry = A * math.sin(2 * math.pi * fx * k * H), A * math.sin(2 * math.pi * fy * k * H)
+        F = [Jx * (wn * wn * (rx - y[o["theta_x"]]) - 2 * zeta * wn * y[o["theta_x_dot"]]) / P.a1,
+             Jy * (wn * wn * (ry - y[o["theta_y"]]) - 2 * zeta * wn * y[o["theta_y_dot"]]) / P.b2]
+        plant.set_inputs(F)
+        plant.do_step(k, 1)
+        y = list(plant.get_outputs())
+        rows.append(y)
+    plant.terminate()
+    return rows
+
+
+def _ker_ic(ball, A=0.02, fx=0.5, fy=0.35):
+    c = ball.c
+    return {"ball.m": ball.m, "ball.r": ball.r, "ball.hollow": ball.hollow, "u0": -0.03,
+            "v0": 0.02, "u_dot0": c * G * A / (2 * math.pi * fx),
+            "v_dot0": c * G * A / (2 * math.pi * fy)}
+
+
+def test_force_driven_twin_agrees_with_exudyn_ker_while_it_rolls():
+    """Same positions as ``exudyn-ker``; its contact force of the coupled system (plate
+    equations closed with the ball's force, affine in the plate's accelerations) against
+    exudyn-ker's constraint multipliers."""
+    from cosim.models.exudyn import make_exudyn_ker_plant
+    from cosim.models.exudyn.contact_ker import make_exudyn_contact_ker_plant
+    ball = Ball(m=0.085, r=0.025, hollow=False)
+    a = _ker_pd_run(make_exudyn_ker_plant(_ker_ic(ball)))
+    p = make_exudyn_contact_ker_plant(_ker_ic(ball))
+    b = _ker_pd_run(p)
+    assert p.phase == ROLL and len(p.events) == 1
+    pos = max(max(abs(y[0] - z[0]), abs(y[1] - z[1])) for y, z in zip(a, b))
+    force = max(abs(y[i] - z[i]) for y, z in zip(a, b) for i in (11, 12, 13))
+    assert pos <= 1e-5 and force <= 0.01 * ball.m * G, (pos, force)
+
+
+def _ker_drop(params, n):
+    from cosim.models.exudyn.contact_ker import make_exudyn_contact_ker_plant
+    p = make_exudyn_contact_ker_plant({"gap0": 0.02, **params})
+    p.setup(H)
+    E = [p.energy()]
+    apex = []
+    for k in range(n):
+        p.set_inputs([0.0, 0.0])
+        p.do_step(k, 1)
+        E.append(p.energy())
+        s = p._sys
+        apex.append((p.phase, (k + 1) * H, s.q[8] - p.spec.ball.r + s.v[8] ** 2 / (2 * G)))
+    return p, E, apex
+
+
+def test_force_driven_twin_elastic_frictionless_impacts_keep_the_energy():
+    """Dropped 2 cm off-centre onto the free plate (no actuator force), e = 1, mu = 0: the
+    impacts turn the plate (its inertia in the impulse) and the total energy stays."""
+    p, E, _ = _ker_drop({"u0": 0.05, "v0": 0.025, "contact.mu": 0.0,
+                         "contact.restitution": 1.0}, 400)
+    impacts = [t for t, a, b in p.events if b == "impact"]
+    assert len(impacts) >= 2
+    assert abs(p.get_outputs()[4]) > 0.05          # theta_x: the plate was knocked over
+    assert max(abs(x - E[0]) for x in E) <= 1e-12 * E[0]
+
+
+def test_force_driven_twin_impacts_with_friction_and_restitution_dissipate():
+    p, E, _ = _ker_drop({"u0": 0.05, "v0": 0.025}, 400)
+    impacts = [t for t, a, b in p.events if b == "impact"]
+    assert len(impacts) >= 3 and p.phase == ROLL
+    # the rolling integrator's own energy error is O(h^2) (about 1e-9 E0 per step here)
+    assert max(E[i + 1] - E[i] for i in range(len(E) - 1)) <= 1e-8 * E[0]
+    assert E[-1] < 0.7 * E[0]
+
+
+def test_force_driven_twin_bounces_at_the_pivot():
+    """At the pivot the impacts put no torque on the plate: apex heights in the ratio e^2,
+    and at rest the energy is that of the ball lying on the plate, m g r."""
+    p, E, apex = _ker_drop({"contact.restitution": 0.5}, 2000)
+    impacts = [t for t, a, b in p.events if b == "impact"]
+    heights = []
+    for lo, hi in zip([0.0] + impacts, impacts):
+        seg = [a for ph, t, a in apex if lo < t < hi and ph == FLY]
+        if seg:
+            heights.append(seg[0])
+    ratios = [b / a for a, b in zip(heights, heights[1:])]
+    assert len(ratios) >= 3 and all(abs(q / 0.25 - 1) <= 1e-9 for q in ratios), ratios
+    m, r = p.spec.ball.m, p.spec.ball.r
+    assert p.phase == ROLL and abs(E[-1] - m * G * r) <= 1e-9 * E[0]
+    assert max(abs(x) for x in p.get_outputs()[4:8]) <= 1e-12     # the plate never moved
+
+
+@pytest.mark.parametrize("key,value", [("contact.mu", -1), ("contact.restitution", -0.1),
+                                       ("gap0", "high"), ("d", 0.1)])
+def test_force_driven_twin_settings_refused(key, value):
+    from cosim.models.exudyn.contact_ker import make_exudyn_contact_ker_plant
+    with pytest.raises(ConfigurationError) as exc:
+        make_exudyn_contact_ker_plant({key: value})
+    assert exc.value.variable == key

@@ -120,6 +120,8 @@ class ExudynContactPlate(Component):
     outputs = CONTACT_OUTPUTS
     #: index of the ball's first coordinate among Exudyn's ODE2 coordinates
     _bi = 0
+    #: the plate's initial pose is the input at t = 0: rebuild if the first inputs differ
+    _rebuild_on_inputs = True
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
@@ -165,7 +167,7 @@ class ExudynContactPlate(Component):
             s.initialised = False
 
     def do_step(self, tick: int, n: int) -> None:
-        if tick == 0 and self.w != self._built_with:
+        if tick == 0 and self._rebuild_on_inputs and self.w != self._built_with:
             self._build(list(self.w))      # the plate's initial pose is the input at t = 0
         s = self._sys
         hs = s.hs
