@@ -455,3 +455,29 @@ def test_force_driven_twin_settings_refused(key, value):
     with pytest.raises(ConfigurationError) as exc:
         make_exudyn_contact_ker_plant({key: value})
     assert exc.value.variable == key
+
+
+@pytest.mark.parametrize("scenario", ["lqr-step", "rentsch-lqr-sine"])
+def test_scenarios_agree_with_exudyn_while_in_contact(scenario, monkeypatch):
+    """The issue's acceptance: in the closed-loop scenarios, where the contact holds, the
+    same ball as ``exudyn`` to 1e-5 m (the plant is registered for this test only)."""
+    import numpy as np
+
+    from cosim.plants.registry import REGISTRY, PlantEntry
+    from cosim.studies import scenarios as S
+
+    def factory(settings, name="plant", initial_inputs=None):
+        return make_exudyn_contact_plant(settings, name=name, initial_inputs=initial_inputs)
+    monkeypatch.setitem(REGISTRY, "exudyn-contact",
+                        PlantEntry("exudyn-contact", "test", factory, "kinematic"))
+    scn = S.SCENARIOS[scenario]
+    out = {}
+    for plant in ("exudyn", "exudyn-contact"):
+        m, rec = S.build(scn, plant=plant)
+        res = m.run(scn.stop_time)
+        assert res.error is None
+        out[plant] = (rec.column("u"), rec.column("v"), m.components["plant"])
+    a, b = out["exudyn"], out["exudyn-contact"]
+    assert b[2].phase == ROLL and len(b[2].events) == 1
+    err = max(np.max(np.abs(a[0] - b[0])), np.max(np.abs(a[1] - b[1])))
+    assert np.max(np.abs(a[1])) > 0.05 and err <= 1e-5, err
