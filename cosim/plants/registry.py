@@ -181,9 +181,10 @@ register(PlantEntry("ker-full", "Ker's force-driven plate with the ball rolling 
 
 
 # The multibody plants (models/exudyn); Exudyn itself is imported only at set-up.
-def _exudyn(factory_name: str):
+def _exudyn(factory_name: str, module: str = ""):
     def factory(settings: dict, name: str = "plant", initial_inputs=None):
-        from cosim.models import exudyn as X
+        import importlib
+        X = importlib.import_module("cosim.models.exudyn" + (f".{module}" if module else ""))
         return getattr(X, factory_name)(settings, name=name, initial_inputs=initial_inputs)
     return factory
 
@@ -194,6 +195,13 @@ register(PlantEntry("exudyn", "multibody ball on Rentsch's gimbal plate (Exudyn)
 register(PlantEntry("exudyn-ker", "multibody ball on Ker's force-driven plate (Exudyn): plate "
                     "inertia, contact forces load the plate", _exudyn("make_exudyn_ker_plant"),
                     "force"))
+register(PlantEntry("exudyn-contact", "multibody ball on Rentsch's gimbal plate (Exudyn) with "
+                    "unilateral contact: lift-off, flight, restitution, Coulomb friction, spin; "
+                    "prescribed plate motion",
+                    _exudyn("make_exudyn_contact_plant", "contact"), "kinematic"))
+register(PlantEntry("exudyn-contact-ker", "multibody ball on Ker's force-driven plate (Exudyn) "
+                    "with unilateral contact, restitution and Coulomb friction",
+                    _exudyn("make_exudyn_contact_ker_plant", "contact_ker"), "force"))
 
 # The lightweight plants as FMUs built from models/fmu: fmu:NAME (FMI 2.0
 # Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).
