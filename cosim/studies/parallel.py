@@ -1,38 +1,27 @@
-"""Run independent jobs serially or on a local process pool, with a progress bar.
+"""Run independent jobs serially, on local workers or on a Dask cluster, with a progress bar.
 
 Jobs are plain data (a scenario name, a grid point), so a worker rebuilds what it runs;
-the results come back in the order of the jobs, whatever the number of workers.
+the results come back in the order of the jobs, whatever the number of workers. The
+work is done by :class:`cosim.studies.engine.Engine`; this is its list-in, list-out form
+for compare-models and validity-map.
 """
 
 from __future__ import annotations
 
-from concurrent.futures import ProcessPoolExecutor
+from cosim.studies.engine import Engine
+
+__all__ = ["run_jobs", "TickProgress"]
 
 
 def run_jobs(fn, jobs: list, workers: int = 1, desc: str = "", progress: bool = True,
-             chunksize: int = 1) -> list:
-    """``[fn(j) for j in jobs]``; ``chunksize`` > 1 for many small jobs."""
-    bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=len(jobs), desc=desc, unit="run")
-    out = []
-    try:
-        if workers > 1:
-            with ProcessPoolExecutor(max_workers=workers) as pool:
-                for r in pool.map(fn, jobs, chunksize=chunksize):
-                    out.append(r)
-                    if bar:
-                        bar.update()
-        else:
-            for j in jobs:
-                out.append(fn(j))
-                if bar:
-                    bar.update()
-    finally:
-        if bar:
-            bar.close()
-    return out
+             chunksize: int = 1, scheduler: str | None = None) -> list:
+    """``[fn(j) for j in jobs]``, in this process (``workers`` = 1), on ``workers`` local
+    processes (0: every core) or on the Dask cluster at ``scheduler``; ``chunksize`` > 1
+    for many small jobs. The first error of a job is raised."""
+    if not jobs:
+        return []
+    with Engine(scheduler, workers) as engine:
+        return engine.map(fn, jobs, chunksize=chunksize, desc=desc, progress=progress)
 
 
 class TickProgress:
