@@ -4,7 +4,8 @@ A second-order servo per axis, stepped at the base step h:
 
     angle'' = wn^2 (clip(cmd, +-angle_max) - angle) - 2 zeta wn angle'
 
-with the acceleration held over each tick and the rate limited to +-rate_max. The
+with the acceleration held over each tick, limited to +-accel_max (default: none), and
+the rate limited to +-rate_max. The
 angle and rate are integrated exactly for the held acceleration, so the plate moves
 with the same piecewise-constant acceleration that the plant adapter assumes
 (cosim.plants.analytic.ModelPlant): a zero-order-held command never reaches a plant as a
@@ -16,6 +17,7 @@ The servo has feedthrough: its acceleration at t_k depends on the command at t_k
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from cosim.core.component import Component
@@ -28,6 +30,7 @@ class ServoParams:
     zeta: float = 0.9
     angle_max: float = 0.35  # rad
     rate_max: float = 5.2    # rad/s
+    accel_max: float = math.inf  # rad/s^2
 
 
 class PlateServo(Component):
@@ -39,9 +42,11 @@ class PlateServo(Component):
                  alpha0: float = 0.0, beta0: float = 0.0):
         self.name = name
         p = self.p = params
-        if not (p.wn > 0 and p.zeta > 0 and p.angle_max > 0 and p.rate_max > 0):
+        if not (p.wn > 0 and p.zeta > 0 and p.angle_max > 0 and p.rate_max > 0
+                and p.accel_max > 0):
             raise ConfigurationError(name, f"parameters {p}", variable="servo",
-                                     expected="positive wn, zeta, angle_max, rate_max")
+                                     expected="positive wn, zeta, angle_max, rate_max, "
+                                     "accel_max")
         self.state = [alpha0, 0.0, beta0, 0.0]
         self.cmd = [alpha0, beta0]
         self._y = [alpha0, 0.0, 0.0, beta0, 0.0, 0.0]
@@ -53,6 +58,8 @@ class PlateServo(Component):
         p, h = self.p, self.h
         target = min(p.angle_max, max(-p.angle_max, cmd))
         acc = p.wn * p.wn * (target - angle) - 2.0 * p.zeta * p.wn * rate
+        if p.accel_max < math.inf:  # no limit by default: the default path is unchanged
+            acc = min(p.accel_max, max(-p.accel_max, acc))
         # hold the rate inside +-rate_max at the end of the tick
         return min((p.rate_max - rate) / h, max((-p.rate_max - rate) / h, acc))
 

@@ -45,6 +45,7 @@ class Scenario:
     sensor: dict | None = None            # {"period", "sigma", "pixel"}; None: true state
     paper_claim: str = ""
     excitation: dict | None = None        # open loop: the plate motion (cosim.studies.excitations)
+    servo: dict = field(default_factory=dict)  # ServoParams fields (wn, zeta, accel_max, ...)
     models: tuple[str, ...] = ("exudyn", "full", "reduced", "linear", "linear-di")  # compare
 
 
@@ -185,7 +186,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     m.connect("reference.u_ref", "controller.u_ref")
     m.connect("reference.v_ref", "controller.v_ref")
     if servo:
-        m.add(PlateServo())
+        m.add(PlateServo(params=ServoParams(**scn.servo)))
         for cmd in ("alpha_cmd", "beta_cmd"):
             m.connect(f"controller.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:
