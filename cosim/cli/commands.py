@@ -32,7 +32,7 @@ def _cmd_compare(args) -> int:
     summary = compare_models(args.scenario, args.models.split(",") if args.models else None,
                              args.reference, args.out, parse_settings(args.set),
                              seed=args.seed, progress=not args.no_progress, jobs=args.jobs,
-                             maps=maps)
+                             maps=maps, scheduler=args.scheduler)
     for name, block in summary["scenarios"].items():
         print(format_table(block, name))
         print()
@@ -81,7 +81,8 @@ def _cmd_validity(args) -> int:
                      _floats(args.frequencies, "--frequencies"),
                      _floats(args.distances, "--distances"), args.models.split(","),
                      args.reference, args.horizon, args.tol, args.out, args.jobs,
-                     parse_settings(args.set), progress=not args.no_progress)
+                     parse_settings(args.set), progress=not args.no_progress,
+                     scheduler=args.scheduler)
     for m, frac in s["fraction_within_tol"].items():
         print(f"{m:<10} within {args.tol * 1e3:g} mm of {args.reference} over {args.horizon:g} s "
               f"at {frac * 100:.0f}% of {s['points']} grid points")
@@ -152,6 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     from cosim.cli.design import add_parser as add_design_parser
     add_design_parser(sub)
+    from cosim.cli.sweep import add_parser as add_sweep_parser
+    add_sweep_parser(sub)
 
     s = sub.add_parser("simulate", help="replay an input file open loop through one plant",
                        description="Replay FILE.csv (time and alpha/beta [+ derivatives] in "
@@ -193,6 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reference model (default: exudyn when listed, else full; beam for "
                         "the beam experiments)")
     c.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    c.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the workers of this Dask scheduler (tcp://HOST:8786, or its "
+                        "scheduler file) instead of --jobs local processes")
     c.add_argument("--map", action="append", metavar="OURS=THEIRS",
                    help="for a model given as path/to/your.fmu: signal OURS is the FMU's "
                         "variable THEIRS, one pair per flag (names that match need none)")
@@ -244,6 +250,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--horizon", type=float, default=5.0, help="horizon in s (default 5)")
     v.add_argument("--tol", type=float, default=1e-3, help="tolerance in m (default 0.001)")
     v.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    v.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run on the workers of this Dask scheduler (tcp://HOST:8786, or its "
+                        "scheduler file) instead of --jobs local processes")
     v.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="plant setting for every model, one per flag (default ball: hollow, "
                         "10 g, 20 mm)")

@@ -64,7 +64,7 @@ def _reference_for(scn, models):
 def compare_models(scenarios=None, models=None, reference: str | None = None,
                    out_dir: str = "results/compare-models", settings=None, seed: int = 0,
                    progress: bool = True, plot: bool = True, jobs: int = 1,
-                   maps: dict | None = None) -> dict:
+                   maps: dict | None = None, scheduler: str | None = None) -> dict:
     """Run ``scenarios`` (default: the built-in suite) on ``models`` (default: each
     scenario's own list) and compare with ``reference``. A model may be a path to a
     user's FMU; ``maps`` (settings ``map:OURS`` -> THEIRS) then renames its variables."""
@@ -98,7 +98,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         plan[s] = (ref, ms)
     tasks = [(s, m, settings_for(m), seed) for s, (_, ms) in plan.items() for m in ms]
     t_start = time.perf_counter()
-    outputs = run_jobs(_job, tasks, jobs, "compare-models", progress)
+    outputs = run_jobs(_job, tasks, jobs, "compare-models", progress, scheduler=scheduler)
     runs: dict[str, dict] = {s: {} for s in scenarios}
     errors: dict[tuple, str | None] = {}
     for (s, m, _, _), (data, err, wall) in zip(tasks, outputs):

@@ -54,7 +54,7 @@ def _run_point(args):
 def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear", "linear-di"),
                  reference: str = "full", horizon: float = 5.0, tol: float = 1e-3,
                  out_dir: str = "results/validity-map", jobs: int = 1, settings=None,
-                 progress: bool = True, plot: bool = True) -> dict:
+                 progress: bool = True, plot: bool = True, scheduler: str | None = None) -> dict:
     settings = dict(settings or {})
     for name in (reference, *models):
         if name not in REGISTRY or REGISTRY[name].input_kind != "kinematic":
@@ -68,7 +68,7 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
     tasks = [(m, a, f, d, horizon, settings) for (a, f, d) in grid for m in names]
     t0 = time.perf_counter()
     results = run_jobs(_run_point, tasks, jobs, "validity-map", progress,
-                       chunksize=max(1, len(tasks) // (8 * jobs)))
+                       chunksize=max(1, len(tasks) // (8 * max(jobs, 1))), scheduler=scheduler)
     by = {(t[0], t[1], t[2], t[3]): r for t, r in zip(tasks, results)}
     rows = []
     for (a, f, d) in grid:
