@@ -189,9 +189,12 @@ class Engine:
             # one retry of a task whose worker died (a crash that isolation missed), then
             # it is an error value; the scheduler of a local cluster lives in this process
             with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+                # no dashboard; its health routes on a free port, not on 8787, which
+                # another cluster on the machine may hold
                 self.cluster = LocalCluster(n_workers=self.jobs, threads_per_worker=1,
                                             processes=True, dashboard_address=None,
                                             worker_dashboard_address=None,
+                                            scheduler_kwargs={"dashboard_address": ":0"},
                                             silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
             self._info = {"kind": "local", "workers": self.jobs, "threads_per_worker": 1}
