@@ -34,7 +34,8 @@ def test_serial_map_keeps_order_and_raises_the_jobs_error():
     with pytest.raises(ConfigurationError, match="three is refused"):
         run_jobs(_square_or_refuse, [1, 3], progress=False)
     with Engine() as e:
-        assert e.info() == {"kind": "serial", "workers": 1, "threads_per_worker": 1}
+        assert e.info() == {"kind": "local", "workers": 1, "in_process": True,
+                            "threads_per_worker": 1}
         got = {i: (v, err) for i, v, err in e.imap(_square_or_refuse, [1, 3, 5], progress=False)}
     assert got[0] == (1, None) and got[2] == (25, None)
     assert got[1][0] is None and isinstance(got[1][1], ConfigurationError)
@@ -43,7 +44,8 @@ def test_serial_map_keeps_order_and_raises_the_jobs_error():
 def test_local_workers_give_the_serial_results_and_the_errors_as_they_were():
     items = list(range(-7, 3))            # no 3: every job answers
     with Engine(jobs=2) as e:
-        assert e.info()["kind"] == "local" and e.info()["workers"] == 2
+        assert e.info() == {"kind": "local", "workers": 2, "in_process": False,
+                            "threads_per_worker": 1}
         # chunks of three jobs: the order of the results is still that of the jobs
         assert e.map(_square_or_refuse, items, chunksize=3, progress=False) == \
             [x * x for x in items]

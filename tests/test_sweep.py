@@ -150,7 +150,8 @@ def test_results_files_and_provenance(tmp_path):
     assert str(table.schema.field("ball.hollow").type) == "bool"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["spec"]["grid"]["u0"] == [0.0, 0.05]
-    assert summary["engine"] == {"kind": "serial", "workers": 1, "threads_per_worker": 1}
+    assert summary["engine"] == {"kind": "local", "workers": 1, "in_process": True,
+                                 "threads_per_worker": 1}
     assert summary["versions"]["numpy"] == np.__version__
     assert "commit" in summary and summary["fmus"] == {}
     assert summary["keys"]["ball.hollow"]["redesigns_controller"] is False  # open loop

@@ -64,7 +64,8 @@ def run_sweep(args) -> int:
                      f"{block['fraction_within_tol'] * 100:.0f}%")
         print(line)
     eng = s["engine"]
-    where = eng["kind"] if eng["kind"] != "cluster" else f"{eng['address']}"
+    where = eng["address"] if eng["kind"] == "cluster" else (
+        "this process" if eng.get("in_process") else "local workers")
     print(f"{s['points']} points ({s['resumed_points']} resumed), {s['status']['ok']} ok, "
           f"{s['status']['failed']} failed; wall time {s['wall_s']:.1f} s on {where} "
           f"({eng.get('workers', 1)} worker(s)); wrote {args.out}/results.csv, "

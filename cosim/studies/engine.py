@@ -180,7 +180,8 @@ class Engine:
             No scheduler answers at the address, or no worker joins it in time.
         """
         if self.client is not None or self.kind == "serial":
-            self._info = {"kind": "serial", "workers": 1, "threads_per_worker": 1}
+            self._info = {"kind": "local", "workers": 1, "in_process": True,
+                          "threads_per_worker": 1}
             return
         import dask
         from distributed import Client
@@ -197,7 +198,8 @@ class Engine:
                                             scheduler_kwargs={"dashboard_address": ":0"},
                                             silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
-            self._info = {"kind": "local", "workers": self.jobs, "threads_per_worker": 1}
+            self._info = {"kind": "local", "workers": self.jobs, "in_process": False,
+                          "threads_per_worker": 1}
             return
         address = self.scheduler
         kw = {"scheduler_file": address} if os.path.isfile(address) else {"address": address}
@@ -232,12 +234,14 @@ class Engine:
             self.cluster = None
 
     def info(self) -> dict:
-        """Where the jobs ran, for a study's provenance: ``kind`` and the worker count
-        (``address`` and total ``threads`` for a cluster)."""
+        """Where the jobs ran, for a study's provenance: ``kind`` ("local" or "cluster")
+        and the worker count; ``in_process`` for local runs, the scheduler's ``address``
+        and the workers' total ``threads`` for a cluster."""
         return dict(self._info) if self._info else {"kind": self.kind}
 
     def imap(self, fn: Callable, items: list, *, chunksize: int = 1, desc: str = "",
-             progress: bool = True) -> Iterator[tuple[int, Any, BaseException | None]]:
+             progress: bool = True, unit: str = "run"
+             ) -> Iterator[tuple[int, Any, BaseException | None]]:
         """``fn`` over ``items`` in the order they finish.
 
         Parameters
@@ -252,6 +256,8 @@ class Engine:
             Label of the progress bar.
         progress : bool
             Show a progress bar (tqdm) with the rate and the time left.
+        unit : str
+            What the bar counts (an item is one run, one point, ...).
 
         Yields
         ------
@@ -260,7 +266,7 @@ class Engine:
             ``value`` is None), or a ``distributed`` error when the task's worker died on
             every try.
         """
-        bar = _bar(len(items), desc) if progress else None
+        bar = _bar(len(items), desc, unit) if progress else None
         try:
             if self.kind == "serial":
                 for i, item in enumerate(items):
@@ -329,10 +335,10 @@ class Engine:
         return out
 
 
-def _bar(total: int, desc: str):
+def _bar(total: int, desc: str, unit: str = "run"):
     from tqdm import tqdm
     # tqdm's default line carries the rate and the time left
-    return tqdm(total=total, desc=desc or None, unit="run", smoothing=0.05)
+    return tqdm(total=total, desc=desc or None, unit=unit, smoothing=0.05)
 
 
 # --- crash isolation ------------------------------------------------------------------

@@ -11,7 +11,7 @@ parameters to vary::
     [grid]                           # lists: Cartesian product
     "ball.hollow" = [true, false]
     "u0" = [0.0, 0.05]
-    [random]                         # uniform = [lo, hi], normal = [mean, std], loguniform = [lo, hi]
+    [random]                         # uniform, normal = [mean, std] or loguniform = [lo, hi]
     "ball.r" = { uniform = [0.015, 0.03] }
 
 Keys are the plant's ``--set`` keys, ``seed`` (the noise seed, swept) and the scenario's
@@ -763,8 +763,8 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
         writer = csv.writer(fh)
     try:
         with Engine(scheduler, jobs) as engine:
-            for i, outcome, error in engine.imap(_point_job, tasks, desc=f"sweep {spec.scenario}",
-                                                 progress=progress):
+            for i, outcome, error in engine.imap(_point_job, tasks, progress=progress,
+                                                 desc=f"sweep {spec.scenario}", unit="point"):
                 p = todo[i]
                 if error is not None:  # the job itself was lost (its worker died twice, ...)
                     outcome = [{**dict.fromkeys(METRICS), "wall_s": None, "status": "failed",
