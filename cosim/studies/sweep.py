@@ -11,7 +11,7 @@ parameters to vary::
     [grid]                           # lists: Cartesian product
     "ball.hollow" = [true, false]
     "u0" = [0.0, 0.05]
-    [random]                         # uniform, normal = [mean, std] or loguniform = [lo, hi]
+    [random]                         # uniform, loguniform = [lo, hi]; normal = [mean, std]
     "ball.r" = { uniform = [0.015, 0.03] }
 
 Keys are the plant's ``--set`` keys, ``seed`` (the noise seed, swept) and the scenario's
