@@ -64,10 +64,13 @@ def run_sweep(args) -> int:
                      f"{block['fraction_within_tol'] * 100:.0f}%")
         print(line)
     eng = s["engine"]
-    where = eng["address"] if eng["kind"] == "cluster" else (
-        "this process" if eng.get("in_process") else "local workers")
-    print(f"{s['points']} points ({s['resumed_points']} resumed), {s['status']['ok']} ok, "
-          f"{s['status']['failed']} failed; wall time {s['wall_s']:.1f} s on {where} "
-          f"({eng.get('workers', 1)} worker(s)); wrote {args.out}/results.csv, "
-          "results.parquet, summary.json" + ("" if args.no_plots else " and the plots"))
+    if eng["kind"] == "cluster":
+        where = f"on the cluster at {eng['address']} ({eng['workers']} workers)"
+    else:
+        where = "in this process" if eng.get("in_process") else \
+            f"on {eng['workers']} local workers"
+    print(f"{s['points']} points ({s['resumed_points']} resumed), {s['status']['ok']} runs ok, "
+          f"{s['status']['failed']} failed; wall time {s['wall_s']:.1f} s {where}; wrote "
+          f"{args.out}/results.csv, results.parquet, summary.json"
+          + ("" if args.no_plots else " and the plots"))
     return 0

@@ -754,15 +754,16 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
         tasks.append((scn, spec.models, spec.reference, settings, p.noise_seed))
     fmus = _fmu_hashes(spec.models)
     by_point = dict(done)
-    writer = fh = None
-    if out_dir is not None:
-        os.makedirs(out_dir, exist_ok=True)
-        # start the file afresh with the rows kept, then append each point as it finishes
-        _write_csv(csv_path, columns, [r for i in sorted(done) for r in done[i]])
-        fh = open(csv_path, "a", newline="")
-        writer = csv.writer(fh)
-    try:
-        with Engine(scheduler, jobs) as engine:
+    # the engine first: a scheduler that does not answer leaves earlier results alone
+    with Engine(scheduler, jobs) as engine:
+        writer = fh = None
+        if out_dir is not None:
+            os.makedirs(out_dir, exist_ok=True)
+            # the file afresh with the rows kept, then each point appended as it finishes
+            _write_csv(csv_path, columns, [r for i in sorted(done) for r in done[i]])
+            fh = open(csv_path, "a", newline="")
+            writer = csv.writer(fh)
+        try:
             for i, outcome, error in engine.imap(_point_job, tasks, progress=progress,
                                                  desc=f"sweep {spec.scenario}", unit="point"):
                 p = todo[i]
@@ -776,10 +777,10 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
                 if writer is not None:
                     writer.writerows([_cell(r[c]) for c in columns] for r in rows)
                     fh.flush()
-            info = engine.info()
-    finally:
-        if fh is not None:
-            fh.close()
+        finally:
+            if fh is not None:
+                fh.close()
+        info = engine.info()
     rows = [r for i in sorted(by_point) for r in by_point[i]]
     failed = [r for r in rows if r["status"] != "ok"]
     summary = {
