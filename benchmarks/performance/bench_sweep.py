@@ -6,7 +6,8 @@ this process, and for the plants with compiled code also through the isolated ch
 sweep runs them in (the child warm: its start-up is paid once per worker).
 (b) The same sweep (grid x samples on the reference and one model) in this process
 (``--jobs 1``, no Dask), on a local Dask cluster of one worker and on one of two, both
-warmed by a small sweep first, and cold with ``jobs=2`` (start-up included). The
+warmed by a small sweep first, in turns for ``--rounds`` rounds keeping the fastest of
+each, and cold with ``jobs=2`` (start-up included). The
 engine's overhead per run is the sweep's wall time less the runs' own seconds, per run;
 the scaling is the one-worker time over the two-worker time, in the same call.
 (c) From (a) and (b): what a 10 000-point study with the Exudyn reference and the four
@@ -73,22 +74,26 @@ def _timed(spec, **kw) -> tuple[float, float, int]:
     return wall, sum(r["wall_s"] for r in res.rows), len(res.rows)
 
 
-def scaling(scenario: str, points: int) -> dict:
+def scaling(scenario: str, points: int, rounds: int) -> dict:
     from distributed import LocalCluster
     spec = _spec(scenario, points, ("full", "linear"))
     warm = {**spec, "samples": 1, "grid": {"u0": [0.0, 0.02]}}
     out = {}
-    wall, own, runs = _timed(spec, jobs=1)
-    out["serial"] = {"wall_s": wall, "runs_s": own, "runs": runs}
-    for n in (1, 2):
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                          dashboard_address=None, scheduler_kwargs={"dashboard_address": ":0"},
-                          silence_logs=logging.ERROR) as cluster:
-            addr = cluster.scheduler_address
-            for _ in range(n):  # every worker has imported the project
-                _timed(warm, scheduler=addr)
-            wall, own, runs = _timed(spec, scheduler=addr)
-        out[f"dask_{n}"] = {"wall_s": wall, "runs_s": own, "runs": runs}
+    kw = dict(threads_per_worker=1, processes=True, dashboard_address=None,
+              scheduler_kwargs={"dashboard_address": ":0"}, silence_logs=logging.ERROR)
+    with LocalCluster(n_workers=1, **kw) as one, LocalCluster(n_workers=2, **kw) as two:
+        engines = {"serial": {"jobs": 1}, "dask_1": {"scheduler": one.scheduler_address},
+                   "dask_2": {"scheduler": two.scheduler_address}}
+        for k in ("dask_1", "dask_2"):
+            for _ in range(2):  # every worker has imported the project
+                _timed(warm, **engines[k])
+        # rounds in turn, the fastest of each kept: the other load of a shared machine
+        # comes and goes, and it only ever slows a round down
+        for _ in range(rounds):
+            for k, e in engines.items():
+                wall, own, runs = _timed(spec, **e)
+                if k not in out or wall < out[k]["wall_s"]:
+                    out[k] = {"wall_s": wall, "runs_s": own, "runs": runs}
     wall, own, runs = _timed(spec, jobs=2)
     out["cold_jobs_2"] = {"wall_s": wall, "runs_s": own, "runs": runs}
     for k, v in out.items():
@@ -96,9 +101,9 @@ def scaling(scenario: str, points: int) -> dict:
         # the runs' own time is spread over the workers; the rest is the engine's
         v["overhead_per_run_s"] = (v["wall_s"] - v["runs_s"] / workers) / v["runs"] * workers
     out["speedup_2_over_1"] = out["dask_1"]["wall_s"] / out["dask_2"]["wall_s"]
+    out["speedup_2_over_serial"] = out["serial"]["wall_s"] / out["dask_2"]["wall_s"]
     # > 1: the runs themselves were slower side by side (cores shared with other work)
     out["run_time_2_over_1"] = out["dask_2"]["runs_s"] / out["dask_1"]["runs_s"]
-    out["speedup_2_over_serial"] = out["serial"]["wall_s"] / out["dask_2"]["wall_s"]
     return out
 
 
@@ -118,11 +123,13 @@ def main(argv=None):
                     "rentsch-lqr-sine, 10 s)")
     ap.add_argument("--points", type=int, default=40, help="points of the scaling sweep")
     ap.add_argument("--repeats", type=int, default=3, help="runs per plant for its cost")
+    ap.add_argument("--rounds", type=int, default=2, help="rounds of the scaling sweeps (the "
+                    "fastest of each kept)")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)
     load0 = os.getloadavg()
     costs = per_run_cost(args.scenario, args.repeats)
-    scale = scaling(args.scenario, args.points)
+    scale = scaling(args.scenario, args.points, args.rounds)
     est = estimate(costs, scale["serial"]["overhead_per_run_s"])
     load1 = os.getloadavg()
     stop = SCENARIOS[args.scenario].stop_time
