@@ -8,7 +8,7 @@ for compare-models and validity-map.
 
 from __future__ import annotations
 
-from cosim.studies.engine import Engine
+from cosim.studies.engine import Engine, resolve_jobs
 
 __all__ = ["run_jobs", "TickProgress"]
 
@@ -20,7 +20,8 @@ def run_jobs(fn, jobs: list, workers: int = 1, desc: str = "", progress: bool = 
     for many small jobs. The first error of a job is raised."""
     if not jobs:
         return []
-    with Engine(scheduler, workers) as engine:
+    # no more local workers than jobs: each one costs its start and imports
+    with Engine(scheduler, min(resolve_jobs(workers), len(jobs))) as engine:
         return engine.map(fn, jobs, chunksize=chunksize, desc=desc, progress=progress)
 
 

@@ -54,7 +54,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.studies.engine import Engine, PlantCrash, isolated
+from cosim.studies.engine import Engine, PlantCrash, isolated, resolve_jobs
 
 __all__ = ["sweep", "SweepResult", "SweepSpec", "Point", "load_spec", "SCENARIO_KEYS",
            "METRICS", "DISTRIBUTIONS"]
@@ -755,7 +755,8 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
     fmus = _fmu_hashes(spec.models)
     by_point = dict(done)
     # the engine first: a scheduler that does not answer leaves earlier results alone
-    with Engine(scheduler, jobs) as engine:
+    # no more local workers than points: each one costs its start and imports
+    with Engine(scheduler, min(resolve_jobs(jobs), max(1, len(tasks)))) as engine:
         writer = fh = None
         if out_dir is not None:
             os.makedirs(out_dir, exist_ok=True)
