@@ -110,3 +110,20 @@ def test_what_a_plant_prints_does_not_corrupt_the_answer():
         assert iso.call(_square_or_refuse, 6) == 36
     finally:
         iso.close()
+
+
+def test_a_job_that_kills_its_local_worker_is_an_error_after_one_retry(tmp_path):
+    tries = tmp_path / "tries"
+
+    def killing(x):          # sent by value: a local function is pickled whole
+        if x == 1:
+            with open(tries, "a") as fh:
+                fh.write("x")
+            os._exit(3)
+        return -x
+
+    with Engine(jobs=2) as e:
+        out = sorted(e.imap(killing, [0, 1, 2], progress=False), key=lambda r: r[0])
+    assert [(i, v) for i, v, err in out if err is None] == [(0, 0), (2, -2)]
+    assert out[1][1] is None and "KilledWorker" in type(out[1][2]).__name__
+    assert tries.read_text() == "xx"          # the first try and one retry

@@ -179,7 +179,9 @@ class Engine:
         ConfigurationError
             No scheduler answers at the address, or no worker joins it in time.
         """
-        if self.client is not None or self.kind == "serial":
+        if self.client is not None:
+            return
+        if self.kind == "serial":
             self._info = {"kind": "local", "workers": 1, "in_process": True,
                           "threads_per_worker": 1}
             return
