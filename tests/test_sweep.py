@@ -153,7 +153,10 @@ def test_results_files_and_provenance(tmp_path):
     assert summary["engine"] == {"kind": "local", "workers": 1, "in_process": True,
                                  "threads_per_worker": 1}
     assert summary["versions"]["numpy"] == np.__version__
-    assert "commit" in summary and summary["fmus"] == {}
+    head = subprocess.run(["git", "-C", os.path.dirname(S.__file__), "rev-parse", "HEAD"],
+                          capture_output=True, text=True)
+    assert summary["commit"] == (head.stdout.strip() if head.returncode == 0 else None)
+    assert summary["fmus"] == {}           # no FMU among the models
     assert summary["keys"]["ball.hollow"]["redesigns_controller"] is False  # open loop
     lqr = load_spec({**LQR, "grid": {"ball.hollow": [True]}})
     assert S._key_kinds(lqr)["ball.hollow"]["redesigns_controller"] is True  # lqr for the ball

@@ -589,9 +589,12 @@ def _commit() -> dict:
     """The project's git commit (None outside a git checkout) and whether files differ."""
     here = os.path.dirname(os.path.abspath(__file__))
     try:
+        # this very file tracked there: not a copy in site-packages under some other checkout
+        mine = subprocess.run(["git", "-C", here, "ls-files", "--error-unmatch", "--",
+                               os.path.basename(__file__)], capture_output=True, timeout=10)
         head = subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True,
                               text=True, timeout=10)
-        if head.returncode != 0:
+        if mine.returncode != 0 or head.returncode != 0:
             return {"commit": None, "dirty": None}
         dirty = subprocess.run(["git", "-C", here, "status", "--porcelain", "--untracked-files=no"],
                                capture_output=True, text=True, timeout=10)
