@@ -56,6 +56,8 @@ _LAZY = {
     "SCENARIOS": "cosim.studies.scenarios",
     "compare_models": "cosim.studies.compare",
     "Comparison": "cosim.studies.compare",
+    "sweep": "cosim.studies.sweep",
+    "SweepResult": "cosim.studies.sweep",
     "controllers": None,
     "models": None,
 }
@@ -71,7 +73,7 @@ __all__ = [
     # plants and FMUs
     "plant", "PLANTS", "fmu",
     # studies
-    "run_scenario", "SCENARIOS", "compare_models", "Comparison",
+    "run_scenario", "SCENARIOS", "compare_models", "Comparison", "sweep", "SweepResult",
     # subpackages
     "controllers", "models",
 ]

@@ -231,7 +231,8 @@ class Comparison:
 
 def compare_models(scenarios=None, models=None, reference: str | None = None,
                    jobs: int = 1, *, settings=None, seed: int = 0, progress: bool = False,
-                   mapping: dict | None = None, tol: float = 1e-3) -> Comparison:
+                   mapping: dict | None = None, tol: float = 1e-3,
+                   scheduler: str | None = None) -> Comparison:
     """Run scenarios on several models and measure each against a reference model.
 
     Parameters
@@ -256,6 +257,9 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         ``{ours: theirs}`` variable names for the FMU models.
     tol : float
         The tolerance (m) of the verdicts and of the summary heat map.
+    scheduler : str, optional
+        A Dask scheduler (``tcp://HOST:8786`` or its scheduler file): the runs go to its
+        workers instead of ``jobs`` local processes.
 
     Returns
     -------
@@ -312,7 +316,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     fine_tasks = [(s, ref, fine[s], seed, None) for s, (ref, _) in plan.items()
                   if fine[s] is not None and s not in replayed]
     t_start = time.perf_counter()
-    outputs = run_jobs(_job, tasks + fine_tasks, jobs, "compare-models", progress)
+    outputs = run_jobs(_job, tasks + fine_tasks, jobs, "compare-models", progress,
+                       scheduler=scheduler)
     fine_out = {task[0]: out for task, out in zip(fine_tasks, outputs[len(tasks):])}
     outputs = outputs[:len(tasks)]
     refused = [o["error"] for o in outputs if o["exit_code"] == 2]
@@ -359,7 +364,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     replays += [(s, ref, runs[s][ref], fine[s], None) for s, (ref, _) in plan.items()
                 if s in replayed and report[s]["status"] == "ok" and fine[s] is not None]
     for i, ((s, m, _, _, _), out) in enumerate(zip(replays, run_jobs(
-            _replay_job, replays, jobs, progress=False))):
+            _replay_job, replays, jobs, progress=False, scheduler=scheduler))):
         if i < n_models:
             report[s]["models"][m].update(out)
         else:  # the refined reference on the reference's motion

@@ -58,6 +58,7 @@ class Scenario:
     sensor: dict | None = None            # {"period", "sigma", "pixel"}; None: true state
     paper_claim: str = ""
     excitation: dict | None = None        # open loop: the plate motion (cosim.studies.excitations)
+    servo: dict = field(default_factory=dict)  # ServoParams fields (wn, zeta, accel_max, ...)
     models: tuple[str, ...] = ("exudyn", "full", "reduced", "linear", "linear-di")  # compare
 
 
@@ -296,7 +297,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     for s in ctrl.inputs:
         m.connect(f"reference.{s}" if s.endswith("_ref") else f"{source}.{s}", f"{c}.{s}")
     if servo:
-        m.add(PlateServo())
+        m.add(PlateServo(params=ServoParams(**scn.servo)))
         for cmd in ROBOT_COMMANDS:
             m.connect(f"{c}.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:
