@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import csv
 import os
+import tempfile
 
 import numpy as np
 
@@ -33,9 +34,18 @@ class Recorder:
         Column names (default: the signals themselves).
     decimation : int
         Record every ``decimation``-th tick (tick 0 included).
+    spool : bool or None
+        Stream the rows to a temporary file in chunks and read them back memory-mapped,
+        so that memory stays bounded however long the run; None (default) spools a record
+        larger than ``SPOOL_BYTES``.
     """
 
-    def __init__(self, signals, names=None, decimation: int = 1):
+    #: a record larger than this is streamed to disk (bytes)
+    SPOOL_BYTES = 32 * 2 ** 20
+    #: rows buffered in memory between writes when spooling
+    CHUNK = 4096
+
+    def __init__(self, signals, names=None, decimation: int = 1, spool: bool | None = None):
         self.signals = list(signals)
         self.names = list(names) if names is not None else list(self.signals)
         if len(self.names) != len(self.signals):
@@ -46,11 +56,13 @@ class Recorder:
             raise ConfigurationError("recorder", f"decimation {decimation!r}",
                                      variable="decimation", expected="a positive integer")
         self.decimation = int(decimation)
+        self.spool = spool
         self.rows = 0
         # empty until start(): a run that fails before its first tick still has a record
         self.h = 0.0
-        self.ticks = np.zeros(0, dtype=np.int64)
-        self.data = np.zeros((0, len(self.signals)))
+        self._ticks = np.zeros(0, dtype=np.int64)
+        self._data = np.zeros((0, len(self.signals)))
+        self._file = None
 
     def start(self, master, n_end: int) -> None:
         self.h = master.h
@@ -72,19 +84,86 @@ class Recorder:
                 raise ConfigurationError(comp_name, "no such signal", variable=port,
                                          expected="one of: " + ", ".join(comp.outputs + comp.inputs))
         self._get = getters
-        self.ticks = np.zeros(n_end // self.decimation + 1, dtype=np.int64)
-        self.data = np.full((len(self.ticks), len(getters)), np.nan)
+        n_rows = n_end // self.decimation + 1
+        self._close()
+        spool = self.spool
+        if spool is None:
+            spool = n_rows * (len(getters) + 1) * 8 > self.SPOOL_BYTES
         self.rows = 0
+        self._base = 0          # rows already written to the file
+        if spool:
+            fd, self._path = tempfile.mkstemp(prefix="cosim-record-", suffix=".f64")
+            self._file = os.fdopen(fd, "wb")
+            self._buf = np.empty((self.CHUNK, len(getters) + 1))  # tick, signals
+            self._ticks = self._data = None
+        else:
+            self._file = None
+            self._ticks = np.zeros(n_rows, dtype=np.int64)
+            self._data = np.full((n_rows, len(getters)), np.nan)
 
     def observe(self, tick: int) -> None:
         if tick % self.decimation:
             return
-        self.data[self.rows] = [table[name][idx] for table, name, idx in self._get]
-        self.ticks[self.rows] = tick
+        if self._file is None:
+            self._data[self.rows] = [table[name][idx] for table, name, idx in self._get]
+            self._ticks[self.rows] = tick
+        else:
+            i = self.rows - self._base
+            if i == self.CHUNK:
+                self._flush()
+                i = 0
+            row = self._buf[i]
+            row[0] = tick
+            row[1:] = [table[name][idx] for table, name, idx in self._get]
         self.rows += 1
 
+    def _flush(self) -> None:
+        n = self.rows - self._base
+        if n:
+            self._file.write(self._buf[:n].tobytes())
+            self._base = self.rows
+        self._ticks = self._data = None  # mapped anew on the next read
+
     def finish(self, tick: int) -> None:
-        pass
+        if self._file is not None:
+            self._flush()
+            self._file.flush()
+            self._map()
+            # the mapping keeps the bytes; the name goes, so nothing is left behind
+            self._file.close()
+            os.unlink(self._path)
+            self._file = None
+
+    def _map(self) -> None:
+        if self._file is not None:
+            self._flush()
+            self._file.flush()
+        if self.rows == 0:
+            self._ticks, self._data = np.zeros(0, dtype=np.int64), np.zeros((0, len(self._get)))
+            return
+        m = np.memmap(self._path, dtype=np.float64, mode="r", shape=(self.rows,
+                                                                     len(self._get) + 1))
+        self._ticks = m[:, 0].astype(np.int64)
+        self._data = m[:, 1:]
+
+    def _close(self) -> None:
+        if self._file is not None:
+            self._file.close()
+            os.unlink(self._path)
+            self._file = None
+
+    @property
+    def data(self) -> np.ndarray:
+        """The recorded values, one row per recorded tick (memory-mapped when spooled)."""
+        if self._data is None:
+            self._map()
+        return self._data
+
+    @property
+    def ticks(self) -> np.ndarray:
+        if self._ticks is None:
+            self._map()
+        return self._ticks
 
     @property
     def time(self) -> np.ndarray:
@@ -100,13 +179,7 @@ class Recorder:
         return d
 
     def write_csv(self, path: str) -> None:
-        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["time"] + self.names)
-            t = self.time
-            for i in range(self.rows):
-                w.writerow([f"{t[i]:.6f}"] + [repr(float(v)) for v in self.data[i]])
+        self.result().to_csv(path)
 
     def result(self, status: str = "ok", error=None, wall_s: float = 0.0) -> Result:
         """The record as a :class:`~cosim.core.result.Result` (views, no copy)."""

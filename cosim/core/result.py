@@ -99,14 +99,16 @@ class Result:
         """Write ``time`` and every signal, one row per recorded tick (full precision)."""
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         names = list(self._columns)
-        data = (np.column_stack([self._columns[n] for n in names]) if names
-                else np.zeros((len(self.ticks), 0)))
-        t = self.time
+        cols = [self._columns[n] for n in names]
         with open(path, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(["time"] + names)
-            for i in range(len(t)):
-                w.writerow([f"{t[i]:.6f}"] + [repr(float(v)) for v in data[i]])
+            # in blocks: a memory-mapped record is never read into memory whole
+            for s in range(0, len(self.ticks), 8192):
+                t = self.ticks[s:s + 8192] * self.h
+                block = [c[s:s + 8192].tolist() for c in cols]
+                for i in range(len(t)):
+                    w.writerow([f"{t[i]:.6f}"] + [repr(v[i]) for v in block])
 
     def __repr__(self) -> str:
         return (f"Result({len(self.signals)} signals, {len(self)} rows to t = "
