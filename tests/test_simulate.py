@@ -1,4 +1,7 @@
-"""`simulate`: accuracy of the master's plant integration, the CSV contract, refusals."""
+"""`simulate`: accuracy of the master's plant integration, the CSV contract, refusals.
+
+The input file itself (exactness against the continuous motion, strictness) is
+tested in test_inputs.py."""
 
 import json
 import math
@@ -18,13 +21,16 @@ from helpers import read_csv_columns, two_axis_excitation, write_input_csv
 H = 1e-3
 
 
-def _reference_same_input(model, w, stop, h=H):
+def _reference_same_input(model, table, stop, h=H):
     """Tight-tolerance scipy solution of the same equations with the input the plant
-    sees: values sampled at each tick, angles extrapolated by their Taylor polynomial."""
-    x = model.initial_state({}, w(0.0))
+    sees: the input table's triple at each tick, the angles extrapolated over the tick by
+    their Taylor polynomial."""
+    x = model.initial_state({}, [table.values_at_zero[n] for n in model.inputs])
     pos = [(x[0], x[1])]
+    table.setup(h)
     for k in range(round(stop / h)):
-        wk = w(k * h)
+        table.do_step(k, 1)
+        wk = list(table.get_outputs())
 
         def f(tau, x, wk=wk):
             ww = list(wk)
@@ -46,57 +52,11 @@ def test_default_solver_matches_tight_scipy_solution_over_10s(tmp_path, plant, c
     a = read_csv_columns(tmp_path / "a" / "trajectory.csv")
     b = read_csv_columns(tmp_path / "b" / "trajectory.csv")
     assert all(np.array_equal(a[k], b[k]) for k in a)          # same input, same bits
-    ref = _reference_same_input(cls(Ball()), w, 10.0)
+    table = InputTable(str(tmp_path / "in.csv"), cls.inputs, 10.0)
+    ref = _reference_same_input(cls(Ball()), table, 10.0)
     dev = np.hypot(a["u"] - ref[:, 0], a["v"] - ref[:, 1])
     assert np.abs(a["u"]).max() > 1.0                            # the ball really moved
     assert dev.max() <= 1e-7
-
-
-def _errors_against_continuous_input(tmp_path, derivatives: bool, steps=(1e-3, 5e-4)):
-    """Largest ball-position error of `simulate full` against the continuous input over
-    2 s, for each base step; the file holds the accelerations or not."""
-    w = two_axis_excitation(A=0.05, f_alpha=1.0, f_beta=1.3)
-    model = RentschFull(Ball())
-    sol = solve_ivp(lambda t, x: model.rhs(x, w(t)), (0, 2.0), model.initial_state({}, w(0.0)),
-                    method="DOP853", rtol=1e-12, atol=1e-14, dense_output=True)
-    errs = []
-    for h in steps:
-        write_input_csv(tmp_path / "in.csv", w, 2.0, h=h, derivatives=derivatives)
-        simulate("full", str(tmp_path / "in.csv"), 2.0, str(tmp_path / "o"), h=h)
-        tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
-        y = sol.sol(tr["time"])
-        errs.append(np.hypot(tr["u"] - y[0], tr["v"] - y[1]).max())
-    return errs
-
-
-def test_input_sampling_error_is_first_order_in_the_step(tmp_path):
-    """Against the continuous input, with the file's accelerations sampled as given,
-    the only error left is the held plate acceleration within a tick: it must halve
-    when h halves."""
-    errs = _errors_against_continuous_input(tmp_path, derivatives=True)
-    assert 1.8 < errs[0] / errs[1] < 2.2
-    assert errs[0] < 3e-5
-
-
-def test_missing_derivatives_come_from_a_smooth_interpolant(tmp_path):
-    """Angle and rate from the spline at the tick; the acceleration held over the tick
-    is the rate's mean over it, (rate(t + h) - rate(t)) / h."""
-    w = two_axis_excitation()
-    write_input_csv(tmp_path / "in.csv", w, 2.0, derivatives=False)
-    table = InputTable(str(tmp_path / "in.csv"), RentschFull.inputs, 2.0)
-    table.setup(H)
-    for k in (100, 777, 1500):
-        table.do_step(k, 1)
-        exact, after = w(k * H), w((k + 1) * H)
-        mean_acc = [(after[i + 1] - exact[i + 1]) / H for i in (0, 3)]
-        want = [exact[0], exact[1], mean_acc[0], exact[3], exact[4], mean_acc[1]]
-        assert np.allclose(table.get_outputs(), want, rtol=0, atol=[1e-12, 1e-8, 1e-4] * 2)
-
-
-def test_derived_acceleration_makes_the_input_error_second_order(tmp_path):
-    errs = _errors_against_continuous_input(tmp_path, derivatives=False)
-    assert 3.5 < errs[0] / errs[1] < 4.5
-    assert errs[0] < 1e-6
 
 
 def test_trajectory_columns_every_millisecond_and_settings(tmp_path):

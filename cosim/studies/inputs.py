@@ -1,145 +1,539 @@
 """Open-loop inputs from a CSV file, as a source component.
 
-The file has a ``time`` column (s) and either plate angles ``alpha``, ``beta`` (rad),
-optionally with ``alpha_dot``, ``alpha_ddot``, ``beta_dot``, ``beta_ddot`` (used as
-given), or forces ``F1``, ``F2`` (N). Missing derivatives come from a quintic
-interpolating spline of the angle (C^4, so twice differentiable); given derivative
-columns and forces are interpolated by a cubic spline (C^2). The source is sampled at
-every tick; the plant adapter then extrapolates the angle by its Taylor polynomial
-inside the tick. A derived acceleration is the spline's mean over the tick,
-(rate(t + h) - rate(t)) / h, so that the plate rate the plant integrates is exact at
-every tick (error O(h^2); a sampled acceleration lags by h/2, error O(h)).
+The file has a ``time`` column (s) and, for a kinematic plant, the plate angles
+``alpha``, ``beta`` (rad), optionally with their rates ``alpha_dot``, ``beta_dot``
+(rad/s) and, with the rates, accelerations ``alpha_ddot``, ``beta_ddot`` (rad/s^2); for
+any other input (Ker's forces ``F1``, ``F2`` in N, a user's FMU input) a column of its
+name. Lines that are blank or start with ``#`` are skipped (and counted in the line
+numbers of messages).
+
+Interpolation between the file's rows:
+
+* an angle alone: a quintic interpolating spline (C^4), its rate the spline's derivative;
+* an angle with its rate: the cubic Hermite polynomial through both ends of each row
+  interval (with the acceleration too: the quintic Hermite one), so the given values are
+  met exactly at the file's times;
+* any other column: a cubic interpolating spline (C^2).
+
+A time repeated on two rows is a discontinuity (FMPy's convention): the first row's
+value holds up to that time, the second row's from then on; each side is interpolated
+on its own. The tick that ends at (or spans) the jump moves on the old side's motion to
+its end; the next tick starts on the new side (a jump between ticks takes effect at the
+next tick).
+
+The file is evaluated once, at set-up, on the tick grid t_k = k h, in chunks of rows
+with a local interpolant (the quintic and cubic splines are fitted on the chunk with
+``MARGIN_ROWS`` rows on either side, whose influence on the chunk's own ticks is far
+below rounding: a spline's response to a far row decays geometrically with the number of
+rows between). Memory is the tick table (the plant's inputs at every tick) plus one
+chunk of rows, whatever the file's length.
+
+The plant sees at tick k the triple (angle, rate, acceleration) that it extrapolates over
+the tick as angle + rate tau + acceleration tau^2 / 2 (docs/semantics.md). A constant
+acceleration cannot meet angle and rate at both ends of the tick; the table hands it
+the quadratic through the angles at both ends whose rate is exact in the mean over the
+tick and whose acceleration is the tick mean of the rate:
+
+    acceleration_k = (rate_{k+1} - rate_k) / h
+    rate_k'        = (angle_{k+1} - angle_k) / h - (rate_{k+1} - rate_k) / 2
+
+This is the least-squares linear fit to the rate over the tick: the rate's residual is
+zero in the mean and zero at RK4's Simpson-weighted stages, the angle is exact at both
+ends and at mid-tick, and the held rate differs from the file's own by only
+O(h^2 alpha''') (1e-7 rad/s for the test motions). Holding the rate exact at both ends
+instead (the tick mean alone) leaves a mean angle bias of h^3 alpha''' / 24 and a mean
+rate bias of h^2 alpha''' / 12, which put the nonlinear plants 25 times further from the
+continuous solution (tests/test_inputs.py). The table's values at t = 0, used for the
+plant's initial state, are the interpolated angle and rate themselves.
+
+Bad files are refused at construction, before any step, with a ConfigurationError
+(exit status 2) naming the file, the column, the line and the row's time: cells that are
+not numbers, NaN, infinite or overflowing, rows with too few or too many cells, time
+going backwards or repeated more than twice, a needed column missing, an unknown column,
+a time range that does not cover 0..stop time.
 """
 
 from __future__ import annotations
 
-import csv
+import math
 
 import numpy as np
 from scipy.interpolate import make_interp_spline
 
 from cosim.core.component import Component
-from cosim.core.errors import ConfigurationError
+from cosim.core.errors import ConfigurationError, SimulationError
 
-ANGLE_COLUMNS = ("alpha", "beta")
-DERIV = ("_dot", "_ddot")
-FORCE_COLUMNS = ("F1", "F2")
+__all__ = ["InputTable", "CHUNK_ROWS", "MARGIN_ROWS"]
+
+#: rows parsed and interpolated at a time
+CHUNK_ROWS = 50_000
+#: rows of overlap on either side of a chunk for the local splines
+MARGIN_ROWS = 64
+#: ticks of the table converted to Python lists at a time (do_step reads one list)
+_BLOCK_TICKS = 4096
+#: tick times within this many ticks of a row's time count as that time
+_TICK_TOL = 1e-9
+_INF_WORDS = ("inf", "+inf", "-inf", "infinity", "+infinity", "-infinity")
 
 
-def read_csv(path: str, component: str = "input") -> dict[str, np.ndarray]:
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise ConfigurationError(component, f"cannot read {path}: {exc.strerror}",
-                                 variable="file", expected="a readable CSV file") from None
-    rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
-    if len(rows) < 2:
-        raise ConfigurationError(component, f"{path} has no data rows", variable="file",
-                                 expected="a header and at least 4 rows")
-    header = [h.strip() for h in rows[0]]
-    data = {}
-    for j, name in enumerate(header):
+def _ticks_from(t: float, h: float) -> int:
+    """The first tick k with k h >= t (a tick within rounding of t counts as at t)."""
+    return max(0, math.ceil(t / h - _TICK_TOL))
+
+
+def _hermite(t, y, d1, d2, x):
+    """Value and first derivative at ``x`` of the piecewise Hermite polynomial through
+    ``y`` and its derivative ``d1`` (and second derivative ``d2``, if not None) at the
+    rows' times ``t``: cubic per interval, or quintic with ``d2``. Local to each
+    interval, so a chunk's values do not depend on rows outside it."""
+    if len(t) == 1:  # a one-row segment: its Taylor polynomial
+        dx = (x - t[0])[:, None]
+        acc = 0.0 if d2 is None else d2[0]
+        return y[0] + d1[0] * dx + 0.5 * acc * dx * dx, d1[0] + acc * dx
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
+    dt = (t[i + 1] - t[i])[:, None]
+    s = (x - t[i])[:, None] / dt
+    y0, y1, p0, p1 = y[i], y[i + 1], d1[i] * dt, d1[i + 1] * dt
+    s2 = s * s
+    s3 = s2 * s
+    if d2 is None:
+        val = (2 * s3 - 3 * s2 + 1) * y0 + (s3 - 2 * s2 + s) * p0 \
+            + (3 * s2 - 2 * s3) * y1 + (s3 - s2) * p1
+        der = (6 * s2 - 6 * s) * (y0 - y1) + (3 * s2 - 4 * s + 1) * p0 + (3 * s2 - 2 * s) * p1
+        return val, der / dt
+    q0, q1 = d2[i] * dt * dt, d2[i + 1] * dt * dt
+    s4 = s3 * s
+    s5 = s4 * s
+    val = (1 - 10 * s3 + 15 * s4 - 6 * s5) * y0 + (s - 6 * s3 + 8 * s4 - 3 * s5) * p0 \
+        + (0.5 * s2 - 1.5 * s3 + 1.5 * s4 - 0.5 * s5) * q0 \
+        + (0.5 * s3 - s4 + 0.5 * s5) * q1 + (-4 * s3 + 7 * s4 - 3 * s5) * p1 \
+        + (10 * s3 - 15 * s4 + 6 * s5) * y1
+    der = (-30 * s2 + 60 * s3 - 30 * s4) * (y0 - y1) \
+        + (1 - 18 * s2 + 32 * s3 - 15 * s4) * p0 \
+        + (s - 4.5 * s2 + 6 * s3 - 2.5 * s4) * q0 \
+        + (1.5 * s2 - 4 * s3 + 2.5 * s4) * q1 + (-12 * s2 + 28 * s3 - 15 * s4) * p1
+    return val, der / dt
+
+
+def _spline(t, y, x, k: int, derivative: bool):
+    """Interpolating spline of degree k (lower for few rows) through y at t, at x."""
+    if len(t) == 1:  # a one-row segment holds its value
+        val = np.repeat(y[:1], len(x), axis=0)
+        return (val, np.zeros_like(val)) if derivative else (val, None)
+    s = make_interp_spline(t, y, k=min(k, len(t) - 1))
+    return s(x), (s(x, 1) if derivative else None)
+
+
+class _Reader:
+    """One pass over the file: checks every row and evaluates the ticks as it goes."""
+
+    def __init__(self, table: "InputTable", h: float, chunk_rows: int):
+        self.tab, self.h = table, h
+        self.path, self.name = table.path, table.name
+        self.chunk_rows = chunk_rows
+        self.n_last = table.n_ticks + 1       # the triple at tick N needs the tick after it
+        self.state = np.empty((self.n_last + 1, table._n_state))
+        self.end_values = {}                  # tick -> state at its end, where a jump follows
+        self.next_k = 0
+        self.buf_t = np.empty(0)
+        self.buf_v = np.empty((0, len(table._src)))
+        self.prev_t = None                    # time of the last row read
+        self.prev_line = None
+        self.repeat = False                   # the last row repeated the time before it
+        self.rows = 0
+
+    # --- errors ----------------------------------------------------------------------
+    def refuse(self, line, column, message, time=None, expected="a finite number in every cell"):
+        where = f"{self.path} line {line}"
+        if time is not None:
+            where += f" (time {time!r} s)"
+        raise ConfigurationError(self.name, f"{where}: {message}", variable=column,
+                                 time=time, expected=expected)
+
+    def _time_of(self, text: str):
+        cells = text.split(",")
+        ti = self.tab._time_col
+        if ti < len(cells):
+            v = _number(cells[ti])
+            if v is not None and math.isfinite(v):
+                return v
+        return None
+
+    def _bad_cell(self, line, text, j, cell):
+        cols = self.tab.columns
+        t = None if j == self.tab._time_col else self._time_of(text)
+        v = _number(cell)
+        if v is None:
+            what = f"{cell.strip()!r} is not a number" if cell.strip() else "the cell is empty"
+        elif math.isnan(v):
+            what = f"{cell.strip()!r} is not a finite number"
+        elif cell.strip().lower() in _INF_WORDS:
+            what = f"{cell.strip()!r} is not a finite number"
+        else:
+            what = f"{cell.strip()!r} overflows a double (|x| > {np.finfo(float).max:.4g})"
+        self.refuse(line, cols[j], f"column '{cols[j]}': {what}", t)
+
+    def _scan(self, lines, linenos):
+        """Find and refuse the first bad row of a chunk the fast parser refused."""
+        cols = self.tab.columns
+        for text, line in zip(lines, linenos):
+            cells = text.split(",")
+            if len(cells) != len(cols):
+                t = self._time_of(text)
+                missing = cols[len(cells)] if len(cells) < len(cols) else None
+                self.refuse(line, missing or f"cell {len(cols) + 1}",
+                            f"{len(cells)} cells, the header has {len(cols)}", t,
+                            expected="one cell per column: " + ", ".join(cols))
+            for j, cell in enumerate(cells):
+                v = _number(cell)
+                if v is None or not math.isfinite(v):
+                    self._bad_cell(line, text, j, cell)
+        raise ConfigurationError(self.name, f"{self.path} lines {linenos[0]}-{linenos[-1]} "
+                                 "cannot be read", variable="file",
+                                 expected="numbers separated by commas")
+
+    # --- rows --------------------------------------------------------------------------
+    def chunk(self, lines, linenos):
+        """Parse, check and take in one chunk of data rows."""
+        ncol = len(self.tab.columns)
         try:
-            data[name] = np.array([float(r[j]) for r in rows[1:]])
-        except (ValueError, IndexError):
-            bad = next(i for i, r in enumerate(rows[1:], start=2)
-                       if j >= len(r) or not _is_float(r[j]))
-            raise ConfigurationError(component, f"{path} line {bad} is not numeric",
-                                     variable=name, expected="a number in every cell") from None
-    return data
+            arr = np.loadtxt(lines, delimiter=",", comments=None, ndmin=2, dtype=float)
+        except ValueError:
+            arr = None
+        if arr is None or arr.shape[1] != ncol or any("_" in x for x in lines):
+            self._scan(lines, linenos)  # refuses ('_' : numpy and Python disagree on 1_0)
+        finite = np.isfinite(arr)
+        if not finite.all():
+            i, j = np.argwhere(~finite)[0]
+            self._bad_cell(linenos[i], lines[i], int(j), lines[i].split(",")[j])
+        t = arr[:, self.tab._time_col]
+        self._check_times(t, linenos)
+        self.rows += len(t)
+        # split the chunk where a time repeats: each side of a jump is its own segment
+        start = 0
+        jumps = np.flatnonzero(np.diff(t) == 0) + 1
+        if self.prev_t is not None and t[0] == self.prev_t:
+            jumps = np.concatenate([[0], jumps])
+        v = arr[:, self.tab._src]
+        for j in jumps:
+            self._take(t[start:j], v[start:j])
+            self._end_segment(t[j])
+            start = j
+        self._take(t[start:], v[start:])
+        self.prev_t, self.prev_line = float(t[-1]), linenos[-1]
+
+    def _check_times(self, t, linenos):
+        if self.prev_t is None:
+            if t[0] > 1e-12:
+                t0 = float(t[0])
+                self.refuse(linenos[0], "time", f"the first row is at {t0!r} s", t0,
+                            expected="a first row at time 0 (or before)")
+            d = np.diff(t)
+            rep_before = False
+        else:
+            d = np.diff(np.concatenate([[self.prev_t], t]))
+            rep_before = self.repeat
+        back = np.flatnonzero(d < 0)
+        if back.size:
+            i = back[0] + (1 if self.prev_t is None else 0)
+            before = float(t[i - 1]) if i > 0 else self.prev_t
+            line_before = linenos[i - 1] if i > 0 else self.prev_line
+            self.refuse(linenos[i], "time", f"time goes back from {before!r} s (line "
+                        f"{line_before})", float(t[i]),
+                        expected="non-decreasing times (a time on two rows marks a jump)")
+        eq = d == 0
+        if eq.size:
+            third = np.flatnonzero(eq & np.concatenate([[rep_before], eq[:-1]]))
+            if third.size:
+                i = third[0] + (1 if self.prev_t is None else 0)
+                self.refuse(linenos[i], "time", "a third row at the same time", float(t[i]),
+                            expected="non-decreasing times (a time on two rows marks a jump)")
+            self.repeat = bool(eq[-1])
+
+    def _take(self, t, v):
+        if not t.size or self.next_k > self.n_last:  # rows past the last tick: checked only
+            return
+        self.buf_t = np.concatenate([self.buf_t, t])
+        self.buf_v = np.concatenate([self.buf_v, v])
+        m = MARGIN_ROWS
+        while len(self.buf_t) >= self.chunk_rows + 2 * m:
+            n = len(self.buf_t)
+            self._evaluate(_ticks_from(self.buf_t[n - m], self.h))
+            self.buf_t, self.buf_v = self.buf_t[n - 2 * m:], self.buf_v[n - 2 * m:]
+
+    def _end_segment(self, t_jump):
+        """The rows so far end at a jump at ``t_jump``: their ticks are those before it.
+        The tick before the jump ends on the values before it (their limit at its end), so
+        the plant moves on the old motion up to the jump and starts the next tick on the
+        new one."""
+        k_j = _ticks_from(t_jump, self.h)
+        self._evaluate(k_j)
+        if 1 <= k_j <= self.n_last and self.buf_t.size:
+            self.end_values[k_j - 1] = self._values(np.array([k_j * self.h]))[0]
+        self.buf_t, self.buf_v = self.buf_t[:0], self.buf_v[:0]
+
+    def finish(self):
+        if self.rows == 0:
+            raise ConfigurationError(self.name, f"{self.path} has no data rows",
+                                     variable="file", expected="a header and rows of numbers")
+        N = self.tab.n_ticks
+        if self.prev_t < N * self.h - 1e-9:
+            self.refuse(self.prev_line, "time", f"the last row is at {self.prev_t!r} s",
+                        self.prev_t, expected=f"rows up to the stop time {N * self.h:g} s")
+        self._evaluate(self.n_last + 1)
+        return self.state
+
+    def _evaluate(self, k_hi):
+        """Fill the state rows of ticks next_k .. k_hi - 1 from the buffered rows."""
+        k_hi = min(k_hi, self.n_last + 1)
+        if k_hi <= self.next_k or not self.buf_t.size:
+            return
+        self.state[self.next_k:k_hi] = self._values(np.arange(self.next_k, k_hi) * self.h)
+        self.next_k = k_hi
+
+    def _values(self, x):
+        """The interpolated state (angle and rate, or value, per group) at times x."""
+        out = np.empty((len(x), self.tab._n_state))
+        t, v = self.buf_t, self.buf_v
+        for kind, src, dst in self.tab._groups:
+            if kind == "spline5":
+                val, der = _spline(t, v[:, src], x, 5, True)
+                out[:, dst[0]], out[:, dst[1]] = val[:, 0], der[:, 0]
+            elif kind == "spline3":
+                val, _ = _spline(t, v[:, src], x, 3, False)
+                out[:, dst[0]] = val[:, 0]
+            else:
+                d2 = v[:, src[2]:src[2] + 1] if len(src) == 3 else None
+                val, der = _hermite(t, v[:, src[0]:src[0] + 1], v[:, src[1]:src[1] + 1], d2, x)
+                out[:, dst[0]], out[:, dst[1]] = val[:, 0], der[:, 0]
+        return out
 
 
-class _TickMean:
-    """The mean of d(rate)/dt over the tick [t, t + h]: (rate(t + h) - rate(t)) / h."""
-
-    def __init__(self, rate):
-        self.rate = rate
-        self.h = 1e-3
-
-    def __call__(self, t: float) -> float:
-        return (self.rate(t + self.h) - self.rate(t)) / self.h
-
-
-def _is_float(s: str) -> bool:
+def _number(cell: str):
+    """The float in a cell as the fast parser reads it, or None."""
+    if "_" in cell:
+        return None
     try:
-        float(s)
-        return True
+        return float(cell)
     except ValueError:
-        return False
+        return None
 
 
 class InputTable(Component):
-    """Plays a CSV file into the inputs a plant needs (``needed``, in its order)."""
+    """Plays a CSV file into the inputs a plant needs.
+
+    Parameters
+    ----------
+    path : str
+        The CSV file (see the module documentation for its columns).
+    needed : tuple of str
+        The plant's inputs, in its order; a kinematic plant's ``X, X_dot, X_ddot``.
+    stop_time : float
+        End of the run in s; the file must cover 0..stop_time.
+    name : str, optional
+        Component name (default ``"input"``), named in every error.
+    h : float, optional
+        Base step in s (default 1e-3): the tick grid the file is evaluated on. A master
+        with another base step makes :meth:`setup` read the file again.
+    chunk_rows : int, optional
+        Rows interpolated at a time (default ``CHUNK_ROWS``).
+
+    Attributes
+    ----------
+    values_at_zero : dict
+        The inputs at t = 0 (interpolated angle and rate, the first tick's acceleration),
+        for the plant's initial state.
+
+    Raises
+    ------
+    ConfigurationError
+        A file that cannot be read, lacks a needed column, has an unknown column, a bad
+        cell, time that goes back or does not cover 0..stop_time; one line naming the
+        file, the column, the line number and the row's time.
+    """
 
     feedthrough = True
 
     def __init__(self, path: str, needed: tuple[str, ...], stop_time: float,
-                 name: str = "input"):
+                 name: str = "input", h: float = 1e-3, chunk_rows: int = CHUNK_ROWS):
         self.name = name
+        self.path = str(path)
         self.outputs = tuple(needed)
-        data = read_csv(path, name)
-        if "time" not in data:
-            raise ConfigurationError(name, f"{path} has no 'time' column", variable="time",
-                                     expected="columns: time, " + ", ".join(needed))
-        t = data["time"]
-        if len(t) < 4 or not np.all(np.diff(t) > 0):
-            raise ConfigurationError(name, f"{path}: time is not strictly increasing over "
-                                     ">= 4 rows", variable="time",
-                                     expected="strictly increasing times")
-        if t[0] > 1e-12 or t[-1] < stop_time - 1e-9:
-            raise ConfigurationError(name, f"{path} covers {t[0]:g}..{t[-1]:g} s",
-                                     variable="time", expected=f"a range covering 0..{stop_time:g} s")
-        known = set(needed)
-        for base in ANGLE_COLUMNS:
-            known.update(base + s for s in DERIV)
-        unknown = sorted(set(data) - known - {"time"})
+        self.inputs = ()
+        self.stop_time = float(stop_time)
+        self.chunk_rows = max(int(chunk_rows), 1)
+        self._read(float(h))
+
+    # --- reading -----------------------------------------------------------------------
+    def _open(self):
+        try:
+            return open(self.path, encoding="utf-8-sig", newline="")
+        except OSError as exc:
+            raise ConfigurationError(self.name, f"cannot read {self.path}: {exc.strerror}",
+                                     variable="file", expected="a readable CSV file") from None
+
+    def _layout(self, header: list[str], line: int) -> None:
+        """Columns -> interpolation groups; refuses missing, unknown and repeated names."""
+        cols = [c.strip().strip('"').strip() for c in header]
+        path = self.path
+        for j, c in enumerate(cols):
+            if not c:
+                raise ConfigurationError(self.name, f"{path} line {line}: column {j + 1} has "
+                                         "no name", variable=f"column {j + 1}",
+                                         expected="a header naming every column")
+            if c in cols[:j]:
+                raise ConfigurationError(self.name, f"{path} line {line}: column '{c}' "
+                                         "appears twice", variable=c,
+                                         expected="each column once")
+        self.columns = cols
+        need = self.outputs
+        triples = [n for n in need if n + "_dot" in need and n + "_ddot" in need]
+        derived = {n + s for n in triples for s in ("_dot", "_ddot")}
+        plain = [n for n in need if n not in triples and n not in derived]
+        base = [n for n in need if n not in derived]
+        expected = "columns: time, " + ", ".join(base) + (
+            " (and optionally " + ", ".join(sorted(derived)) + ")" if derived else "")
+        if "time" not in cols:
+            raise ConfigurationError(self.name, f"{path} has no column 'time'",
+                                     variable="time", expected=expected)
+        for n in base:
+            if n not in cols:
+                raise ConfigurationError(self.name, f"{path} has no column '{n}', which the "
+                                         "plant needs", variable=n, expected=expected)
+        unknown = [c for c in cols if c != "time" and c not in need]
         if unknown:
-            raise ConfigurationError(name, f"{path} has unknown column(s) {unknown}",
-                                     variable=unknown[0],
-                                     expected="columns among: time, " + ", ".join(needed))
-        funcs = []
-        for out in needed:
-            funcs.append(self._function(out, t, data, path))
-        self._f = funcs
-        self._y = [0.0] * len(funcs)
-        self.values_at_zero = {n: float(f(0.0)) for n, f in zip(needed, funcs)}
+            raise ConfigurationError(self.name, f"{path} has unknown column '{unknown[0]}'",
+                                     variable=unknown[0], expected=expected)
+        for n in triples:
+            if n + "_ddot" in cols and n + "_dot" not in cols:
+                raise ConfigurationError(self.name, f"{path} gives '{n}_ddot' without "
+                                         f"'{n}_dot'", variable=n + "_dot",
+                                         expected=f"'{n}_dot' with '{n}_ddot' (or neither)")
+        self._time_col = cols.index("time")
+        src: list[int] = []      # file columns used, in the order of the buffered values
 
-    def _function(self, out, t, data, path):
-        if out in data:
-            spline = make_interp_spline(t, data[out], k=3)
-            return lambda x, s=spline: float(s(x))
-        for base in ANGLE_COLUMNS:
-            if base not in data:
-                continue
-            spline = make_interp_spline(t, data[base], k=5 if len(t) > 5 else 3)
-            if out == base + "_dot":
-                return lambda x, s=spline: float(s(x, 1))
-            if out == base + "_ddot":
-                if base + "_dot" in data:   # the mean of the rate the file gives
-                    spline = make_interp_spline(t, data[base + "_dot"], k=3)
-                    return _TickMean(lambda x, s=spline: float(s(x)))
-                return _TickMean(lambda x, s=spline: float(s(x, 1)))
-        if out in ("beta", "beta_dot", "beta_ddot") and "beta" not in data and "alpha" in data:
-            return lambda x: 0.0   # a one-axis excitation leaves the other angle level
-        raise ConfigurationError(self.name, f"{path} lacks the input '{out}'", variable=out,
-                                 expected="columns: time, " + ", ".join(
-                                     n for n in self.outputs if not n.endswith(DERIV)))
+        def col(c):
+            src.append(cols.index(c))
+            return len(src) - 1
+        groups, n_state = [], 0
+        self._where = {}         # output -> ("angle"|"rate"|"value", state column)
+        for n in need:
+            if n in triples:
+                a = col(n)
+                if n + "_dot" in cols:
+                    s = [a, col(n + "_dot")] + ([col(n + "_ddot")] if n + "_ddot" in cols
+                                                else [])
+                    groups.append(("hermite", s, (n_state, n_state + 1)))
+                else:
+                    groups.append(("spline5", [a], (n_state, n_state + 1)))
+                self._where[n] = ("angle", n_state, n_state + 1)
+                n_state += 2
+            elif n in plain:
+                groups.append(("spline3", [col(n)], (n_state,)))
+                self._where[n] = ("value", n_state)
+                n_state += 1
+        self._src, self._groups, self._n_state = src, groups, n_state
+        self._triples = triples
 
-    def setup(self, h):
+    def _read(self, h: float) -> None:
         self.h = h
-        for f in self._f:
-            if isinstance(f, _TickMean):
-                f.h = h
-        self._y = [f(0.0) for f in self._f]
+        self.n_ticks = round(self.stop_time / h)
+        with self._open() as fh:
+            lines_iter = enumerate(fh, start=1)
+            header = None
+            try:
+                for line, text in lines_iter:
+                    s = text.strip()
+                    if s and not s.startswith("#"):
+                        header = (line, text.rstrip("\r\n"))
+                        break
+                if header is None:
+                    raise ConfigurationError(self.name, f"{self.path} has no header",
+                                             variable="file",
+                                             expected="a header line naming the columns")
+                self._layout(header[1].split(","), header[0])
+                reader = _Reader(self, h, self.chunk_rows)
+                lines, nums = [], []
+                for line, text in lines_iter:
+                    s = text.strip()
+                    if not s or s.startswith("#"):
+                        continue
+                    lines.append(text.rstrip("\r\n"))
+                    nums.append(line)
+                    if len(lines) >= self.chunk_rows:
+                        reader.chunk(lines, nums)
+                        lines, nums = [], []
+                if lines:
+                    reader.chunk(lines, nums)
+            except UnicodeDecodeError:
+                raise ConfigurationError(self.name, f"{self.path} is not UTF-8 text after "
+                                         f"line {line}", variable="file",
+                                         expected="a UTF-8 CSV file") from None
+            state = reader.finish()
+        end = state[1:]                       # the state at each tick's end ...
+        if reader.end_values:                 # ... on the old side of a jump
+            end = end.copy()
+            for k, row in reader.end_values.items():
+                end[k] = row
+        self._table = self._per_tick(state[:-1], end, h)
+        first = self._start_values(state, end, h)
+        self.values_at_zero = dict(zip(self.outputs, first))
+        self._rows, self._b0 = [], 0
+        self._y = list(self._table[0])
 
-    def set_inputs(self, values):
+    def _per_tick(self, start: np.ndarray, end: np.ndarray, h: float) -> np.ndarray:
+        """The plant's inputs at ticks 0..N from the interpolated state at each tick's
+        start and end."""
+        table = np.empty((self.n_ticks + 1, len(self.outputs)))
+        idx = {n: i for i, n in enumerate(self.outputs)}
+        for n, where in self._where.items():
+            if where[0] == "value":
+                table[:, idx[n]] = start[:, where[1]]
+                continue
+            ia, ir = where[1], where[2]
+            da, dr = end[:, ia] - start[:, ia], end[:, ir] - start[:, ir]
+            # see the module doc: angles met at both tick ends, the rate in the mean
+            table[:, idx[n]] = start[:, ia]
+            table[:, idx[n + "_dot"]] = da / h - 0.5 * dr
+            table[:, idx[n + "_ddot"]] = dr / h
+        return table
+
+    def _start_values(self, state, end, h):
+        out = []
+        for n in self.outputs:
+            w = self._where.get(n)
+            if w is not None:
+                out.append(float(state[0, w[1]]))
+                continue
+            base = n[:-5] if n.endswith("_ddot") else n[:-4]
+            _, ia, ir = self._where[base]
+            out.append(float(state[0, ir]) if n.endswith("_dot")
+                       else float((end[0, ir] - state[0, ir]) / h))
+        return out
+
+    # --- the step protocol -------------------------------------------------------------
+    def setup(self, h: float) -> None:
+        if h != self.h:  # the rows are not kept: evaluate the file on the new grid
+            self._read(h)
+        self._rows, self._b0 = [], 0
+        self._y = list(self._table[0])
+
+    def set_inputs(self, values) -> None:
         pass
 
-    def do_step(self, tick, n):
-        t = tick * self.h
-        self._y = [f(t) for f in self._f]
+    def do_step(self, tick: int, n: int) -> None:
+        i = tick - self._b0
+        rows = self._rows
+        if not 0 <= i < len(rows):
+            if not 0 <= tick <= self.n_ticks:
+                raise SimulationError(self.name, f"{self.path} was evaluated up to "
+                                      f"{self.n_ticks * self.h:g} s", time=tick * self.h,
+                                      expected="a run no longer than the table's stop time")
+            # Python lists a block at a time: one list per tick, no per-tick numpy call
+            self._b0 = tick
+            self._rows = rows = self._table[tick:tick + _BLOCK_TICKS].tolist()
+            i = 0
+        self._y = rows[i]
 
     def get_outputs(self):
         return self._y
-

@@ -23,7 +23,7 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     settings = dict(settings or {})
     to_ticks("master", "stop time", stop_time, h, allow_zero=False)
     probe = make_plant(plant, settings)
-    table = InputTable(input_path, probe.inputs, stop_time)
+    table = InputTable(input_path, probe.inputs, stop_time, h=h)
     plant_c = make_plant(plant, settings, initial_inputs=table.values_at_zero)
     master = Master(h=h, seed=seed)
     master.add(table)
