@@ -244,7 +244,7 @@ def test_reading_memory_is_bounded_by_the_chunk(tmp_path):
             fh.writelines(f"{k * 1e-3:.3f},{0.01 * math.sin(k * 1e-3)!r},0.0\n"
                           for k in range(rows))
         tracemalloc.start()
-        InputTable(str(path), KIN, 1.0, chunk_rows=2000)
+        InputTable(str(path), KIN, 1.0, chunk_rows=2000, chunk_bytes=1 << 16)
         _, top = tracemalloc.get_traced_memory()
         tracemalloc.stop()
         return top, os.path.getsize(path)

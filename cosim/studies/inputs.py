@@ -63,22 +63,30 @@ from scipy.interpolate import make_interp_spline
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, SimulationError
 
-__all__ = ["InputTable", "CHUNK_ROWS", "MARGIN_ROWS"]
+__all__ = ["InputTable", "CHUNK_ROWS", "CHUNK_BYTES", "MARGIN_ROWS"]
 
-#: rows parsed and interpolated at a time
+#: rows interpolated at a time
 CHUNK_ROWS = 50_000
+#: bytes of the file parsed at a time
+CHUNK_BYTES = 4 << 20
 #: rows of overlap on either side of a chunk for the local splines
 MARGIN_ROWS = 64
 #: ticks of the table converted to Python lists at a time (do_step reads one list)
 _BLOCK_TICKS = 4096
 #: tick times within this many ticks of a row's time count as that time
 _TICK_TOL = 1e-9
+#: the bytes of a block of plain numbers (no comment, name, space or quote)
+_NUMERIC = b"0123456789.,+-eE\r\n"
 _INF_WORDS = ("inf", "+inf", "-inf", "infinity", "+infinity", "-infinity")
 
 
 def _ticks_from(t: float, h: float) -> int:
     """The first tick k with k h >= t (a tick within rounding of t counts as at t)."""
     return max(0, math.ceil(t / h - _TICK_TOL))
+
+
+def _blank_line(data: bytes) -> bool:
+    return data.startswith((b"\n", b"\r")) or b"\n\n" in data or b"\n\r" in data
 
 
 def _hermite(t, y, d1, d2, x):
@@ -193,8 +201,27 @@ class _Reader:
                                  expected="numbers separated by commas")
 
     # --- rows --------------------------------------------------------------------------
-    def chunk(self, lines, linenos):
-        """Parse, check and take in one chunk of data rows."""
+    def block(self, data: bytes, first: int, n: int) -> None:
+        """Parse, check and take in ``n`` lines of digits, signs, points, exponents and
+        commas only (no comment or blank line), the first being line ``first``: pyarrow's
+        parser, or numpy's and the cell-by-cell scan where it refuses the block."""
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+        linenos = np.arange(first, first + n)
+        cols = self.tab.columns
+        try:
+            tab = pacsv.read_csv(pa.BufferReader(data), read_options=pacsv.ReadOptions(
+                column_names=cols, use_threads=False), convert_options=pacsv.ConvertOptions(
+                column_types={c: pa.float64() for c in cols}, null_values=[]))
+        except (pa.ArrowInvalid, pa.ArrowException):
+            tab = None
+        if tab is None or tab.num_rows != n or any(c.null_count for c in tab.columns):
+            return self.chunk(data.decode("ascii").splitlines(), linenos)
+        arr = np.column_stack([c.to_numpy() for c in tab.columns])
+        self._rows_in(arr, lambda: data.decode("ascii").splitlines(), linenos)
+
+    def chunk(self, lines, linenos) -> None:
+        """Parse, check and take in one chunk of data rows (text, file line numbers)."""
         ncol = len(self.tab.columns)
         try:
             arr = np.loadtxt(lines, delimiter=",", comments=None, ndmin=2, dtype=float)
@@ -202,10 +229,15 @@ class _Reader:
             arr = None
         if arr is None or arr.shape[1] != ncol or any("_" in x for x in lines):
             self._scan(lines, linenos)  # refuses ('_' : numpy and Python disagree on 1_0)
+        self._rows_in(arr, lambda: lines, linenos)
+
+    def _rows_in(self, arr, text_of, linenos) -> None:
+        """Check the parsed rows (finite, time) and interpolate them."""
         finite = np.isfinite(arr)
         if not finite.all():
             i, j = np.argwhere(~finite)[0]
-            self._bad_cell(linenos[i], lines[i], int(j), lines[i].split(",")[j])
+            line = text_of()[i]
+            self._bad_cell(linenos[i], line, int(j), line.split(",")[j])
         t = arr[:, self.tab._time_col]
         self._check_times(t, linenos)
         self.rows += len(t)
@@ -220,7 +252,7 @@ class _Reader:
             self._end_segment(t[j])
             start = j
         self._take(t[start:], v[start:])
-        self.prev_t, self.prev_line = float(t[-1]), linenos[-1]
+        self.prev_t, self.prev_line = float(t[-1]), int(linenos[-1])
 
     def _check_times(self, t, linenos):
         if self.prev_t is None:
@@ -337,6 +369,8 @@ class InputTable(Component):
         with another base step makes :meth:`setup` read the file again.
     chunk_rows : int, optional
         Rows interpolated at a time (default ``CHUNK_ROWS``).
+    chunk_bytes : int, optional
+        Bytes of the file parsed at a time (default ``CHUNK_BYTES``).
 
     Attributes
     ----------
@@ -355,19 +389,21 @@ class InputTable(Component):
     feedthrough = True
 
     def __init__(self, path: str, needed: tuple[str, ...], stop_time: float,
-                 name: str = "input", h: float = 1e-3, chunk_rows: int = CHUNK_ROWS):
+                 name: str = "input", h: float = 1e-3, chunk_rows: int = CHUNK_ROWS,
+                 chunk_bytes: int = CHUNK_BYTES):
         self.name = name
         self.path = str(path)
         self.outputs = tuple(needed)
         self.inputs = ()
         self.stop_time = float(stop_time)
         self.chunk_rows = max(int(chunk_rows), 1)
+        self.chunk_bytes = max(int(chunk_bytes), 1)
         self._read(float(h))
 
     # --- reading -----------------------------------------------------------------------
     def _open(self):
         try:
-            return open(self.path, encoding="utf-8-sig", newline="")
+            return open(self.path, "rb")
         except OSError as exc:
             raise ConfigurationError(self.name, f"cannot read {self.path}: {exc.strerror}",
                                      variable="file", expected="a readable CSV file") from None
@@ -439,12 +475,12 @@ class InputTable(Component):
         self.h = h
         self.n_ticks = round(self.stop_time / h)
         with self._open() as fh:
-            lines_iter = enumerate(fh, start=1)
-            header = None
+            line, header = 0, None
             try:
-                for line, text in lines_iter:
-                    s = text.strip()
-                    if s and not s.startswith("#"):
+                for raw in fh:
+                    line += 1
+                    text = raw.decode("utf-8-sig" if line == 1 else "utf-8")
+                    if text.strip() and not text.lstrip().startswith("#"):
                         header = (line, text.rstrip("\r\n"))
                         break
                 if header is None:
@@ -453,21 +489,29 @@ class InputTable(Component):
                                              expected="a header line naming the columns")
                 self._layout(header[1].split(","), header[0])
                 reader = _Reader(self, h, self.chunk_rows)
-                lines, nums = [], []
-                for line, text in lines_iter:
-                    s = text.strip()
-                    if not s or s.startswith("#"):
+                while True:
+                    raw_lines = fh.readlines(self.chunk_bytes)
+                    if not raw_lines:
+                        break
+                    first = line + 1
+                    line += len(raw_lines)
+                    data = b"".join(raw_lines)
+                    if not data.translate(None, _NUMERIC) and not _blank_line(data):
+                        reader.block(data, first, len(raw_lines))   # the common case
                         continue
-                    lines.append(text.rstrip("\r\n"))
-                    nums.append(line)
-                    if len(lines) >= self.chunk_rows:
+                    lines, nums = [], []
+                    for i, raw in enumerate(raw_lines):
+                        line = first + i      # named if the line is not UTF-8
+                        text = raw.decode("utf-8")
+                        if text.strip() and not text.lstrip().startswith("#"):
+                            lines.append(text.rstrip("\r\n"))
+                            nums.append(line)
+                    line = first + len(raw_lines) - 1
+                    if lines:
                         reader.chunk(lines, nums)
-                        lines, nums = [], []
-                if lines:
-                    reader.chunk(lines, nums)
             except UnicodeDecodeError:
-                raise ConfigurationError(self.name, f"{self.path} is not UTF-8 text after "
-                                         f"line {line}", variable="file",
+                raise ConfigurationError(self.name, f"{self.path} line {line} is not UTF-8 "
+                                         "text", variable="file",
                                          expected="a UTF-8 CSV file") from None
             state = reader.finish()
         end = state[1:]                       # the state at each tick's end ...

@@ -1,8 +1,9 @@
 """``simulate``: open-loop replay of an input file through one plant.
 
-The inputs go straight to the plant (no servo). Writes DIR/trajectory.csv (every tick)
-and DIR/summary.json; on a failure during the run, what was recorded so far is written
-before the error is re-raised.
+The inputs go straight to the plant (no servo): the input table's values for tick k
+(cosim.studies.inputs) are the plant's inputs over its step from t_k. Writes
+DIR/trajectory.csv (every tick) and DIR/summary.json; on a failure during the run, what
+was recorded so far is written before the error is re-raised.
 """
 
 from __future__ import annotations
@@ -10,6 +11,9 @@ from __future__ import annotations
 import json
 import os
 
+import numpy as np
+
+from cosim.core.component import Component
 from cosim.core.errors import CosimError
 from cosim.studies.inputs import InputTable
 from cosim.core.master import Master, to_ticks
@@ -17,20 +21,88 @@ from cosim.core.observers import Recorder
 from cosim.studies.parallel import TickProgress
 from cosim.plants.registry import make_plant
 
+__all__ = ["simulate", "write_outputs"]
+
+
+class _Replay(Component):
+    """A plant with its input table attached.
+
+    At tick k the table's row for t_k becomes the plant's inputs, then the plant steps
+    from t_k: the order of a table component connected to the plant port by port (both
+    sampled at t_k, docs/semantics.md). One call per tick instead of one connection per
+    input and tick, which cost the master more than an FMU's own step.
+    """
+
+    feedthrough = False
+
+    def __init__(self, plant: Component, table: InputTable):
+        self.plant, self.table = plant, table
+        self.name = plant.name
+        self.inputs = ()
+        self.outputs = tuple(plant.outputs)
+
+    def setup(self, h: float) -> None:
+        self.table.setup(h)
+        self.plant.setup(h)
+
+    def set_inputs(self, values) -> None:
+        pass
+
+    def do_step(self, tick: int, n: int) -> None:
+        table, plant = self.table, self.plant
+        table.do_step(tick, n)
+        plant.set_inputs(table.get_outputs())
+        plant.do_step(tick, n)
+
+    def get_outputs(self):
+        return self.plant.get_outputs()
+
+    def terminate(self) -> None:
+        self.plant.terminate()
+
 
 def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
              settings: dict | None = None, h: float = 1e-3, seed: int = 0) -> dict:
+    """Replay ``input_path`` into ``plant`` from 0 to ``stop_time``; write ``out_dir``.
+
+    Parameters
+    ----------
+    plant : str
+        A registered plant name (``python -m cosim plants``) or an FMU path.
+    input_path : str
+        The CSV input file (cosim.studies.inputs).
+    stop_time : float
+        End time in s, a multiple of ``h``.
+    out_dir : str
+        Folder for trajectory.csv and summary.json.
+    settings : dict, optional
+        ``--set`` style plant settings.
+    h : float, optional
+        Base step in s (default 1e-3).
+    seed : int, optional
+        Random seed of the master (default 0).
+
+    Returns
+    -------
+    dict
+        The summary written to summary.json.
+
+    Raises
+    ------
+    ConfigurationError
+        A bad plant, setting, stop time or input file, before any step (nothing written).
+    SimulationError
+        A failure during the run, after the record so far is written.
+    """
     settings = dict(settings or {})
     to_ticks("master", "stop time", stop_time, h, allow_zero=False)
     probe = make_plant(plant, settings)
     table = InputTable(input_path, probe.inputs, stop_time, h=h)
     plant_c = make_plant(plant, settings, initial_inputs=table.values_at_zero)
     master = Master(h=h, seed=seed)
-    master.add(table)
-    master.add(plant_c)
-    for name in plant_c.inputs:
-        master.connect(f"input.{name}", f"plant.{name}")
-    rec = Recorder([f"plant.{o}" for o in plant_c.outputs], names=list(plant_c.outputs))
+    master.add(_Replay(plant_c, table))
+    rec = Recorder([f"{plant_c.name}.{o}" for o in plant_c.outputs],
+                   names=list(plant_c.outputs))
     master.observe(rec)
     summary = {"plant": plant, "input": os.path.basename(input_path), "stop_time_s": stop_time,
                "h_s": h, "seed": seed, "settings": settings}
@@ -63,8 +135,27 @@ def _summary_of(rec: Recorder, result, error) -> dict:
     }
 
 
+def _write_trajectory(path: str, rec: Recorder) -> None:
+    """The recorded rows as CSV: ``time`` with 6 decimals, then every value as its
+    shortest round-trip text (pyarrow's C++ writer: formatting the floats with Python's
+    repr, one by one, costs more per tick than the plant's step)."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    t = rec.time
+    with open(path, "wb") as fh:
+        fh.write((",".join(["time"] + rec.names) + "\n").encode())
+        if not rec.rows:
+            return
+        cols = {"time": pa.array(np.char.mod("%.6f", t).astype(object))}
+        for j, n in enumerate(rec.names):
+            cols[f"c{j}"] = pa.array(rec.data[: rec.rows, j])
+        pacsv.write_csv(pa.table(cols), fh, pacsv.WriteOptions(
+            include_header=False, quoting_style="none"))
+
+
 def write_outputs(out_dir: str, rec: Recorder, summary: dict) -> None:
+    """Write ``out_dir``/trajectory.csv (every recorded tick) and summary.json."""
     os.makedirs(out_dir, exist_ok=True)
-    rec.write_csv(os.path.join(out_dir, "trajectory.csv"))
+    _write_trajectory(os.path.join(out_dir, "trajectory.csv"), rec)
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
