@@ -140,14 +140,20 @@ def _write_trajectory(path: str, rec: Recorder) -> None:
     shortest round-trip text (pyarrow's C++ writer: formatting the floats with Python's
     repr, one by one, costs more per tick than the plant's step)."""
     import pyarrow as pa
+    import pyarrow.compute as pc
     import pyarrow.csv as pacsv
-    t = rec.time
     with open(path, "wb") as fh:
         fh.write((",".join(["time"] + rec.names) + "\n").encode())
         if not rec.rows:
             return
-        cols = {"time": pa.array(np.char.mod("%.6f", t).astype(object))}
-        for j, n in enumerate(rec.names):
+        # time as "%.6f" from whole microseconds (times are >= 0), in C++ as well
+        us = pa.array(np.rint(rec.time * 1e6).astype(np.int64))
+        whole = pc.cast(pc.divide(us, 1_000_000), pa.string())
+        frac = pc.utf8_lpad(pc.cast(pc.subtract(us, pc.multiply(pc.divide(us, 1_000_000),
+                                                                   1_000_000)), pa.string()),
+                            6, "0")
+        cols = {"time": pc.binary_join_element_wise(whole, frac, ".")}
+        for j in range(len(rec.names)):
             cols[f"c{j}"] = pa.array(rec.data[: rec.rows, j])
         pacsv.write_csv(pa.table(cols), fh, pacsv.WriteOptions(
             include_header=False, quoting_style="none"))
