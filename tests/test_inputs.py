@@ -25,7 +25,7 @@ from cosim.cli import commands as cli
 from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.models import (Ball, BeamLinear, BeamNonlinear, RentschDoubleIntegrator,
                           RentschFull, RentschLinear, RentschReduced)
-from cosim.studies.inputs import InputTable
+from cosim.studies.inputs import CHUNK_BYTES, InputTable
 from cosim.studies.simulate import simulate
 from helpers import read_csv_columns, two_axis_excitation, write_input_csv
 
@@ -213,6 +213,24 @@ def test_chunks_give_the_global_interpolant(tmp_path):
     assert np.abs(whole._table[:, 1] - ref(np.arange(6001) * H)).max() <= 1e-15
 
 
+def test_comments_blank_lines_bom_and_crlf_do_not_change_the_values(tmp_path):
+    """Blocks of plain numbers go to the fast parser, others line by line: the same
+    numbers either way."""
+    plain = write_motion(tmp_path / "p.csv", 2.0, KIN)
+    rows = open(plain).read().splitlines()
+    mixed = ["\ufeff# a recorded motion", ""] + rows[:1] + [
+        r + ("\n# note" if i % 300 == 7 else "\n" if i % 500 == 3 else "")
+        for i, r in enumerate(rows[1:])]
+    (tmp_path / "m.csv").write_bytes("\r\n".join(mixed).encode("utf-8"))
+    a = InputTable(plain, KIN, 2.0, chunk_bytes=5000)._table
+    b = InputTable(str(tmp_path / "m.csv"), KIN, 2.0, chunk_bytes=5000)._table
+    assert np.array_equal(a, b)
+    # a line that is not UTF-8 is named
+    (tmp_path / "u.csv").write_bytes(b"time,alpha,beta\n0,0,0\n0.5,\xff,0\n1,0,0\n")
+    with pytest.raises(ConfigurationError, match=r"u\.csv line 3 is not UTF-8 text"):
+        InputTable(str(tmp_path / "u.csv"), KIN, 1.0)
+
+
 def test_a_repeated_time_is_a_jump(tmp_path):
     """FMPy's convention: the value before a repeated time holds up to it, the one
     after from then on; the tick before the jump moves on the old side to its end."""
@@ -386,6 +404,8 @@ def test_random_valid_files_replay(tmp_path, f):
     table = InputTable(str(path), KIN, stop)
     tab = table._table
     assert tab.shape == (round(stop / H) + 1, 6) and np.isfinite(tab).all()
+    # parsed in blocks of a few lines (fast and line-by-line parsers mixed): the same
+    assert np.array_equal(InputTable(str(path), KIN, stop, chunk_bytes=97)._table, tab)
     # at a row's own tick the angle is the row's value (the later row at a jump)
     for row in rows:
         k = round(float(row[0]) / H)
@@ -403,6 +423,7 @@ def test_random_bad_cells_are_refused_naming_row_time_and_column(tmp_path, f, da
     i = data.draw(st.integers(0, len(rows) - 1))
     j = data.draw(st.integers(0, len(cols) - 1))
     bad = data.draw(st.sampled_from(BAD_CELLS))
+    block = data.draw(st.sampled_from([64, 300, CHUNK_BYTES]))
     lines = text.split("\n")
     row = list(rows[i])
     row[j] = bad
@@ -410,7 +431,7 @@ def test_random_bad_cells_are_refused_naming_row_time_and_column(tmp_path, f, da
     path = tmp_path / "b.csv"
     path.write_text("\n".join(lines))
     with pytest.raises(ConfigurationError) as exc:
-        InputTable(str(path), KIN, float(rows[-1][0]))
+        InputTable(str(path), KIN, float(rows[-1][0]), chunk_bytes=block)
     msg = str(exc.value)
     assert exc.value.variable == cols[j] and f"b.csv line {numbers[i]}" in msg, msg
     assert msg.count("\n") == 0
@@ -427,13 +448,14 @@ def test_random_times_going_back_are_refused_at_that_row(tmp_path, f, data):
     text, cols, rows, numbers = f
     i = data.draw(st.integers(1, len(rows) - 1))
     earlier = float(rows[i - 1][0]) - data.draw(st.integers(1, 5)) * 1e-3
+    block = data.draw(st.sampled_from([64, 300, CHUNK_BYTES]))
     lines = text.split("\n")
     row = [f"{earlier:.3f}"] + rows[i][1:]
     lines[numbers[i] - 1] = ",".join(row)
     (tmp_path / "t.csv").write_text("\n".join(lines))
     with pytest.raises(ConfigurationError, match=rf"t\.csv line {numbers[i]} \(time "
                        rf"{re_float(float(row[0]))} s\): time goes back") as exc:
-        InputTable(str(tmp_path / "t.csv"), KIN, 1e-3)
+        InputTable(str(tmp_path / "t.csv"), KIN, 1e-3, chunk_bytes=block)
     assert exc.value.variable == "time"
 
 
