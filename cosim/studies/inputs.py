@@ -21,12 +21,15 @@ on its own. The tick that ends at (or spans) the jump moves on the old side's mo
 its end; the next tick starts on the new side (a jump between ticks takes effect at the
 next tick).
 
-The file is evaluated once, at set-up, on the tick grid t_k = k h, in chunks of rows
-with a local interpolant (the quintic and cubic splines are fitted on the chunk with
-``MARGIN_ROWS`` rows on either side, whose influence on the chunk's own ticks is far
-below rounding: a spline's response to a far row decays geometrically with the number of
-rows between). Memory is the tick table (the plant's inputs at every tick) plus one
-chunk of rows, whatever the file's length.
+The file is read once, at construction, in blocks of ``chunk_bytes`` (pyarrow's CSV
+parser for a block of plain numbers; numpy's, line by line, for one with comments or
+names; a cell-by-cell scan only to locate a refused row), and evaluated on the tick grid
+t_k = k h in chunks of rows with a local interpolant (the quintic and cubic splines are
+fitted on the chunk with ``MARGIN_ROWS`` rows on either side, whose influence on the
+chunk's own ticks is far below rounding: a spline's response to a far row decays
+geometrically with the number of rows between). Memory is the tick table (the plant's
+inputs at every tick, 48 bytes a tick for a plate) plus one block, whatever the file's
+length; rows past the stop time are checked, not kept.
 
 The plant sees at tick k the triple (angle, rate, acceleration) that it extrapolates over
 the tick as angle + rate tau + acceleration tau^2 / 2 (docs/semantics.md). A constant
@@ -38,13 +41,14 @@ tick and whose acceleration is the tick mean of the rate:
     rate_k'        = (angle_{k+1} - angle_k) / h - (rate_{k+1} - rate_k) / 2
 
 This is the least-squares linear fit to the rate over the tick: the rate's residual is
-zero in the mean and zero at RK4's Simpson-weighted stages, the angle is exact at both
-ends and at mid-tick, and the held rate differs from the file's own by only
-O(h^2 alpha''') (1e-7 rad/s for the test motions). Holding the rate exact at both ends
-instead (the tick mean alone) leaves a mean angle bias of h^3 alpha''' / 24 and a mean
-rate bias of h^2 alpha''' / 12, which put the nonlinear plants 25 times further from the
-continuous solution (tests/test_inputs.py). The table's values at t = 0, used for the
-plant's initial state, are the interpolated angle and rate themselves.
+zero in the mean and in the Simpson-weighted sum over RK4's stages (0, h/2, h), the
+angle is exact at both ends and at mid-tick, and the held rate differs from the file's
+own by O(h^2 alpha''' / 12) only (about 1e-7 rad/s for the test motions). Holding the
+rate exact at both ends instead (the tick mean with the start rate) leaves a mean angle
+bias of h^3 alpha''' / 24 and a mean rate bias of h^2 alpha''' / 12, which put the
+nonlinear plants (full, reduced, beam) 25 to 90 times further from the continuous
+solution (benchmarks/performance/bench_inputs.py). The values at t = 0 for the plant's
+initial state (``values_at_zero``) are the interpolated angle and rate themselves.
 
 Bad files are refused at construction, before any step, with a ConfigurationError
 (exit status 2) naming the file, the column, the line and the row's time: cells that are
