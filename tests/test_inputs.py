@@ -111,6 +111,21 @@ def test_replay_is_exact_against_the_continuous_solution(tmp_path, files, plant,
     assert err.max() <= EXACT_TOL, f"{plant}: {err.max():.3g} m"
 
 
+@pytest.mark.parametrize("derivatives", [True, False], ids=["derivatives", "angles-only"])
+def test_exudyn_replay_is_within_its_own_accuracy(tmp_path, derivatives):
+    """The multibody plant, loosely (it is the same physics as the full model, integrated
+    by Exudyn's own solver): within the 2e-6 m that tests/test_exudyn.py holds it to
+    against the continuous full model, over 2 s."""
+    pytest.importorskip("exudyn")
+    stop = 2.0
+    path = write_motion(tmp_path / "m.csv", stop, KIN if derivatives else ("alpha", "beta"))
+    simulate("exudyn", path, stop, str(tmp_path / "o"))
+    tr = read_csv_columns(tmp_path / "o" / "trajectory.csv")
+    ref = continuous(RentschFull)(tr["time"])
+    assert np.abs(ref[0]).max() > 0.005
+    assert np.hypot(tr["u"] - ref[0], tr["v"] - ref[1]).max() <= 2e-6
+
+
 def _errors_against_continuous_input(tmp_path, derivatives: bool, steps=(1e-3, 5e-4)):
     """Largest ball-position error of `simulate full` against the continuous input over
     2 s, for each base step; the file holds the derivatives or not."""
