@@ -89,10 +89,6 @@ def _ticks_from(t: float, h: float) -> int:
     return max(0, math.ceil(t / h - _TICK_TOL))
 
 
-def _blank_line(data: bytes) -> bool:
-    return data.startswith((b"\n", b"\r")) or b"\n\n" in data or b"\n\r" in data
-
-
 def _hermite(t, y, d1, d2, x):
     """Value and first derivative at ``x`` of the piecewise Hermite polynomial through
     ``y`` and its derivative ``d1`` (and second derivative ``d2``, if not None) at the
@@ -105,6 +101,11 @@ def _hermite(t, y, d1, d2, x):
     i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
     dt = (t[i + 1] - t[i])[:, None]
     s = (x - t[i])[:, None] / dt
+    if np.all(np.minimum(np.abs(s), np.abs(1.0 - s)) <= 1e-9):
+        # every tick on a row (within 1e-9 of the interval: the rounding of k h against
+        # the file's times, for a file sampled on the tick grid): the rows' own values
+        near = np.where(s[:, 0] > 0.5, i + 1, i)
+        return y[near], d1[near]
     y0, y1, p0, p1 = y[i], y[i + 1], d1[i] * dt, d1[i + 1] * dt
     s2 = s * s
     s3 = s2 * s
@@ -500,7 +501,8 @@ class InputTable(Component):
                     first = line + 1
                     line += len(raw_lines)
                     data = b"".join(raw_lines)
-                    if not data.translate(None, _NUMERIC) and not _blank_line(data):
+                    # a row of numbers has >= 3 bytes ("0,0"): a shorter line is blank
+                    if not data.translate(None, _NUMERIC) and min(map(len, raw_lines)) > 2:
                         reader.block(data, first, len(raw_lines))   # the common case
                         continue
                     lines, nums = [], []
@@ -570,6 +572,10 @@ class InputTable(Component):
         pass
 
     def do_step(self, tick: int, n: int) -> None:
+        self._y = self.row(tick)
+
+    def row(self, tick: int) -> list:
+        """The plant's inputs for the step from tick ``tick`` (a list; do not modify)."""
         i = tick - self._b0
         rows = self._rows
         if not 0 <= i < len(rows):
@@ -581,7 +587,7 @@ class InputTable(Component):
             self._b0 = tick
             self._rows = rows = self._table[tick:tick + _BLOCK_TICKS].tolist()
             i = 0
-        self._y = rows[i]
+        return rows[i]
 
     def get_outputs(self):
         return self._y

@@ -44,15 +44,17 @@ class _Replay(Component):
     def setup(self, h: float) -> None:
         self.table.setup(h)
         self.plant.setup(h)
+        # bound once: these run every tick
+        self._row, self._set, self._step = self.table.row, self.plant.set_inputs, \
+            self.plant.do_step
+        self.get_outputs = self.plant.get_outputs
 
     def set_inputs(self, values) -> None:
         pass
 
     def do_step(self, tick: int, n: int) -> None:
-        table, plant = self.table, self.plant
-        table.do_step(tick, n)
-        plant.set_inputs(table.get_outputs())
-        plant.do_step(tick, n)
+        self._set(self._row(tick))
+        self._step(tick, n)
 
     def get_outputs(self):
         return self.plant.get_outputs()
