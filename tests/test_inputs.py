@@ -483,3 +483,14 @@ def test_simulate_summary_names_the_input(tmp_path):
     s = simulate("linear", str(tmp_path / "m.csv"), 0.5, str(tmp_path / "o"))
     assert s["input"] == "m.csv" and s["rows"] == 501
     assert json.loads((tmp_path / "o" / "summary.json").read_text())["status"] == "ok"
+
+
+@pytest.mark.parametrize("later", ["nan", "abc", "1,2"])
+def test_the_first_fault_in_the_file_is_named(tmp_path, later):
+    """Time going back on line 4 is named before a bad cell further down, whichever
+    parser met the bad cell."""
+    (tmp_path / "in.csv").write_text(f"time,alpha,beta\n0,0,0\n0.5,0,0\n0.4,0,0\n"
+                                     f"0.6,0,{later}\n1,0,0\n")
+    with pytest.raises(ConfigurationError, match=r"in\.csv line 4 \(time 0\.4 s\): time "
+                                                 r"goes back"):
+        _table(tmp_path / "in.csv")

@@ -189,8 +189,13 @@ class _Reader:
     def _scan(self, lines, linenos):
         """Find and refuse the first bad row of a chunk the fast parser refused."""
         cols = self.tab.columns
-        for text, line in zip(lines, linenos):
+        for r, (text, line) in enumerate(zip(lines, linenos)):
             cells = text.split(",")
+            bad = len(cells) != len(cols) or any(
+                v is None or not math.isfinite(v) for v in map(_number, cells))
+            if bad and r:  # a fault in the time of the rows before it comes first
+                self._check_times(np.loadtxt(lines[:r], delimiter=",", comments=None,
+                                             ndmin=2)[:, self.tab._time_col], linenos[:r])
             if len(cells) != len(cols):
                 t = self._time_of(text)
                 missing = cols[len(cells)] if len(cells) < len(cols) else None
@@ -241,6 +246,8 @@ class _Reader:
         finite = np.isfinite(arr)
         if not finite.all():
             i, j = np.argwhere(~finite)[0]
+            if i:  # a fault in the time of the rows before it comes first
+                self._check_times(arr[:i, self.tab._time_col], linenos[:i])
             line = text_of()[i]
             self._bad_cell(linenos[i], line, int(j), line.split(",")[j])
         t = arr[:, self.tab._time_col]
