@@ -235,6 +235,8 @@ def _read_columns(path):
 
 # --- 3. memory --------------------------------------------------------------------------
 
+# the peak resident memory of this process: VmHWM (Linux; ru_maxrss would keep the
+# parent's peak across fork and exec), else ru_maxrss
 _READ = """
 import resource, sys, time
 from cosim.studies.inputs import InputTable
@@ -242,7 +244,13 @@ KIN = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
 t0 = time.perf_counter()
 if sys.argv[1] != "-":
     t = InputTable(sys.argv[1], KIN, float(sys.argv[2]))
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, time.perf_counter() - t0)
+secs = time.perf_counter() - t0
+try:
+    with open("/proc/self/status") as fh:
+        kib = next(int(l.split()[1]) for l in fh if l.startswith("VmHWM:"))
+except (OSError, StopIteration):
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(kib, secs)
 """
 
 
@@ -264,7 +272,7 @@ def memory(tmp, mb):
     def run(*args):
         out = subprocess.run([sys.executable, "-c", _READ, *args], check=True,
                              capture_output=True, text=True).stdout.split()
-        return int(out[0]) * 1024, float(out[1])   # ru_maxrss is in KiB on Linux
+        return int(out[0]) * 1024, float(out[1])   # KiB
     base, _ = run("-")
     peak, secs = run(path, f"{stop:.3f}")
     peak10, secs10 = run(path, "10")
