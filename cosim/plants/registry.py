@@ -47,6 +47,13 @@ class PlantEntry:
     input_kind: str
     needs_angle_derivatives: bool = True
 
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """The plant's inputs, known without building it."""
+        from cosim.models.base import BEAM_INPUTS, FORCE_INPUTS, KINEMATIC_INPUTS
+        return {"kinematic": KINEMATIC_INPUTS, "beam": BEAM_INPUTS,
+                "force": FORCE_INPUTS}[self.input_kind]
+
 
 REGISTRY: dict[str, PlantEntry] = {}
 
