@@ -112,7 +112,7 @@ def test_cli_refuses_bad_input_with_one_line_and_status_2(tmp_path):
     assert r.stderr.strip().count("\n") == 0
     assert "component 'input', variable 'file': cannot read nope.csv" in r.stderr
     assert not (tmp_path / "o").exists()
-    (tmp_path / "in.csv").write_text("time,alpha\n0,0\n1,0\n2,0\n3,0\n")
+    (tmp_path / "in.csv").write_text("time,alpha,beta\n0,0,0\n1,0,0\n2,0,0\n3,0,0\n")
     r = _cli("simulate", "--plant", "fulll", "--input", "in.csv", "--stop-time", "1",
              "--out", "o", cwd=tmp_path)
     assert r.returncode == 2 and "unknown plant 'fulll'" in r.stderr and "full, reduced" in r.stderr
