@@ -33,6 +33,8 @@ def _cmd_compare(args) -> int:
                                 mapping=_mapping(args.map), tol=args.tol,
                                 scheduler=args.scheduler)
     comparison.write(args.out)
+    for s in args.animate or ():
+        comparison.animate(s, f"{args.out}/animation-{s}.gif")
     summary = comparison.summary()
     for name, block in summary["scenarios"].items():
         print(format_table(block, name))
@@ -57,14 +59,15 @@ def _cmd_scenarios(args) -> int:
 def _cmd_run(args) -> int:
     from cosim.studies.run import run_named
     args.out = args.out or f"results/run/{args.name}"
-    s = run_named(args.name, args.out, plant=args.plant, seed=args.seed,
+    s = run_named(args.name, args.out, plant=args.plant, seed=args.seed, animate=args.animate,
                   servo=not args.no_servo, settings=_settings(args.set))
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
             "saturated", "amplitude_ratio")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
         f"{k}={s[k]:.4g}" if isinstance(s[k], float) else f"{k}={s[k]}" for k in keys if k in s))
     print(f"paper: {s['paper_claim']}")
-    print(f"wrote {args.out}/trajectory.csv, {args.out}/summary.json, {args.out}/run.png")
+    print(f"wrote {args.out}/trajectory.csv, {args.out}/summary.json, {args.out}/run.png"
+          + (f", {args.out}/animation.gif" if args.animate else ""))
     return 0
 
 
@@ -234,6 +237,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="reference model (default: exudyn when listed, else full; beam for "
                         "the beam experiments)")
     c.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    c.add_argument("--animate", action="append", metavar="SCENARIO",
+                   help="write DIR/animation-SCENARIO.gif with every model's ball overlaid "
+                        "(one scenario per flag)")
     c.add_argument("--tol", type=float, default=1e-3, metavar="M",
                    help="tolerance of the verdicts and the summary heat map (default 1e-3 m)")
     c.add_argument("--scheduler", default=None, metavar="ADDRESS",
@@ -264,6 +270,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     r.add_argument("--out", default=None, metavar="DIR",
                    help="output folder (default results/run/NAME)")
+    r.add_argument("--animate", action="store_true",
+                   help="also write DIR/animation.gif: the plate from above with the ball, "
+                        "its path, the reference and the tilt")
     r.add_argument("--no-servo", action="store_true",
                    help="ideal actuator: the controller's angle goes straight to the plant "
                         "(Rentsch §4.2 simulations; only for plants that need no angle "

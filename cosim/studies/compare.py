@@ -207,6 +207,19 @@ class Comparison:
     def __getitem__(self, key):
         return self.summary()[key]
 
+    def animate(self, scenario: str, path: str) -> int:
+        """An animated GIF of the scenario's balls, every model overlaid on the plate."""
+        from cosim.studies.animate import animate
+        from cosim.studies.run import _edges
+        if scenario not in self.runs or not self.runs[scenario]:
+            raise ConfigurationError("compare-models", f"no runs of scenario '{scenario}' "
+                                     "to animate", variable="animate",
+                                     expected="one of: " + ", ".join(self.runs))
+        ref = self.scenarios[scenario]["reference"]
+        runs = dict(sorted(self.runs[scenario].items(), key=lambda kv: kv[0] != ref))
+        return animate(path, runs, title=f"{scenario}: models against {ref}",
+                       half_sizes=_edges(SCENARIOS[scenario], None))
+
     def write(self, out_dir: str = "results/compare-models", plot: bool = True,
               jobs: int | None = None) -> None:
         """Write DIR/report.md, DIR/summary.json, DIR/trajectories/NAME.csv and (``plot``)

@@ -126,8 +126,10 @@ def run_scenario(name: str, plant: str | None = None, seed: int = 0, servo: bool
 
 
 def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
-              servo: bool = True, settings: dict | None = None, plot: bool = True) -> dict:
-    """``run NAME``: run the scenario, write trajectory.csv, summary.json and run.png."""
+              servo: bool = True, settings: dict | None = None, plot: bool = True,
+              animate: bool = False) -> dict:
+    """``run NAME``: run the scenario, write trajectory.csv, summary.json, run.png and
+    (``animate``) animation.gif."""
     bar = TickProgress(name)
     error = None
     try:
@@ -150,9 +152,18 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
         json.dump(summary, fh, indent=2)
     if plot:
         _plot(os.path.join(out_dir, "run.png"), summary, result.as_dict())
+    if animate:
+        from cosim.studies.animate import animate as _animate
+        _animate(os.path.join(out_dir, "animation.gif"), {summary["plant"]: result.as_dict()},
+                 title=f"{name} on {summary['plant']}", half_sizes=_edges(scn, settings))
     if error is not None:
         raise error
     return summary
+
+
+def _edges(scn, settings) -> tuple[float, float]:
+    s = {**scn.plate, **(settings or {})}
+    return (float(s.get("plate.half_u", np.inf)), float(s.get("plate.half_v", np.inf)))
 
 
 def _plot(path, summary, d):
