@@ -20,7 +20,6 @@ pytest.importorskip("exudyn")
 
 from cosim.core.component import Component  # noqa: E402
 from cosim.plants.analytic import ModelPlant  # noqa: E402
-from cosim.blocks.sources import Signal  # noqa: E402
 from cosim.core.master import Master  # noqa: E402
 from cosim.models import Ball, RentschFull  # noqa: E402
 from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant  # noqa: E402

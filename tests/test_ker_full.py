@@ -8,7 +8,6 @@ forces recorded in a closed-loop run of Ker's test 1 (§VI.1).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import pytest

@@ -17,7 +17,7 @@ def _cmd_simulate(args) -> int:
     settings = {**_with_maps(_settings(args.set), args),
                 **isolation_settings(args.isolate, args.step_timeout)}
     summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
-                       seed=args.seed)
+                       seed=args.seed, record_every=args.record_every)
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -198,6 +198,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--plant", required=True, metavar="NAME",
                    help="plant name: " + ", ".join(REGISTRY))
     s.add_argument("--input", required=True, metavar="FILE.csv", help="input table")
+    s.add_argument("--record-every", type=int, default=1, metavar="N",
+                   help="record every N-th tick (default 1; long records stream to disk, "
+                        "memory stays bounded)")
     s.add_argument("--stop-time", required=True, type=float, metavar="T",
                    help="end time in s (a multiple of the base step)")
     s.add_argument("--out", default="results/simulate", metavar="DIR",

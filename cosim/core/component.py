@@ -18,10 +18,9 @@ they are the values at t_{k+n}.
 
 from __future__ import annotations
 
-import math
 from typing import Sequence
 
-from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
+from cosim.core.errors import ConfigurationError
 
 
 class Component:

@@ -11,7 +11,6 @@ or one of its inputs (the value as delivered to it, after delay and modifiers).
 
 from __future__ import annotations
 
-import csv
 import os
 import tempfile
 

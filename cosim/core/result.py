@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import os
 
 import numpy as np
@@ -95,20 +94,35 @@ class Result:
         """``{"time": ..., signal: array, ...}``."""
         return {"time": self.time, **self._columns}
 
-    def to_csv(self, path: str) -> None:
-        """Write ``time`` and every signal, one row per recorded tick (full precision)."""
+    def to_csv(self, path: str, block: int = 65536) -> None:
+        """Write ``time`` and every signal, one row per recorded tick.
+
+        ``time`` with 6 decimals (from the integer tick), every value as its shortest
+        round-trip text, by pyarrow's C++ writer (formatting floats one by one in Python
+        costs more per tick than a plant's step), ``block`` rows at a time, so that a
+        memory-mapped record is never read into memory whole.
+        """
+        import pyarrow as pa
+        import pyarrow.compute as pc
+        import pyarrow.csv as pacsv
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         names = list(self._columns)
-        cols = [self._columns[n] for n in names]
-        with open(path, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["time"] + names)
-            # in blocks: a memory-mapped record is never read into memory whole
-            for s in range(0, len(self.ticks), 8192):
-                t = self.ticks[s:s + 8192] * self.h
-                block = [c[s:s + 8192].tolist() for c in cols]
-                for i in range(len(t)):
-                    w.writerow([f"{t[i]:.6f}"] + [repr(v[i]) for v in block])
+        opts = pacsv.WriteOptions(include_header=False, quoting_style="none")
+        with open(path, "wb") as fh:
+            fh.write((",".join(["time"] + names) + "\n").encode())
+            for s in range(0, len(self.ticks), block):
+                # whole microseconds of t = k h (times are >= 0), split at the point
+                us = pa.array(np.rint(self.ticks[s:s + block] * (self.h * 1e6))
+                              .astype(np.int64))
+                sec = pc.divide(us, 1_000_000)
+                frac = pc.utf8_lpad(pc.cast(pc.subtract(us, pc.multiply(sec, 1_000_000)),
+                                            pa.string()), 6, "0")
+                cols = {"time": pc.binary_join_element_wise(pc.cast(sec, pa.string()),
+                                                            frac, ".")}
+                for j, n in enumerate(names):
+                    cols[f"c{j}"] = pa.array(np.asarray(self._columns[n][s:s + block],
+                                                        dtype=np.float64))
+                pacsv.write_csv(pa.table(cols), fh, opts)
 
     def __repr__(self) -> str:
         return (f"Result({len(self.signals)} signals, {len(self)} rows to t = "

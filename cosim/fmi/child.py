@@ -29,6 +29,7 @@ def serve(rfd: int, wfd: int) -> None:
     reply(b"V", pickle.dumps("ready"))
     comp = None
     step = out = None
+    out_len = 0
     step_len = -1
     read = os.read
     while True:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from cosim.core.component import Component
-from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.core.errors import SimulationError
 from cosim.core.motion import extrapolate
 from cosim.core.settings import parse_int
 from cosim.models.base import ensure_on_plate

@@ -54,10 +54,16 @@ def run_case(scenario: str, model: str, settings=None, seed: int = 0,
         return {"data": None, "error": str(exc), "status": "failed", "status_at_s": None,
                 "wall_s": time.perf_counter() - t0, "exit_code": exc.exit_code}
     err = r.error
+    contact = {k: r.metrics.get(k) for k in CONTACT_KEYS if k in r.metrics}
     return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
             "error": None if err is None else str(err), "status": r.status,
-            "status_at_s": None if err is None else err.time,
+            "status_at_s": err.time if err is not None else r.metrics.get("status_at_s"),
+            "contact": contact,
             "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
+
+
+#: the contact figures of a run (cosim.studies.metrics.contact_metrics)
+CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
 
 
 def refined_settings(model: str, settings: dict) -> dict | None:
@@ -358,7 +364,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         for m in ms:
             case = cases[(s, m)]
             if m in runs[s] and block["status"] == "ok" and len(runs[s][m]["time"]):
-                row = _deviation(runs[s][m], runs[s][ref], case, scn.family != "open-loop")
+                row = _deviation(runs[s][m], runs[s][ref], case, scn.family != "open-loop",
+                                 rc)
                 unc = block["reference_uncertainty_m"]
                 row["resolved"] = m == ref or unc is None or row["max_dev_m"] > RESOLUTION * unc
             else:
@@ -435,12 +442,24 @@ def _split(run: dict, ref: dict) -> int | None:
     return int(differ[0]) if len(differ) else None
 
 
-def _deviation(run, ref, case: dict, closed_loop: bool) -> dict:
-    """One row of the report: ``run`` against ``ref`` (column name -> array)."""
+def _assumption_ends(case: dict | None) -> float | None:
+    """When a run's contact assumption broke (contact lost or slip), None if it held."""
+    if not case or case.get("status") not in ("contact-lost", "slip"):
+        return None
+    return case.get("status_at_s")
+
+
+def _deviation(run, ref, case: dict, closed_loop: bool, ref_case: dict | None = None) -> dict:
+    """One row of the report: ``run`` against ``ref`` (column name -> array). Where the
+    contact assumption of either run breaks, the deviation is taken up to that time and
+    what follows is reported apart (``max_dev_outside_m``): the models' fiction."""
     n = min(len(run["time"]), len(ref["time"]))
     p = np.column_stack([run["u"][:n], run["v"][:n]])
     q = np.column_stack([ref["u"][:n], ref["v"][:n]])
-    dev = np.linalg.norm(p - q, axis=1)
+    full_dev = np.linalg.norm(p - q, axis=1)
+    ends = [x for x in (_assumption_ends(case), _assumption_ends(ref_case)) if x is not None]
+    k = n if not ends else max(1, min(n, int(np.searchsorted(run["time"][:n], min(ends)))))
+    dev = full_dev[:k]
     r_end = np.array([run["u_ref"][n - 1], run["v_ref"][n - 1]])
     angles = ("theta_x", "theta_y") if "theta_x" in run else ("alpha", "beta")
     out = {
@@ -453,11 +472,16 @@ def _deviation(run, ref, case: dict, closed_loop: bool) -> dict:
         "status": case["status"],
         "status_at_s": case["status_at_s"],
         "error": case["error"],
+        **case.get("contact", {}),
     }
+    if k < n:
+        out["assumption_holds_until_s"] = float(run["time"][k])
+        out["max_dev_outside_m"] = float(full_dev[k:].max())
     split = _split(run, ref)
     if "u_meas" in run:
         out["sensor_split_at_s"] = None if split is None else float(run["time"][split])
-        out["max_dev_before_split_m"] = float(dev[:split].max()) if split else out["max_dev_m"]
+        out["max_dev_before_split_m"] = (float(full_dev[:split].max()) if split
+                                         else out["max_dev_m"])
     if closed_loop:  # the scenario's figures of merit on this model
         m = tracking_metrics(run["time"][:n], run["u"][:n], run["v"][:n], run["u_ref"][:n],
                              run["v_ref"][:n])

@@ -30,3 +30,34 @@ def tracking_metrics(t, u, v, u_ref, v_ref, angles=(), band: float = 5e-3,
         "max_abs_angle_rad": max_angle,
         "saturated": bool(angle_limit is not None and max_angle >= angle_limit - 1e-9),
     }
+
+
+#: Coulomb coefficient of ball on plate when a plant's settings give none (contact.mu)
+MU_DEFAULT = 0.4
+
+
+def contact_metrics(t, F_n, F_t, mu: float = MU_DEFAULT) -> dict:
+    """Where the models' contact assumption breaks, from the forces a plant's own motion
+    implies: ``min_normal_force_n``; ``max_friction_demand`` (|F_t| / F_n while F_n > 0,
+    up to the first loss of contact); ``contact_lost_at_s`` (first F_n <= 0, None if
+    never); ``slip_at_s`` (first time the demand exceeds ``mu``, None if never)."""
+    t, F_n, F_t = np.asarray(t), np.asarray(F_n), np.abs(np.asarray(F_t))
+    lost = np.flatnonzero(F_n <= 0.0)
+    n = lost[0] if len(lost) else len(t)
+    demand = F_t[:n] / F_n[:n] if n else np.zeros(0)
+    slip = np.flatnonzero(demand > mu)
+    return {"min_normal_force_n": float(F_n.min()) if len(F_n) else None,
+            "max_friction_demand": float(demand.max()) if len(demand) else None,
+            "contact_lost_at_s": float(t[lost[0]]) if len(lost) else None,
+            "slip_at_s": float(t[slip[0]]) if len(slip) else None}
+
+
+def assumption_break(m: dict) -> tuple[str, float] | None:
+    """("contact-lost" or "slip", time) for the first break of the contact assumption in
+    ``m`` (contact_metrics' figures), None while it holds throughout."""
+    events = [(m.get("contact_lost_at_s"), "contact-lost"), (m.get("slip_at_s"), "slip")]
+    events = [(at, what) for at, what in events if at is not None]
+    if not events:
+        return None
+    at, what = min(events)
+    return what, at

@@ -14,7 +14,8 @@ import os
 import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.studies.metrics import tracking_metrics
+from cosim.studies.metrics import (MU_DEFAULT, assumption_break, contact_metrics,
+                                   tracking_metrics)
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result
 from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, build
@@ -32,8 +33,9 @@ def amplitude_ratio(t, y, ref, freq_hz: float, after: float) -> float:
     return float(np.hypot(*cy[:2]) / np.hypot(*cr[:2]))
 
 
-def scenario_metrics(scn, d: dict) -> dict:
-    """The scenario's figures of merit from its record ``d`` (column name -> array)."""
+def scenario_metrics(scn, d: dict, mu: float = MU_DEFAULT) -> dict:
+    """The scenario's figures of merit from its record ``d`` (column name -> array), and
+    where the plant reports its contact forces, where the contact assumption breaks."""
     if scn.family == "ker":
         from cosim.controllers.backstepping import THETA_LIMITS
         metrics = tracking_metrics(d["time"], d["u"], d["v"], d["u_ref"], d["v_ref"],
@@ -48,6 +50,8 @@ def scenario_metrics(scn, d: dict) -> dict:
         metrics["amplitude_ratio"] = amplitude_ratio(d["time"], d[axis], d[f"{axis}_ref"],
                                                      scn.reference["freq_hz"],
                                                      after=scn.stop_time / 2)
+    if "F_n" in d and "F_t" in d:
+        metrics.update(contact_metrics(d["time"], d["F_n"], d["F_t"], mu))
     return metrics
 
 
@@ -117,7 +121,13 @@ def run_scenario(name: str, plant: str | None = None, seed: int = 0, servo: bool
     result = rec.result(run.status, error, run.wall_s)
     result.h, result._t_end = master.h, run.t_end
     if len(result):
-        result.metrics = scenario_metrics(scn, result.as_dict())
+        mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
+        result.metrics = scenario_metrics(scn, result.as_dict(), mu)
+        broke = assumption_break(result.metrics)
+        if broke is not None and result.status == "ok":
+            # the run went on in the model's fiction: say where its assumption stopped
+            result.status = broke[0]
+            result.metrics["status_at_s"] = broke[1]
     if error is not None:
         error.result = result
         if raise_on_failure:

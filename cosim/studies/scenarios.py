@@ -235,6 +235,16 @@ def _settings(scn: "Scenario", plant: str, settings: dict | None) -> dict:
     return {**scn.ball, **scn.initial, **edges, **(settings or {})}
 
 
+def _contact_columns(plant, sources: dict) -> list[str]:
+    """F_n, F_t where the plant gives the contact forces its motion implies (recorded
+    under those names, for the summaries' contact figures)."""
+    cols = [c for c in ("F_n", "F_t") if c in plant.outputs]
+    if len(cols) < 2:
+        return []
+    sources.update({c: f"plant.{c}" for c in cols})
+    return cols
+
+
 def check_plant(scn: "Scenario", plant: str, wanted: tuple[str, ...] | None = None,
                 what: str = "") -> None:
     """Refuse a plant whose kind of input the scenario cannot drive (no plant is built)."""
@@ -312,6 +322,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     sources = {"u": "plant.u", "v": "plant.v", "u_dot": "plant.u_dot", "v_dot": "plant.v_dot",
                "u_ref": "reference.u_ref", "v_ref": "reference.v_ref", **cmd_sig}
     names = list(RECORDED) + [s for s in p.inputs if s not in RECORDED and servo]
+    names += _contact_columns(p, sources)
     if scn.sensor is not None:  # what the controller saw: where two runs part first
         sources.update({"u_meas": "camera.u", "v_meas": "camera.v"})
         names += ["u_meas", "v_meas"]
@@ -356,7 +367,8 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
            "u_ref": "level.zero", "v_ref": "level.zero",
            "alpha": "plate.angle" if beam else "level.zero",
            "beta": "level.zero" if beam else "plate.angle"}
-    rec = Recorder([pos[n] for n in OPEN_LOOP_RECORDED], names=list(OPEN_LOOP_RECORDED))
+    names = list(OPEN_LOOP_RECORDED) + _contact_columns(p, pos)
+    rec = Recorder([pos[n] for n in names], names=names)
     m.observe(rec)
     return m, rec
 
@@ -460,7 +472,8 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
     sources = {n: f"plant.{n}" for n in KER_RECORDED}
     sources.update({"u_ref": "reference.u_ref", "v_ref": "reference.v_ref",
                     "F1": f"{c}.F1", "F2": f"{c}.F2", "u_meas": "touch.u", "v_meas": "touch.v"})
-    names = list(KER_RECORDED) + ["u_meas", "v_meas"]
+    names = list(KER_RECORDED) + ["u_meas", "v_meas"] + _contact_columns(
+        m.components["plant"], sources)
     rec = Recorder([sources[n] for n in names], names=names)
     m.observe(rec)
     return m, rec

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 
-import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.errors import CosimError
@@ -64,7 +63,8 @@ class _Replay(Component):
 
 
 def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
-             settings: dict | None = None, h: float = 1e-3, seed: int = 0) -> dict:
+             settings: dict | None = None, h: float = 1e-3, seed: int = 0,
+             record_every: int = 1) -> dict:
     """Replay ``input_path`` into ``plant`` from 0 to ``stop_time``; write ``out_dir``.
 
     Parameters
@@ -83,6 +83,9 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
         Base step in s (default 1e-3).
     seed : int, optional
         Random seed of the master (default 0).
+    record_every : int, optional
+        Record every N-th tick (default 1: every tick). Long records stream to disk,
+        so memory stays bounded either way.
 
     Returns
     -------
@@ -107,7 +110,7 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     master = Master(h=h, seed=seed)
     master.add(_Replay(plant_c, table))
     rec = Recorder([f"{plant_c.name}.{o}" for o in plant_c.outputs],
-                   names=list(plant_c.outputs))
+                   names=list(plant_c.outputs), decimation=record_every)
     master.observe(rec)
     summary = {"plant": plant, "input": os.path.basename(input_path), "stop_time_s": stop_time,
                "h_s": h, "seed": seed, "settings": settings}
@@ -140,33 +143,9 @@ def _summary_of(rec: Recorder, result, error) -> dict:
     }
 
 
-def _write_trajectory(path: str, rec: Recorder) -> None:
-    """The recorded rows as CSV: ``time`` with 6 decimals, then every value as its
-    shortest round-trip text (pyarrow's C++ writer: formatting the floats with Python's
-    repr, one by one, costs more per tick than the plant's step)."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-    import pyarrow.csv as pacsv
-    with open(path, "wb") as fh:
-        fh.write((",".join(["time"] + rec.names) + "\n").encode())
-        if not rec.rows:
-            return
-        # time as "%.6f" from whole microseconds (times are >= 0), in C++ as well
-        us = pa.array(np.rint(rec.time * 1e6).astype(np.int64))
-        whole = pc.cast(pc.divide(us, 1_000_000), pa.string())
-        frac = pc.utf8_lpad(pc.cast(pc.subtract(us, pc.multiply(pc.divide(us, 1_000_000),
-                                                                   1_000_000)), pa.string()),
-                            6, "0")
-        cols = {"time": pc.binary_join_element_wise(whole, frac, ".")}
-        for j in range(len(rec.names)):
-            cols[f"c{j}"] = pa.array(rec.data[: rec.rows, j])
-        pacsv.write_csv(pa.table(cols), fh, pacsv.WriteOptions(
-            include_header=False, quoting_style="none"))
-
-
 def write_outputs(out_dir: str, rec: Recorder, summary: dict) -> None:
     """Write ``out_dir``/trajectory.csv (every recorded tick) and summary.json."""
     os.makedirs(out_dir, exist_ok=True)
-    _write_trajectory(os.path.join(out_dir, "trajectory.csv"), rec)
+    rec.result().to_csv(os.path.join(out_dir, "trajectory.csv"))
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)

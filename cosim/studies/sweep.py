@@ -396,7 +396,7 @@ def _run_model(scn, model: str, settings: dict, seed: int) -> dict:
     scenario with this point's parameters; every failure is data."""
     from cosim.studies.scenarios import build
     t0 = time.perf_counter()
-    data, error, at, status = None, None, None, "ok"
+    data, error, at, status, contact = None, None, None, "ok", {}
     try:
         master, rec = build(scn, model, settings, seed=seed)
         try:
@@ -407,10 +407,17 @@ def _run_model(scn, model: str, settings: dict, seed: int) -> dict:
         data = {k: np.asarray(v).copy() for k, v in rec.as_dict().items()}
         if error is not None and at is None and len(data.get("time", ())):
             at = float(data["time"][-1])
+        if "F_n" in data and "F_t" in data and len(data["time"]):
+            from cosim.studies.metrics import MU_DEFAULT, assumption_break, contact_metrics
+            contact = contact_metrics(data["time"], data["F_n"], data["F_t"],
+                                      float(settings.get("contact.mu", MU_DEFAULT)))
+            broke = assumption_break(contact)
+            if broke is not None and status == "ok":
+                status, at = broke
     except Exception as exc:  # refused at set-up: this point's value of a parameter
         error, at, status = _one_line(exc), getattr(exc, "time", None), "failed"
     return {"data": data, "error": error, "at": at, "status": status,
-            "wall_s": time.perf_counter() - t0}
+            "contact": contact, "wall_s": time.perf_counter() - t0}
 
 
 def _needs_isolation(model: str) -> bool:
@@ -459,13 +466,17 @@ def _point_job(task) -> list[dict]:
                 and len(r["data"]["time"]) and len(ref["data"]["time"]))
         if have:
             try:
-                case = {"status": status, "status_at_s": at, "error": error}
-                dev = _deviation(r["data"], ref["data"], case, scn.family != "open-loop")
+                case = {"status": status, "status_at_s": at, "error": error,
+                        "contact": r.get("contact", {})}
+                ref_case = {"status": ref.get("status"), "status_at_s": ref.get("at")}
+                dev = _deviation(r["data"], ref["data"], case, scn.family != "open-loop",
+                                 ref_case)
                 row.update({k: _cell_value(v) for k, v in dev.items() if k in METRICS})
             except Exception as exc:
                 error = error or f"metrics: {_one_line(exc)}"
         row.update({"wall_s": r["wall_s"], "status": status,
-                    "status_at_s": None if error is None else at, "error": error})
+                    "status_at_s": at if error is not None or status != "ok" else None,
+                    "error": error})
         out.append(row)
     return out
 
