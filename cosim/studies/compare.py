@@ -122,14 +122,26 @@ def _replay_job(args):
                 "shared_motion_error": str(exc)}
 
 
-def _reference_for(scn, models):
-    """The highest-fidelity model present: Exudyn, else the full model (Ker's coupled
-    model for force-driven scenarios, the nonlinear beam for the beam)."""
+def _reference_for(scn, models, reference: str | None = None):
+    """The reference of a scenario. Default: the highest-fidelity model present, Exudyn,
+    else the full model (Ker's coupled model for force-driven scenarios, the nonlinear
+    beam for the beam). ``exudyn-contact`` as the reference stands for the contact
+    plants: ``exudyn-contact-ker`` in force-driven scenarios, the beam keeps its own."""
+    if reference in CONTACT_REFERENCE:
+        if scn.family == "open-loop" and scn.default_plant == "beam":
+            return "beam"
+        return CONTACT_REFERENCE[scn.family == "ker"]
+    if reference is not None:
+        return reference
     if scn.family == "open-loop" and scn.default_plant == "beam":
         return "beam"
     if scn.family == "ker":
         return "exudyn-ker" if "exudyn-ker" in models else "ker"
     return "exudyn" if "exudyn" in models else "full"
+
+
+#: the physical ball (unilateral contact, friction): kinematic plate, force-driven plate
+CONTACT_REFERENCE = {False: "exudyn-contact", True: "exudyn-contact-ker"}
 
 
 class RefusedInput(ConfigurationError):
@@ -317,7 +329,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     for s in scenarios:
         scn = SCENARIOS[s]
         ms = list(models) if models is not None else list(scn.models)
-        ref = reference or _reference_for(scn, ms)
+        ref = _reference_for(scn, ms, reference)
         if ref not in ms:
             ms.insert(0, ref)
         for m in ms:  # refuse a model that cannot run the scenario before anything runs

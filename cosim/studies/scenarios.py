@@ -22,6 +22,7 @@ from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
 from cosim.core.motion import tick_mean
+from cosim.core.settings import parse_float
 from cosim.core.observers import Recorder
 from cosim.models import BILLIARD_BALL, KER_BALL, RENTSCH_BALL, Ball
 from cosim.plants import registry
@@ -35,6 +36,8 @@ HOLLOW = RENTSCH_BALL.settings()
 #: the ball 0.6 m from the pivot, so the rig is longer than that. We take edges at +-1 m
 #: (a 2 m beam and plate): our assumption, not the thesis's.
 RENTSCH_PLATE = {"plate.half_u": 1.0, "plate.half_v": 1.0}
+#: settings that set the robot's plate servo (ServoParams fields), not the plant
+SERVO_KEYS = {"servo.omega": "wn", "servo.zeta": "zeta", "servo.accel_limit": "accel_max"}
 #: Ker et al. Table 1: the plate is 0.384 m x 0.303 m
 KER_PLATE = {"plate.half_u": 0.192, "plate.half_v": 0.1515}
 
@@ -284,6 +287,9 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
                                  expected="a plant that needs no angle derivatives "
                                  "(linear-di)")
     settings = _settings(scn, plant, settings)
+    servo_params = ServoParams(**{**scn.servo, **{
+        SERVO_KEYS[k]: parse_float(k, settings.pop(k), "servo", finite=k != "servo.accel_limit")
+        for k in list(settings) if k in SERVO_KEYS}})
     ball = Ball.from_settings(settings, RENTSCH_BALL)
     m = Master(h=h, seed=seed)
     u_ref, v_ref = references.make(scn.reference)
@@ -307,7 +313,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     for s in ctrl.inputs:
         m.connect(f"reference.{s}" if s.endswith("_ref") else f"{source}.{s}", f"{c}.{s}")
     if servo:
-        m.add(PlateServo(params=ServoParams(**scn.servo)))
+        m.add(PlateServo(params=servo_params))
         for cmd in ROBOT_COMMANDS:
             m.connect(f"{c}.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:

@@ -55,13 +55,13 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.engine import Engine, PlantCrash, isolated, resolve_jobs
+from cosim.studies.scenarios import SERVO_KEYS as _SERVO_FIELDS
 
 __all__ = ["sweep", "SweepResult", "SweepSpec", "Point", "load_spec", "SCENARIO_KEYS",
            "METRICS", "DISTRIBUTIONS"]
 
 #: scenario parameters a SPEC may sweep (besides the plant's settings and ``seed``)
 SCENARIO_KEYS = ("servo.omega", "servo.zeta", "servo.accel_limit", "delay", "sensor.sigma")
-_SERVO_FIELDS = {"servo.omega": "wn", "servo.zeta": "zeta", "servo.accel_limit": "accel_max"}
 DISTRIBUTIONS = {"uniform": "[lo, hi], lo < hi", "normal": "[mean, std], std > 0",
                  "loguniform": "[lo, hi], 0 < lo < hi"}
 _TOP_KEYS = ("scenario", "models", "reference", "seed", "samples", "stop_time", "grid",
