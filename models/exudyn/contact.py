@@ -57,8 +57,8 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_force
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .kinematics import (ball_rows, cross, mat_t_vec, mat_vec, omega_local,
-                         plate_velocity_terms, rot_xyz)
+from .kinematics import (ball_rows, carry_with_plate, cross, mat_t_vec, mat_vec,
+                         omega_local, plate_velocity_terms, rot_xyz)
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
 CONTACT_OUTPUTS = KINEMATIC_OUTPUTS + ("gap", "slip_speed")
@@ -124,6 +124,8 @@ class ExudynContactPlate(Component):
     _bi = 0
     #: the plate's initial pose is the input at t = 0: rebuild if the first inputs differ
     _rebuild_on_inputs = True
+    #: the plate's motion is the inputs' (False: a body of the system, see contact_ker.py)
+    _prescribed = True
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
@@ -147,6 +149,8 @@ class ExudynContactPlate(Component):
         self.events = []
         self.reinits = 0
         self.steps = 0
+        self.jumps = 0          # ticks whose inputs moved the plate (see _carry_over_jump)
+        self._end_pose = None
 
     # --- protocol ----------------------------------------------------------------------
     def setup(self, h: float) -> None:
@@ -171,6 +175,8 @@ class ExudynContactPlate(Component):
     def do_step(self, tick: int, n: int) -> None:
         if tick == 0 and self._rebuild_on_inputs and self.w != self._built_with:
             self._build(list(self.w))      # the plate's initial pose is the input at t = 0
+        else:
+            self._carry_over_jump()
         s = self._sys
         hs = s.hs
         self._t0 = tick * self.h
@@ -179,6 +185,8 @@ class ExudynContactPlate(Component):
         for j in range(1, n * s.sub + 1):
             self._solve_to(j * hs)
         self.steps += n * s.sub
+        if self._prescribed:
+            self._end_pose = self._pose_key(n * self.h)
         self._y = y = self._compute_outputs(n * self.h)
         hu, hv = self.spec.half_sizes
         if not (math.isfinite(sum(y)) and abs(y[0]) <= hu and abs(y[1]) <= hv):
@@ -195,6 +203,53 @@ class ExudynContactPlate(Component):
                 raise BallOffPlate(self.name, f"ball left the plate at {var}={val:.4f} m "
                                    f"(u={y[0]:.4f} m, v={y[1]:.4f} m)", variable=var,
                                    time=t_end, expected=f"|{var}| <= {half} m")
+
+    def _pose_key(self, tau):
+        """(alpha, beta, alpha', beta') of the prescribed plate at tau after the step's
+        start: what decides whether the next step's inputs continue the motion."""
+        w = self._inputs_at(tau)
+        return (w[0], w[3], w[1], w[4])
+
+    def _carry_over_jump(self) -> None:
+        """Where the new inputs do not continue the plate's motion (sampled inputs jump
+        between ticks, see ``ExudynBallPlate._carry_over_jump`` in plant.py), do what the
+        ``exudyn`` plant does, so that while the contact holds this is the same ball:
+
+        * roll and slide -- the ball is carried rigidly with the plate
+          (``kinematics.carry_with_plate``): its position and rate in plate coordinates,
+          its angular velocity relative to the plate's (so the slip velocity too) and the
+          absolute spin stay; the contact stays closed, and the solver is not
+          re-initialised (the generalized-alpha accelerations are kept, as in plant.py);
+        * fly -- nothing touches the ball: its inertial state stays. The jump only moves
+          the plate under it; where that closes the gap (an O(h^3) step of the surface),
+          the ball lands at the step's start (Newton's impact law, as any landing).
+        """
+        end = self._end_pose
+        if end is None or not self._prescribed:
+            return
+        al, be, ald, bed = end
+        a0, a1, _, b0, b1, _ = self.w
+        if a0 == al and b0 == be and a1 == ald and b1 == bed:
+            return
+        self._end_pose = None
+        self.jumps += 1
+        s = self._sys
+        if self.phase == FLY:
+            if self._gap(s.q, 0.0) < 0.0:
+                q, v, phase = self._impact(list(s.q), list(s.v), 0.0)
+                self._restart(q, v, 0.0, phase)
+            return
+        A0 = rot_xyz(al, be, 0.0)
+        W0 = omega_local(al, be, 0.0, ald, bed, 0.0)
+        A1 = rot_xyz(a0, b0, 0.0)
+        W1 = omega_local(a0, b0, 0.0, a1, b1, 0.0)
+        i = self._bi
+        qb, vb = carry_with_plate(A0, W0, A1, W1, s.q[i:i + 6], s.v[i:i + 6])
+        s.q = s.q[:i] + qb + s.q[i + 6:]
+        s.v = s.v[:i] + vb + s.v[i + 6:]
+        sd = s.mbs.systemData
+        sd.SetODE2Coordinates(s.q)
+        sd.SetODE2Coordinates_t(s.v)
 
     # --- plate and ball geometry -------------------------------------------------------
     def _inputs_at(self, tau):
@@ -281,6 +336,8 @@ class ExudynContactPlate(Component):
         self.events = []
         self.reinits = 0
         self.steps = 0
+        self.jumps = 0
+        self._end_pose = None
 
         # initial state as builder.py, lifted by gap0 along the plate normal
         _, A, Om = self._pose(0.0)

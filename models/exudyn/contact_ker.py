@@ -67,6 +67,8 @@ class ExudynContactKerPlate(ExudynContactPlate):
     outputs = CONTACT_KER_OUTPUTS
     _bi = 6
     _rebuild_on_inputs = False
+    #: the plate is a body: it cannot jump between ticks, nothing to carry over
+    _prescribed = False
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
@@ -90,6 +92,8 @@ class ExudynContactKerPlate(ExudynContactPlate):
         self.events = []
         self.reinits = 0
         self.steps = 0
+        self.jumps = 0
+        self._end_pose = None
         k = spec.ker
         self._I = (k.J_py, k.J_px, k.J_py if spec.J_pz is None else spec.J_pz)
 
