@@ -36,7 +36,12 @@ alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot):
 * :func:`contact_forces_ker` -- Ker's force-driven models (KerCoupled, KerDecoupled) on
   their own state and forces: their accelerations in the same Newton law, the centre in
   the plate plane as in Ker's eq 5;
+* :func:`contact_forces_ker_full` -- the same for :class:`~cosim.models.ker_full.KerFull`
+  (the centre r above the plate, the spin in its state);
 * :func:`friction_demand` -- |F_t| / F_n while F_n > 0, else inf.
+
+Every plant outputs F_n and F_t = |(F_u, F_v)| from these (the models' ``output``, the
+FMUs' C twins in models/fmu/common/model.h, the Exudyn plants on their own state).
 """
 
 from __future__ import annotations
@@ -46,7 +51,6 @@ from functools import lru_cache
 from typing import Mapping, Sequence
 
 from .ball import Ball, G
-from .rentsch_full import RentschFull
 
 STATE_KEYS = ("u", "v", "u_dot", "v_dot", "omega_w")
 
@@ -54,6 +58,29 @@ STATE_KEYS = ("u", "v", "u_dot", "v_dot", "omega_w")
 MU_DEFAULT = 0.4
 #: default coefficient of restitution (contact.restitution)
 RESTITUTION_DEFAULT = 0.5
+
+
+#: the settings key of the friction coefficient, taken by every registered plant
+MU_KEY = "contact.mu"
+
+
+def parse_contact_mu(value, component: str = "plant") -> float:
+    """The Coulomb coefficient of ``contact.mu`` (a number or its text, >= 0; ``inf``:
+    the ball never slides). Every plant takes it: ``exudyn-contact`` slides with it, the
+    others expose it as ``contact_mu`` for the run summaries' slip time.
+
+    Raises
+    ------
+    ConfigurationError
+        for a value that is not a number or is negative.
+    """
+    from cosim.core.errors import ConfigurationError
+    from cosim.core.settings import parse_float
+    mu = parse_float(MU_KEY, value, component)
+    if not mu >= 0.0:
+        raise ConfigurationError(component, f"{MU_KEY}={mu!r}", variable=MU_KEY,
+                                 expected="a friction coefficient >= 0 (inf: no sliding)")
+    return mu
 
 
 def _state(state):
@@ -130,6 +157,8 @@ def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0,
 @lru_cache(maxsize=64)
 def _full(ball, d, g):
     # the model object is a few attributes; cached because the plant calls this per step
+    # (imported here: the models import this module for their own F_n, F_t outputs)
+    from .rentsch_full import RentschFull
     return RentschFull(ball=ball, d=d, g=g)
 
 
@@ -156,6 +185,23 @@ def contact_forces_ker(model, X: Sequence[float], forces: Sequence[float]):
                                       height=0.0)
 
 
+def contact_forces_ker_full(model, X: Sequence[float], forces: Sequence[float]):
+    """(F_n, F_u, F_v) (N, plate axes u = x, v = y) of :class:`~cosim.models.ker_full.KerFull`
+    at state X = (x, x', th_x, th_x', y, y', th_y, th_y', omega_w) under (F1, F2): the
+    coupled system's own x'', y'', th_x'', th_y'' (its rhs) in Newton's law for the ball
+    centre r above the plate (Rentsch eq 3.31; the force ``KerFull._residual`` puts on the
+    plate), alpha = th_y, beta = -th_x."""
+    d = model.rhs(list(X), list(forces))
+    w = ker_plate_inputs(X[:8], (d[3], d[7]))
+    state = (X[0], X[4], X[1], X[5], X[8])
+    return contact_forces_given_accel(model.ball, model.g, 0.0, state, w, d[1], d[5])
+
+
+def normal_and_tangential(F) -> tuple[float, float]:
+    """(F_n, |F_t|) of a force (F_n, F_u, F_v): the two contact outputs every plant has."""
+    return F[0], math.hypot(F[1], F[2])
+
+
 def tangential_magnitude(F_u: float, F_v: float) -> float:
     return math.hypot(F_u, F_v)
 
@@ -174,6 +220,7 @@ def rolling_limit_tan(ball: Ball, mu: float) -> float:
 
 
 __all__ = ["contact_forces_kinematic", "contact_forces_given_accel", "normal_force",
-           "contact_forces_ker", "ker_plate_inputs",
+           "contact_forces_ker", "contact_forces_ker_full", "ker_plate_inputs",
+           "normal_and_tangential",
            "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",
-           "MU_DEFAULT", "RESTITUTION_DEFAULT", "STATE_KEYS"]
+           "MU_DEFAULT", "MU_KEY", "parse_contact_mu", "RESTITUTION_DEFAULT", "STATE_KEYS"]

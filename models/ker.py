@@ -25,7 +25,11 @@ The ball is physics: J follows from mass, radius and solid/hollow (Table 1's J_b
 ``Ball(J_override=...)`` to use it).
 State order is the paper's X = (x, x', th_x, th_x', y, y', th_y, th_y').
 Inputs: F1, F2 (N). Outputs: u = x, v = y (m), u_dot, v_dot (m/s), theta_x, theta_y
-(rad), theta_x_dot, theta_y_dot (rad/s).
+(rad), theta_x_dot, theta_y_dot (rad/s), F_n and F_t (N): the force of the plate on the
+ball that this model's own x'', y'', th_x'', th_y'' (eq 7-11) imply in Newton's law for
+the ball centre, which eq 5 puts in the plate plane (models/contact.py,
+``contact_forces_ker``; ``derivations.contact_force_general`` with r = 0); plate
+angles as Rentsch's gimbal alpha = th_y, beta = -th_x.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ from dataclasses import dataclass
 
 from .ball import KER_BALL, Ball, G
 from .base import FORCE_INPUTS, PlantModel
+from .contact import contact_forces_ker, normal_and_tangential
 
 
 
@@ -57,7 +62,8 @@ class KerCoupled(PlantModel):
     inputs = FORCE_INPUTS
     input_kind = "force"
     states = ("x", "x_dot", "theta_x", "theta_x_dot", "y", "y_dot", "theta_y", "theta_y_dot")
-    outputs = ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot", "theta_y_dot")
+    outputs = ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot", "theta_y_dot",
+               "F_n", "F_t")
     IC = ("u0", "v0", "u_dot0", "v_dot0", "theta_x0", "theta_y0", "theta_x_dot0", "theta_y_dot0")
     coupled = True
 
@@ -102,7 +108,8 @@ class KerCoupled(PlantModel):
 
     def output(self, X, w):
         x, xd, tx, txd, y, yd, ty, tyd = X
-        return [x, y, xd, yd, tx, ty, txd, tyd]
+        F_n, F_t = normal_and_tangential(contact_forces_ker(self, X, w))
+        return [x, y, xd, yd, tx, ty, txd, tyd, F_n, F_t]
 
 
 class KerDecoupled(KerCoupled):

@@ -37,7 +37,10 @@ models/derivations.py (:func:`~cosim.models.derivations.ker_full_lagrange`).
 State: Ker's X = (x, x', th_x, th_x', y, y', th_y, th_y') and omega_w, the ball's spin
 (absolute angular velocity along the plate normal, rad/s): with the radius terms the spin
 is a degree of freedom that feeds back on x'' and y'' through Omega x omega.
-Inputs: F1, F2 (N), held over a step. Outputs: as :class:`~cosim.models.ker.KerCoupled`.
+Inputs: F1, F2 (N), held over a step. Outputs: as :class:`~cosim.models.ker.KerCoupled`:
+the ball and plate states, then F_n, F_t (N), the force R of the plate on the ball above
+(Newton's law with this model's own accelerations, models/contact.py
+``contact_forces_ker_full``), an expression of state and input.
 Initial state: as KerCoupled plus ``omega_w0``, the spin relative to the plate's own
 normal rate (default 0: the ball turns with the plate).
 """
@@ -48,6 +51,7 @@ import math
 
 from .ball import Ball, G
 from .base import FORCE_INPUTS, PlantModel
+from .contact import contact_forces_ker_full, normal_and_tangential
 from .ker import KER_BALL, KerParams
 
 
@@ -57,7 +61,8 @@ class KerFull(PlantModel):
     input_kind = "force"
     states = ("x", "x_dot", "theta_x", "theta_x_dot", "y", "y_dot", "theta_y", "theta_y_dot",
               "omega_w")
-    outputs = ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot", "theta_y_dot")
+    outputs = ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot", "theta_y_dot",
+               "F_n", "F_t")
     IC = ("u0", "v0", "u_dot0", "v_dot0", "theta_x0", "theta_y0", "theta_x_dot0",
           "theta_y_dot0", "omega_w0")
 
@@ -133,7 +138,8 @@ class KerFull(PlantModel):
 
     def output(self, X, w):
         x, xd, tx, txd, y, yd, ty, tyd, _ = X
-        return [x, y, xd, yd, tx, ty, txd, tyd]
+        F_n, F_t = normal_and_tangential(contact_forces_ker_full(self, X, w))
+        return [x, y, xd, yd, tx, ty, txd, tyd, F_n, F_t]
 
 
 __all__ = ["KerFull"]

@@ -6,21 +6,26 @@
 * :class:`RentschDoubleIntegrator` -- eq 3.71, the linearised reduced model, two
   decoupled double integrators:  u'' = c g beta,  v'' = -c g alpha.
 
-Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot. States and outputs:
-u, v, u_dot, v_dot. Initial state u0, v0, u_dot0, v_dot0 (default 0).
+Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot. States: u, v, u_dot,
+v_dot. Outputs: the states, then F_n and F_t (N): the full model's contact force
+(Newton's law for the ball centre, Rentsch eq 3.31, models/contact.py; nonlinear, centre
+r above the plate, offset d) evaluated on this model's state and its own u'', v''
+-- what the plate must exert for the ball to move as this model says.
+Initial state u0, v0, u_dot0, v_dot0 (default 0).
 """
 
 from __future__ import annotations
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
+from .contact import contact_forces_given_accel, normal_and_tangential
 
 
 class RentschLinear(PlantModel):
     name = "linear"
     inputs = KINEMATIC_INPUTS
     states = ("u", "v", "u_dot", "v_dot")
-    outputs = states
+    outputs = states + ("F_n", "F_t")
     IC = ("u0", "v0", "u_dot0", "v_dot0")
     #: weight of the r * angle'' term: 1 for eq 3.53/3.54, 0 for eq 3.71
     r_term = 1.0
@@ -41,7 +46,9 @@ class RentschLinear(PlantModel):
         return [x[2], x[3], self._cg * b - self._rr * bdd, -self._cg * a + self._rr * add]
 
     def output(self, x, w):
-        return list(x)
+        _, _, udd, vdd = self.rhs(x, w)
+        return list(x) + list(normal_and_tangential(
+            contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd)))
 
 
 class RentschDoubleIntegrator(RentschLinear):

@@ -25,7 +25,11 @@ drift. With beta = 0 the v equation is the beam eq 3.12 (Rentsch p. 23, eq 3.52)
 
 Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot (rad, rad/s, rad/s^2).
 Outputs: u, v (m), u_dot, v_dot (m/s), omega_u, omega_v, omega_w (rad/s, absolute
-angular velocity of the ball in plate coordinates).
+angular velocity of the ball in plate coordinates), F_n (N, normal force of the plate on
+the ball, positive pressing) and F_t (N, magnitude of the tangential force): the reaction
+R of Newton's law above, R = m (rho'' + A) - m g_p (eq 3.31 solved for R), with this
+model's own u'', v'' -- an expression of state and input (models/contact.py,
+``contact_forces_kinematic``; derived in models/derivations.py, ``full_contact_forces``).
 Initial state: u0, v0, u_dot0, v_dot0 relative to the plate (default 0) and
 omega_w0, the spin relative to the plate's own normal rate (default 0): by default the
 ball rests on the plate and turns with it.
@@ -37,6 +41,7 @@ import math
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
+from .contact import contact_forces_given_accel, normal_and_tangential
 
 
 def plate_rates(a, ad, add, b, bd, bdd):
@@ -51,7 +56,7 @@ class RentschFull(PlantModel):
     name = "full"
     inputs = KINEMATIC_INPUTS
     states = ("u", "v", "u_dot", "v_dot", "omega_w")
-    outputs = ("u", "v", "u_dot", "v_dot", "omega_u", "omega_v", "omega_w")
+    outputs = ("u", "v", "u_dot", "v_dot", "omega_u", "omega_v", "omega_w", "F_n", "F_t")
     IC = ("u0", "v0", "u_dot0", "v_dot0", "omega_w0")
 
     def __init__(self, ball: Ball = Ball(), d: float = 0.0, g: float = G,
@@ -90,4 +95,7 @@ class RentschFull(PlantModel):
         u, v, ud, vd, ow = x
         a, ad, add, b, bd, bdd = w
         r = self.ball.r
-        return [u, v, ud, vd, ad * math.cos(b) - vd / r, bd + ud / r, ow]
+        _, _, udd, vdd, _ = self.rhs(x, w)
+        F_n, F_t = normal_and_tangential(
+            contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd))
+        return [u, v, ud, vd, ad * math.cos(b) - vd / r, bd + ud / r, ow, F_n, F_t]

@@ -10,8 +10,13 @@ with the rolling constraint omega = u'/r (eq 3.64). With c = m r^2/(m r^2 + J):
              - 2 u alpha' beta' cos(beta) - 2 u' alpha' sin(beta)]
 
 d (m) is the offset of the rotation centre along v (Rentsch Fig 3.2), default 0.
-Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot. States and outputs:
-u, v (m), u_dot, v_dot (m/s). Initial state u0, v0, u_dot0, v_dot0 (default 0).
+Inputs: alpha, alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot. States: u, v (m),
+u_dot, v_dot (m/s). Outputs: the states, then F_n and F_t (N): the full model's contact
+force (Newton's law for the ball centre, Rentsch eq 3.31, models/contact.py) evaluated on
+this model's state and its own u'', v'' (eq 3.69), with the centre r above the plate as
+in the full model (this model itself puts it in the plate, r_C ~ r_B) and no spin term
+(F_n holds none; F_t only through u'', v''). Not the reduced model's own reaction, which
+its Lagrange derivation never forms. Initial state u0, v0, u_dot0, v_dot0 (default 0).
 """
 
 from __future__ import annotations
@@ -20,13 +25,14 @@ import math
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
+from .contact import contact_forces_given_accel, normal_and_tangential
 
 
 class RentschReduced(PlantModel):
     name = "reduced"
     inputs = KINEMATIC_INPUTS
     states = ("u", "v", "u_dot", "v_dot")
-    outputs = states
+    outputs = states + ("F_n", "F_t")
     IC = ("u0", "v0", "u_dot0", "v_dot0")
 
     def __init__(self, ball: Ball = Ball(), d: float = 0.0, g: float = G,
@@ -50,4 +56,6 @@ class RentschReduced(PlantModel):
         return [ud, vd, udd, vdd]
 
     def output(self, x, w):
-        return list(x)
+        _, _, udd, vdd = self.rhs(x, w)
+        return list(x) + list(normal_and_tangential(
+            contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd)))

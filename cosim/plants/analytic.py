@@ -9,6 +9,7 @@ from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.core.motion import extrapolate
 from cosim.core.settings import parse_int
 from cosim.models.base import ensure_on_plate
+from cosim.models.contact import MU_DEFAULT, parse_contact_mu
 
 __all__ = ["ModelPlant"]
 
@@ -35,23 +36,30 @@ class ModelPlant(Component):
         Inputs at t = 0 (the plate's initial angle, for the initial spin).
     substeps : int
         RK4 steps per tick.
+    contact_mu : float
+        Coulomb coefficient of the contact (setting ``contact.mu``, default 0.4). The
+        models keep the ball rolling whatever it needs; the value is only exposed as
+        ``contact_mu`` so that the run summaries can tell when the demand |F_t| / F_n
+        (outputs F_n, F_t) exceeds it.
 
     Raises
     ------
     ConfigurationError
-        for an unknown initial condition or input, or a bad ``substeps``.
+        for an unknown initial condition or input, a bad ``substeps`` or ``contact_mu``.
     """
 
     feedthrough = False
 
     def __init__(self, model, name: str = "plant", initial: dict | None = None,
-                 initial_inputs: dict | None = None, substeps: int = 1):
+                 initial_inputs: dict | None = None, substeps: int = 1,
+                 contact_mu: float = MU_DEFAULT):
         self.model = model
         self.name = name
         self.inputs = tuple(model.inputs)
         self.outputs = tuple(model.outputs)
         self.initial = dict(initial or {})
         self.substeps = parse_int("substeps", substeps, name)
+        self.contact_mu = parse_contact_mu(contact_mu, name)
         w0 = [0.0] * len(self.inputs)
         for k, val in (initial_inputs or {}).items():
             w0[self.input_index(k)] = float(val)

@@ -14,7 +14,11 @@ Settings common to the analytic models: ``ball.m`` (kg), ``ball.r`` (m), ``ball.
 full model ``omega_w0`` (rad/s, spin relative to the plate). Ker's plants take
 ``theta_x0``, ``theta_y0`` (rad), ``theta_x_dot0``, ``theta_y_dot0`` (rad/s); their plate
 half-sizes default to Table 1 (0.192 m, 0.1515 m), the Rentsch plants' to an unbounded
-plate.
+plate. Every plant (analytic, FMU, Exudyn) takes ``contact.mu``, the Coulomb coefficient
+of the ball's contact (default 0.4, ``inf``: never slides): ``exudyn-contact`` and
+``exudyn-contact-ker`` slide with it, the others keep the ball rolling and expose it as
+the component's ``contact_mu`` for the run summaries (friction demand |F_t| / F_n of
+their outputs F_n, F_t against it).
 """
 
 from __future__ import annotations
@@ -134,7 +138,8 @@ def plant(kind: str, settings: dict | None = None, *, name: str = "plant",
 
 def _analytic(cls, ic_keys: tuple[str, ...], kind: str, default_ball=M.Ball()):
     extra = ("d",) if kind != "force" else ()
-    allowed = BALL_KEYS + ("g", "substeps", "plate.half_u", "plate.half_v") + extra + ic_keys
+    allowed = (BALL_KEYS + ("g", "substeps", "plate.half_u", "plate.half_v", "contact.mu")
+               + extra + ic_keys)
 
     def factory(settings: dict, name: str = "plant", initial_inputs=None):
         check_keys(settings, allowed, name)
@@ -151,7 +156,8 @@ def _analytic(cls, ic_keys: tuple[str, ...], kind: str, default_ball=M.Ball()):
         ic = {k: parse_float(k, settings[k], name, finite=True) for k in ic_keys
               if k in settings}
         return ModelPlant(model, name=name, initial=ic, initial_inputs=initial_inputs,
-                          substeps=parse_int("substeps", settings.get("substeps", 1), name))
+                          substeps=parse_int("substeps", settings.get("substeps", 1), name),
+                          contact_mu=settings.get("contact.mu", M.contact.MU_DEFAULT))
 
     return factory
 
