@@ -5,8 +5,9 @@
   the reaction of the general Newton-Euler solution;
 * the normal force against the estimate F_n / m = g cos a cos b - u b'' + v a'' (exact
   when the plate and the ball are at rest relative to each other and beta = 0);
-* against the contact forces of the Exudyn multibody plant (its constraint multipliers)
-  on smooth motion, to 1 % of the ball's weight;
+* against the contact forces of the Exudyn multibody plant (its constraint multipliers,
+  ``constraint_forces()``; its outputs are the expressions themselves) on smooth motion,
+  to 1 % of the ball's weight;
 * the rolling limit on a fixed incline: |F_t| = mu F_n exactly at tan(theta) =
   mu (1 + m r^2 / J).
 """
@@ -112,7 +113,8 @@ def test_against_the_exudyn_constraint_forces():
         x = [y[o[n]] for n in ("u", "v", "u_dot", "v_dot", "omega_w")]
         we = [y[o["alpha"]], y[o["alpha_dot"]], w[2], y[o["beta"]], y[o["beta_dot"]], w[5]]
         F = contact_forces_kinematic(ball, G, 0.0, x, we)
-        worst = max(worst, max(abs(F[i] - y[o[n]]) for i, n in enumerate(("F_n", "F_u", "F_v"))))
+        # the solver's multipliers (the plant's outputs are this very expression)
+        worst = max(worst, max(abs(a - b) for a, b in zip(F, p.constraint_forces())))
     p.terminate()
     assert worst <= 0.01 * ball.m * G, worst
 
@@ -177,6 +179,7 @@ def test_ker_type_against_the_force_driven_exudyn_plant(r):
         X = [y[o[n]] for n in ("u", "u_dot", "theta_x", "theta_x_dot", "v", "v_dot",
                                "theta_y", "theta_y_dot")]
         Fk = contact_forces_ker(model, X, F)
-        worst = max(worst, max(abs(Fk[i] - y[o[n]]) for i, n in enumerate(("F_n", "F_u", "F_v"))))
+        # against the solver's multipliers (the plant's outputs are KerFull's expression)
+        worst = max(worst, max(abs(a - b) for a, b in zip(Fk, p.constraint_forces())))
     p.terminate()
     assert worst <= 0.01 * ball.m * G, worst

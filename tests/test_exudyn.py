@@ -121,9 +121,9 @@ def test_settings_from_strings_and_ports():
                            "u0": "0.01", "plate.half_u": "inf"})
     assert p.spec.ball.J == pytest.approx(0.4 * 0.02 * 0.015 ** 2)
     assert p.inputs == RentschFull.inputs
-    assert p.outputs[:7] == RentschFull.outputs
+    assert p.outputs[:7] == RentschFull.outputs[:7]
     k = make_exudyn_ker_plant({})
-    assert k.inputs == KerCoupled.inputs and k.outputs[:8] == KerCoupled.outputs
+    assert k.inputs == KerCoupled.inputs and k.outputs[:8] == KerCoupled.outputs[:8]
     assert k.spec.half_sizes == (KerParams().half_x, KerParams().half_y)
     assert not p.feedthrough and not k.feedthrough
 

@@ -197,7 +197,7 @@ def test_agrees_with_exudyn_while_it_rolls():
     b = drive(p, inputs, 3000)
     assert p.phase == ROLL and len(p.events) == 1
     pos = max(max(abs(y[0] - z[0]), abs(y[1] - z[1])) for y, z in zip(a[1:], b[1:]))
-    # the contact force: the model's own (from its motion) against Exudyn's multiplier
+    # the contact force: both from their own motion (the full model's expression)
     force = max(abs(y[i] - z[i]) for y, z in zip(a[1:], b[1:]) for i in (7, 8, 9))
     assert pos <= 1e-5 and force <= 0.01 * Ball().m * G, (pos, force)
     assert max(y[IX["gap"]] for y in b[1:]) == 0.0

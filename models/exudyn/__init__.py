@@ -34,6 +34,10 @@ is set up, so ``import cosim.models`` never needs it. No renderer is started.
   ``g`` (m/s^2); Ker only: ``plate.J_px``, ``plate.J_py`` (kg m^2, Table 1) and
   ``plate.J_pz`` (about the plate normal, default J_py, which makes the plate's kinetic
   energy exactly Ker's);
+* contact: ``contact.mu`` (Coulomb coefficient, default 0.4, ``inf``: no sliding); these
+  plants keep the ball rolling and only expose it as ``contact_mu`` for the run
+  summaries (the friction demand |F_t| / F_n of their outputs against it);
+  ``exudyn-contact`` and ``exudyn-contact-ker`` (contact.py, contact_ker.py) slide with it;
 * solver: ``solver.substeps`` (solver steps per tick, default 1), ``solver.spectral_radius``
   (generalized-alpha rho_inf, default 0.9), ``solver.tolerance`` (Newton's relative
   tolerance, default 1e-10; the absolute one is 1/100 of it).
@@ -48,6 +52,7 @@ import math
 from cosim.core.errors import ConfigurationError
 from cosim.core.settings import check_keys, parse_float, parse_int
 from cosim.models.ball import BALL_KEYS, G, Ball
+from cosim.models.contact import MU_DEFAULT, MU_KEY, parse_contact_mu
 from cosim.models.ker import KER_BALL, KerParams
 
 from .plant import KER_OUTPUTS, KINEMATIC_OUTPUTS, ExudynBallPlate, PlantSpec, SolverOptions
@@ -93,16 +98,20 @@ def _half_sizes(name, num, default):
 def make_exudyn_plant(params: dict | None = None, name: str = "plant",
                       initial_inputs: dict | None = None) -> ExudynBallPlate:
     """The kinematically driven multibody plant (Rentsch's gimbal); see the module doc."""
+    params = dict(params or {})
+    mu = parse_contact_mu(params.pop(MU_KEY, MU_DEFAULT), name)
     params, num, ball, opts = _common(params, KINEMATIC_KEYS, name, Ball())
     spec = PlantSpec(mode="kinematic", ball=ball, g=num.get("g", G), d=num.get("d", 0.0),
                      half_sizes=_half_sizes(name, num, (math.inf, math.inf)),
                      initial={k: num.get(k, 0.0) for k in PLATE_IC}, solver=opts)
-    return ExudynBallPlate(spec, name=name, initial_inputs=initial_inputs)
+    return ExudynBallPlate(spec, name=name, initial_inputs=initial_inputs, contact_mu=mu)
 
 
 def make_exudyn_ker_plant(params: dict | None = None, name: str = "plant",
                           initial_inputs: dict | None = None) -> ExudynBallPlate:
     """The force-driven multibody plant (Ker's actuators and Table 1); see the module doc."""
+    params = dict(params or {})
+    mu = parse_contact_mu(params.pop(MU_KEY, MU_DEFAULT), name)
     params, num, ball, opts = _common(params, KER_KEYS, name, KER_BALL)
     table = KerParams()
     ker = KerParams(J_px=num.get("plate.J_px", table.J_px), J_py=num.get("plate.J_py", table.J_py))
@@ -115,7 +124,7 @@ def make_exudyn_ker_plant(params: dict | None = None, name: str = "plant",
                      J_pz=num.get("plate.J_pz"),
                      half_sizes=_half_sizes(name, num, (table.half_x, table.half_y)),
                      initial={k: num.get(k, 0.0) for k in PLATE_IC + KER_IC}, solver=opts)
-    return ExudynBallPlate(spec, name=name, initial_inputs=initial_inputs)
+    return ExudynBallPlate(spec, name=name, initial_inputs=initial_inputs, contact_mu=mu)
 
 
 __all__ = ["make_exudyn_plant", "make_exudyn_ker_plant", "ExudynBallPlate", "PlantSpec",

@@ -35,11 +35,15 @@ the event function evaluated there; the system is set to the interpolated state,
 phase changes, and the solver is initialised anew at that instant (a re-initialisation
 costs about 0.1 ms), then the rest of the step is solved.
 
-Outputs: those of the ``exudyn`` plant (``KINEMATIC_OUTPUTS``) plus ``gap`` (m, height of
-the ball's lowest point above the plate, 0 in contact) and ``slip_speed`` (m/s, speed of
-the ball's lowest point relative to the plate point under it, tangential). F_n, F_u,
-F_v: rolling, the force that the full model's motion implies (models/contact.py); sliding,
+Outputs: those of the ``exudyn`` plant up to ``beta_dot``, then ``gap`` (m, height of
+the ball's lowest point above the plate, 0 in contact), ``slip_speed`` (m/s, speed of
+the ball's lowest point relative to the plate point under it, tangential) and ``F_t`` =
+|(F_u, F_v)| (N; last, so that the older columns keep their index). F_n, F_u, F_v:
+rolling, the force that the full model's motion implies (models/contact.py); sliding,
 F_n from the same expression and the friction force; flying, zero.
+
+Input jumps: where sampled inputs make the plate jump between ticks, the ball is carried
+with the plate while in contact, as in ``exudyn`` (``_carry_over_jump``).
 """
 
 from __future__ import annotations
@@ -52,7 +56,7 @@ from cosim.core.component import Component
 from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
 from cosim.models.base import KINEMATIC_INPUTS
 from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_forces_kinematic,
-                                  normal_force)
+                                  normal_force, parse_contact_mu)
 
 from cosim.core.settings import check_keys, parse_float
 
@@ -61,7 +65,9 @@ from .kinematics import (ball_rows, carry_with_plate, cross, mat_t_vec, mat_vec,
                          omega_local, plate_velocity_terms, rot_xyz)
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
-CONTACT_OUTPUTS = KINEMATIC_OUTPUTS + ("gap", "slip_speed")
+# the outputs of ``exudyn`` before F_t was added, then gap and slip_speed, then F_t: the
+# recorded column indices of the older outputs stay
+CONTACT_OUTPUTS = KINEMATIC_OUTPUTS[:-1] + ("gap", "slip_speed", "F_t")
 CONTACT_KEYS = KINEMATIC_KEYS + ("contact.mu", "contact.restitution", "gap0")
 
 ROLL, SLIDE, FLY = "roll", "slide", "fly"
@@ -151,6 +157,11 @@ class ExudynContactPlate(Component):
         self.steps = 0
         self.jumps = 0          # ticks whose inputs moved the plate (see _carry_over_jump)
         self._end_pose = None
+
+    @property
+    def contact_mu(self) -> float:
+        """The Coulomb coefficient (setting ``contact.mu``), as every plant exposes it."""
+        return self.mu
 
     # --- protocol ----------------------------------------------------------------------
     def setup(self, h: float) -> None:
@@ -766,7 +777,7 @@ class ExudynContactPlate(Component):
             F_n = F_u = F_v = 0.0
             gap = rho[2] - sp.ball.r
         return [mn[0], mn[1], mn[2], mn[3], wl[0], wl[1], wl[2], F_n, F_u, F_v,
-                w[0], w[3], w[1], w[4], gap, math.hypot(dv[0], dv[1])]
+                w[0], w[3], w[1], w[4], gap, math.hypot(dv[0], dv[1]), math.hypot(F_u, F_v)]
 
 
 def make_exudyn_contact_plant(params: dict | None = None, name: str = "plant",
@@ -779,17 +790,14 @@ def make_exudyn_contact_plant(params: dict | None = None, name: str = "plant",
     from cosim.models.ball import G, Ball
 
     params = dict(params or {})
+    mu = parse_contact_mu(params.pop("contact.mu", MU_DEFAULT), name)
     extra = {}
-    for key in ("contact.mu", "contact.restitution", "gap0"):
+    for key in ("contact.restitution", "gap0"):
         if key in params:
             extra[key] = parse_float(key, params.pop(key), name)
     base = {k: v for k, v in params.items()}
     check_keys(base, CONTACT_KEYS, name)
     base, num, ball, opts = _common(base, KINEMATIC_KEYS, name, Ball())
-    mu = extra.get("contact.mu", MU_DEFAULT)
-    if not mu >= 0.0:
-        raise ConfigurationError(name, f"contact.mu={mu!r}", variable="contact.mu",
-                                 expected="a friction coefficient >= 0 (inf: no sliding)")
     e = extra.get("contact.restitution", RESTITUTION_DEFAULT)
     if not 0.0 <= e <= 1.0:
         raise ConfigurationError(name, f"contact.restitution={e!r}",

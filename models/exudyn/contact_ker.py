@@ -26,7 +26,8 @@ is a body:
   the impulse P with K P = (-s_u, -s_v, -(1 + e) v_n) (stick), or, where that needs more
   than mu P_n, P = P_n (-mu s/|s|, 1) with the normal row alone.
 
-Outputs: ``KER_OUTPUTS`` of the force-driven plant plus ``gap`` and ``slip_speed``.
+Outputs: ``KER_OUTPUTS`` of the force-driven plant up to ``F_v``, then ``gap``,
+``slip_speed`` and ``F_t`` = |(F_u, F_v)| (N).
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError
 from cosim.models.base import FORCE_INPUTS
-from cosim.models.contact import MU_DEFAULT, RESTITUTION_DEFAULT, contact_forces_kinematic
+from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_forces_kinematic,
+                                  parse_contact_mu)
 from cosim.models.ker import KER_BALL, KerParams
 
 from cosim.core.settings import check_keys, parse_float
@@ -47,7 +49,8 @@ from .contact import FLY, ROLL, SLIDE, SLIP_EPS, ExudynContactPlate
 from .kinematics import coupled_rows, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 from .plant import KER_OUTPUTS, PlantSpec
 
-CONTACT_KER_OUTPUTS = KER_OUTPUTS + ("gap", "slip_speed")
+# as CONTACT_OUTPUTS: F_t after gap and slip_speed, so the older columns keep their index
+CONTACT_KER_OUTPUTS = KER_OUTPUTS[:-1] + ("gap", "slip_speed", "F_t")
 CONTACT_KER_KEYS = KER_KEYS + ("contact.mu", "contact.restitution", "gap0")
 
 
@@ -430,7 +433,8 @@ class ExudynContactKerPlate(ExudynContactPlate):
             F_n = F_u = F_v = 0.0
             gap = rho[2] - self.spec.ball.r
         return [rho[0], rho[1], rd[0], rd[1], -q[4], q[3], -v[4], v[3],
-                wl[0], wl[1], wl[2], F_n, F_u, F_v, gap, math.hypot(dv[0], dv[1])]
+                wl[0], wl[1], wl[2], F_n, F_u, F_v, gap, math.hypot(dv[0], dv[1]),
+                math.hypot(F_u, F_v)]
 
     def energy(self) -> float:
         """Kinetic plus potential energy of plate and ball (J); the plate's centre of mass
@@ -452,8 +456,9 @@ def make_exudyn_contact_ker_plant(params: dict | None = None, name: str = "plant
     restitution; settings of ``make_exudyn_ker_plant`` plus ``contact.mu``,
     ``contact.restitution`` and ``gap0`` (as ``make_exudyn_contact_plant``)."""
     params = dict(params or {})
+    mu = parse_contact_mu(params.pop("contact.mu", MU_DEFAULT), name)
     extra = {}
-    for key in ("contact.mu", "contact.restitution", "gap0"):
+    for key in ("contact.restitution", "gap0"):
         if key in params:
             extra[key] = parse_float(key, params.pop(key), name)
     check_keys(params, CONTACT_KER_KEYS, name)
@@ -465,10 +470,6 @@ def make_exudyn_contact_ker_plant(params: dict | None = None, name: str = "plant
         if not val > 0:
             raise ConfigurationError(name, f"{key}={val!r}", variable=key,
                                      expected="a positive moment of inertia")
-    mu = extra.get("contact.mu", MU_DEFAULT)
-    if not mu >= 0.0:
-        raise ConfigurationError(name, f"contact.mu={mu!r}", variable="contact.mu",
-                                 expected="a friction coefficient >= 0 (inf: no sliding)")
     e = extra.get("contact.restitution", RESTITUTION_DEFAULT)
     if not 0.0 <= e <= 1.0:
         raise ConfigurationError(name, f"contact.restitution={e!r}",

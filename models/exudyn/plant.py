@@ -30,7 +30,10 @@ from cosim.core.motion import extrapolate
 from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS, ensure_on_plate
+from cosim.models.contact import (MU_DEFAULT, contact_forces_ker_full,
+                                  contact_forces_kinematic)
 from cosim.models.ker import KerParams
+from cosim.models.ker_full import KerFull
 
 from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
                          plate_velocity_terms, rot_xyz)
@@ -38,10 +41,11 @@ from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t
 #: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
 _TRIPLES = ((0, 1, 2), (3, 4, 5))
 
+# F_t comes last: it was added after the others, and recorded column indices stay
 KINEMATIC_OUTPUTS = ("u", "v", "u_dot", "v_dot", "omega_u", "omega_v", "omega_w",
-                     "F_n", "F_u", "F_v", "alpha", "beta", "alpha_dot", "beta_dot")
+                     "F_n", "F_u", "F_v", "alpha", "beta", "alpha_dot", "beta_dot", "F_t")
 KER_OUTPUTS = ("u", "v", "u_dot", "v_dot", "theta_x", "theta_y", "theta_x_dot",
-               "theta_y_dot", "omega_u", "omega_v", "omega_w", "F_n", "F_u", "F_v")
+               "theta_y_dot", "omega_u", "omega_v", "omega_w", "F_n", "F_u", "F_v", "F_t")
 
 
 @dataclass
@@ -94,16 +98,31 @@ class ExudynBallPlate(Component):
     coordinates -- not the plate-frame components of the ball's velocity), omega_u,
     omega_v, omega_w (rad/s, the ball's absolute angular velocity in plate coordinates;
     omega_w is the spin), F_n, F_u, F_v (N, contact force of the plate on the ball in
-    plate coordinates), alpha, beta (rad), alpha_dot, beta_dot (rad/s) of the plate.
+    plate coordinates), alpha, beta (rad), alpha_dot, beta_dot (rad/s) of the plate,
+    F_t = |(F_u, F_v)| (N).
     Outputs (ker): u, v, u_dot, v_dot, theta_x, theta_y, theta_x_dot, theta_y_dot as
-    models/ker.py, then omega_u, omega_v, omega_w, F_n, F_u, F_v.
+    models/ker.py, then omega_u, omega_v, omega_w, F_n, F_u, F_v, F_t.
+
+    The contact force is the one the plant's own motion implies, an expression of its
+    state and input (no Lagrange multiplier): Newton's law for the ball centre
+    (Rentsch eq 3.31) with the accelerations of the same physics at the state --
+    kinematic, Rentsch's full model at (u, v, u', v', omega_w) and the plate motion of
+    the tick's end (``models.contact.contact_forces_kinematic``); ker, the coupled ball
+    and plate of ``models.ker_full.KerFull`` at the ball's and plate's state under the
+    held forces (``contact_forces_ker_full``). The constraint multipliers, which ring
+    from tick to tick after an acceleration jump of the inputs (generalized-alpha's
+    Lagrange multipliers are not smooth in time), are :meth:`constraint_forces`.
+    ``contact_mu`` (setting ``contact.mu``, default 0.4): the Coulomb coefficient, only
+    exposed (this ball always rolls) for the run summaries.
     """
 
     feedthrough = False
 
-    def __init__(self, spec: PlantSpec, name: str = "plant", initial_inputs: dict | None = None):
+    def __init__(self, spec: PlantSpec, name: str = "plant", initial_inputs: dict | None = None,
+                 contact_mu: float = MU_DEFAULT):
         self.name = name
         self.spec = spec
+        self.contact_mu = float(contact_mu)
         spec.solver.check(name)
         if spec.mode == "kinematic":
             self.inputs, self.outputs = KINEMATIC_INPUTS, KINEMATIC_OUTPUTS
@@ -118,6 +137,9 @@ class ExudynBallPlate(Component):
         self._w0 = tuple(w0)     # inputs at t = 0; every setup starts from them again
         self.w = list(w0)
         self._kin = spec.mode == "kinematic"
+        # the force-driven plant's contact force: the same physics as an analytic model
+        self._ker_model = None if self._kin else KerFull(
+            ball=spec.ball, plate=spec.ker, g=spec.g, half_sizes=None, J_pz=spec.J_pz)
         self._sys = None
         self._built_with = None
         self._y = None
@@ -372,16 +394,31 @@ class ExudynBallPlate(Component):
         wxr = cross(W, rho)
         ud, vd = vrel[0] - wxr[0], vrel[1] - wxr[1]
         wb = mat_t_vec(A, (v[i + 3], v[i + 4], v[i + 5]))
+        sp = self.spec
+        u, vv = rho[0], rho[1] - sp.d
+        if self._kin:
+            # the plate's accelerations over the tick are the held inputs'
+            w = (p0, p0d, self.w[2], p1, p1d, self.w[5])
+            F_n, F_u, F_v = contact_forces_kinematic(sp.ball, sp.g, sp.d,
+                                                     (u, vv, ud, vd, wb[2]), w)
+            return [u, vv, ud, vd, wb[0], wb[1], wb[2], F_n, F_u, F_v, p0, p1, p0d, p1d,
+                    math.hypot(F_u, F_v)]
+        # ker: theta_y = p0 (about x), theta_x = -p1 (about the turned y axis)
+        X = (u, ud, -p1, -p1d, vv, vd, p0, p0d, wb[2])
+        F_n, F_u, F_v = contact_forces_ker_full(self._ker_model, X, self.w)
+        return [u, vv, ud, vd, -p1, p0, -p1d, p0d, wb[0], wb[1], wb[2], F_n, F_u, F_v,
+                math.hypot(F_u, F_v)]
+
+    def constraint_forces(self):
+        """(F_n, F_u, F_v) (N, plate axes) of the contact constraints' Lagrange
+        multipliers at the current state: the solver's reaction, which rings from tick to
+        tick after an acceleration jump of the inputs (not an output: see the class doc)."""
+        s = self._sys
         mbs, OV = s.mbs, s.OV
         fn = mbs.GetObjectOutput(s.normal, OV.Force)    # one equation: a float
         ft = mbs.GetObjectOutput(s.slip, OV.Force)
         # the constraint force on the ball is -X1^T lambda: rows are n, t1, t2 (unit)
-        F_n, F_u, F_v = -float(fn), -ft[0], -ft[1]
-        u, vv = rho[0], rho[1] - self.spec.d
-        if self._kin:
-            return [u, vv, ud, vd, wb[0], wb[1], wb[2], F_n, F_u, F_v, p0, p1, p0d, p1d]
-        # ker: theta_y = p0 (about x), theta_x = -p1 (about the turned y axis)
-        return [u, vv, ud, vd, -p1, p0, -p1d, p0d, wb[0], wb[1], wb[2], F_n, F_u, F_v]
+        return -float(fn), -float(ft[0]), -float(ft[1])
 
     # --- checks (not used in the step loop) --------------------------------------------
     def diagnostics(self) -> dict:
