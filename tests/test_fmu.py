@@ -255,7 +255,8 @@ def test_model_description_is_complete(fmus):
     from fmpy import read_model_description
     md = read_model_description(str(fmus["reduced", "2.0"]))
     v = {x.name: x for x in md.modelVariables}
-    assert [o.variable.name for o in md.outputs] == list(POS)
+    assert [o.variable.name for o in md.outputs] == list(POS) + ["F_n", "F_t"]
+    assert v["F_n"].unit == "N" and v["F_t"].unit == "N"
     assert [d.variable.name for d in md.derivatives] == [f"der({s})" for s in POS]
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
     assert md.modelExchange.canGetAndSetFMUstate and md.numberOfEventIndicators == 2
@@ -266,7 +267,7 @@ def test_model_description_is_complete(fmus):
     assert v["u_dot"].unit == "m/s" and v["ball.m"].start == "0.01"
     md3 = read_model_description(str(fmus["ker", "3.0"]))
     v3 = {x.name: x for x in md3.modelVariables}
-    assert [o.variable.name for o in md3.outputs] == list(KER_OUT)
+    assert [o.variable.name for o in md3.outputs] == list(KER_OUT) + ["F_n", "F_t"]
     assert v3["F1"].unit == "N" and v3["F1"].causality == "input"
     assert md3.coSimulation.canGetAndSetFMUstate and md3.coSimulation.canSerializeFMUstate
     assert len(md3.eventIndicators) == 2
@@ -302,7 +303,9 @@ def test_fmpy_simulates_cs_and_me_like_the_python_model(fmus, name, ver):
     from fmpy import simulate_fmu
     T = 1.0
     ref = _python_const(name, CONST[name], T)
-    outs = KER_OUT if name == "ker" else POS
+    # the contact force F_n, F_t after the states: its C twin against the Python form
+    outs = (KER_OUT if name == "ker" else POS) + ("F_n", "F_t")
+    m_g = (M.KER_BALL if name == "ker" else M.Ball()).m * 9.81     # default balls
     for kind, tol in (("CoSimulation", 1e-8), ("ModelExchange", 1e-7)):
         r = simulate_fmu(str(fmus[name, ver]), fmi_type=kind, stop_time=T, output_interval=H,
                          start_values=CONST[name], solver="CVode", relative_tolerance=1e-10,
@@ -311,6 +314,10 @@ def test_fmpy_simulates_cs_and_me_like_the_python_model(fmus, name, ver):
         assert got.shape == ref.shape, kind
         assert np.abs(got[:, :2]).max() > 1e-3  # the ball moved
         assert pos_err(got, ref) <= tol, (kind, pos_err(got, ref))
+        f_err = float(np.abs(got[:, -2:] - ref[:, -2:]).max())
+        assert np.abs(got[:, -2]).min() > 0.9 * m_g      # the ball presses on the plate
+        # CS: the same states, so the same force to round-off; ME: CVode's tolerance
+        assert f_err <= (1e-12 if kind == "CoSimulation" else 1e-6) * m_g, (kind, f_err)
 
 
 @pytest.mark.parametrize("ver", ["2.0", "3.0"])
@@ -375,9 +382,11 @@ def test_tunable_parameter_changes_between_steps(fmus):
     c.set_inputs([0.0, 0.0, 0.0, 0.02, 0.0, 0.0])  # tilted, but no gravity
     for k in range(100, 200):
         c.do_step(k, 1)
-    u, v, ud, vd = c.get_outputs()
+    u, v, ud, vd, F_n, F_t = c.get_outputs()
     c.terminate()
     assert ud == pytest.approx(0.1, abs=1e-12) and u == pytest.approx(0.02, abs=1e-12)
+    # without gravity, on a plate at rest, the ball that keeps its velocity needs no force
+    assert F_n == 0.0 and F_t == 0.0
 
 
 # --- libcosim, an independent importer --------------------------------------------------
@@ -429,11 +438,13 @@ def test_fmus_run_unchanged_in_libcosim(fmus, py_ref, cs_runs):
         pytest.skip(why)
     for name, starts in (("reduced", {}), ("linear", {}), ("linear-di", {"r_term": False})):
         model = "linear" if name == "linear-di" else name
-        got = _libcosim_run(fmus[model, "2.0"], 10.0, starts, inputs=smooth)
+        # the positions and velocities (the contact force is checked against fmpy's runs)
+        got = _libcosim_run(fmus[model, "2.0"], 10.0, starts, inputs=smooth)[:, :len(POS)]
         assert got.shape == py_ref[name].shape
         assert pos_err(got, cs_runs["fmu", name]) <= 1e-12, name  # same results as fmpy
         assert pos_err(got, py_ref[name]) <= 1e-8, name
-    got = _libcosim_run(fmus["ker", "2.0"], 10.0, controller=ker_control)
+    got = _libcosim_run(fmus["ker", "2.0"], 10.0, controller=lambda t, y: ker_control(
+        t, y[:len(KER_OUT)]))[:, :len(KER_OUT)]
     assert pos_err(got, cs_runs["fmu", "ker"]) <= 1e-12
     assert pos_err(got, py_ref["ker"]) <= 1e-8
 
@@ -711,7 +722,7 @@ def test_units_are_checked_where_both_sides_declare_them(fmus, tmp_path):
         'unit="m/s"', 'unit="meter per second"').replace(
         "<UnitDefinitions>", '<UnitDefinitions>\n    <Unit name="meter per second">'
         '<BaseUnit m="1" s="-1"/></Unit>', 1))
-    assert make_fmu_plant(same).outputs == POS
+    assert make_fmu_plant(same).outputs == POS + ("F_n", "F_t")
 
 
 def test_setup_failures_are_configuration_errors(fmus):

@@ -9,7 +9,10 @@ RK4 sub-steps of the project's FMUs), and a ball off the plate named as
 :class:`~cosim.core.errors.BallOffPlate` from the FMU's ``plate.half_u``/``plate.half_v``.
 
 Settings are ``--set`` style text: the FMU's parameters, ``map:OURS`` entries (mapping),
-``substeps``, and the run options :data:`ISOLATE` and :data:`STEP_TIMEOUT`.
+``substeps``, ``contact.mu`` (the Coulomb coefficient, default 0.4, which every plant
+takes: not an FMU variable, it is kept as the component's ``contact_mu`` for the run
+summaries, against the demand |F_t| / F_n of the project's FMUs' outputs F_n, F_t) and
+the run options :data:`ISOLATE` and :data:`STEP_TIMEOUT`.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from cosim.core.settings import parse_bool, parse_float, parse_int
 from cosim.fmi import fmu
 from cosim.fmi.archive import CS, ME, FMUFile
 from cosim.fmi.naming import split_settings
+from cosim.models.contact import MU_DEFAULT, MU_KEY, parse_contact_mu
 
 __all__ = ["SIGNAL_UNITS", "BUILT", "PREFIXES", "ISOLATE", "STEP_TIMEOUT", "is_fmu_plant",
            "make_fmu_plant", "fmu_factory", "check_units", "isolation_settings"]
@@ -38,6 +42,7 @@ for _n in ("u", "v", "x", "y"):
 for _n in ("omega_u", "omega_v", "omega_w"):
     SIGNAL_UNITS[_n] = ("rad/s", {"s": -1})
 SIGNAL_UNITS["F1"] = SIGNAL_UNITS["F2"] = ("N", {"kg": 1, "m": 1, "s": -2})
+SIGNAL_UNITS["F_n"] = SIGNAL_UNITS["F_t"] = SIGNAL_UNITS["F1"]   # the contact force
 
 #: plant name -> (FMU model, settings it implies)
 BUILT = {"reduced": ("reduced", {}), "linear": ("linear", {"r_term": "true"}),
@@ -118,6 +123,7 @@ def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant"
         isolate = parse_bool(ISOLATE, isolate, name)
     timeout = parse_float(STEP_TIMEOUT, starts.pop(STEP_TIMEOUT, 10.0), name)
     substeps = starts.pop("substeps", None)
+    mu = parse_contact_mu(starts.pop(MU_KEY, MU_DEFAULT), name)
     if substeps is not None:
         substeps = parse_int("substeps", substeps, name)
     prefix, sep, rest = plant.partition(":")
@@ -153,6 +159,7 @@ def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant"
     if substeps is not None:
         comp.on_setup = lambda h: {_SUBSTEP: h / substeps}
     comp.on_terminate = _off_plate
+    comp.contact_mu = mu
     return comp
 
 

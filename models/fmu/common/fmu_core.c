@@ -76,6 +76,7 @@ static void load_defaults(Instance *c) {
     for (int i = 0; i < N_VARS; i++) c->s.v[i] = VARS[i].start;
     c->s.time = c->start_time;
     c->s.off_plate = 0;
+    c->s.inputs_at_end = 0;
     c->dirty = 1;
 }
 
@@ -131,6 +132,9 @@ static void refresh(Instance *c) {
     gather(c, x, w);
     model_derivatives(c->s.v, x, w, dx);
     for (int i = 0; i < N_STATES; i++) c->s.v[DERIV_VR[i]] = dx[i];
+    /* the contact force belongs to the plate's motion at this instant: after a CS step
+     * that is the step's Taylor polynomial at its end, as the Python plant adapter's */
+    model_outputs(c->s.v, x, c->s.inputs_at_end ? c->s.w_end : w);
     for (int i = 0; i < 2; i++)
         c->s.v[INDICATOR_VR[i]] = 1.0 - fabs(c->s.v[POSITION_VR[i]]) / c->s.v[HALF_VR[i]];
     c->dirty = 0;
@@ -265,6 +269,7 @@ int core_set(Instance *c, const char *fn, unsigned vr, VarType type, double valu
         return core_fail(c, fn, "input '%s' = %g is not finite", vi->name, value);
     c->s.v[vr] = type == T_BOOL ? (value != 0.0 ? 1.0 : 0.0) : value;
     c->dirty = 1;
+    if (vi->causality == C_INPUT) c->s.inputs_at_end = 0;   /* the inputs of this instant */
     if (vi->causality == C_PARAMETER && (c->mode & (M_EVENT | M_STEP)))
         return core_check_parameters(c, fn);
     return S_OK;
@@ -331,6 +336,8 @@ int core_do_step(Instance *c, double t, double h) {
     }
     for (int i = 0; i < N_STATES; i++) c->s.v[STATE_VR[i]] = x[i];
     /* the inputs stay those set at the step's start: the importer sets new ones */
+    inputs_at(w0, h, c->s.w_end);
+    c->s.inputs_at_end = 1;
     c->s.time = t + h;
     c->dirty = 1;
     for (int i = 0; i < N_STATES; i++)

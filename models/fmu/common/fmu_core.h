@@ -34,6 +34,10 @@ typedef struct {
     double v[N_VARS];          /* every variable, by value reference */
     double time;               /* s */
     int off_plate;             /* the ball has left the plate */
+    int inputs_at_end;         /* CS: since the last doStep no input was set; the
+                                  outputs then use w_end, the inputs extrapolated to the
+                                  step's end (the plate motion the step integrated) */
+    double w_end[N_INPUTS];
 } Snapshot;
 
 struct Instance;

@@ -10,6 +10,7 @@
 #ifndef BALLPLATE_MODEL_H
 #define BALLPLATE_MODEL_H
 
+#include <math.h>
 #include <stddef.h>
 
 typedef enum { T_REAL, T_BOOL } VarType;
@@ -51,6 +52,42 @@ void model_calculated(double *v);
 /* dx = f(x, w) with the parameters in v, states x (state order) and inputs w
  * (input order, already extrapolated to the evaluation time by the wrapper). */
 void model_derivatives(const double *v, const double *x, const double *w, double *dx);
+
+/* The outputs that are not states (the contact force F_n, F_t) from the parameters in v,
+ * the states x and the inputs w at the same instant (the wrapper passes, in
+ * Co-Simulation, the step's inputs extrapolated to its end; in Model Exchange and at
+ * initialisation the inputs as set). Writes them into v. */
+void model_outputs(double *v, const double *x, const double *w);
+
+/* ---- the contact force, shared by every model (as models/contact.py) ---------- */
+
+/* F = (F_n, F_u, F_v) = m (a_centre - g_p) in plate axes (N), Newton's law for the ball
+ * centre (Rentsch eq 3.31 solved for the reaction), with the centre at
+ * rho = (u, v + d, height) in plate axes, the plate motion w = (alpha, alpha', alpha'',
+ * beta, beta', beta'') (Omega = (alpha' cos b, beta', alpha' sin b), eq 3.25) and the
+ * model's own u'', v''. The C twin of contact_forces_given_accel in models/contact.py,
+ * term for term in its order (the FMUs are built with -ffp-contract=off, so the two
+ * agree to round-off). */
+static inline void contact_force(double m, double g, double d, double height, double u,
+                                 double v, double ud, double vd, const double *w,
+                                 double udd, double vdd, double *F) {
+    const double ad = w[1], add = w[2], b = w[3], bd = w[4], bdd = w[5];
+    const double sb = sin(b), cb = cos(b);
+    const double Wu = ad * cb, Wv = bd, Ww = ad * sb;
+    const double Wdu = add * cb - ad * bd * sb, Wdv = bdd, Wdw = add * sb + ad * bd * cb;
+    const double py = v + d, r = height;
+    const double c1 = Wv * r - Ww * py;      /* Omega x rho */
+    const double c2 = Ww * u - Wu * r;
+    const double c3 = Wu * py - Wv * u;
+    const double Au = (Wdv * r - Wdw * py) + (Wv * c3 - Ww * c2) - 2.0 * Ww * vd;
+    const double Av = (Wdw * u - Wdu * r) + (Ww * c1 - Wu * c3) + 2.0 * Ww * ud;
+    const double Aw = (Wdu * py - Wdv * u) + (Wu * c2 - Wv * c1) + 2.0 * (Wu * vd - Wv * ud);
+    const double ca = cos(w[0]);
+    const double gu = g * ca * sin(b), gv = -g * sin(w[0]), gw = -g * ca * cos(b);
+    F[0] = m * (Aw - gw);
+    F[1] = m * (udd + Au - gu);
+    F[2] = m * (vdd + Av - gv);
+}
 
 /* ---- the ball, shared by every model (as models/ball.py) ---------------------- */
 

@@ -50,3 +50,16 @@ void model_derivatives(const double *p, const double *X, const double *w, double
     dx[6] = tyd;
     dx[7] = (Mxx * Qy - Mxy * Qx) / det;
 }
+
+/* F_n, F_t: the force of the plate on the ball that this model's own x'', y'', th_x'',
+ * th_y'' imply in Newton's law for the ball centre, in the plate plane as eq 5 (height
+ * 0), plate angles as Rentsch's gimbal alpha = th_y, beta = -th_x -- the Python twin is
+ * models/contact.py, contact_forces_ker. */
+void model_outputs(double *p, const double *X, const double *w) {
+    double dx[N_STATES], F[3];
+    model_derivatives(p, X, w, dx);
+    const double kin[6] = {X[6], X[7], dx[7], -X[2], -X[3], -dx[3]};
+    contact_force(p[VR_ball_m], p[VR_g], 0.0, 0.0, X[0], X[4], X[1], X[5], kin, dx[1], dx[5], F);
+    p[VR_F_n] = F[0];
+    p[VR_F_t] = hypot(F[1], F[2]);
+}

@@ -30,3 +30,15 @@ void model_derivatives(const double *p, const double *x, const double *w, double
     dx[3] = c * (vd_ * ad * ad - g * sa - u * add * sb
                  - 2.0 * u * ad * bd * cb - 2.0 * ud * ad * sb);
 }
+
+/* F_n, F_t: the full model's contact force (Newton's law for the ball centre, Rentsch
+ * eq 3.31, centre r above the plate) on this model's state and its own u'', v'' -- the
+ * Python twin is the model's output() (models/contact.py, contact_forces_given_accel). */
+void model_outputs(double *p, const double *x, const double *w) {
+    double dx[N_STATES], F[3];
+    model_derivatives(p, x, w, dx);
+    contact_force(p[VR_ball_m], p[VR_g], p[VR_d], p[VR_ball_r], x[0], x[1], x[2], x[3], w,
+                  dx[2], dx[3], F);
+    p[VR_F_n] = F[0];
+    p[VR_F_t] = hypot(F[1], F[2]);
+}
