@@ -5,7 +5,7 @@
  * Every variable of a model lives in one array of doubles indexed by its value
  * reference (Booleans as 0.0 / 1.0). The build script generates, from the model's
  * model.json, the header "variables.h" (VR_<name> constants and counts) and the file
- * "variables.c" (the tables declared below). A model then only fills three callbacks.
+ * "variables.c" (the tables declared below). A model then only fills four callbacks.
  */
 #ifndef BALLPLATE_MODEL_H
 #define BALLPLATE_MODEL_H
