@@ -386,3 +386,21 @@ def test_every_plant_takes_contact_mu(kind):
         with pytest.raises(ConfigurationError) as exc:
             make(kind, {"contact.mu": bad})
         assert exc.value.variable == "contact.mu"
+
+
+def test_exudyn_contact_lands_where_a_jumping_plate_closes_the_gap():
+    """In flight the ball is not carried over an input jump; a jump that lifts the plate
+    into it (sampled inputs: alpha jumps to 2e-3 rad at t = h) lands it at that tick."""
+    pytest.importorskip("exudyn")
+    from cosim.models.exudyn.contact import FLY, make_exudyn_contact_plant
+    p = make_exudyn_contact_plant({"v0": 0.1, "gap0": 1e-4})
+    p.setup(H)
+    p.set_inputs([0.0] * 6)
+    p.do_step(0, 1)
+    assert p.phase == FLY and p.get_outputs()[p.outputs.index("gap")] > 0.0
+    p.set_inputs([2e-3, 0.0, 0.0, 0.0, 0.0, 0.0])   # the surface at v = 0.1 m rises 0.2 mm
+    p.do_step(1, 1)
+    impacts = [t for t, a, b in p.events if b == "impact"]
+    assert impacts and impacts[0] == pytest.approx(H, abs=1e-15), p.events
+    assert p.get_outputs()[p.outputs.index("gap")] >= 0.0
+    assert p.jumps == 1

@@ -186,13 +186,12 @@ class ExudynContactPlate(Component):
     def do_step(self, tick: int, n: int) -> None:
         if tick == 0 and self._rebuild_on_inputs and self.w != self._built_with:
             self._build(list(self.w))      # the plate's initial pose is the input at t = 0
-        else:
-            self._carry_over_jump()
         s = self._sys
         hs = s.hs
         self._t0 = tick * self.h
         self._tau = 0.0          # the state is at t0: step-relative time, kept here (not
         #                          Exudyn's currentTime, a running sum of step sizes)
+        self._carry_over_jump()
         for j in range(1, n * s.sub + 1):
             self._solve_to(j * hs)
         self.steps += n * s.sub
@@ -233,7 +232,8 @@ class ExudynContactPlate(Component):
           re-initialised (the generalized-alpha accelerations are kept, as in plant.py);
         * fly -- nothing touches the ball: its inertial state stays. The jump only moves
           the plate under it; where that closes the gap (an O(h^3) step of the surface),
-          the ball lands at the step's start (Newton's impact law, as any landing).
+          the ball is put on the jumped surface and lands at the step's start (Newton's
+          impact law, as any landing).
         """
         end = self._end_pose
         if end is None or not self._prescribed:
@@ -246,8 +246,15 @@ class ExudynContactPlate(Component):
         self.jumps += 1
         s = self._sys
         if self.phase == FLY:
-            if self._gap(s.q, 0.0) < 0.0:
-                q, v, phase = self._impact(list(s.q), list(s.v), 0.0)
+            gap = self._gap(s.q, 0.0)
+            if gap < 0.0:
+                # the jumped surface is above the ball: put the ball on it (the jump is an
+                # artefact of sampling, as above) and let it land there
+                A = self._plate(s.q, None, 0.0)[0]
+                q = list(s.q)
+                for k in range(3):
+                    q[self._bi + k] -= gap * A[k][2]
+                q, v, phase = self._impact(q, list(s.v), 0.0)
                 self._restart(q, v, 0.0, phase)
             return
         A0 = rot_xyz(al, be, 0.0)
