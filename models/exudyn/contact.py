@@ -35,11 +35,15 @@ the event function evaluated there; the system is set to the interpolated state,
 phase changes, and the solver is initialised anew at that instant (a re-initialisation
 costs about 0.1 ms), then the rest of the step is solved.
 
-Outputs: those of the ``exudyn`` plant (``KINEMATIC_OUTPUTS``) plus ``gap`` (m, height of
-the ball's lowest point above the plate, 0 in contact) and ``slip_speed`` (m/s, speed of
-the ball's lowest point relative to the plate point under it, tangential). F_n, F_u,
-F_v: rolling, the force that the full model's motion implies (models/contact.py); sliding,
+Outputs: those of the ``exudyn`` plant up to ``beta_dot``, then ``gap`` (m, height of
+the ball's lowest point above the plate, 0 in contact), ``slip_speed`` (m/s, speed of
+the ball's lowest point relative to the plate point under it, tangential) and ``F_t`` =
+|(F_u, F_v)| (N; last, so that the older columns keep their index). F_n, F_u, F_v:
+rolling, the force that the full model's motion implies (models/contact.py); sliding,
 F_n from the same expression and the friction force; flying, zero.
+
+Input jumps: where sampled inputs make the plate jump between ticks, the ball is carried
+with the plate while in contact, as in ``exudyn`` (``_carry_over_jump``).
 """
 
 from __future__ import annotations
@@ -52,16 +56,18 @@ from cosim.core.component import Component
 from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
 from cosim.models.base import KINEMATIC_INPUTS
 from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_forces_kinematic,
-                                  normal_force)
+                                  normal_force, parse_contact_mu)
 
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .kinematics import (ball_rows, cross, mat_t_vec, mat_vec, omega_local,
-                         plate_velocity_terms, rot_xyz)
+from .kinematics import (ball_rows, carry_with_plate, cross, mat_t_vec, mat_vec,
+                         omega_local, plate_velocity_terms, rot_xyz)
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
-CONTACT_OUTPUTS = KINEMATIC_OUTPUTS + ("gap", "slip_speed")
+# the outputs of ``exudyn`` before F_t was added, then gap and slip_speed, then F_t: the
+# recorded column indices of the older outputs stay
+CONTACT_OUTPUTS = KINEMATIC_OUTPUTS[:-1] + ("gap", "slip_speed", "F_t")
 CONTACT_KEYS = KINEMATIC_KEYS + ("contact.mu", "contact.restitution", "gap0")
 
 ROLL, SLIDE, FLY = "roll", "slide", "fly"
@@ -124,6 +130,8 @@ class ExudynContactPlate(Component):
     _bi = 0
     #: the plate's initial pose is the input at t = 0: rebuild if the first inputs differ
     _rebuild_on_inputs = True
+    #: the plate's motion is the inputs' (False: a body of the system, see contact_ker.py)
+    _prescribed = True
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
@@ -147,6 +155,13 @@ class ExudynContactPlate(Component):
         self.events = []
         self.reinits = 0
         self.steps = 0
+        self.jumps = 0          # ticks whose inputs moved the plate (see _carry_over_jump)
+        self._end_pose = None
+
+    @property
+    def contact_mu(self) -> float:
+        """The Coulomb coefficient (setting ``contact.mu``), as every plant exposes it."""
+        return self.mu
 
     # --- protocol ----------------------------------------------------------------------
     def setup(self, h: float) -> None:
@@ -176,9 +191,12 @@ class ExudynContactPlate(Component):
         self._t0 = tick * self.h
         self._tau = 0.0          # the state is at t0: step-relative time, kept here (not
         #                          Exudyn's currentTime, a running sum of step sizes)
+        self._carry_over_jump()
         for j in range(1, n * s.sub + 1):
             self._solve_to(j * hs)
         self.steps += n * s.sub
+        if self._prescribed:
+            self._end_pose = self._pose_key(n * self.h)
         self._y = y = self._compute_outputs(n * self.h)
         hu, hv = self.spec.half_sizes
         if not (math.isfinite(sum(y)) and abs(y[0]) <= hu and abs(y[1]) <= hv):
@@ -195,6 +213,61 @@ class ExudynContactPlate(Component):
                 raise BallOffPlate(self.name, f"ball left the plate at {var}={val:.4f} m "
                                    f"(u={y[0]:.4f} m, v={y[1]:.4f} m)", variable=var,
                                    time=t_end, expected=f"|{var}| <= {half} m")
+
+    def _pose_key(self, tau):
+        """(alpha, beta, alpha', beta') of the prescribed plate at tau after the step's
+        start: what decides whether the next step's inputs continue the motion."""
+        w = self._inputs_at(tau)
+        return (w[0], w[3], w[1], w[4])
+
+    def _carry_over_jump(self) -> None:
+        """Where the new inputs do not continue the plate's motion (sampled inputs jump
+        between ticks, see ``ExudynBallPlate._carry_over_jump`` in plant.py), do what the
+        ``exudyn`` plant does, so that while the contact holds this is the same ball:
+
+        * roll and slide -- the ball is carried rigidly with the plate
+          (``kinematics.carry_with_plate``): its position and rate in plate coordinates,
+          its angular velocity relative to the plate's (so the slip velocity too) and the
+          absolute spin stay; the contact stays closed, and the solver is not
+          re-initialised (the generalized-alpha accelerations are kept, as in plant.py);
+        * fly -- nothing touches the ball: its inertial state stays. The jump only moves
+          the plate under it; where that closes the gap (an O(h^3) step of the surface),
+          the ball is put on the jumped surface and lands at the step's start (Newton's
+          impact law, as any landing).
+        """
+        end = self._end_pose
+        if end is None or not self._prescribed:
+            return
+        al, be, ald, bed = end
+        a0, a1, _, b0, b1, _ = self.w
+        if a0 == al and b0 == be and a1 == ald and b1 == bed:
+            return
+        self._end_pose = None
+        self.jumps += 1
+        s = self._sys
+        if self.phase == FLY:
+            gap = self._gap(s.q, 0.0)
+            if gap < 0.0:
+                # the jumped surface is above the ball: put the ball on it (the jump is an
+                # artefact of sampling, as above) and let it land there
+                A = self._plate(s.q, None, 0.0)[0]
+                q = list(s.q)
+                for k in range(3):
+                    q[self._bi + k] -= gap * A[k][2]
+                q, v, phase = self._impact(q, list(s.v), 0.0)
+                self._restart(q, v, 0.0, phase)
+            return
+        A0 = rot_xyz(al, be, 0.0)
+        W0 = omega_local(al, be, 0.0, ald, bed, 0.0)
+        A1 = rot_xyz(a0, b0, 0.0)
+        W1 = omega_local(a0, b0, 0.0, a1, b1, 0.0)
+        i = self._bi
+        qb, vb = carry_with_plate(A0, W0, A1, W1, s.q[i:i + 6], s.v[i:i + 6])
+        s.q = s.q[:i] + qb + s.q[i + 6:]
+        s.v = s.v[:i] + vb + s.v[i + 6:]
+        sd = s.mbs.systemData
+        sd.SetODE2Coordinates(s.q)
+        sd.SetODE2Coordinates_t(s.v)
 
     # --- plate and ball geometry -------------------------------------------------------
     def _inputs_at(self, tau):
@@ -281,6 +354,8 @@ class ExudynContactPlate(Component):
         self.events = []
         self.reinits = 0
         self.steps = 0
+        self.jumps = 0
+        self._end_pose = None
 
         # initial state as builder.py, lifted by gap0 along the plate normal
         _, A, Om = self._pose(0.0)
@@ -709,7 +784,7 @@ class ExudynContactPlate(Component):
             F_n = F_u = F_v = 0.0
             gap = rho[2] - sp.ball.r
         return [mn[0], mn[1], mn[2], mn[3], wl[0], wl[1], wl[2], F_n, F_u, F_v,
-                w[0], w[3], w[1], w[4], gap, math.hypot(dv[0], dv[1])]
+                w[0], w[3], w[1], w[4], gap, math.hypot(dv[0], dv[1]), math.hypot(F_u, F_v)]
 
 
 def make_exudyn_contact_plant(params: dict | None = None, name: str = "plant",
@@ -722,17 +797,14 @@ def make_exudyn_contact_plant(params: dict | None = None, name: str = "plant",
     from cosim.models.ball import G, Ball
 
     params = dict(params or {})
+    mu = parse_contact_mu(params.pop("contact.mu", MU_DEFAULT), name)
     extra = {}
-    for key in ("contact.mu", "contact.restitution", "gap0"):
+    for key in ("contact.restitution", "gap0"):
         if key in params:
             extra[key] = parse_float(key, params.pop(key), name)
     base = {k: v for k, v in params.items()}
     check_keys(base, CONTACT_KEYS, name)
     base, num, ball, opts = _common(base, KINEMATIC_KEYS, name, Ball())
-    mu = extra.get("contact.mu", MU_DEFAULT)
-    if not mu >= 0.0:
-        raise ConfigurationError(name, f"contact.mu={mu!r}", variable="contact.mu",
-                                 expected="a friction coefficient >= 0 (inf: no sliding)")
     e = extra.get("contact.restitution", RESTITUTION_DEFAULT)
     if not 0.0 <= e <= 1.0:
         raise ConfigurationError(name, f"contact.restitution={e!r}",
