@@ -53,8 +53,14 @@ def test_compare_models_report(tmp_path):
     assert m["exudyn"]["max_dev_m"] == 0.0
     # the multibody plant and the analytic full model are the same physics
     assert m["full"]["max_dev_m"] < 1e-5
+    # the physical plants keep rolling; the reduced model and the double integrators,
+    # which drop r alpha'' (Rentsch eq 3.69/3.71), imply by their own motion a friction
+    # demand above mu = 0.4 where the servo's acceleration jumps at the reference step
+    for name in ("exudyn", "full", "linear"):
+        assert m[name]["status"] == "ok" and m[name]["max_friction_demand"] < 0.4, name
+    for name in ("reduced", "linear-di"):
+        assert m[name]["status"] == "slip" and 0.5 <= m[name]["status_at_s"] < 0.52, name
     for name, r in m.items():
-        assert r["status"] == "ok"
         assert r["final_error_m"] < 1e-4, name                # every model settles on the step
         assert r["rms_dev_m"] <= r["max_dev_m"]
     # the linearised full model keeps the r*alpha'' term of the contact offset, which the

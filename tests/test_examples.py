@@ -40,4 +40,6 @@ def test_example_runs(script, tmp_path):
         assert len(settle) == 2 and all(0.5 < s < 4.0 for s in settle)
     if script == "compare_as_data.py":
         assert "lqr-step (reference full)" in r.stdout and "plate-step" in r.stdout
-        assert r.stdout.count("[ok]") == 6
+        assert r.stdout.count(" max deviation ") == 6
+        # the plate step throws the ball: the full model's own motion says so
+        assert "slipped at t = 0.05" in r.stdout.split("plate-step")[1]

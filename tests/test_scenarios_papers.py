@@ -52,7 +52,10 @@ def test_period_not_a_multiple_of_the_base_step_is_refused():
 @pytest.mark.parametrize("name", ROBOT)
 def test_robot_scenarios_are_stable_on_the_full_model(tmp_path, name):
     s = run_named(name, str(tmp_path), plot=False)
-    assert s["status"] == "ok"
+    # stable, to the end; Rentsch's camera loops need the plate to pull the ball down
+    # (test_contact_is_lost_where_the_plate_would_have_to_pull_the_ball), which the
+    # glued model goes on through and the summary says
+    assert s["error"] is None and s["status"] in ("ok", "contact-lost")
     assert s["max_abs_angle_rad"] < 0.35
     if SCENARIOS[name].reference["kind"] == "step":
         assert s["final_error_m"] < 0.03, s        # back near the reference
@@ -89,3 +92,29 @@ def test_ker_test2_visits_the_four_points(tmp_path):
 def test_ker_scenario_refuses_an_angle_driven_plant():
     with pytest.raises(ConfigurationError, match="drives the plate by forces"):
         build(SCENARIOS["ker-test1"], "full")
+
+
+@pytest.mark.parametrize("name, lost", [
+    ("lqr-step", None), ("rentsch-lqr-sine", None), ("rentsch-circle", None),
+    ("plate-sine", None), ("plate-step-u0.0", None),
+    ("rentsch-sync", 0.50), ("rentsch-async", 0.27), ("plate-step", 0.055),
+    ("plate-wave", 0.055), ("plate-pulse", 0.055), ("plate-wave-10deg", 0.057),
+    ("plate-wave-u0.4", 0.057)])
+def test_contact_is_lost_where_the_plate_would_have_to_pull_the_ball(name, lost):
+    """The full model's own motion implies the normal force (Newton for the ball centre,
+    models/contact.py); where the surface under the ball accelerates away faster than g
+    the glued model needs the plate to pull, and the run says so at that tick. Where
+    contact holds, nothing is flagged. (Times from the issue's multiplier/estimate
+    columns, to the tick of a 1 ms grid: 0.50, 0.27, 0.051-0.057 s.)"""
+    from cosim.studies.run import run_scenario
+    r = run_scenario(name, plant="full", raise_on_failure=False)
+    m = r.metrics
+    if lost is None:
+        assert m["contact_lost_at_s"] is None and m["min_normal_force_n"] > 0
+        assert r.status in ("ok", "off-plate")
+    else:
+        assert m["contact_lost_at_s"] == pytest.approx(lost, abs=6e-3)
+        assert m["min_normal_force_n"] < 0
+        # sliding comes first where the demand passes mu = 0.4 before the ball lifts
+        assert r.status in ("contact-lost", "slip")
+        assert m["status_at_s"] <= m["contact_lost_at_s"]

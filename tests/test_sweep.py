@@ -238,7 +238,10 @@ def test_scenario_parameters_reach_the_run():
     assert res.summary["keys"]["delay"]["redesigns_controller"] is True
     rows = {(r["delay"], r["sensor.sigma"], r["sample"], r["model"]): r for r in res.rows}
     err = {k: v["rms_error_m"] for k, v in rows.items()}
-    assert all(r["status"] == "ok" for r in res.rows)
+    # every run to its end (the camera loop needs the plate to pull the ball: its own
+    # contact figures say so, the run goes on)
+    assert all(r["error"] is None and r["status"] in ("ok", "contact-lost", "slip")
+               for r in res.rows)
     assert err[(0.07, 0.0, 0, "linear")] == err[(0.07, 0.0, 1, "linear")]   # no noise
     assert err[(0.07, 0.002, 0, "linear")] != err[(0.07, 0.002, 1, "linear")]
     assert err[(0.07, 0.0, 0, "linear")] != err[(0.03, 0.0, 0, "linear")]
@@ -255,7 +258,7 @@ def test_servo_parameters_and_the_acceleration_limit():
     res = sweep(spec, progress=False)
     base = sweep({**spec, "grid": {"u0": [0.0]}}, progress=False)
     by = {(r["servo.accel_limit"], r["servo.omega"]): r for r in res.rows}
-    assert len(by) == 4 and all(r["status"] == "ok" for r in res.rows)
+    assert len(by) == 4 and all(r["error"] is None for r in res.rows)
     # a limit that never binds and the default omega are the scenario as it is
     assert by[(1e9, 30.0)]["rms_error_m"] == base.rows[0]["rms_error_m"]
     assert by[(1e9, 30.0)]["max_abs_angle_rad"] == base.rows[0]["max_abs_angle_rad"]

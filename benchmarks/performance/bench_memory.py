@@ -36,7 +36,7 @@ def _input(path: str, seconds: float) -> None:
     with open(path, "w") as fh:
         fh.write("time,alpha,beta\n")
         for row in zip(t, a, b):
-            fh.write("%.2f,%r,%r\n" % row)
+            fh.write("%.2f,%r,%r\n" % tuple(map(float, row)))
 
 
 def _peak_rss_mb(cmd: list[str]) -> tuple[float, float]:

@@ -57,7 +57,8 @@ def run_case(scenario: str, model: str, settings=None, seed: int = 0,
     contact = {k: r.metrics.get(k) for k in CONTACT_KEYS if k in r.metrics}
     return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
             "error": None if err is None else str(err), "status": r.status,
-            "status_at_s": err.time if err is not None else r.metrics.get("status_at_s"),
+            "status_at_s": (r.metrics.get("status_at_s") if r.status in ("contact-lost", "slip")
+                            else None if err is None else err.time),
             "contact": contact,
             "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
 
@@ -463,13 +464,16 @@ def _assumption_ends(case: dict | None) -> float | None:
 
 def _deviation(run, ref, case: dict, closed_loop: bool, ref_case: dict | None = None) -> dict:
     """One row of the report: ``run`` against ``ref`` (column name -> array). Where the
-    contact assumption of either run breaks, the deviation is taken up to that time and
-    what follows is reported apart (``max_dev_outside_m``): the models' fiction."""
+    reference's contact assumption breaks (contact lost, slip), the deviation is taken up
+    to that time and what follows is reported apart (``max_dev_outside_m``): the models'
+    fiction. Each model's own contact figures and status stay in the row."""
     n = min(len(run["time"]), len(ref["time"]))
     p = np.column_stack([run["u"][:n], run["v"][:n]])
     q = np.column_stack([ref["u"][:n], ref["v"][:n]])
     full_dev = np.linalg.norm(p - q, axis=1)
-    ends = [x for x in (_assumption_ends(case), _assumption_ends(ref_case)) if x is not None]
+    # the reference's physics decides when the glued models leave their assumption; a
+    # simpler model that only claims so by its own (cruder) motion is still compared
+    ends = [x for x in (_assumption_ends(ref_case),) if x is not None]
     k = n if not ends else max(1, min(n, int(np.searchsorted(run["time"][:n], min(ends)))))
     dev = full_dev[:k]
     r_end = np.array([run["u_ref"][n - 1], run["v_ref"][n - 1]])

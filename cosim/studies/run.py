@@ -124,8 +124,10 @@ def run_scenario(name: str, plant: str | None = None, seed: int = 0, servo: bool
         mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
         result.metrics = scenario_metrics(scn, result.as_dict(), mu)
         broke = assumption_break(result.metrics)
-        if broke is not None and result.status == "ok":
-            # the run went on in the model's fiction: say where its assumption stopped
+        if broke is not None and (error is None or error.time is None
+                                  or broke[1] < error.time):
+            # the first thing that happened: the run went on in the model's fiction (and
+            # may have failed later, in the error), say where its assumption stopped
             result.status = broke[0]
             result.metrics["status_at_s"] = broke[1]
     if error is not None:

@@ -412,7 +412,7 @@ def _run_model(scn, model: str, settings: dict, seed: int) -> dict:
             contact = contact_metrics(data["time"], data["F_n"], data["F_t"],
                                       float(settings.get("contact.mu", MU_DEFAULT)))
             broke = assumption_break(contact)
-            if broke is not None and status == "ok":
+            if broke is not None and (status == "ok" or at is None or broke[1] < at):
                 status, at = broke
     except Exception as exc:  # refused at set-up: this point's value of a parameter
         error, at, status = _one_line(exc), getattr(exc, "time", None), "failed"

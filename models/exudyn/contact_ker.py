@@ -46,7 +46,7 @@ from cosim.core.settings import check_keys, parse_float
 
 from . import KER_KEYS, _common, _half_sizes
 from .contact import FLY, ROLL, SLIDE, SLIP_EPS, ExudynContactPlate
-from .kinematics import coupled_rows, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
+from .kinematics import coupled_rows, cross, mat_vec, omega_local, rot_xyz
 from .plant import KER_OUTPUTS, PlantSpec
 
 # as CONTACT_OUTPUTS: F_t after gap and slip_speed, so the older columns keep their index
