@@ -315,3 +315,31 @@ def test_errors_at_set_up_carry_the_result():
         with pytest.raises(kind, match=text) as info:
             m.run(0.01)
         assert info.value.result.status == "failed" and len(info.value.result) == 0
+
+
+def test_a_long_record_streams_to_disk_and_reads_back_the_same_bits(tmp_path, monkeypatch):
+    """Above Recorder.SPOOL_BYTES the rows go to a file in chunks and come back
+    memory-mapped: the same values as an in-memory record, the file gone afterwards."""
+    import os
+    import tempfile
+    from cosim.blocks.sources import Signal
+    spool_dir = tmp_path / "spool"
+    spool_dir.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(spool_dir))
+    m = Master()
+    m.add(Signal("s", {"y": lambda t: math.sin(3.0 * t), "z": lambda t: t * t}))
+    spooled = Recorder(["s.y", "s.z"], spool=True)
+    spooled.CHUNK = 1000                   # several chunks and a partial one
+    memory = Recorder(["s.y", "s.z"], spool=False)
+    m.observe(spooled)
+    m.observe(memory)
+    m.run(12.345, record=False)
+    assert isinstance(spooled.data, np.memmap) and not isinstance(memory.data, np.memmap)
+    assert spooled.rows == memory.rows == 12346
+    assert np.array_equal(spooled.ticks, memory.ticks[: memory.rows])
+    assert spooled.data.tobytes() == memory.data[: memory.rows].tobytes()
+    assert os.listdir(spool_dir) == []     # nothing left behind
+    a, b = tmp_path / "a.csv", tmp_path / "b.csv"
+    spooled.result().to_csv(str(a), block=777)
+    memory.result().to_csv(str(b))
+    assert a.read_bytes() == b.read_bytes()

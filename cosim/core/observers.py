@@ -93,7 +93,8 @@ class Recorder:
         if spool:
             fd, self._path = tempfile.mkstemp(prefix="cosim-record-", suffix=".f64")
             self._file = os.fdopen(fd, "wb")
-            self._buf = np.empty((self.CHUNK, len(getters) + 1))  # tick, signals
+            # the signals only: the recorded ticks are 0, d, 2d, ... (every d-th tick)
+            self._buf = np.empty((self.CHUNK, len(getters)))
             self._ticks = self._data = None
         else:
             self._file = None
@@ -111,9 +112,7 @@ class Recorder:
             if i == self.CHUNK:
                 self._flush()
                 i = 0
-            row = self._buf[i]
-            row[0] = tick
-            row[1:] = [table[name][idx] for table, name, idx in self._get]
+            self._buf[i] = [table[name][idx] for table, name, idx in self._get]
         self.rows += 1
 
     def _flush(self) -> None:
@@ -140,10 +139,10 @@ class Recorder:
         if self.rows == 0:
             self._ticks, self._data = np.zeros(0, dtype=np.int64), np.zeros((0, len(self._get)))
             return
-        m = np.memmap(self._path, dtype=np.float64, mode="r", shape=(self.rows,
-                                                                     len(self._get) + 1))
-        self._ticks = m[:, 0].astype(np.int64)
-        self._data = m[:, 1:]
+        # mapped, not read: a page is resident only while something reads it
+        self._data = np.memmap(self._path, dtype=np.float64, mode="r",
+                               shape=(self.rows, len(self._get)))
+        self._ticks = np.arange(self.rows, dtype=np.int64) * self.decimation
 
     def _close(self) -> None:
         if self._file is not None:

@@ -8,6 +8,24 @@ import numpy as np
 
 __all__ = ["Result"]
 
+
+def _release(*arrays) -> None:
+    """Drop the pages of memory-mapped record arrays from this process's resident set
+    (they are read again from the file when touched): reading a long spooled record
+    block by block then needs one block of memory, not the whole file."""
+    import mmap
+    seen = set()
+    for a in arrays:
+        base = a
+        while base is not None and not isinstance(base, mmap.mmap):
+            base = getattr(base, "_mmap", None) or getattr(base, "base", None)
+        if base is not None and id(base) not in seen:
+            seen.add(id(base))
+            try:
+                base.madvise(mmap.MADV_DONTNEED)
+            except (AttributeError, OSError, ValueError):
+                pass  # not on this platform: the pages stay until the OS reclaims them
+
 #: what became of a run, the first that happened (one vocabulary for every summary)
 STATUSES = ("ok", "failed", "off-plate", "contact-lost", "slip")
 
@@ -123,6 +141,7 @@ class Result:
                     cols[f"c{j}"] = pa.array(np.asarray(self._columns[n][s:s + block],
                                                         dtype=np.float64))
                 pacsv.write_csv(pa.table(cols), fh, opts)
+                _release(*self._columns.values())
 
     def __repr__(self) -> str:
         return (f"Result({len(self.signals)} signals, {len(self)} rows to t = "
