@@ -130,3 +130,25 @@ def test_cli_ball_off_plate_exits_1_with_record(tmp_path):
              "--out", "o", "--set", "plate.half_u=0.5", cwd=tmp_path)
     assert r.returncode == 1 and "ball left the plate" in r.stderr
     assert (tmp_path / "o" / "trajectory.csv").exists()
+
+
+def test_ctrl_c_ends_the_run_like_a_failure_with_the_rows_kept(tmp_path):
+    """SIGINT in the middle of a replay: exit status 130, one line, trajectory.csv holds
+    the rows up to the interruption."""
+    import signal
+    import time
+    (tmp_path / "in.csv").write_text("time,alpha,beta\n" + "".join(
+        f"{k * 0.1:.1f},0.0,0.001\n" for k in range(10001)))
+    p = subprocess.Popen([sys.executable, "-m", "cosim", "simulate", "--plant", "full",
+                          "--input", "in.csv", "--stop-time", "1000", "--out", "o"],
+                         cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    time.sleep(5.0)                    # start-up, then part of the run (about 20 s)
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=60)
+    assert p.returncode == 130, err
+    assert err.strip().count("\n") == 0 and "interrupted by the user" in err
+    rows = (tmp_path / "o" / "trajectory.csv").read_text().splitlines()
+    assert 10 < len(rows) - 1 < 1_000_001
+    last_t = float(rows[-1].split(",")[0])
+    assert abs(float(err.split("t=")[1].split(" s")[0]) - last_t) <= 1e-3

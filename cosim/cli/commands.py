@@ -362,6 +362,9 @@ def main(argv=None) -> int:
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except KeyboardInterrupt:  # outside a run (between the runs of a study)
+        print("error: interrupted by the user", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -51,5 +51,12 @@ class BallOffPlate(SimulationError):
     status = "off-plate"
 
 
+class Interrupted(SimulationError):
+    """The user stopped the run (Ctrl-C): ended like a failure, the rows so far kept."""
+
+    exit_code = 130
+    status = "failed"
+
+
 class SimulationFailed(SimulationError):
     """A study (a sweep point, a comparison) whose run failed; names the model."""

@@ -24,7 +24,7 @@ import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.connection import Connection
-from cosim.core.errors import ConfigurationError, CosimError, SimulationError
+from cosim.core.errors import ConfigurationError, CosimError, Interrupted, SimulationError
 from cosim.core.observers import Recorder
 from cosim.core.result import Result
 
@@ -292,6 +292,8 @@ class Master:
             self._loop(comps, ft, n_end, observers, progress)
         except CosimError as exc:
             error = exc
+        except KeyboardInterrupt:  # Ctrl-C: a failure like any other, the record kept
+            error = Interrupted("master", "interrupted by the user", time=self._tick * h)
         finally:
             k = self._tick
             for ob in observers:

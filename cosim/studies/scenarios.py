@@ -244,6 +244,8 @@ def _contact_columns(plant, sources: dict) -> list[str]:
     cols = [c for c in ("F_n", "F_t") if c in plant.outputs]
     if len(cols) < 2:
         return []
+    # a plant with unilateral contact also says how high the ball flies
+    cols += [c for c in ("gap", "slip_speed") if c in plant.outputs]
     sources.update({c: f"plant.{c}" for c in cols})
     return cols
 
