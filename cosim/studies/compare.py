@@ -128,7 +128,7 @@ def _reference_for(scn, models, reference: str | None = None):
     else the full model (Ker's coupled model for force-driven scenarios, the nonlinear
     beam for the beam). ``exudyn-contact`` as the reference stands for the contact
     plants: ``exudyn-contact-ker`` in force-driven scenarios, the beam keeps its own."""
-    if reference in CONTACT_REFERENCE:
+    if reference in CONTACT_REFERENCE.values():
         if scn.family == "open-loop" and scn.default_plant == "beam":
             return "beam"
         return CONTACT_REFERENCE[scn.family == "ker"]
