@@ -214,3 +214,17 @@ def test_a_failed_reference_marks_its_scenario_failed_and_the_report_is_written(
     assert b["status"] == "failed" and "solver gave up" in b["error"]
     assert all(r["status"] == "failed" for r in b["models"].values())
     assert "**The scenario failed**" in (tmp_path / "report.md").read_text()
+
+
+def test_the_suite_against_the_physical_ball():
+    """--reference exudyn-contact: the plate step throws the ball off the plate surface;
+    the glued full model, which keeps it pressed on, is measured over the whole run
+    against the ball that flies, and says itself where its assumption broke."""
+    c = compare_models(["plate-step"], models=["full"], reference="exudyn-contact")
+    b = c.scenarios["plate-step"]
+    assert b["reference"] == "exudyn-contact"
+    ref, full = b["models"]["exudyn-contact"], b["models"]["full"]
+    assert full["status"] in ("slip", "contact-lost") and full["status_at_s"] < 0.06
+    assert "max_dev_outside_m" not in full          # no window: the physics goes on
+    assert full["t_end_s"] > 0.9 and full["max_dev_m"] > 1e-3
+    assert ref["contact_lost_at_s"] is not None     # the physical ball did lift off

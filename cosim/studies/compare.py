@@ -377,8 +377,10 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         for m in ms:
             case = cases[(s, m)]
             if m in runs[s] and block["status"] == "ok" and len(runs[s][m]["time"]):
+                # against the physical ball (unilateral contact) the whole run counts:
+                # how far each glued model's fiction is from what happens
                 row = _deviation(runs[s][m], runs[s][ref], case, scn.family != "open-loop",
-                                 rc)
+                                 None if ref in CONTACT_REFERENCE.values() else rc)
                 unc = block["reference_uncertainty_m"]
                 row["resolved"] = m == ref or unc is None or row["max_dev_m"] > RESOLUTION * unc
             else:
