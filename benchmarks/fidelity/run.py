@@ -25,7 +25,7 @@ import numpy as np
 from cosim.core.component import Component
 from cosim.blocks.sources import Signal
 from cosim.core.errors import CosimError
-from cosim.core.motion import tick_mean
+from cosim.core.motion import tick_motion
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
 from cosim.plants import registry
@@ -35,13 +35,12 @@ A, FA, FB = 0.05, 0.5, 0.65
 
 
 def plate_motion(h: float = 1e-3):
-    """Two sines; the acceleration held over each tick is the rate's mean over it."""
+    """Two sines, held per tick by the one rule (cosim.core.motion.tick_triple)."""
     wa, wb = 2 * math.pi * FA, 2 * math.pi * FB
-    ra = (lambda t: A * wa * math.cos(wa * t))
-    rb = (lambda t: A * wb * math.cos(wb * t))
-    return {"alpha": lambda t: A * math.sin(wa * t), "alpha_dot": ra,
-            "alpha_ddot": tick_mean(ra, h), "beta": lambda t: A * math.sin(wb * t),
-            "beta_dot": rb, "beta_ddot": tick_mean(rb, h)}
+    a = tick_motion(lambda t: A * math.sin(wa * t), lambda t: A * wa * math.cos(wa * t), h)
+    b = tick_motion(lambda t: A * math.sin(wb * t), lambda t: A * wb * math.cos(wb * t), h)
+    return {"alpha": a[0], "alpha_dot": a[1], "alpha_ddot": a[2],
+            "beta": b[0], "beta_dot": b[1], "beta_ddot": b[2]}
 
 
 class PlatePD(Component):

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["extrapolate", "tick_mean"]
+__all__ = ["extrapolate", "tick_triple", "tick_motion"]
 
 
 def extrapolate(w, triples, tau: float):
@@ -23,12 +23,38 @@ def extrapolate(w, triples, tau: float):
     return out
 
 
-def tick_mean(rate, h: float):
-    """The acceleration to hold over the tick [t, t + h] for a known rate function: its
-    mean ``(rate(t + h) - rate(t)) / h``.
+def tick_triple(a0, a1, r0, r1, h: float):
+    """The (angle, rate, acceleration) to hold over the tick [t, t + h] for a motion
+    with angle ``a0``, ``a1`` and rate ``r0``, ``r1`` at the tick's two ends.
 
-    With it the rate a plant integrates is exact at every tick, which makes the input
-    coupling second order in h (docs/semantics.md); a sampled acceleration would lag by
-    h/2 and leave a first-order error.
+    A held triple moves the plate on the quadratic a + r tau + c tau^2 / 2
+    (:func:`extrapolate`; docs/semantics.md), which cannot meet angle and rate at both
+    ends. This rule takes the quadratic through both end angles whose acceleration is
+    the tick mean of the rate::
+
+        c = (r1 - r0) / h,    r = (a1 - a0) / h - (r1 - r0) / 2,    a = a0.
+
+    Its rate r + c tau is the least-squares line to the motion's rate over the tick:
+    the residual is zero in the mean (the angle is met at both ends, so the plate's
+    angle is continuous from tick to tick) and in the Simpson-weighted sum over RK4's
+    stages (0, h/2, h); the held rate differs from the motion's by O(h^2 a''' / 12).
+    The alternative of holding the rate exact at both ends (r = r0, the same c) leaves
+    the angle a jump of h^3 a''' / 12 at every tick and a mean rate bias of
+    h^2 a''' / 12, which the centripetal term u Omega^2 of Rentsch's eq 3.50 turns into
+    a drift of the ball (7e-4 m for plate-wave at 1 ms, against 5e-6 m with this rule).
+
+    Works on floats and elementwise on numpy arrays (the file replay's tick table).
     """
-    return lambda t: (rate(t + h) - rate(t)) / h
+    da, dr = a1 - a0, r1 - r0
+    return a0, da / h - 0.5 * dr, dr / h
+
+
+def tick_motion(angle, rate, h: float):
+    """Three functions of the tick's start time t -- the angle, rate and acceleration to
+    hold over [t, t + h] (:func:`tick_triple`) -- for a source that knows the motion's
+    angle(t) and rate(t)."""
+
+    def triple(t):
+        return tick_triple(angle(t), angle(t + h), rate(t), rate(t + h), h)
+
+    return (angle, lambda t: triple(t)[1], lambda t: triple(t)[2])

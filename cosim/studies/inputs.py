@@ -35,7 +35,8 @@ The plant sees at tick k the triple (angle, rate, acceleration) that it extrapol
 the tick as angle + rate tau + acceleration tau^2 / 2 (docs/semantics.md). A constant
 acceleration cannot meet angle and rate at both ends of the tick; the table hands it
 the quadratic through the angles at both ends whose rate is exact in the mean over the
-tick and whose acceleration is the tick mean of the rate:
+tick and whose acceleration is the tick mean of the rate
+(``cosim.core.motion.tick_triple``, the rule of every source that knows the motion):
 
     acceleration_k = (rate_{k+1} - rate_k) / h
     rate_k'        = (angle_{k+1} - angle_k) / h - (rate_{k+1} - rate_k) / 2
@@ -66,6 +67,7 @@ from scipy.interpolate import make_interp_spline
 
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.core.motion import tick_triple
 
 __all__ = ["InputTable", "CHUNK_ROWS", "CHUNK_BYTES", "MARGIN_ROWS"]
 
@@ -548,11 +550,11 @@ class InputTable(Component):
                 table[:, idx[n]] = start[:, where[1]]
                 continue
             ia, ir = where[1], where[2]
-            da, dr = end[:, ia] - start[:, ia], end[:, ir] - start[:, ir]
-            # see the module doc: angles met at both tick ends, the rate in the mean
-            table[:, idx[n]] = start[:, ia]
-            table[:, idx[n + "_dot"]] = da / h - 0.5 * dr
-            table[:, idx[n + "_ddot"]] = dr / h
+            # the one rule of every source that knows the motion (see the module doc)
+            a, r, c = tick_triple(start[:, ia], end[:, ia], start[:, ir], end[:, ir], h)
+            table[:, idx[n]] = a
+            table[:, idx[n + "_dot"]] = r
+            table[:, idx[n + "_ddot"]] = c
         return table
 
     def _start_values(self, state, end, h):

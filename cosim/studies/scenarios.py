@@ -21,7 +21,7 @@ from cosim.blocks.servo import PlateServo, ServoParams
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
-from cosim.core.motion import tick_mean
+from cosim.core.motion import tick_motion
 from cosim.core.observers import Recorder
 from cosim.models import BILLIARD_BALL, KER_BALL, RENTSCH_BALL, Ball
 from cosim.plants import registry
@@ -331,12 +331,11 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     f = excitations.excitation(scn.excitation)
     beam = registry.input_kind(plant) == "beam"
     sign = 1.0 if beam else -1.0
-    # The acceleration held over a tick is the excitation's mean over that tick, so the
-    # plate rate the plant integrates is exact at every tick (the plant extrapolates the
-    # angle with the held acceleration; a sampled acceleration would lag it by h/2).
-    rate = (lambda t: sign * f(t)[1])
-    signals = {"angle": lambda t: sign * f(t)[0], "rate": rate,
-               "acc": tick_mean(rate, h)}
+    # Per tick the quadratic through the excitation's angles at both tick ends with the
+    # tick-mean acceleration (cosim.core.motion.tick_triple): the angle is continuous and
+    # the rate exact in the mean (a sampled acceleration would lag the motion by h/2).
+    angle, rate, acc = tick_motion(lambda t: sign * f(t)[0], lambda t: sign * f(t)[1], h)
+    signals = {"angle": angle, "rate": rate, "acc": acc}
     m = Master(h=h, seed=seed)
     m.add(Signal("plate", signals))
     m.add(Constant("level", {"zero": 0.0}))

@@ -21,7 +21,7 @@ import numpy as np
 
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.core.motion import tick_mean
+from cosim.core.motion import tick_motion
 from cosim.core.master import Master
 from cosim.studies.parallel import run_jobs
 from cosim.models import RENTSCH_BALL
@@ -35,9 +35,9 @@ def _run_point(args):
     model, amp, freq, dist, horizon, settings = args
     w = 2 * math.pi * freq
     m = Master()
-    rate = (lambda t: amp * w * math.cos(w * t))
-    m.add(Signal("plate", {"beta": lambda t: amp * math.sin(w * t), "beta_dot": rate,
-                           "beta_ddot": tick_mean(rate, m.h)}))
+    beta, rate, acc = tick_motion(lambda t: amp * math.sin(w * t),
+                                  lambda t: amp * w * math.cos(w * t), m.h)
+    m.add(Signal("plate", {"beta": beta, "beta_dot": rate, "beta_ddot": acc}))
     m.add(Constant("level", {"zero": 0.0}))
     p = m.add(registry.plant(model, {**HOLLOW, **settings, "u0": dist}))
     for port in p.inputs:
