@@ -21,7 +21,11 @@ class ModelPlant(Component):
     their Taylor polynomial from the values held at the step's start
     (:func:`cosim.core.motion.extrapolate`), so the plate moves with constant angular
     acceleration over a tick (FMI's input-derivative extrapolation); force inputs are
-    held (ZOH). Every ``setup`` restarts from the initial state.
+    held (ZOH). RK4's stages sample that motion at 0, h/2 and h with Simpson's weights,
+    and the per-tick rule of sources that know the motion
+    (:func:`cosim.core.motion.tick_triple`) is exact in that sum, which puts these
+    plants within a few um of the continuous-input solution even on Rentsch's 20 deg
+    wave (tests/test_tick_motion.py). Every ``setup`` restarts from the initial state.
 
     Parameters
     ----------

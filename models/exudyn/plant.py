@@ -7,7 +7,11 @@ One builder (builder.py), two configurations:
   the Taylor polynomial of the inputs held at the step's start,
   alpha(t0 + tau) = alpha + alpha_dot tau + alpha_ddot tau^2 / 2 (as the ModelPlant
   adapter does for the analytic models); its pose and rates at every solver step's end
-  go into the contact constraints.
+  go into the contact constraints. Generalized-alpha sees the plate only there; at one
+  solver step per tick its O(h_s^2) error on a fast prescribed rotation acts on the
+  ball like a bias of -h_s^2 alpha''' / 12 in the plate's mean rate over each step (the
+  trapezoidal rule's error on the rate): 1e-3 m on Rentsch's 20 deg wave, a quarter per
+  halved solver step, whatever per-tick rule the source uses (README.md).
 * ``ker`` -- Ker's MS actuators: the plate is a body, free on its central pivot, carrying
   the actuator forces F1, F2 (held over the step) as vertical forces at (a1, b1) and
   (a2, b2); the ball's contact forces load the plate.
@@ -275,19 +279,19 @@ class ExudynBallPlate(Component):
 
         Inside a tick the plate follows the Taylor polynomial of the inputs held at the
         tick's start. An exactly integrating source (the servo) starts the next tick
-        where the last one ended; a source that samples angle, rate and acceleration of
-        a function does not: with the acceleration held at its tick mean (the open-loop
-        excitations) the angle jumps at every tick by the trapezoid error, -h^3/12 times
-        the angle's third derivative; with a sampled acceleration angle and rate jump by
-        O(h^2). The plate then jumps under the ball. The analytic plants
-        (cosim.component.ModelPlant) integrate the ball's state relative to the plate, so
-        there the ball jumps with the plate: u, v, u', v' and the absolute spin omega_w
-        (plate coordinates) carry over, and omega_u, omega_v follow from the rolling
-        condition with the new plate rate. This does the same to the inertial state of
-        the multibody ball, so that both kinds of plant see one plate motion, and the
-        contact stays closed (no gap, no slip) instead of being restored by an impulse
-        of the solver. Without it the open-loop scenarios differ from the full model by
-        an error that no substep removes (plate-wave: 1e-3 m of its 2e-3 m).
+        where the last one ended; a source that knows the motion holds the quadratic
+        through its angles at both tick ends (``cosim.core.motion.tick_triple``), so the
+        angle continues and only the rate jumps, by the change of the least-squares
+        line's O(h^2 a''' / 12) from tick to tick (at most 1.4e-5 rad/s on Rentsch's
+        20 deg wave, at the kinks of its acceleration); other sources (a sampled
+        acceleration, an angle that jumps) move the plate under the ball by more. The
+        analytic plants (cosim.plants.analytic.ModelPlant) integrate the ball's state
+        relative to the plate, so there the ball jumps with the plate: u, v, u', v' and
+        the absolute spin omega_w (plate coordinates) carry over, and omega_u, omega_v
+        follow from the rolling condition with the new plate rate. This does the same to
+        the inertial state of the multibody ball, so that both kinds of plant see one
+        plate motion, and the contact stays closed (no gap, no slip) instead of being
+        restored by an impulse of the solver.
 
         The generalized-alpha algorithmic accelerations are kept (Exudyn has no setter for
         them); their misalignment with the jumped pose costs O(h^2 jump) in position.
