@@ -181,7 +181,10 @@ def test_camera_loop_is_also_compared_on_the_references_plate_motion():
     full, reduced = b["models"]["full"], b["models"]["reduced"]
     # the 1 mm pixel makes the closed loops part at a flipped reading ...
     assert full["sensor_split_at_s"] is not None and full["sensor_split_at_s"] > 0.2
-    assert full["max_dev_before_split_m"] < 1e-4 < full["max_dev_m"]
+    # (the camera loop also needs the plate to pull the ball from 0.50 s on: what follows
+    # is reported apart, as outside the glued models' assumption)
+    assert full["status"] == "contact-lost" and full["assumption_holds_until_s"] < 0.52
+    assert full["max_dev_before_split_m"] < 1e-4 < full["max_dev_outside_m"]
     # ... while on the same plate motion the two same-physics plants stay together to
     # within Exudyn's own (second-order) error, and the reduced model does not
     assert full["shared_motion_max_dev_m"] < 2 * b["reference_uncertainty_m"]
