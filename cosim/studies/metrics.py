@@ -34,18 +34,27 @@ def tracking_metrics(t, u, v, u_ref, v_ref, angles=(), band: float = 5e-3,
 
 #: Coulomb coefficient of ball on plate when a plant's settings give none (contact.mu)
 MU_DEFAULT = 0.4
+#: a contact point faster than this (m/s) slides: the rolling multibody ball's residual
+#: slip speed (the velocity constraint within a step) stays below 5e-5 m/s on the
+#: violent §4.1 plate steps, a sliding one passes 1e-3 m/s within a tick
+SLIDING_M_S = 1e-3
 
 
-def contact_metrics(t, F_n, F_t, mu: float = MU_DEFAULT) -> dict:
+def contact_metrics(t, F_n, F_t, mu: float = MU_DEFAULT, slip_speed=None) -> dict:
     """Where the models' contact assumption breaks, from the forces a plant's own motion
     implies: ``min_normal_force_n``; ``max_friction_demand`` (|F_t| / F_n while F_n > 0,
     up to the first loss of contact); ``contact_lost_at_s`` (first F_n <= 0, None if
-    never); ``slip_at_s`` (first time the demand exceeds ``mu``, None if never)."""
+    never); ``slip_at_s`` (first time the demand exceeds ``mu``, or, for a plant that
+    can slide (``slip_speed``), the first time it does; None if never)."""
     t, F_n, F_t = np.asarray(t), np.asarray(F_n), np.abs(np.asarray(F_t))
     lost = np.flatnonzero(F_n <= 0.0)
     n = lost[0] if len(lost) else len(t)
     demand = F_t[:n] / F_n[:n] if n else np.zeros(0)
     slip = np.flatnonzero(demand > mu)
+    if slip_speed is not None:  # a sliding ball's demand is mu exactly: its speed says it
+        sliding = np.flatnonzero(np.asarray(slip_speed)[:n] > SLIDING_M_S)
+        if len(sliding) and (not len(slip) or sliding[0] < slip[0]):
+            slip = sliding
     return {"min_normal_force_n": float(F_n.min()) if len(F_n) else None,
             "max_friction_demand": float(demand.max()) if len(demand) else None,
             "contact_lost_at_s": float(t[lost[0]]) if len(lost) else None,

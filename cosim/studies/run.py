@@ -51,7 +51,8 @@ def scenario_metrics(scn, d: dict, mu: float = MU_DEFAULT) -> dict:
                                                      scn.reference["freq_hz"],
                                                      after=scn.stop_time / 2)
     if "F_n" in d and "F_t" in d:
-        metrics.update(contact_metrics(d["time"], d["F_n"], d["F_t"], mu))
+        metrics.update(contact_metrics(d["time"], d["F_n"], d["F_t"], mu,
+                                       d.get("slip_speed")))
     return metrics
 
 

@@ -410,7 +410,8 @@ def _run_model(scn, model: str, settings: dict, seed: int) -> dict:
         if "F_n" in data and "F_t" in data and len(data["time"]):
             from cosim.studies.metrics import MU_DEFAULT, assumption_break, contact_metrics
             contact = contact_metrics(data["time"], data["F_n"], data["F_t"],
-                                      float(settings.get("contact.mu", MU_DEFAULT)))
+                                      float(settings.get("contact.mu", MU_DEFAULT)),
+                                      data.get("slip_speed"))
             broke = assumption_break(contact)
             if broke is not None and (status == "ok" or at is None or broke[1] < at):
                 status, at = broke
