@@ -21,6 +21,7 @@ import numpy as np
 
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError, CosimError
+from cosim.studies.metrics import MU_DEFAULT, contact_metrics
 from cosim.core.motion import tick_motion
 from cosim.core.master import Master
 from cosim.studies.parallel import run_jobs
@@ -43,11 +44,16 @@ def _run_point(args):
     for port in p.inputs:
         m.connect(f"plate.{port}" if port.startswith("beta") else "level.zero", f"plant.{port}")
     err = None
+    record = ["plant.u", "plant.v"] + [f"plant.{c}" for c in ("F_n", "F_t") if c in p.outputs]
     try:
-        r = m.run(horizon, record=["plant.u", "plant.v"])
+        r = m.run(horizon, record=record)
     except CosimError as exc:
         err, r = str(exc), exc.result
-    return r["plant.u"].copy(), r["plant.v"].copy(), err
+    contact = {}
+    if "plant.F_n" in r and len(r):
+        mu = float(settings.get("contact.mu", MU_DEFAULT))
+        contact = contact_metrics(r.time, r["plant.F_n"], r["plant.F_t"], mu)
+    return r["plant.u"].copy(), r["plant.v"].copy(), err, contact
 
 
 def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear", "linear-di"),
@@ -71,13 +77,19 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
     by = {(t[0], t[1], t[2], t[3]): r for t, r in zip(tasks, results)}
     rows = []
     for (a, f, d) in grid:
-        ru, rv, rerr = by[(reference, a, f, d)]
+        ru, rv, rerr, rc = by[(reference, a, f, d)]
         for m in names[1:]:
-            u, v, err = by[(m, a, f, d)]
+            u, v, err, _ = by[(m, a, f, d)]
             n = min(len(u), len(ru))
             dev = float(np.hypot(u[:n] - ru[:n], v[:n] - rv[:n]).max())
+            # where the reference's own motion needs the plate to pull the ball (or more
+            # friction than mu), the glued models are outside their assumption
             rows.append({"model": m, "amplitude_rad": a, "frequency_hz": f, "distance_m": d,
                          "max_dev_m": dev, "within_tol": dev <= tol,
+                         "contact_lost_at_s": rc.get("contact_lost_at_s"),
+                         "slip_at_s": rc.get("slip_at_s"),
+                         "contact_holds": rc.get("contact_lost_at_s") is None
+                         and rc.get("slip_at_s") is None,
                          "status": "ok" if err is None and rerr is None else "failed"})
     wall = time.perf_counter() - t0
     os.makedirs(out_dir, exist_ok=True)
@@ -91,7 +103,10 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
                "points": len(grid), "runs": len(tasks), "jobs": jobs, "wall_s": wall,
                "fraction_within_tol": {m: float(np.mean([r["within_tol"] for r in rows
                                                          if r["model"] == m]))
-                                       for m in names[1:]}}
+                                       for m in names[1:]},
+               "fraction_contact_holds": float(np.mean([r["contact_holds"] for r in rows
+                                                        if r["model"] == names[1]]))
+               if len(names) > 1 else None}
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:
         json.dump(summary, fh, indent=2)
     if plot:
@@ -109,6 +124,8 @@ def _plot(path, model, rows, amps, freqs, dists, tol, reference, horizon):
                              squeeze=False, constrained_layout=True)
     grid = {(r["amplitude_rad"], r["frequency_hz"], r["distance_m"]): r["max_dev_m"]
             for r in rows if r["model"] == model}
+    holds = {(r["amplitude_rad"], r["frequency_hz"], r["distance_m"]): r["contact_holds"]
+             for r in rows if r["model"] == model}
     A = np.degrees(np.array(amps))
     F = np.array(freqs)
     logs = [math.log10(max(v, 1e-12)) for v in grid.values()]
@@ -118,10 +135,18 @@ def _plot(path, model, rows, amps, freqs, dists, tol, reference, horizon):
         im = ax.pcolormesh(A, F, Z, shading="nearest", vmin=vmin, vmax=vmax, cmap="viridis")
         if len(amps) > 1 and len(freqs) > 1 and Z.min() < math.log10(tol) < Z.max():
             ax.contour(A, F, Z, levels=[math.log10(tol)], colors="r", linewidths=1.5)
+        # the region where the reference's ball would leave the plate or slide: hatched,
+        # bounded by its own (white) line
+        C = np.array([[0.0 if holds[(a, f, d)] else 1.0 for a in amps] for f in freqs])
+        if C.any():
+            ax.contourf(A, F, C, levels=[0.5, 1.5], hatches=["//"], colors="none")
+            if len(amps) > 1 and len(freqs) > 1 and not C.all():
+                ax.contour(A, F, C, levels=[0.5], colors="w", linewidths=1.5)
         ax.set_title(f"u(0) = {d:g} m", fontsize=9)
         ax.set_xlabel("tilt amplitude [deg]")
     axes[0][0].set_ylabel("frequency [Hz]")
     fig.colorbar(im, ax=axes[0].tolist(), label=f"log10 max deviation over {horizon:g} s [m]")
-    fig.suptitle(f"{model} vs {reference}: red line = {tol * 1e3:g} mm", fontsize=10)
+    fig.suptitle(f"{model} vs {reference}: red line = {tol * 1e3:g} mm; hatched: contact "
+                 f"lost or slipping (the reference's own forces)", fontsize=10)
     fig.savefig(path, dpi=100)
     plt.close(fig)
