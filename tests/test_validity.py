@@ -39,9 +39,9 @@ def test_the_contact_boundary_is_where_the_plate_accelerates_away_faster_than_g(
     """A sine tilt beta = A sin(w t) with the ball at the pivot (u = 0): the surface under
     the ball does not move, the normal force is m g cos(beta) - m u beta'' ... > 0, the
     contact holds; at u0 = 0.3 m and 4 Hz the plate's acceleration under the ball,
-    u0 A w^2, passes g cos(A) for A above about 1.2 deg: the contact is lost there (or
+    u0 A w^2, passes g cos(A) for A above about 3 deg: the contact is lost there (or
     the ball slides before)."""
-    amps = [math.radians(0.5), math.radians(2.0)]
+    amps = [math.radians(0.5), math.radians(4.0)]
     s = validity_map(amps, [4.0], [0.0, 0.3], models=("linear",), horizon=0.5,
                      out_dir=str(tmp_path), progress=False)
     rows = {(round(math.degrees(float(r["amplitude_rad"])), 3), float(r["distance_m"])): r
@@ -52,5 +52,5 @@ def test_the_contact_boundary_is_where_the_plate_accelerates_away_faster_than_g(
         assert (r["contact_holds"] == "False") == away, (deg, d, r)
     # (it slides first: the friction the rolling ball needs passes mu = 0.4 before the
     # normal force reaches zero)
-    assert rows[(2.0, 0.3)]["slip_at_s"] != "" or rows[(2.0, 0.3)]["contact_lost_at_s"] != ""
+    assert rows[(4.0, 0.3)]["slip_at_s"] != "" or rows[(4.0, 0.3)]["contact_lost_at_s"] != ""
     assert 0.0 < s["fraction_contact_holds"] < 1.0

@@ -138,10 +138,13 @@ def _plot(path, model, rows, amps, freqs, dists, tol, reference, horizon):
         # the region where the reference's ball would leave the plate or slide: hatched,
         # bounded by its own (white) line
         C = np.array([[0.0 if holds[(a, f, d)] else 1.0 for a in amps] for f in freqs])
-        if C.any():
+        if C.any() and len(amps) > 1 and len(freqs) > 1:
             ax.contourf(A, F, C, levels=[0.5, 1.5], hatches=["//"], colors="none")
-            if len(amps) > 1 and len(freqs) > 1 and not C.all():
+            if not C.all():
                 ax.contour(A, F, C, levels=[0.5], colors="w", linewidths=1.5)
+        elif C.any():  # a line of points: mark them
+            fi, ai = np.nonzero(C)
+            ax.scatter(A[ai], F[fi], marker="x", color="w", s=60)
         ax.set_title(f"u(0) = {d:g} m", fontsize=9)
         ax.set_xlabel("tilt amplitude [deg]")
     axes[0][0].set_ylabel("frequency [Hz]")
