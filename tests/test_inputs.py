@@ -63,6 +63,11 @@ def write_motion(path, stop, names, h=H):
     return str(path)
 
 
+def full(table):
+    """The whole tick table, 0..N (the run itself evaluates it a chunk at a time)."""
+    return table.evaluate(0, table.n_ticks + 1)
+
+
 @pytest.fixture(scope="module")
 def files(tmp_path_factory):
     d = tmp_path_factory.mktemp("motion")
@@ -188,7 +193,7 @@ def test_each_tick_meets_the_interpolant_at_both_ends(tmp_path, given):
         else:
             s = BPoly.from_derivatives(t, np.column_stack(cols[3 * axis:3 * axis + 3]))
             ang, rate = s(x), s(x, 1)
-        tab = table._table[:, 3 * axis:3 * axis + 3]
+        tab = full(table)[:, 3 * axis:3 * axis + 3]
         assert np.allclose(tab[:, 0], ang[:-1], rtol=0, atol=1e-15)
         assert np.allclose(tab[:, 2], np.diff(rate) / H, rtol=0, atol=1e-11)
         assert np.allclose(tab[:, 1], np.diff(ang) / H - np.diff(rate) / 2, rtol=0, atol=1e-12)
@@ -203,9 +208,10 @@ def test_do_step_hands_each_tick_its_row(tmp_path):
     write_motion(tmp_path / "m.csv", 10.0, KIN)
     table = InputTable(str(tmp_path / "m.csv"), KIN, 10.0)
     table.setup(H)
+    tab = full(table)
     for k in (0, 1, 4095, 4096, 9999, 10000, 17):
         table.do_step(k, 1)
-        assert table.get_outputs() == table._table[k].tolist()
+        assert table.get_outputs() == tab[k].tolist()
     with pytest.raises(SimulationError, match=r"m\.csv was evaluated up to 10 s"):
         table.do_step(10001, 1)
 
@@ -223,9 +229,9 @@ def test_chunks_give_the_global_interpolant(tmp_path):
     whole = InputTable(str(tmp_path / "f.csv"), need, 6.0, chunk_rows=10 ** 6)
     for chunk in (200, 777):
         part = InputTable(str(tmp_path / "f.csv"), need, 6.0, chunk_rows=chunk)
-        assert np.abs(part._table - whole._table).max() <= 1e-12
+        assert np.abs(full(part) - full(whole)).max() <= 1e-12
     ref = make_interp_spline(t, np.array([motion(x)[0] for x in t]), k=5)
-    assert np.abs(whole._table[:, 1] - ref(np.arange(6001) * H)).max() <= 1e-15
+    assert np.abs(full(whole)[:, 1] - ref(np.arange(6001) * H)).max() <= 1e-15
 
 
 def test_comments_blank_lines_bom_and_crlf_do_not_change_the_values(tmp_path):
@@ -237,8 +243,8 @@ def test_comments_blank_lines_bom_and_crlf_do_not_change_the_values(tmp_path):
         r + ("\n# note" if i % 300 == 7 else "\n" if i % 500 == 3 else "")
         for i, r in enumerate(rows[1:])]
     (tmp_path / "m.csv").write_bytes("\r\n".join(mixed).encode("utf-8"))
-    a = InputTable(plain, KIN, 2.0, chunk_bytes=5000)._table
-    b = InputTable(str(tmp_path / "m.csv"), KIN, 2.0, chunk_bytes=5000)._table
+    a = full(InputTable(plain, KIN, 2.0, chunk_bytes=5000))
+    b = full(InputTable(str(tmp_path / "m.csv"), KIN, 2.0, chunk_bytes=5000))
     assert np.array_equal(a, b)
     # a line that is not UTF-8 is named
     (tmp_path / "u.csv").write_bytes(b"time,alpha,beta\n0,0,0\n0.5,\xff,0\n1,0,0\n")
@@ -250,11 +256,11 @@ def test_a_repeated_time_is_a_jump(tmp_path):
     """FMPy's convention: the value before a repeated time holds up to it, the one
     after from then on; the tick before the jump moves on the old side to its end."""
     (tmp_path / "f.csv").write_text("time,F1,F2\n0,0,0\n0.5,0,0\n0.5,1,2\n1,1,2\n")
-    tab = InputTable(str(tmp_path / "f.csv"), ("F1", "F2"), 1.0)._table
+    tab = full(InputTable(str(tmp_path / "f.csv"), ("F1", "F2"), 1.0))
     assert (tab[:500] == 0).all() and np.allclose(tab[500:], [1.0, 2.0], rtol=0, atol=1e-15)
     (tmp_path / "a.csv").write_text("time,alpha,beta\n0,0,0\n0.25,0.01,0\n0.5,0.02,0\n"
                                     "0.5,-0.01,0.01\n0.75,-0.01,0.01\n1,-0.01,0.01\n")
-    tab = InputTable(str(tmp_path / "a.csv"), KIN, 1.0)._table
+    tab = full(InputTable(str(tmp_path / "a.csv"), KIN, 1.0))
     # before: a straight line 0.04 rad/s (a quintic through collinear points is one)
     assert np.allclose(tab[:500, 0], 0.04 * np.arange(500) * H, atol=1e-15)
     assert np.allclose(tab[:500, 1], 0.04, atol=1e-12)
@@ -263,7 +269,7 @@ def test_a_repeated_time_is_a_jump(tmp_path):
     assert np.allclose(tab[500:, [1, 2, 4, 5]], 0.0, atol=1e-12)
     # a jump between two ticks takes effect at the next tick
     (tmp_path / "m.csv").write_text("time,F1,F2\n0,0,0\n0.5005,0,0\n0.5005,1,2\n1,1,2\n")
-    tab = InputTable(str(tmp_path / "m.csv"), ("F1", "F2"), 1.0)._table
+    tab = full(InputTable(str(tmp_path / "m.csv"), ("F1", "F2"), 1.0))
     assert (tab[:501] == 0).all() and np.allclose(tab[501:], [1.0, 2.0], rtol=0, atol=1e-15)
 
 
@@ -417,10 +423,10 @@ def test_random_valid_files_replay(tmp_path, f):
     path.write_text(text)
     stop = float(rows[-1][0])
     table = InputTable(str(path), KIN, stop)
-    tab = table._table
+    tab = full(table)
     assert tab.shape == (round(stop / H) + 1, 6) and np.isfinite(tab).all()
     # parsed in blocks of a few lines (fast and line-by-line parsers mixed): the same
-    assert np.array_equal(InputTable(str(path), KIN, stop, chunk_bytes=97)._table, tab)
+    assert np.array_equal(full(InputTable(str(path), KIN, stop, chunk_bytes=97)), tab)
     # at a row's own tick the angle is the row's value (the later row at a jump)
     for row in rows:
         k = round(float(row[0]) / H)

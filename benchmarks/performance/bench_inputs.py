@@ -91,7 +91,7 @@ def _bare(fmu_path, stop):
 
 
 def speed(plants, repeat, tmp):
-    from cosim.fmi.component import make_fmu_plant
+    from cosim.plants.fmu_plants import make_fmu_plant
     files = {T: write_motion(os.path.join(tmp, f"m{T}.csv"), T, KIN) for T in (10, 60)}
     rows = []
     for plant in plants:

@@ -21,15 +21,19 @@ on its own. The tick that ends at (or spans) the jump moves on the old side's mo
 its end; the next tick starts on the new side (a jump between ticks takes effect at the
 next tick).
 
-The file is read once, at construction, in blocks of ``chunk_bytes`` (pyarrow's CSV
-parser for a block of plain numbers; numpy's, line by line, for one with comments or
-names; a cell-by-cell scan only to locate a refused row), and evaluated on the tick grid
-t_k = k h in chunks of rows with a local interpolant (the quintic and cubic splines are
-fitted on the chunk with ``MARGIN_ROWS`` rows on either side, whose influence on the
-chunk's own ticks is far below rounding: a spline's response to a far row decays
-geometrically with the number of rows between). Memory is the tick table (the plant's
-inputs at every tick, 48 bytes a tick for a plate) plus one block, whatever the file's
-length; rows past the stop time are checked, not kept.
+The file is read and checked once, at construction, in blocks of ``chunk_bytes``
+(pyarrow's CSV parser for a block of plain numbers; numpy's, line by line, for one with
+comments or names; a cell-by-cell scan only to locate a refused row). Its rows are split
+into pieces of about ``chunk_rows`` rows, each interpolated on its own (the quintic and
+cubic splines are fitted on the piece with ``MARGIN_ROWS`` rows on either side, whose
+influence on the piece's own ticks is far below rounding: a spline's response to a far
+row decays geometrically with the number of rows between) and giving the ticks
+t_k = k h between its inner rows. The tick table (the plant's inputs at each tick, 48
+bytes a tick for a plate) is evaluated lazily, ``chunk_ticks`` ticks at a time, when the
+run reaches them: every tick is evaluated from the same piece's interpolant as a whole
+evaluation at set-up would, so the numbers do not depend on the chunks. Memory is the
+rows used (those up to the stop time, with the columns the plant needs) plus one chunk
+of ticks, whatever the stop time; rows past the stop time are checked, not kept.
 
 The plant sees at tick k the triple (angle, rate, acceleration) that it extrapolates over
 the tick as angle + rate tau + acceleration tau^2 / 2 (docs/semantics.md). A constant
@@ -59,6 +63,7 @@ a time range that does not cover 0..stop time.
 
 from __future__ import annotations
 
+import bisect
 import math
 
 import numpy as np
@@ -67,7 +72,7 @@ from scipy.interpolate import make_interp_spline
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, SimulationError
 
-__all__ = ["InputTable", "CHUNK_ROWS", "CHUNK_BYTES", "MARGIN_ROWS"]
+__all__ = ["InputTable", "CHUNK_ROWS", "CHUNK_BYTES", "CHUNK_TICKS", "MARGIN_ROWS"]
 
 #: rows interpolated at a time
 CHUNK_ROWS = 50_000
@@ -75,6 +80,8 @@ CHUNK_ROWS = 50_000
 CHUNK_BYTES = 4 << 20
 #: rows of overlap on either side of a chunk for the local splines
 MARGIN_ROWS = 64
+#: ticks of the table evaluated at a time (3 MB for a plate's six inputs)
+CHUNK_TICKS = 65_536
 #: ticks of the table converted to Python lists at a time (do_step reads one list)
 _BLOCK_TICKS = 4096
 #: tick times within this many ticks of a row's time count as that time
@@ -89,11 +96,22 @@ def _ticks_from(t: float, h: float) -> int:
     return max(0, math.ceil(t / h - _TICK_TOL))
 
 
-def _hermite(t, y, d1, d2, x):
+def _on_rows(t, x) -> bool:
+    """Whether every time in ``x`` is on one of the rows' times ``t`` (within 1e-9 of
+    the row interval: the rounding of k h against the file's times, for a file sampled
+    on the tick grid). Pointwise, then all: the same answer for ``x`` in pieces."""
+    i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
+    s = (x - t[i]) / (t[i + 1] - t[i])
+    return bool(np.all(np.minimum(np.abs(s), np.abs(1.0 - s)) <= 1e-9))
+
+
+def _hermite(t, y, d1, d2, x, on_rows=None):
     """Value and first derivative at ``x`` of the piecewise Hermite polynomial through
     ``y`` and its derivative ``d1`` (and second derivative ``d2``, if not None) at the
     rows' times ``t``: cubic per interval, or quintic with ``d2``. Local to each
-    interval, so a chunk's values do not depend on rows outside it."""
+    interval, so a chunk's values do not depend on rows outside it. ``on_rows`` is
+    :func:`_on_rows` over all the ticks the rows give (computed on ``x`` if None): a part
+    of those ticks takes the branch that all of them take, so the bits are the same."""
     if len(t) == 1:  # a one-row segment: its Taylor polynomial
         dx = (x - t[0])[:, None]
         acc = 0.0 if d2 is None else d2[0]
@@ -101,9 +119,8 @@ def _hermite(t, y, d1, d2, x):
     i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, len(t) - 2)
     dt = (t[i + 1] - t[i])[:, None]
     s = (x - t[i])[:, None] / dt
-    if np.all(np.minimum(np.abs(s), np.abs(1.0 - s)) <= 1e-9):
-        # every tick on a row (within 1e-9 of the interval: the rounding of k h against
-        # the file's times, for a file sampled on the tick grid): the rows' own values
+    if _on_rows(t, x) if on_rows is None else on_rows:
+        # every tick on a row: the rows' own values
         near = np.where(s[:, 0] > 0.5, i + 1, i)
         return y[near], d1[near]
     y0, y1, p0, p1 = y[i], y[i + 1], d1[i] * dt, d1[i + 1] * dt
@@ -128,24 +145,77 @@ def _hermite(t, y, d1, d2, x):
     return val, der / dt
 
 
-def _spline(t, y, x, k: int, derivative: bool):
-    """Interpolating spline of degree k (lower for few rows) through y at t, at x."""
+def _spline(t, y, x, k: int, derivative: bool, fit=None):
+    """Interpolating spline of degree k (lower for few rows) through y at t, at x; ``fit``
+    is that spline already fitted (:func:`_fits`)."""
     if len(t) == 1:  # a one-row segment holds its value
         val = np.repeat(y[:1], len(x), axis=0)
         return (val, np.zeros_like(val)) if derivative else (val, None)
-    s = make_interp_spline(t, y, k=min(k, len(t) - 1))
+    s = make_interp_spline(t, y, k=min(k, len(t) - 1)) if fit is None else fit
     return s(x), (s(x, 1) if derivative else None)
 
 
+_DEGREE = {"spline5": 5, "spline3": 3}
+
+
+class _Piece:
+    """The ticks ``k_lo`` .. ``k_hi - 1`` and the file rows they are interpolated from:
+    times ``t`` and the used columns ``v`` (in the order of ``InputTable._src``)."""
+
+    __slots__ = ("k_lo", "k_hi", "t", "v")
+
+    def __init__(self, k_lo: int, k_hi: int, t: np.ndarray, v: np.ndarray):
+        self.k_lo, self.k_hi, self.t, self.v = k_lo, k_hi, t, v
+
+
+def _fits(piece: _Piece, groups, h: float, chunk_ticks: int):
+    """What evaluating ``piece`` at any of its ticks needs, computed once: the fitted
+    spline of each spline group (None for the others and for a one-row piece) and, with a
+    Hermite group, :func:`_on_rows` over all of the piece's ticks (in chunks of
+    ``chunk_ticks``, so that the memory is one chunk's)."""
+    t, v = piece.t, piece.v
+    splines = [make_interp_spline(t, v[:, src], k=min(_DEGREE[kind], len(t) - 1))
+               if kind in _DEGREE and len(t) > 1 else None for kind, src, _ in groups]
+    on_rows = None
+    if len(t) > 1 and any(kind == "hermite" for kind, _, _ in groups):
+        on_rows = True
+        for k in range(piece.k_lo, piece.k_hi, chunk_ticks):
+            if not _on_rows(t, np.arange(k, min(k + chunk_ticks, piece.k_hi)) * h):
+                on_rows = False
+                break
+    return splines, on_rows
+
+
+def _values(t, v, x, groups, n_state: int, fits=None):
+    """The interpolated state (angle and rate, or value, per group) at times ``x`` from
+    the rows ``t``, ``v``; ``fits`` from :func:`_fits` (or None: fitted on ``x``)."""
+    splines, on_rows = fits if fits is not None else ([None] * len(groups), None)
+    out = np.empty((len(x), n_state))
+    for (kind, src, dst), fit in zip(groups, splines):
+        if kind == "spline5":
+            val, der = _spline(t, v[:, src], x, 5, True, fit)
+            out[:, dst[0]], out[:, dst[1]] = val[:, 0], der[:, 0]
+        elif kind == "spline3":
+            val, _ = _spline(t, v[:, src], x, 3, False, fit)
+            out[:, dst[0]] = val[:, 0]
+        else:
+            d2 = v[:, src[2]:src[2] + 1] if len(src) == 3 else None
+            val, der = _hermite(t, v[:, src[0]:src[0] + 1], v[:, src[1]:src[1] + 1], d2, x,
+                                on_rows)
+            out[:, dst[0]], out[:, dst[1]] = val[:, 0], der[:, 0]
+    return out
+
+
 class _Reader:
-    """One pass over the file: checks every row and evaluates the ticks as it goes."""
+    """One pass over the file: checks every row and splits the rows into the pieces that
+    the ticks are interpolated from (evaluated later, by the table, chunk by chunk)."""
 
     def __init__(self, table: "InputTable", h: float, chunk_rows: int):
         self.tab, self.h = table, h
         self.path, self.name = table.path, table.name
         self.chunk_rows = chunk_rows
         self.n_last = table.n_ticks + 1       # the triple at tick N needs the tick after it
-        self.state = np.empty((self.n_last + 1, table._n_state))
+        self.pieces = []                      # _Piece, consecutive, from tick 0 to n_last
         self.end_values = {}                  # tick -> state at its end, where a jump follows
         self.next_k = 0
         self.buf_t = np.empty(0)
@@ -313,7 +383,9 @@ class _Reader:
         k_j = _ticks_from(t_jump, self.h)
         self._evaluate(k_j)
         if 1 <= k_j <= self.n_last and self.buf_t.size:
-            self.end_values[k_j - 1] = self._values(np.array([k_j * self.h]))[0]
+            self.end_values[k_j - 1] = _values(self.buf_t, self.buf_v,
+                                               np.array([k_j * self.h]), self.tab._groups,
+                                               self.tab._n_state)[0]
         self.buf_t, self.buf_v = self.buf_t[:0], self.buf_v[:0]
 
     def finish(self):
@@ -325,32 +397,17 @@ class _Reader:
             self.refuse(self.prev_line, "time", f"the last row is at {self.prev_t!r} s",
                         self.prev_t, expected=f"rows up to the stop time {N * self.h:g} s")
         self._evaluate(self.n_last + 1)
-        return self.state
+        return self.pieces
 
     def _evaluate(self, k_hi):
-        """Fill the state rows of ticks next_k .. k_hi - 1 from the buffered rows."""
+        """The ticks next_k .. k_hi - 1 come from the buffered rows: one piece. The buffer
+        is never written in place (only replaced), so the piece keeps its rows as they
+        are now."""
         k_hi = min(k_hi, self.n_last + 1)
         if k_hi <= self.next_k or not self.buf_t.size:
             return
-        self.state[self.next_k:k_hi] = self._values(np.arange(self.next_k, k_hi) * self.h)
+        self.pieces.append(_Piece(self.next_k, k_hi, self.buf_t, self.buf_v))
         self.next_k = k_hi
-
-    def _values(self, x):
-        """The interpolated state (angle and rate, or value, per group) at times x."""
-        out = np.empty((len(x), self.tab._n_state))
-        t, v = self.buf_t, self.buf_v
-        for kind, src, dst in self.tab._groups:
-            if kind == "spline5":
-                val, der = _spline(t, v[:, src], x, 5, True)
-                out[:, dst[0]], out[:, dst[1]] = val[:, 0], der[:, 0]
-            elif kind == "spline3":
-                val, _ = _spline(t, v[:, src], x, 3, False)
-                out[:, dst[0]] = val[:, 0]
-            else:
-                d2 = v[:, src[2]:src[2] + 1] if len(src) == 3 else None
-                val, der = _hermite(t, v[:, src[0]:src[0] + 1], v[:, src[1]:src[1] + 1], d2, x)
-                out[:, dst[0]], out[:, dst[1]] = val[:, 0], der[:, 0]
-        return out
 
 
 def _number(cell: str):
@@ -383,6 +440,9 @@ class InputTable(Component):
         Rows interpolated at a time (default ``CHUNK_ROWS``).
     chunk_bytes : int, optional
         Bytes of the file parsed at a time (default ``CHUNK_BYTES``).
+    chunk_ticks : int, optional
+        Ticks of the table evaluated at a time (default ``CHUNK_TICKS``); the numbers do
+        not depend on it, the memory held does.
 
     Attributes
     ----------
@@ -402,7 +462,7 @@ class InputTable(Component):
 
     def __init__(self, path: str, needed: tuple[str, ...], stop_time: float,
                  name: str = "input", h: float = 1e-3, chunk_rows: int = CHUNK_ROWS,
-                 chunk_bytes: int = CHUNK_BYTES):
+                 chunk_bytes: int = CHUNK_BYTES, chunk_ticks: int = CHUNK_TICKS):
         self.name = name
         self.path = str(path)
         self.outputs = tuple(needed)
@@ -410,6 +470,7 @@ class InputTable(Component):
         self.stop_time = float(stop_time)
         self.chunk_rows = max(int(chunk_rows), 1)
         self.chunk_bytes = max(int(chunk_bytes), 1)
+        self.chunk_ticks = max(int(chunk_ticks), 1)
         self._read(float(h))
 
     # --- reading -----------------------------------------------------------------------
@@ -526,22 +587,75 @@ class InputTable(Component):
                 raise ConfigurationError(self.name, f"{self.path} line {line} is not UTF-8 "
                                          "text", variable="file",
                                          expected="a UTF-8 CSV file") from None
-            state = reader.finish()
-        end = state[1:]                       # the state at each tick's end ...
-        if reader.end_values:                 # ... on the old side of a jump
-            end = end.copy()
-            for k, row in reader.end_values.items():
-                end[k] = row
-        self._table = self._per_tick(state[:-1], end, h)
-        first = self._start_values(state, end, h)
-        self.values_at_zero = dict(zip(self.outputs, first))
+            pieces = reader.finish()
+        self._pieces = pieces
+        self._piece_ends = [p.k_hi for p in pieces]
+        self._end_values = reader.end_values
+        self._end_ticks = sorted(reader.end_values)
+        self._fit_cache = {}                  # piece index -> _fits of that piece
+        state, end = self._state_and_end(0, 1)
+        self.values_at_zero = dict(zip(self.outputs, self._start_values(state, end, h)))
+        self._c0, self._chunk = 0, np.empty((0, len(self.outputs)))
         self._rows, self._b0 = [], 0
-        self._y = list(self._table[0])
+        self._y = self.row(0)
+
+    def _state(self, a: int, b: int) -> np.ndarray:
+        """The interpolated state at ticks a .. b - 1, each from its own piece."""
+        out = np.empty((b - a, self._n_state))
+        i = bisect.bisect_right(self._piece_ends, a)   # the first piece with k_hi > a
+        k = a
+        while k < b:
+            p = self._pieces[i]
+            hi = min(b, p.k_hi)
+            fits = self._fit_cache.get(i)
+            if fits is None:
+                # a piece spans many chunks: fitted once, kept while the run is in it
+                fits = _fits(p, self._groups, self.h, self.chunk_ticks)
+                self._fit_cache = {i: fits}
+            out[k - a:hi - a] = _values(p.t, p.v, np.arange(k, hi) * self.h, self._groups,
+                                        self._n_state, fits)
+            k = hi
+            i += 1
+        return out
+
+    def _state_and_end(self, a: int, b: int):
+        """The state at the start and at the end of ticks a .. b - 1: the next tick's
+        start, or the old side's limit where a jump follows."""
+        state = self._state(a, b + 1)
+        end = state[1:]
+        j = bisect.bisect_left(self._end_ticks, a)
+        if j < len(self._end_ticks) and self._end_ticks[j] < b:
+            end = end.copy()
+            for k in self._end_ticks[j:bisect.bisect_left(self._end_ticks, b)]:
+                end[k - a] = self._end_values[k]
+        return state[:-1], end
+
+    def evaluate(self, k0: int, k1: int) -> np.ndarray:
+        """The plant's inputs at ticks ``k0`` .. ``k1 - 1``, one row a tick, in the order
+        of ``outputs`` (the same numbers :meth:`row` hands the plant).
+
+        Parameters
+        ----------
+        k0, k1 : int
+            First tick and one past the last, 0 <= k0 <= k1 <= N + 1 (N: the stop time's
+            tick); the memory is that of k1 - k0 ticks.
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (k1 - k0, len(outputs)).
+        """
+        if not 0 <= k0 <= k1 <= self.n_ticks + 1:
+            raise ValueError(f"ticks {k0}..{k1} outside 0..{self.n_ticks + 1}")
+        if k0 == k1:
+            return np.empty((0, len(self.outputs)))
+        start, end = self._state_and_end(k0, k1)
+        return self._per_tick(start, end, self.h)
 
     def _per_tick(self, start: np.ndarray, end: np.ndarray, h: float) -> np.ndarray:
-        """The plant's inputs at ticks 0..N from the interpolated state at each tick's
-        start and end."""
-        table = np.empty((self.n_ticks + 1, len(self.outputs)))
+        """The plant's inputs at a run of ticks from the interpolated state at each
+        tick's start and end."""
+        table = np.empty((len(start), len(self.outputs)))
         idx = {n: i for i, n in enumerate(self.outputs)}
         for n, where in self._where.items():
             if where[0] == "value":
@@ -570,10 +684,10 @@ class InputTable(Component):
 
     # --- the step protocol -------------------------------------------------------------
     def setup(self, h: float) -> None:
-        if h != self.h:  # the rows are not kept: evaluate the file on the new grid
+        if h != self.h:  # the pieces are cut on the tick grid: split the file again
             self._read(h)
         self._rows, self._b0 = [], 0
-        self._y = list(self._table[0])
+        self._y = self.row(0)
 
     def set_inputs(self, values) -> None:
         pass
@@ -590,9 +704,19 @@ class InputTable(Component):
                 raise SimulationError(self.name, f"{self.path} was evaluated up to "
                                       f"{self.n_ticks * self.h:g} s", time=tick * self.h,
                                       expected="a run no longer than the table's stop time")
+            j = tick - self._c0
+            if not 0 <= j < len(self._chunk):
+                # the next chunk of the table, on a grid of chunks from tick 0 (any order
+                # of ticks gives the same chunks; the numbers do not depend on them). The
+                # old chunk goes first, so that two are never held (a view would keep it)
+                self._chunk = np.empty((0, len(self.outputs)))
+                self._c0 = tick - tick % self.chunk_ticks
+                self._chunk = self.evaluate(self._c0, min(self._c0 + self.chunk_ticks,
+                                                          self.n_ticks + 1))
+                j = tick - self._c0
             # Python lists a block at a time: one list per tick, no per-tick numpy call
             self._b0 = tick
-            self._rows = rows = self._table[tick:tick + _BLOCK_TICKS].tolist()
+            self._rows = rows = self._chunk[j:j + _BLOCK_TICKS].tolist()
             i = 0
         return rows[i]
 
