@@ -292,6 +292,71 @@ def test_reading_memory_is_bounded_by_the_chunk(tmp_path):
     assert big < 1.3 * small and big < size / 4
 
 
+def _sparse(path, stop, dt=0.25):
+    """MOTION's angles every ``dt`` up to ``stop``: few rows for many ticks."""
+    with open(path, "w") as fh:
+        fh.write("time,alpha,beta\n")
+        for i in range(round(stop / dt) + 1):
+            m = motion(i * dt)
+            fh.write(f"{i * dt!r},{m[0]!r},{m[3]!r}\n")
+    return str(path)
+
+
+def _stepped_peak(path, stop, **kw):
+    """tracemalloc's peak over building the table and handing the plant every tick."""
+    tracemalloc.start()
+    table = InputTable(path, KIN, stop, **kw)
+    table.setup(H)
+    for k in range(table.n_ticks + 1):
+        table.do_step(k, 1)
+    _, top = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return top, table
+
+
+def test_table_memory_does_not_grow_with_the_stop_time(tmp_path):
+    """The tick table is evaluated a chunk at a time as the run reaches it: a run ten
+    times longer (on a file of a few rows a second, whose rows are a few kB) holds about
+    the same memory, one chunk, where the whole table would be ten times larger."""
+    path = _sparse(tmp_path / "s.csv", 300.0)
+    short, _ = _stepped_peak(path, 30.0, chunk_ticks=8192)
+    long, table = _stepped_peak(path, 300.0, chunk_ticks=8192)
+    whole = (table.n_ticks + 1) * len(KIN) * 8
+    assert len(table._chunk) <= 8192 and table.n_ticks == 300_000
+    assert long < 1.25 * short and long < whole / 4, (short, long, whole)
+
+
+def test_chunks_of_ticks_do_not_change_the_numbers(tmp_path):
+    """Whatever the chunk of ticks and the order the ticks are asked in, every tick has
+    the bits of the whole table: angles alone, with the derivatives on the tick grid
+    (the rows' own values), across jumps and pieces of rows."""
+    jumps = tmp_path / "j.csv"
+    with open(jumps, "w") as fh:
+        fh.write("time,alpha,alpha_dot,beta,beta_dot\n")
+        for k in range(3001):
+            m = motion(k * H)
+            fh.write(f"{k * H:.3f},{m[0]!r},{m[1]!r},{m[3]!r},{m[4]!r}\n")
+            if k in (700, 1900):   # a jump: the same time again, other values
+                fh.write(f"{k * H:.3f},{m[0] + 0.01!r},{m[1]!r},{m[3]!r},{m[4]!r}\n")
+    cases = [(_sparse(tmp_path / "s.csv", 3.0, dt=0.01), {}),
+             (write_motion(tmp_path / "m.csv", 3.0, KIN), {"chunk_rows": 500}),
+             (str(jumps), {"chunk_rows": 800})]
+    for path, kw in cases:
+        whole = full(InputTable(path, KIN, 3.0, chunk_ticks=10 ** 9, **kw))
+        for chunk in (1, 999, 4096):
+            table = InputTable(path, KIN, 3.0, chunk_ticks=chunk, **kw)
+            assert np.array_equal(full(table), whole)
+            for _ in range(2):   # set-up restarts from tick 0: a second run, the same bits
+                table.setup(H)
+                rows = [table.row(k) for k in range(table.n_ticks + 1)]
+                assert np.array_equal(np.array(rows), whole)
+            for k in (2999, 5, 3000, 1000, 0):
+                assert table.row(k) == whole[k].tolist()
+    # the jumps are in the table: at a jump's tick the angle is the later row's
+    assert whole[700, 0] == pytest.approx(motion(0.7)[0] + 0.01, abs=1e-12)
+    assert whole[1900, 0] == pytest.approx(motion(1.9)[0] + 0.01, abs=1e-12)
+
+
 # --- strict files -----------------------------------------------------------------------
 
 def _table(path, need=KIN, stop=1.0):

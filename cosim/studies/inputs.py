@@ -224,6 +224,7 @@ class _Reader:
         self.prev_line = None
         self.repeat = False                   # the last row repeated the time before it
         self.rows = 0
+        self.arrow = False                    # a block went through pyarrow's parser
 
     # --- errors ----------------------------------------------------------------------
     def refuse(self, line, column, message, time=None, expected="a finite number in every cell"):
@@ -289,6 +290,7 @@ class _Reader:
         import pyarrow.csv as pacsv
         linenos = np.arange(first, first + n)
         cols = self.tab.columns
+        self.arrow = True
         try:
             tab = pacsv.read_csv(pa.BufferReader(data), read_options=pacsv.ReadOptions(
                 column_names=cols, use_threads=False), convert_options=pacsv.ConvertOptions(
@@ -588,6 +590,11 @@ class InputTable(Component):
                                          "text", variable="file",
                                          expected="a UTF-8 CSV file") from None
             pieces = reader.finish()
+        if reader.arrow:
+            # the parser's pool keeps the pages of the blocks it freed; give them back
+            # before the run (a few MB a block read, held to the end otherwise)
+            import pyarrow as pa
+            pa.default_memory_pool().release_unused()
         self._pieces = pieces
         self._piece_ends = [p.k_hi for p in pieces]
         self._end_values = reader.end_values
