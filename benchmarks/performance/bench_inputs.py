@@ -14,7 +14,9 @@
    ends (tick-mean acceleration, start-of-tick rate) and of the old held start-of-tick
    acceleration. Target: <= 1e-8 m.
 3. Memory: peak resident memory of a process that reads a generated file of
-   ``--mb`` MB (200 by default) over its whole span, and of one that only imports.
+   ``--mb`` MB (200 by default) over its whole span and hands out the inputs of every
+   tick, as a replay does (the table is evaluated a chunk of ticks at a time), and of
+   one that only imports.
 
 Run:  .venv/bin/python -m benchmarks.performance.bench_inputs [--repeat 3] [--mb 200]
       [--skip-speed] [--skip-exactness] [--skip-memory]
@@ -244,13 +246,19 @@ KIN = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
 t0 = time.perf_counter()
 if sys.argv[1] != "-":
     t = InputTable(sys.argv[1], KIN, float(sys.argv[2]))
+    t.setup(1e-3)
 secs = time.perf_counter() - t0
+t1 = time.perf_counter()
+if sys.argv[1] != "-":
+    for k in range(t.n_ticks + 1):
+        t.row(k)
+step_secs = time.perf_counter() - t1
 try:
     with open("/proc/self/status") as fh:
         kib = next(int(l.split()[1]) for l in fh if l.startswith("VmHWM:"))
 except (OSError, StopIteration):
     kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(kib, secs)
+print(kib, secs, step_secs)
 """
 
 
@@ -272,19 +280,23 @@ def memory(tmp, mb):
     def run(*args):
         out = subprocess.run([sys.executable, "-c", _READ, *args], check=True,
                              capture_output=True, text=True).stdout.split()
-        return int(out[0]) * 1024, float(out[1])   # KiB
-    base, _ = run("-")
-    peak, secs = run(path, f"{stop:.3f}")
-    peak10, secs10 = run(path, "10")
+        return int(out[0]) * 1024, float(out[1]), float(out[2])   # KiB
+    base, _, _ = run("-")
+    peak, secs, steps = run(path, f"{stop:.3f}")
+    peak10, secs10, steps10 = run(path, "10")
     os.remove(path)
     res = {"file_mb": size / 1e6, "rows": k0, "stop_time_s": stop,
            "import_only_peak_rss_mb": base / 1e6, "read_whole_span_peak_rss_mb": peak / 1e6,
-           "read_whole_span_s": secs, "read_10s_peak_rss_mb": peak10 / 1e6,
-           "read_10s_s": secs10, "tick_table_mb": (round(stop / H) + 1) * 6 * 8 / 1e6}
-    print(f"\nreading a {size / 1e6:.0f} MB file ({k0} rows, {stop:g} s at 1 ms): peak RSS "
-          f"{peak / 1e6:.0f} MB over its whole span ({secs:.1f} s; the tick table alone is "
-          f"{res['tick_table_mb']:.0f} MB), {peak10 / 1e6:.0f} MB for 10 s of it "
-          f"({secs10:.1f} s); a process that only imports: {base / 1e6:.0f} MB")
+           "read_whole_span_s": secs, "every_tick_whole_span_s": steps,
+           "read_10s_peak_rss_mb": peak10 / 1e6, "read_10s_s": secs10,
+           "used_rows_mb": k0 * 7 * 8 / 1e6,
+           "whole_tick_table_mb": (round(stop / H) + 1) * 6 * 8 / 1e6}
+    print(f"\nreading a {size / 1e6:.0f} MB file ({k0} rows, {stop:g} s at 1 ms) and handing "
+          f"out every tick: peak RSS {peak / 1e6:.0f} MB over its whole span (read {secs:.1f} "
+          f"s, every tick {steps:.1f} s; the rows used are {res['used_rows_mb']:.0f} MB, a "
+          f"whole tick table would be {res['whole_tick_table_mb']:.0f} MB), "
+          f"{peak10 / 1e6:.0f} MB for 10 s of it ({secs10:.1f} s); a process that only "
+          f"imports: {base / 1e6:.0f} MB")
     return res
 
 
