@@ -141,7 +141,9 @@ class Result:
                     cols[f"c{j}"] = pa.array(np.asarray(self._columns[n][s:s + block],
                                                         dtype=np.float64))
                 pacsv.write_csv(pa.table(cols), fh, opts)
+                del cols
                 _release(*self._columns.values())
+                pa.default_memory_pool().release_unused()  # the block's buffers, to the OS
 
     def __repr__(self) -> str:
         return (f"Result({len(self.signals)} signals, {len(self)} rows to t = "
