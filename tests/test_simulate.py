@@ -151,4 +151,7 @@ def test_ctrl_c_ends_the_run_like_a_failure_with_the_rows_kept(tmp_path):
     rows = (tmp_path / "o" / "trajectory.csv").read_text().splitlines()
     assert 10 < len(rows) - 1 < 1_000_001
     last_t = float(rows[-1].split(",")[0])
-    assert abs(float(err.split("t=")[1].split(" s")[0]) - last_t) <= 1e-3
+    # the line names the tick it stopped at; the record ends there or one tick before
+    # (when the interruption came before the observers of that tick)
+    stopped = round(float(err.split("t=")[1].split(" s")[0]) / 1e-3)
+    assert stopped - round(last_t / 1e-3) in (0, 1)

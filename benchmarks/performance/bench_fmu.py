@@ -71,7 +71,9 @@ def bare_fmpy(path, kind, seconds):
 
 
 def component_alone(plant, kind, seconds):
-    c = make_fmu_plant(plant, UNBOUNDED)
+    """The FMU plant ``plant`` (a name, or a component already made) stepped alone, no
+    master: set inputs, step, get outputs once per tick."""
+    c = make_fmu_plant(plant, UNBOUNDED) if isinstance(plant, str) else plant
     c.setup(H)
     f = list(_inputs(kind).values())
     n = round(seconds / H)

@@ -21,7 +21,7 @@ import subprocess
 import sys
 import time
 
-from benchmarks.performance.bench_plants import _inputs
+from benchmarks.performance.bench_fmu import component_alone as alone
 from benchmarks.performance.bench_plants import component_in_master as in_master
 from cosim.plants.fmu_plants import ISOLATE, make_fmu_plant
 
@@ -54,21 +54,6 @@ def pipe_echo(n: int) -> float:
     os.close(r2)
     _unpin_master()
     return dt
-
-
-def alone(plant, kind, seconds):
-    c = plant
-    c.setup(H)
-    f = list(_inputs(kind).values())
-    n = round(seconds / H)
-    t0 = time.perf_counter()
-    for k in range(n):
-        c.set_inputs([g(k * H) for g in f])
-        c.do_step(k, 1)
-        c.get_outputs()
-    wall = time.perf_counter() - t0
-    c.terminate()
-    return wall
 
 
 def main(argv=None):

@@ -266,7 +266,9 @@ class Master:
         error = None
         bar = None
         comps = list(self.components.values())
-        t0 = _time.perf_counter()
+        # the wall time is the step loop's (set-up, an FMU's instantiation or a child
+        # process's start, is not stepping); a run that fails in set-up has none
+        self._t_loop = None
         try:
             n_end = to_ticks("master", "stop time", stop_time, h, allow_zero=True)
             if int(every) != every or every < 1:
@@ -289,6 +291,7 @@ class Master:
                 except Exception as exc:  # the component's own failure, with its name
                     raise SimulationError(c.name, f"set-up failed: {type(exc).__name__}: "
                                           f"{exc}", time=0.0) from exc
+            self._t_loop = _time.perf_counter()
             self._loop(comps, ft, n_end, observers, progress)
         except CosimError as exc:
             error = exc
@@ -308,7 +311,7 @@ class Master:
                     pass
             if bar is not None:
                 bar.close()
-        wall = _time.perf_counter() - t0
+        wall = 0.0 if self._t_loop is None else _time.perf_counter() - self._t_loop
         status = "ok" if error is None else getattr(error, "status", "failed")
         if rec is not None:
             result = rec.result(status, error, wall)
