@@ -158,7 +158,7 @@ def in_master(params, seconds, exact):
     m.add(Signal("src", excitation()))
     ic = initial()
     exu = m.add(make_exudyn_plant({**ic, **params}, name="exu", initial_inputs=w0()))
-    ref = m.add(ModelPlant(RentschFull(ball=BALL), name="ref", initial=ic, initial_inputs=w0()))
+    m.add(ModelPlant(RentschFull(ball=BALL), name="ref", initial=ic, initial_inputs=w0()))
     for n in exu.inputs:
         m.connect(f"src.{n}", f"exu.{n}")
         m.connect(f"src.{n}", f"ref.{n}")
