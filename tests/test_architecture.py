@@ -2,9 +2,10 @@
 
 import-linter's graph builder walks the folder of the ``cosim`` package; in the checkout
 ``models/`` and ``controllers/`` live beside it (setuptools maps them onto
-``cosim.models`` and ``cosim.controllers``). So the contracts are checked on a copy of
-the tree laid out as the installed package is, and a test shows that a forbidden import
-in such a copy breaks them.
+``cosim.models`` and ``cosim.controllers``), and ``cosim/models``, ``cosim/controllers``
+are symbolic links to them, so that the graph has them where the installed package does.
+``lint-imports`` in the checkout checks the real tree; a forbidden import in a copy of it
+shows that the contracts do break.
 """
 
 import os
@@ -20,10 +21,9 @@ LINT = Path(sys.executable).with_name("lint-imports")
 
 
 def _stage(dest: Path) -> Path:
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
-    shutil.copytree(ROOT / "cosim", dest / "cosim", ignore=ignore)
-    shutil.copytree(ROOT / "models", dest / "cosim" / "models", ignore=ignore)
-    shutil.copytree(ROOT / "controllers", dest / "cosim" / "controllers", ignore=ignore)
+    """A copy of the package (the linked models/ and controllers/ copied in as folders)."""
+    shutil.copytree(ROOT / "cosim", dest / "cosim",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     return dest
 
 
@@ -33,13 +33,10 @@ def _lint(tree: Path) -> subprocess.CompletedProcess:
                           cwd=tree, env=env, capture_output=True, text=True, timeout=120)
 
 
-@pytest.fixture(scope="module")
-def staged(tmp_path_factory):
-    return _stage(tmp_path_factory.mktemp("lint"))
-
-
-def test_the_import_contracts_are_kept(staged):
-    r = _lint(staged)
+def test_the_import_contracts_are_kept_in_the_checkout():
+    for link, target in (("models", "models"), ("controllers", "controllers")):
+        assert (ROOT / "cosim" / link).resolve() == (ROOT / target).resolve()
+    r = _lint(ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
     assert "3 kept, 0 broken" in r.stdout
 
