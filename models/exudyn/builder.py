@@ -51,6 +51,35 @@ def plate_pose_ker(ic):
     return ic["theta_y0"], -ic["theta_x0"], ic["theta_y_dot0"], -ic["theta_x_dot0"]
 
 
+def simulation_settings(exu, opts, hs: float):
+    """Exudyn's settings for stepping a plant one solver step of ``hs`` at a time:
+    generalized-alpha with ``opts``' spectral radius, modified Newton with a Jacobian per
+    step, a dense solver, no files, no output (every plant that builds a system uses
+    these, so they step alike)."""
+    ss = exu.SimulationSettings()
+    ti = ss.timeIntegration
+    ti.numberOfSteps = 1
+    ti.startTime = 0.0
+    ti.endTime = hs                     # the solver step; every step moves it.endTime
+    ti.verboseMode = 0
+    ti.stepInformation = 0
+    ti.automaticStepSize = False
+    ti.adaptiveStep = True              # a failed Newton solve halves the step
+    ti.generalizedAlpha.spectralRadius = opts.spectral_radius
+    ti.generalizedAlpha.computeInitialAccelerations = True
+    ti.newton.useModifiedNewton = True
+    ti.newton.modifiedNewtonJacUpdatePerStep = True
+    ti.newton.relativeTolerance = opts.newton_relative
+    ti.newton.absoluteTolerance = opts.newton_absolute
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
+    ss.solution.file.write = False
+    ss.solution.sensors.active = False
+    ss.solution.restart.write = False
+    ss.show.statistics = False
+    ss.show.computationTime = False
+    return ss
+
+
 def build_system(spec, w0, h, name):
     import exudyn as exu
     from exudyn import itemInterface as ii
@@ -136,27 +165,6 @@ def build_system(spec, w0, h, name):
             or (not kin and mbs.GetNodeODE2Index(s.plate_node) != 0)):
         raise RuntimeError("unexpected coordinate order in the Exudyn system")
 
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.numberOfSteps = 1
-    ti.startTime = 0.0
-    ti.endTime = s.hs                   # the solver step; every step moves it.endTime
-    ti.verboseMode = 0
-    ti.stepInformation = 0
-    ti.automaticStepSize = False
-    ti.adaptiveStep = True              # a failed Newton solve halves the step
-    ti.generalizedAlpha.spectralRadius = opts.spectral_radius
-    ti.generalizedAlpha.computeInitialAccelerations = True
-    ti.newton.useModifiedNewton = True
-    ti.newton.modifiedNewtonJacUpdatePerStep = True
-    ti.newton.relativeTolerance = opts.newton_relative
-    ti.newton.absoluteTolerance = opts.newton_absolute
-    ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
-    ss.solution.file.write = False
-    ss.solution.sensors.active = False
-    ss.solution.restart.write = False
-    ss.show.statistics = False
-    ss.show.computationTime = False
-    s.settings = ss
+    s.settings = simulation_settings(exu, opts, s.hs)
     s.solver = exu.MainSolverImplicitSecondOrder()
     return s

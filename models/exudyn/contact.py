@@ -61,6 +61,7 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_force
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
+from .builder import simulation_settings
 from .kinematics import (ball_rows, carry_with_plate, cross, mat_t_vec, mat_vec,
                          omega_local, plate_velocity_terms, rot_xyz)
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
@@ -394,28 +395,7 @@ class ExudynContactPlate(Component):
         if mbs.GetNodeODE2Index(nc) != 0:
             raise RuntimeError("unexpected coordinate order in the Exudyn system")
 
-        ss = exu.SimulationSettings()
-        ti = ss.timeIntegration
-        ti.numberOfSteps = 1
-        ti.startTime = 0.0
-        ti.endTime = s.hs
-        ti.verboseMode = 0
-        ti.stepInformation = 0
-        ti.automaticStepSize = False
-        ti.adaptiveStep = True
-        ti.generalizedAlpha.spectralRadius = opts.spectral_radius
-        ti.generalizedAlpha.computeInitialAccelerations = True
-        ti.newton.useModifiedNewton = True
-        ti.newton.modifiedNewtonJacUpdatePerStep = True
-        ti.newton.relativeTolerance = opts.newton_relative
-        ti.newton.absoluteTolerance = opts.newton_absolute
-        ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
-        ss.solution.file.write = False
-        ss.solution.sensors.active = False
-        ss.solution.restart.write = False
-        ss.show.statistics = False
-        ss.show.computationTime = False
-        s.settings = ss
+        s.settings = simulation_settings(exu, opts, s.hs)
         s.solver = exu.MainSolverImplicitSecondOrder()
 
         q = list(c0) + [0.0] * 3

@@ -45,6 +45,7 @@ from cosim.models.ker import KER_BALL, KerParams
 from cosim.core.settings import check_keys, parse_float
 
 from . import KER_KEYS, _common, _half_sizes
+from .builder import simulation_settings
 from .contact import FLY, ROLL, SLIDE, SLIP_EPS, ExudynContactPlate
 from .kinematics import coupled_rows, cross, mat_vec, omega_local, rot_xyz
 from .plant import KER_OUTPUTS, PlantSpec
@@ -379,7 +380,7 @@ class ExudynContactKerPlate(ExudynContactPlate):
         mbs.Assemble()
         if mbs.GetNodeODE2Index(nc) != 6 or mbs.GetNodeODE2Index(npl) != 0:
             raise RuntimeError("unexpected coordinate order in the Exudyn system")
-        s.settings = self._settings(exu, opts, s.hs)
+        s.settings = simulation_settings(exu, opts, s.hs)
         s.solver = exu.MainSolverImplicitSecondOrder()
         q = [0.0, 0.0, 0.0, p0, p1, 0.0] + list(c0) + [0.0] * 3
         v = [0.0, 0.0, 0.0, p0t, p1t, 0.0] + list(vc0) + list(wg0)
@@ -390,31 +391,6 @@ class ExudynContactKerPlate(ExudynContactPlate):
         self._tau = 0.0
         self._restart(q, v, 0.0, phase)
         self._y = self._compute_outputs(0.0)
-
-    @staticmethod
-    def _settings(exu, opts, hs):
-        ss = exu.SimulationSettings()
-        ti = ss.timeIntegration
-        ti.numberOfSteps = 1
-        ti.startTime = 0.0
-        ti.endTime = hs
-        ti.verboseMode = 0
-        ti.stepInformation = 0
-        ti.automaticStepSize = False
-        ti.adaptiveStep = True
-        ti.generalizedAlpha.spectralRadius = opts.spectral_radius
-        ti.generalizedAlpha.computeInitialAccelerations = True
-        ti.newton.useModifiedNewton = True
-        ti.newton.modifiedNewtonJacUpdatePerStep = True
-        ti.newton.relativeTolerance = opts.newton_relative
-        ti.newton.absoluteTolerance = opts.newton_absolute
-        ss.linearSolver.solverType = exu.LinearSolverType.EigenDense
-        ss.solution.file.write = False
-        ss.solution.sensors.active = False
-        ss.solution.restart.write = False
-        ss.show.statistics = False
-        ss.show.computationTime = False
-        return ss
 
     # --- outputs -----------------------------------------------------------------------
     def _compute_outputs(self, tau):
