@@ -114,6 +114,10 @@ def _root(f, ta, fa, tb, fb, tol=1e-14, it=60):
     return tb if abs(fb) < abs(fa) else ta
 
 
+class _System:
+    """What a built plant holds of its Exudyn system (attributes set by the builder)."""
+
+
 class ExudynContactPlate(Component):
     """Rigid ball on Rentsch's kinematically driven gimbal plate, unilateral contact with
     Coulomb friction and restitution (see the module doc for the formulation).
@@ -328,33 +332,38 @@ class ExudynContactPlate(Component):
         return mat_t_vec(A, q[i:i + 3])[2] - self.spec.ball.r
 
     # --- building ----------------------------------------------------------------------
-    def _build(self, w0) -> None:
+    def _new_system(self, w0):
+        """A fresh Exudyn system and the bookkeeping of a run from t = 0:
+        (exudyn, the plant's system holder, its multibody system)."""
         import exudyn as exu
-        from exudyn import itemInterface as ii
 
         self.terminate()
-        sp = self.spec
-        ball, r = sp.ball, sp.ball.r
-        m, J = ball.m, ball.J
-        ic = sp.initial
-        opts = sp.solver
+        opts = self.spec.solver
         SC = exu.SystemContainer()
         mbs = SC.AddSystem()
-
-        class S:
-            pass
-        s = self._sys = S()
+        s = self._sys = _System()
         s.SC, s.mbs, s.exu = SC, mbs, exu
         s.sub = opts.substeps
         s.hs = self.h / opts.substeps
         s.initialised = False
         self._built_with = list(w0)
-        self.w = list(w0)
         self._t0 = 0.0
         self.phase = None
         self.events = []
         self.reinits = 0
         self.steps = 0
+        return exu, s, mbs
+
+    def _build(self, w0) -> None:
+        from exudyn import itemInterface as ii
+
+        exu, s, mbs = self._new_system(w0)
+        sp = self.spec
+        ball, r = sp.ball, sp.ball.r
+        m, J = ball.m, ball.J
+        ic = sp.initial
+        opts = sp.solver
+        self.w = list(w0)
         self.jumps = 0
         self._end_pose = None
 

@@ -298,31 +298,14 @@ class ExudynContactKerPlate(ExudynContactPlate):
 
     # --- building ----------------------------------------------------------------------
     def _build(self, w0) -> None:
-        import exudyn as exu
         from exudyn import itemInterface as ii
 
-        self.terminate()
+        exu, s, mbs = self._new_system(w0)
         sp = self.spec
         ball, r = sp.ball, sp.ball.r
         m, J = ball.m, ball.J
         ic = sp.initial
         opts = sp.solver
-        SC = exu.SystemContainer()
-        mbs = SC.AddSystem()
-
-        class S:
-            pass
-        s = self._sys = S()
-        s.SC, s.mbs, s.exu = SC, mbs, exu
-        s.sub = opts.substeps
-        s.hs = self.h / opts.substeps
-        s.initialised = False
-        self._built_with = list(w0)
-        self._t0 = 0.0
-        self.phase = None
-        self.events = []
-        self.reinits = 0
-        self.steps = 0
 
         # plate (as builder.py, ker): theta_y = p0 about x, theta_x = -p1
         p0, p1 = ic.get("theta_y0", 0.0), -ic.get("theta_x0", 0.0)
