@@ -137,6 +137,8 @@ class ExudynContactPlate(Component):
     _rebuild_on_inputs = True
     #: the plate's motion is the inputs' (False: a body of the system, see contact_ker.py)
     _prescribed = True
+    #: the PlantSpec mode this plant builds
+    _mode = "kinematic"
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
@@ -144,11 +146,11 @@ class ExudynContactPlate(Component):
         self.name = name
         self.spec = spec
         spec.solver.check(name)
-        if spec.mode != "kinematic":
+        if spec.mode != self._mode:
             raise ConfigurationError(name, f"mode {spec.mode!r}", variable="mode",
-                                     expected="kinematic")
+                                     expected=self._mode)
         self.mu, self.e, self.gap0 = float(mu), float(restitution), float(gap0)
-        w0 = [0.0] * 6
+        w0 = [0.0] * len(self.inputs)
         for k, val in (initial_inputs or {}).items():
             w0[self.input_index(k)] = float(val)
         self.w = w0

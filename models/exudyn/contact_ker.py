@@ -73,31 +73,12 @@ class ExudynContactKerPlate(ExudynContactPlate):
     _rebuild_on_inputs = False
     #: the plate is a body: it cannot jump between ticks, nothing to carry over
     _prescribed = False
+    _mode = "ker"
 
     def __init__(self, spec: PlantSpec, mu: float = MU_DEFAULT,
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
                  name: str = "plant", initial_inputs: dict | None = None):
-        self.name = name
-        self.spec = spec
-        spec.solver.check(name)
-        if spec.mode != "ker":
-            raise ConfigurationError(name, f"mode {spec.mode!r}", variable="mode",
-                                     expected="ker")
-        self.mu, self.e, self.gap0 = float(mu), float(restitution), float(gap0)
-        w0 = [0.0, 0.0]
-        for k, val in (initial_inputs or {}).items():
-            w0[self.input_index(k)] = float(val)
-        self.w = w0
-        self._built_with = None
-        self._sys = None
-        self._y = None
-        self.h = None
-        self.phase = None
-        self.events = []
-        self.reinits = 0
-        self.steps = 0
-        self.jumps = 0
-        self._end_pose = None
+        super().__init__(spec, mu, restitution, gap0, name, initial_inputs)
         k = spec.ker
         self._I = (k.J_py, k.J_px, k.J_py if spec.J_pz is None else spec.J_pz)
 
