@@ -80,6 +80,17 @@ def simulation_settings(exu, opts, hs: float):
     return ss
 
 
+def finalize(s) -> None:
+    """End a built system's solver (idempotent; a failure here must not hide the run's
+    own error)."""
+    if s is not None and s.initialised:
+        try:
+            s.solver.FinalizeSolver(s.mbs, s.settings)
+        except Exception:
+            pass
+        s.initialised = False
+
+
 def build_system(spec, w0, h, name):
     import exudyn as exu
     from exudyn import itemInterface as ii

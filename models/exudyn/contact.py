@@ -61,7 +61,7 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_force
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .builder import simulation_settings
+from .builder import finalize, simulation_settings
 from .kinematics import (ball_rows, carry_with_plate, cross, mat_t_vec, mat_vec,
                          omega_local, plate_velocity_terms, rot_xyz)
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
@@ -182,13 +182,7 @@ class ExudynContactPlate(Component):
         return self._y
 
     def terminate(self) -> None:
-        s = self._sys
-        if s is not None and s.initialised:
-            try:
-                s.solver.FinalizeSolver(s.mbs, s.settings)
-            except Exception:
-                pass
-            s.initialised = False
+        finalize(self._sys)
 
     def do_step(self, tick: int, n: int) -> None:
         if tick == 0 and self._rebuild_on_inputs and self.w != self._built_with:

@@ -39,6 +39,7 @@ from cosim.models.contact import (MU_DEFAULT, contact_forces_ker_full,
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
+from .builder import finalize
 from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
                          plate_velocity_terms, rot_xyz)
 
@@ -222,13 +223,7 @@ class ExudynBallPlate(Component):
         return self._y
 
     def terminate(self) -> None:
-        s = self._sys
-        if s is not None and s.initialised:
-            try:
-                s.solver.FinalizeSolver(s.mbs, s.settings)
-            except Exception:
-                pass
-            s.initialised = False
+        finalize(self._sys)
 
     # --- building ----------------------------------------------------------------------
     def _build(self, w0) -> None:
