@@ -37,9 +37,9 @@ DEFAULT_SUITE = ("lqr-step",) + tuple(
     "ker-test3")
 
 
-def run_case(scenario: str, model: str, settings=None, seed: int = 0,
+def run_case(scenario, model: str, settings=None, seed: int = 0,
              mapping: dict | None = None) -> dict:
-    """One scenario on one model.
+    """One scenario (a name or a Scenario) on one model.
 
     Returns a dict: ``data`` (column name -> array, None when refused before the first
     tick), ``error`` (text or None), ``status`` (``ok``, ``failed``, ``off-plate``, ...),

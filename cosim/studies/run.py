@@ -18,7 +18,7 @@ from cosim.studies.metrics import (MU_DEFAULT, assumption_break, contact_metrics
                                    tracking_metrics)
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result
-from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, build
+from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, Scenario, build
 
 __all__ = ["run_scenario", "run_named", "scenario_metrics", "amplitude_ratio"]
 
@@ -56,15 +56,16 @@ def scenario_metrics(scn, d: dict, mu: float = MU_DEFAULT) -> dict:
     return metrics
 
 
-def run_scenario(name: str, plant: str | None = None, seed: int = 0, servo: bool = True,
+def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = True,
                  controller=None, settings: dict | None = None, progress=False,
                  raise_on_failure: bool = True, mapping: dict | None = None) -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
     ----------
-    name : str
-        A scenario of ``cosim.SCENARIOS`` (``python -m cosim scenarios`` lists them).
+    name : str or Scenario
+        A scenario of ``cosim.SCENARIOS`` (``python -m cosim scenarios`` lists them), or
+        a Scenario itself (e.g. one with other parameters, ``dataclasses.replace``).
     plant : str, optional
         A registered plant or an FMU path (default: the scenario's own).
     seed : int
@@ -108,10 +109,13 @@ def run_scenario(name: str, plant: str | None = None, seed: int = 0, servo: bool
     >>> round(r.metrics["settling_time_s"], 1) < 5.0
     True
     """
-    if name not in SCENARIOS:
+    if isinstance(name, Scenario):
+        scn = name
+    elif name in SCENARIOS:
+        scn = SCENARIOS[name]
+    else:
         raise ConfigurationError("scenario", f"unknown scenario '{name}'", variable="scenario",
                                  expected="one of: " + ", ".join(SCENARIOS))
-    scn = SCENARIOS[name]
     master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
                         mapping=mapping)
     error = None

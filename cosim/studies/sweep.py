@@ -392,33 +392,21 @@ def _one_line(exc: BaseException) -> str:
 
 
 def _run_model(scn, model: str, settings: dict, seed: int) -> dict:
-    """One run of ``scn`` on ``model``, as compare-models' run_scenario does it but for a
-    scenario with this point's parameters; every failure is data."""
-    from cosim.studies.scenarios import build
+    """One run of ``scn`` (with this point's parameters) on ``model``, as compare-models
+    runs it (:func:`cosim.studies.compare.run_case`); every failure is data."""
+    from cosim.studies.compare import run_case
     t0 = time.perf_counter()
-    data, error, at, status, contact = None, None, None, "ok", {}
     try:
-        master, rec = build(scn, model, settings, seed=seed)
-        try:
-            master.run(scn.stop_time, record=False)
-        except Exception as exc:  # a failed step, the ball off the plate, a plant's bug
-            error, at = _one_line(exc), getattr(exc, "time", None)
-            status = getattr(exc, "status", "failed")
-        data = {k: np.asarray(v).copy() for k, v in rec.as_dict().items()}
-        if error is not None and at is None and len(data.get("time", ())):
-            at = float(data["time"][-1])
-        if "F_n" in data and "F_t" in data and len(data["time"]):
-            from cosim.studies.metrics import MU_DEFAULT, assumption_break, contact_metrics
-            contact = contact_metrics(data["time"], data["F_n"], data["F_t"],
-                                      float(settings.get("contact.mu", MU_DEFAULT)),
-                                      data.get("slip_speed"))
-            broke = assumption_break(contact)
-            if broke is not None and (status == "ok" or at is None or broke[1] < at):
-                status, at = broke
-    except Exception as exc:  # refused at set-up: this point's value of a parameter
-        error, at, status = _one_line(exc), getattr(exc, "time", None), "failed"
-    return {"data": data, "error": error, "at": at, "status": status,
-            "contact": contact, "wall_s": time.perf_counter() - t0}
+        case = run_case(scn, model, settings, seed)
+    except Exception as exc:  # a plant's own bug while it is built
+        return {"data": None, "error": _one_line(exc), "at": getattr(exc, "time", None),
+                "status": "failed", "contact": {}, "wall_s": time.perf_counter() - t0}
+    data, at = case["data"], case["status_at_s"]
+    if case["error"] is not None and at is None and data is not None and len(data["time"]):
+        at = float(data["time"][-1])
+    return {"data": data, "error": None if case["error"] is None else
+            " ".join(case["error"].split()), "at": at, "status": case["status"],
+            "contact": case.get("contact", {}), "wall_s": case["wall_s"]}
 
 
 def _needs_isolation(model: str) -> bool:
