@@ -37,8 +37,8 @@ class FunctionBlock(Component):
         inputs held over it, and its outputs belong to that end time (a plant-like
         block; breaks algebraic loops).
     initial : dict, optional
-        Outputs before the first sample (default: ``fn(0, zeros)`` for feedthrough
-        blocks is not called early; the outputs start at 0).
+        Outputs before the first step (default 0 for every output; ``fn`` is not called
+        before then).
 
     Raises
     ------
