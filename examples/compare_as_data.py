@@ -1,7 +1,7 @@
 """compare-models from Python: the tables as data, files only if you ask for them."""
 
 import cosim
-from cosim.studies.compare import status_words
+from cosim.studies.report import status_words
 
 if __name__ == "__main__":
     c = cosim.compare_models(["lqr-step", "plate-step"], models=["full", "reduced", "linear"])

@@ -1,4 +1,14 @@
-import os
-import sys
+"""Shared fixtures: the default compare-models suite, run once for the tests that read it."""
 
-sys.path.insert(0, os.path.dirname(__file__))
+import pytest
+
+
+@pytest.fixture(scope="session")
+def default_suite(tmp_path_factory):
+    """The built-in suite on two workers, the physical ball included, with its files
+    written (``default_suite.out_dir``): what ``python -m cosim compare-models`` makes."""
+    from cosim.studies.compare import compare_models
+    out = tmp_path_factory.mktemp("compare-models")
+    c = compare_models(jobs=2, out_dir=str(out))
+    c.out_dir = out
+    return c

@@ -79,8 +79,8 @@ def test_same_scenario_same_seed_same_bits():
         assert a[s].tobytes() == b[s].tobytes(), s
 
 
-def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
-    s = compare_models(jobs=2)
+def test_default_suite_checks_rentschs_41_claims_in_parallel(default_suite):
+    s = default_suite.summary()
     assert set(DEFAULT_SUITE) == set(s["scenarios"])
     assert s["scenarios"]["beam-wave"]["reference"] == "beam"
     claims = s["claims"]
@@ -107,9 +107,12 @@ def test_default_suite_checks_rentschs_41_claims_in_parallel(tmp_path):
     # the two claims that compare gaps over a common horizon are checkable on every pair
     gaps = [c for c in claims if "over_s" in c["numbers"]]
     assert len(gaps) == 6 and all(c["holds"] for c in gaps)
-    serial = compare_models(["beam-wave", "lqr-step"], jobs=1)
+    # the same rows in this process, without workers (and without the physical ball)
+    serial = compare_models(["beam-wave", "lqr-step"], jobs=1, physical=False)
     for name in ("beam-wave", "lqr-step"):
-        assert serial["scenarios"][name]["models"] == s["scenarios"][name]["models"]
+        for m, row in serial["scenarios"][name]["models"].items():
+            par = s["scenarios"][name]["models"][m]
+            assert {k: v for k, v in par.items() if not k.startswith("physical")} == row
 
 
 def test_compare_models_cli(tmp_path):
@@ -117,7 +120,8 @@ def test_compare_models_cli(tmp_path):
                         "lqr-step", "--out", "cm", "--no-progress"], cwd=tmp_path,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert "max dev [m]" in r.stdout and "linear-di" in r.stdout and "exudyn" in r.stdout
+    assert "max_dev_m" in r.stdout and "linear-di" in r.stdout and "exudyn" in r.stdout
+    assert "The physical ball (`exudyn-contact`) rolls throughout." in r.stdout
     r = subprocess.run([sys.executable, "-m", "cosim", "compare-models", "--models", "full,ker",
                         "--scenario", "lqr-step", "--out", "cm2", "--no-progress"],
                        cwd=tmp_path, capture_output=True, text=True)
@@ -150,8 +154,7 @@ def test_a_users_fmu_joins_the_comparison(tmp_path):
 # --- the report people look at: error bars, statuses, summary, shared motion -----------
 
 def test_report_has_the_references_error_bar_verdicts_and_every_trajectory(tmp_path):
-    c = compare_models(["lqr-step", "beam-sine"], models=None)
-    c.write(str(tmp_path))
+    c = compare_models(["lqr-step", "beam-sine"], models=None, out_dir=str(tmp_path))
     s = json.loads((tmp_path / "summary.json").read_text())
     lqr = s["scenarios"]["lqr-step"]
     # Exudyn's own error (Richardson from 2 solver steps per tick) is sub-micrometre here,
@@ -165,30 +168,51 @@ def test_report_has_the_references_error_bar_verdicts_and_every_trajectory(tmp_p
     u = c.runs["beam-sine"]["beam"]["u"]
     assert 0.99 < abs(u[-1]) <= 1.0 and beam["beam"]["status_at_s"] < 20.0
     assert beam["beam"]["t_end_s"] == pytest.approx(beam["beam"]["status_at_s"] - 1e-3, abs=2e-3)
+    # the window ends where the first ball reaches the edge
+    assert beam["beam-linear"]["window_s"][1] <= beam["beam-linear"]["t_end_s"]
+    assert s["scenarios"]["beam-sine"]["physical"] is None       # no contact beam
     report = (tmp_path / "report.md").read_text()
     head = report.split("## lqr-step")[0]
-    assert "![summary](summary.png)" in head and "reduced stays within 1 mm" in head
+    assert "![summary](summary.png)" in head and "**How to read this.**" in head
+    assert "- reduced: within 1 mm of the rolling reference in 0 of 1 scenarios, beyond " \
+           "it in 1 (lqr-step (8.13 mm))" in head
     assert f"left the plate at t = {beam['beam']['status_at_s']:.3f} s" in report
     assert (tmp_path / "summary.png").stat().st_size > 10_000
+    assert (tmp_path / "lqr-step.png").stat().st_size > 10_000
     for name in ("lqr-step", "beam-sine"):
         rows = (tmp_path / "trajectories" / f"{name}.csv").read_text().splitlines()
         assert len(rows) > 1000 and rows[0].startswith("time,u_ref,v_ref")
 
 
-def test_camera_loop_is_also_compared_on_the_references_plate_motion():
+def test_camera_loop_headline_is_the_shared_plate_motion():
     c = compare_models(["rentsch-sync"], models=["exudyn", "full", "reduced"])
     b = c.scenarios["rentsch-sync"]
-    full, reduced = b["models"]["full"], b["models"]["reduced"]
-    # the 1 mm pixel makes the closed loops part at a flipped reading ...
+    assert b["headline"] == "shared motion"
+    full, reduced, ref = b["models"]["full"], b["models"]["reduced"], b["models"]["exudyn"]
+    # the rolling reference's ball would need the plate to pull it from 0.50 s on: the
+    # window ends there, for every row, and the reference's error is taken over it
+    assert ref["status"] == "contact-lost" and 0.5 <= ref["status_at_s"] < 0.502
+    for r in (full, reduced):
+        assert r["window_s"] == [0.0, pytest.approx(ref["status_at_s"] - 1e-3, abs=1e-9)]
+        assert r["reference_uncertainty_m"] == b["reference_uncertainty_m"]
+    # the 1 mm pixel makes the closed loops part at a flipped reading: their own figures,
+    # under their own names, not the headline
     assert full["sensor_split_at_s"] is not None and full["sensor_split_at_s"] > 0.2
-    # (the camera loop also needs the plate to pull the ball from 0.50 s on: what follows
-    # is reported apart, as outside the glued models' assumption)
-    assert full["status"] == "contact-lost" and full["assumption_holds_until_s"] < 0.52
-    assert full["max_dev_before_split_m"] < 1e-4 < full["max_dev_outside_m"]
-    # ... while on the same plate motion the two same-physics plants stay together to
-    # within Exudyn's own (second-order) error, and the reduced model does not
-    assert full["shared_motion_max_dev_m"] < 2 * b["reference_uncertainty_m"]
-    assert reduced["shared_motion_max_dev_m"] > 10 * full["shared_motion_max_dev_m"]
+    assert full["closed_loop_max_dev_before_split_m"] < 1e-4 < full["closed_loop_max_dev_m"]
+    # on the same plate motion the two same-physics plants stay together to within
+    # Exudyn's own (second-order) error, and the reduced model does not
+    assert full["max_dev_m"] < 2 * full["reference_uncertainty_m"] and not full["resolved"]
+    assert reduced["max_dev_m"] > 10 * full["max_dev_m"] and reduced["resolved"]
+    # the physical ball hops at the step and, never caught again, leaves the plate
+    p = b["physical"]
+    assert p["plant"] == "exudyn-contact" and p["outcome"] == "leaves the plate"
+    assert p["lift_off_at_s"] == pytest.approx(ref["status_at_s"], abs=2e-3)
+    assert p["landed_at_s"] > p["lift_off_at_s"] and 3.0 < p["off_plate_at_s"] < 5.0
+    assert p["max_height_m"] > 0.1
+    # against it, on its own plate motion, the rolling balls are decimetres off
+    for r in (ref, full, reduced):
+        assert r["physical_max_dev_m"] > 0.1
+        assert r["physical_window_s"][1] <= p["off_plate_at_s"]
 
 
 def test_a_failed_reference_marks_its_scenario_failed_and_the_report_is_written(tmp_path):
@@ -209,7 +233,8 @@ def test_a_failed_reference_marks_its_scenario_failed_and_the_report_is_written(
     registry.register(registry.PlantEntry("broken-test", "fails at 0.1 s", broken,
                                           "kinematic"))
     try:
-        c = compare_models(["lqr-step"], models=["full", "reduced"], reference="broken-test")
+        c = compare_models(["lqr-step"], models=["full", "reduced"], reference="broken-test",
+                           physical=False)
         c.write(str(tmp_path), plot=False)
     finally:
         del registry.REGISTRY["broken-test"]
@@ -222,12 +247,38 @@ def test_a_failed_reference_marks_its_scenario_failed_and_the_report_is_written(
 def test_the_suite_against_the_physical_ball():
     """--reference exudyn-contact: the plate step throws the ball off the plate surface;
     the glued full model, which keeps it pressed on, is measured over the whole run
-    against the ball that flies, and says itself where its assumption broke."""
+    against the ball that flies, and says itself where its assumption broke. The
+    physical ball is then the reference: no second run of it."""
     c = compare_models(["plate-step"], models=["full"], reference="exudyn-contact")
     b = c.scenarios["plate-step"]
-    assert b["reference"] == "exudyn-contact"
+    assert b["reference"] == "exudyn-contact" and b["physical"]["plant"] == "exudyn-contact"
+    assert set(c.run_walls) == {"plate-step/exudyn-contact", "plate-step/full",
+                                "plate-step/fine/exudyn-contact"}
     ref, full = b["models"]["exudyn-contact"], b["models"]["full"]
     assert full["status"] in ("slip", "contact-lost") and full["status_at_s"] < 0.06
-    assert "max_dev_outside_m" not in full          # no window: the physics goes on
-    assert full["t_end_s"] > 0.9 and full["max_dev_m"] > 1e-3
+    assert "max_dev_after_window_m" not in full     # no window: the physics goes on
+    assert full["window_s"][1] > 0.9 and full["max_dev_m"] > 1e-3
+    assert full["physical_max_dev_m"] == full["max_dev_m"]
     assert ref["contact_lost_at_s"] is not None     # the physical ball did lift off
+    assert b["physical"]["outcome"] == "lifts off" and b["physical"]["landed_at_s"] is None
+
+
+def test_the_rolling_and_the_physical_multibody_ball_coincide_while_it_rolls():
+    """Two implementations of the same rolling physics: the multibody ball with a rolling
+    constraint and the one with unilateral contact and friction, in a loop where the
+    ball never lifts off nor slides, agree to rounding; the rolling reference's own error
+    bar is far above that."""
+    c = compare_models(["lqr-step"], models=["exudyn", "full"])
+    b = c.scenarios["lqr-step"]
+    assert b["physical"]["outcome"] == "rolls"
+    assert b["models"]["exudyn"]["physical_max_dev_m"] < 1e-12
+    assert b["models"]["exudyn"]["physical_window_s"] == [0.0, 5.0]
+    assert b["models"]["full"]["physical_max_dev_m"] == pytest.approx(
+        b["models"]["full"]["max_dev_m"], rel=1e-6)
+
+
+def test_no_physical_leaves_the_physical_ball_out():
+    c = compare_models(["plate-step"], models=["full"], physical=False)
+    b = c.scenarios["plate-step"]
+    assert b["physical"] is None and "physical_max_dev_m" not in b["models"]["full"]
+    assert not any("contact" in k for k in c.run_walls)

@@ -114,14 +114,37 @@ def test_samples_without_random_repeat_a_point_with_other_noise_seeds():
 def test_a_sweep_row_is_what_compare_models_gives_at_that_point(tmp_path):
     res = sweep({"scenario": "lqr-step", "models": ["linear"], "grid": {"u0": [0.05]},
                  "seed": 2}, progress=False)
-    cm = compare_models("lqr-step", ["full", "linear"], settings={"u0": "0.05"}, seed=2)
+    cm = compare_models("lqr-step", ["full", "linear"], settings={"u0": "0.05"}, seed=2,
+                        physical=False)
     assert [r["model"] for r in res.rows] == ["full", "linear"]
     for row in res.rows:
         want = cm["models"][row["model"]]
-        for k in METRICS:
-            assert row[k] == want.get(k), (row["model"], k)
+        # a sweep makes no refined reference run: no error bar (compare-models has one)
+        for k in set(METRICS) - {"reference_uncertainty_m"}:
+            if k.startswith("window_"):
+                assert row[k] == want["window_s"][k == "window_end_s"], (row["model"], k)
+            else:
+                assert row[k] == want.get(k), (row["model"], k)
+        assert row["reference_uncertainty_m"] is None
         assert row["status"] == want["status"] == "ok"
     assert res.rows[0]["max_dev_m"] == 0.0 and res.rows[1]["max_dev_m"] > 1e-4
+
+
+def test_a_sweep_with_the_physical_ball_measures_each_model_against_it():
+    """physical = true: the contact reference runs at every point, and each row has the
+    physical figures compare-models gives at that point, on the camera loop's shared
+    plate motion too."""
+    spec = {"scenario": "rentsch-async", "models": ["full", "reduced"], "grid": {"seed": [0]},
+            "physical": True}
+    res = sweep(spec, progress=False)
+    cm = compare_models("rentsch-async", ["full", "reduced"])
+    for row in res.rows:
+        want = cm.scenarios["rentsch-async"]["models"][row["model"]]
+        assert row["physical_max_dev_m"] == want["physical_max_dev_m"] > 0.01
+        assert row["physical_window_end_s"] == want["physical_window_s"][1]
+        assert row["max_dev_m"] == want["max_dev_m"]
+    with pytest.raises(ConfigurationError, match=r"physical = 'yes'.*expected true or false"):
+        sweep({**spec, "physical": "yes"}, progress=False)
 
 
 def test_results_files_and_provenance(tmp_path):

@@ -25,14 +25,15 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from cosim.studies.compare import compare_models, format_claims, format_table
+    from cosim.studies.compare import compare_models
+    from cosim.studies.report import format_claims, format_table
     comparison = compare_models(args.scenario,
                                 args.models.split(",") if args.models else None,
                                 args.reference, jobs=args.jobs, settings=_settings(args.set),
                                 seed=args.seed, progress=not args.no_progress,
                                 mapping=_mapping(args.map), tol=args.tol,
-                                scheduler=args.scheduler)
-    comparison.write(args.out)
+                                scheduler=args.scheduler, physical=not args.no_physical,
+                                out_dir=args.out)
     for s in args.animate or ():
         comparison.animate(s, f"{args.out}/animation-{s}.gif")
     summary = comparison.summary()
@@ -91,7 +92,7 @@ def _cmd_validity(args) -> int:
     for m, frac in s["fraction_within_tol"].items():
         print(f"{m:<10} within {args.tol * 1e3:g} mm of {args.reference} over {args.horizon:g} s "
               f"at {frac * 100:.0f}% of {s['points']} grid points")
-    print(f"wall time {s['wall_s']:.1f} s ({s['runs']} runs, {args.jobs} job(s)); wrote "
+    print(f"wall time {s['wall_s']:.1f} s ({s['runs']} runs, {s['jobs']} job(s)); wrote "
           f"{args.out}/validity.csv, {args.out}/summary.json and the heat maps")
     return 0
 
@@ -223,12 +224,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("compare-models", help="run scenarios on several models and report "
                        "their deviation from the reference",
-                       description="Run the built-in suite (the lqr-step closed loop and "
-                       "Rentsch's §4.1 open-loop experiments on the beam and on the plate) or "
-                       "one scenario on each model; report max and RMS deviation of the ball "
-                       "position from the reference model, the final tracking error and "
-                       "Rentsch's §4.1 claims with numbers. Writes DIR/report.md, "
-                       "DIR/summary.json, DIR/<scenario>.png and DIR/trajectories.csv.",
+                       description="Run the built-in suite (the LQR loops, Rentsch's "
+                       "§4.1 open-loop experiments on the beam and on the plate, his camera "
+                       "loops and Ker's tests) or the given scenarios on each model. Per "
+                       "scenario and model: max_dev_m, the largest distance of the ball from "
+                       "the rolling reference's over the window in which the reference's "
+                       "ball rolls and both are on the plate (closed loop, or on the "
+                       "reference's recorded plate motion for the camera loops); whether "
+                       "that is resolved (at least twice the reference's own numerical "
+                       "error over the same window); and physical_max_dev_m, the distance "
+                       "from the physical ball, which may lift off and slide. Writes "
+                       "DIR/report.md, DIR/summary.json, DIR/summary.png, DIR/<scenario>.png "
+                       "and DIR/trajectories/<scenario>.csv.",
                        epilog=EPILOG)
     c.add_argument("--scenario", default=None, action="append",
                    help="scenario to run (repeatable; default: the built-in suite); see "
@@ -239,7 +246,11 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--reference", default=None,
                    help="reference model (default: exudyn when listed, else full; beam for "
                         "the beam experiments)")
-    c.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    c.add_argument("--jobs", type=int, default=0, help="parallel worker processes (default 0: "
+                   "one a core; 1 runs in this process)")
+    c.add_argument("--no-physical", action="store_true",
+                   help="leave out the physical ball (unilateral contact) of the plate and "
+                        "Ker scenarios")
     c.add_argument("--animate", action="append", metavar="SCENARIO",
                    help="write DIR/animation-SCENARIO.gif with every model's ball overlaid "
                         "(one scenario per flag)")
@@ -302,7 +313,8 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--reference", default="full", help="reference model (default full)")
     v.add_argument("--horizon", type=float, default=5.0, help="horizon in s (default 5)")
     v.add_argument("--tol", type=float, default=1e-3, help="tolerance in m (default 0.001)")
-    v.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
+    v.add_argument("--jobs", type=int, default=0, help="parallel worker processes (default 0: "
+                   "one a core; 1 runs in this process)")
     v.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the workers of this Dask scheduler (tcp://HOST:8786, or its "
                         "scheduler file) instead of --jobs local processes")

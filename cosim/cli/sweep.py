@@ -34,9 +34,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run every run on the workers of this Dask scheduler "
                         "(tcp://HOST:8786, or its scheduler file); default: this machine")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="local worker processes without --scheduler (default 1: this "
-                        "process; 0: every core)")
+    p.add_argument("--jobs", type=int, default=0, metavar="N",
+                   help="local worker processes without --scheduler (default 0: one a "
+                        "core; 1: this process)")
     p.add_argument("--resume", action="store_true",
                    help="skip the points already in DIR/results.csv")
     p.add_argument("--tol", type=float, default=1e-3, metavar="M",

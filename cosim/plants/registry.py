@@ -32,7 +32,8 @@ from cosim.core.settings import check_keys, parse_float, parse_int
 from cosim.models.ball import BALL_KEYS
 from cosim.plants.analytic import ModelPlant
 
-__all__ = ["plant", "register", "PlantEntry", "REGISTRY", "entry_for", "input_kind"]
+__all__ = ["plant", "register", "PlantEntry", "REGISTRY", "entry_for", "input_kind",
+           "physical_plant"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,14 @@ class PlantEntry:
     is ``"kinematic"`` (plate angles with derivatives), ``"beam"`` (one angle) or
     ``"force"`` (actuator forces F1, F2); ``needs_angle_derivatives`` is False for a
     model that an ideal actuator may drive with a held angle.
+
+    What a comparison needs to know of a plant, declared here rather than read from its
+    name: ``rank`` orders the rolling plants by the physics they keep (the default
+    reference of ``compare-models`` is the highest-ranked one present); ``contact`` is
+    True for a plant with unilateral contact (the ball may lift off and slide: the
+    physical ball of its input kind); ``refine_key`` is the setting that sets its solver
+    steps per tick and ``order`` its convergence order in them (the reference's error
+    bar, by Richardson extrapolation); ``refine_key=None``: no such knob.
     """
 
     name: str
@@ -50,6 +59,10 @@ class PlantEntry:
     factory: Callable
     input_kind: str
     needs_angle_derivatives: bool = True
+    rank: int = 0
+    contact: bool = False
+    refine_key: str | None = "substeps"
+    order: int = 4
 
     @property
     def inputs(self) -> tuple[str, ...]:
@@ -87,6 +100,13 @@ def input_kind(kind: str) -> str | None:
     user's FMU (its inputs are its own)."""
     entry = entry_for(kind)
     return None if entry is None else entry.input_kind
+
+
+def physical_plant(kind: str) -> str | None:
+    """The plant with unilateral contact (lift-off, slip) for plants of input kind
+    ``kind`` (``"kinematic"``, ``"force"``), None where none is registered (the beam)."""
+    return next((e.name for e in REGISTRY.values() if e.contact and e.input_kind == kind),
+                None)
 
 
 def plant(kind: str, settings: dict | None = None, *, name: str = "plant",
@@ -177,20 +197,21 @@ for _cls, _ic, _desc in (
     (M.RentschDoubleIntegrator, _PLATE_IC, "decoupled double integrators (eq 3.71)"),
 ):
     register(PlantEntry(_cls.name, _desc, _analytic(_cls, _ic, "kinematic"), "kinematic",
-                        _cls.needs_angle_derivatives))
+                        _cls.needs_angle_derivatives, rank=2 if _cls is M.RentschFull else 1))
 for _cls, _desc in ((M.BeamNonlinear, "ball and beam, nonlinear (eq 3.12)"),
                     (M.BeamLinear, "ball and beam, linearised (eq 3.13)")):
     register(PlantEntry(_cls.name, _desc, _analytic(_cls, ("u0", "u_dot0"), "beam"), "beam",
-                        _cls.needs_angle_derivatives))
+                        _cls.needs_angle_derivatives, rank=2 if _cls is M.BeamNonlinear else 1))
 _KER_IC = _PLATE_IC + ("theta_x0", "theta_y0", "theta_x_dot0", "theta_y_dot0")
 for _cls, _desc in ((M.KerCoupled, "Ker et al. coupled plant with plate inertia (eq 5-9)"),
                     (M.KerDecoupled, "Ker et al. decoupled plant (eq 10-11)")):
+    # Ker's coupled plant is the paper's own: the default reference without Exudyn
     register(PlantEntry(_cls.name, _desc, _analytic(_cls, _KER_IC, "force", M.KER_BALL),
-                        "force"))
+                        "force", rank=2 if _cls is M.KerCoupled else 1))
 register(PlantEntry("ker-full", "Ker's force-driven plate with the ball rolling r above it "
                     "(the radius terms of eq 5 kept; the physics of exudyn-ker)",
                     _analytic(M.KerFull, _KER_IC + ("omega_w0",), "force", M.KER_BALL),
-                    "force"))
+                    "force", rank=1))
 
 
 # The multibody plants (models/exudyn); Exudyn itself is imported only at set-up.
@@ -202,19 +223,23 @@ def _exudyn(factory_name: str, module: str = ""):
     return factory
 
 
+#: Exudyn's generalized-alpha is second order in its steps per tick
+_MULTIBODY = {"rank": 3, "refine_key": "solver.substeps", "order": 2}
 register(PlantEntry("exudyn", "multibody ball on Rentsch's gimbal plate (Exudyn): rolling "
                     "without slip, spin, prescribed plate motion", _exudyn("make_exudyn_plant"),
-                    "kinematic"))
+                    "kinematic", **_MULTIBODY))
 register(PlantEntry("exudyn-ker", "multibody ball on Ker's force-driven plate (Exudyn): plate "
                     "inertia, contact forces load the plate", _exudyn("make_exudyn_ker_plant"),
-                    "force"))
+                    "force", **_MULTIBODY))
 register(PlantEntry("exudyn-contact", "multibody ball on Rentsch's gimbal plate (Exudyn) with "
                     "unilateral contact: lift-off, flight, restitution, Coulomb friction, spin; "
                     "prescribed plate motion",
-                    _exudyn("make_exudyn_contact_plant", "contact"), "kinematic"))
+                    _exudyn("make_exudyn_contact_plant", "contact"), "kinematic",
+                    contact=True, **_MULTIBODY))
 register(PlantEntry("exudyn-contact-ker", "multibody ball on Ker's force-driven plate (Exudyn) "
                     "with unilateral contact, restitution and Coulomb friction",
-                    _exudyn("make_exudyn_contact_ker_plant", "contact_ker"), "force"))
+                    _exudyn("make_exudyn_contact_ker_plant", "contact_ker"), "force",
+                    contact=True, **_MULTIBODY))
 
 # The lightweight plants as FMUs built from models/fmu: fmu:NAME (FMI 2.0
 # Co-Simulation), fmu3:NAME (FMI 3.0), fmu-me:NAME / fmu3-me:NAME (Model Exchange).

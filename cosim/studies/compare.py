@@ -1,33 +1,35 @@
-"""``compare-models``: scenarios on several models, measured against a reference model.
+"""``compare-models``: scenarios on several models, measured against a reference model and
+against the physical ball.
 
-Per scenario and model: max and RMS distance of the ball position (u, v) from the
-reference model's at the same ticks, the distance at the end, the final tracking error
-and the largest plate angle. Writes DIR/report.md (one table per scenario, Rentsch's
-§4.1 claims with numbers, the plots), DIR/summary.json, DIR/<scenario>.png and
-DIR/trajectories/NAME.csv (every scenario). Runs in parallel with ``jobs`` > 1; a
-scenario is plain data, so each worker rebuilds it. :func:`compare_models` returns the
-tables as a :class:`Comparison`; its ``write`` produces the files.
+This module plans the runs and assembles the rows; the runs are
+:mod:`cosim.studies.cases`, every number of a row is :mod:`cosim.studies.deviation`,
+the words are :mod:`cosim.studies.report` and the pictures :mod:`cosim.studies.figures`.
+
+Per scenario: a rolling reference (the highest-ranked rolling plant present, see
+:class:`cosim.plants.registry.PlantEntry`), the reference once more at twice its solver
+steps (its own error bar), and, for plate and Ker scenarios, the physical ball (the
+registered plant with unilateral contact of the scenario's input kind). Per model: the
+headline ``max_dev_m`` over its window, ``resolved``, ``physical_max_dev_m``, the closed
+loop's own figures. :func:`compare_models` returns them as a :class:`Comparison`; its
+``write`` produces the files of the CLI.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import os
 import time
 
-import numpy as np
-
-from cosim.studies.claims import rentsch_41
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.studies.metrics import tracking_metrics
-from cosim.studies.parallel import run_jobs
-from cosim.plants.registry import REGISTRY
-from cosim.studies.run import run_scenario
+from cosim.plants.registry import REGISTRY, physical_plant
+from cosim.studies import deviation as D
+from cosim.studies.cases import refined_settings, replay_case, run_case
+from cosim.studies.claims import rentsch_41
+from cosim.studies.engine import Engine, resolve_jobs
 from cosim.studies.scenarios import SCENARIOS, check_plant
 
-__all__ = ["compare_models", "Comparison", "DEFAULT_SUITE", "DEFAULT_MODELS", "run_case",
-           "format_table", "format_claims", "format_report"]
+__all__ = ["compare_models", "Comparison", "DEFAULT_SUITE", "DEFAULT_MODELS",
+           "reference_for", "physical_for", "second_round", "scenario_block", "run_job",
+           "run_case"]
 
 DEFAULT_MODELS = ("full", "reduced", "linear", "linear-di")
 DEFAULT_SUITE = ("lqr-step",) + tuple(
@@ -37,112 +39,44 @@ DEFAULT_SUITE = ("lqr-step",) + tuple(
     "ker-test3")
 
 
-def run_case(scenario, model: str, settings=None, seed: int = 0,
-             mapping: dict | None = None) -> dict:
-    """One scenario (a name or a Scenario) on one model.
-
-    Returns a dict: ``data`` (column name -> array, None when refused before the first
-    tick), ``error`` (text or None), ``status`` (``ok``, ``failed``, ``off-plate``, ...),
-    ``status_at_s`` (when it happened, None for ok), ``wall_s`` and ``exit_code`` (0, 1
-    for a failed run, 2 for refused input). A failed run keeps its rows.
-    """
-    t0 = time.perf_counter()
-    try:
-        r = run_scenario(scenario, model, seed=seed, settings=settings, mapping=mapping,
-                         raise_on_failure=False)
-    except CosimError as exc:  # refused before the first tick
-        return {"data": None, "error": str(exc), "status": "failed", "status_at_s": None,
-                "wall_s": time.perf_counter() - t0, "exit_code": exc.exit_code}
-    err = r.error
-    contact = {k: r.metrics.get(k) for k in CONTACT_KEYS if k in r.metrics}
-    return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
-            "error": None if err is None else str(err), "status": r.status,
-            "status_at_s": (r.metrics.get("status_at_s") if r.status in ("contact-lost", "slip")
-                            else None if err is None else err.time),
-            "contact": contact,
-            "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
+def _kind(scn) -> str:
+    """The input kind of the scenario's plants: kinematic, beam or force."""
+    return REGISTRY[scn.default_plant].input_kind
 
 
-#: the contact figures of a run (cosim.studies.metrics.contact_metrics)
-CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
+def _rolling(name: str, kind: str) -> bool:
+    e = REGISTRY.get(name)
+    return e is not None and not e.contact and e.input_kind == kind
 
 
-def refined_settings(model: str, settings: dict) -> dict | None:
-    """The settings that run ``model`` at a finer numerical resolution (twice the solver
-    steps per tick), or None where the model has no such knob (a user's FMU)."""
-    from cosim.plants.fmu_plants import is_fmu_plant
-    entry = REGISTRY.get(model)
-    if entry is None and is_fmu_plant(model):
-        return None
-    if model.startswith("exudyn"):
-        key = "solver.substeps"
-    else:
-        key = "substeps"
-    return {**settings, key: 2 * int(float(settings.get(key, 1)))}
+def reference_for(scn, models, reference: str | None = None) -> str:
+    """The rolling reference of a scenario among ``models``.
 
-
-def replay_case(scenario: str, model: str, ref: dict, settings=None,
-                mapping: dict | None = None) -> dict:
-    """``model`` driven open loop by the reference run's own plate motion (the servo's
-    angles, rates and accelerations, or the actuator forces of Ker's scenarios): the two
-    plants on the same input, which a quantising sensor cannot make part."""
-    from cosim.blocks.sources import Replay
-    from cosim.core.master import Master
-    from cosim.plants import registry
-    from cosim.studies.scenarios import _settings
-    scn = SCENARIOS[scenario]
-    m = Master()
-    p = m.add(registry.plant(model, _settings(scn, model, settings), mapping=mapping))
-    m.add(Replay("motion", {s: ref[s] for s in p.inputs}))
-    for s in p.inputs:
-        m.connect(f"motion.{s}", f"plant.{s}")
-    stop = float(ref["time"][-1])
-    try:
-        r = m.run(stop, record=["plant.u", "plant.v"])
-        status, at = "ok", None
-    except CosimError as exc:
-        r, status, at = exc.result, getattr(exc, "status", "failed"), exc.time
-    n = min(len(r), len(ref["time"]))
-    dev = np.hypot(r["plant.u"][:n] - ref["u"][:n], r["plant.v"][:n] - ref["v"][:n])
-    return {"shared_motion_max_dev_m": float(dev.max()) if n else None,
-            "shared_motion_t_end_s": float(ref["time"][n - 1]) if n else None,
-            "shared_motion_status": status, "shared_motion_status_at_s": at}
-
-
-def _job(args):
-    scenario, model, settings, seed, mapping = args
-    return run_case(scenario, model, settings, seed, mapping)
-
-
-def _replay_job(args):
-    scenario, model, ref, settings, mapping = args
-    try:
-        return replay_case(scenario, model, ref, settings, mapping)
-    except CosimError as exc:
-        return {"shared_motion_max_dev_m": None, "shared_motion_status": "failed",
-                "shared_motion_error": str(exc)}
-
-
-def _reference_for(scn, models, reference: str | None = None):
-    """The reference of a scenario. Default: the highest-fidelity model present, Exudyn,
-    else the full model (Ker's coupled model for force-driven scenarios, the nonlinear
-    beam for the beam). ``exudyn-contact`` as the reference stands for the contact
-    plants: ``exudyn-contact-ker`` in force-driven scenarios, the beam keeps its own."""
-    if reference in CONTACT_REFERENCE.values():
-        if scn.family == "open-loop" and scn.default_plant == "beam":
-            return "beam"
-        return CONTACT_REFERENCE[scn.family == "ker"]
+    Default: the highest-ranked rolling plant of the scenario's input kind present
+    (Exudyn's multibody plants rank first); where none ranks above the analytic models,
+    the scenario kind's own analytic model (the full model, Ker's coupled plant, the
+    nonlinear beam). A plant with unilateral contact given as ``reference`` stands for
+    the physical ball of the scenario's kind (kept as it is where the kind has none)."""
+    kind = _kind(scn)
     if reference is not None:
+        entry = REGISTRY.get(reference)
+        if entry is not None and entry.contact:
+            return physical_plant(kind) or reference_for(scn, models)
         return reference
-    if scn.family == "open-loop" and scn.default_plant == "beam":
-        return "beam"
-    if scn.family == "ker":
-        return "exudyn-ker" if "exudyn-ker" in models else "ker"
-    return "exudyn" if "exudyn" in models else "full"
+    present = [m for m in models if _rolling(m, kind)]
+    best = max(present, key=lambda m: REGISTRY[m].rank, default=None)
+    if best is None or REGISTRY[best].rank < 2:
+        best = next(n for n, e in REGISTRY.items() if _rolling(n, kind) and e.rank == 2)
+    return best
 
 
-#: the physical ball (unilateral contact, friction): kinematic plate, force-driven plate
-CONTACT_REFERENCE = {False: "exudyn-contact", True: "exudyn-contact-ker"}
+def physical_for(scn, reference: str) -> str | None:
+    """The physical ball of a scenario: the plant with unilateral contact of its input
+    kind (None for the beam); the reference itself where it is such a plant."""
+    entry = REGISTRY.get(reference)
+    if entry is not None and entry.contact:
+        return reference
+    return physical_plant(_kind(scn))
 
 
 class RefusedInput(ConfigurationError):
@@ -162,58 +96,46 @@ class Comparison:
     Attributes
     ----------
     scenarios : dict
-        Scenario name -> ``{"reference", "description", "paper_claim", "status",
-        "error", "models": {model: row}}``; a row holds ``max_dev_m``, ``rms_dev_m``,
-        ``final_dev_m``, ``final_error_m``, ``max_abs_angle_rad``, ``t_end_s``,
-        ``status``, ``error`` (and the tracking metrics of closed loops).
+        Scenario name -> ``{"reference", "headline", "description", "paper_claim",
+        "status", "error", "reference_uncertainty_m", "physical", "models": {model:
+        row}}``. A row holds the headline ``max_dev_m`` with ``rms_dev_m`` and
+        ``final_dev_m`` over ``window_s``, ``reference_uncertainty_m`` (over the same
+        window) and ``resolved``, ``physical_max_dev_m`` over ``physical_window_s``, the
+        closed loop's ``final_error_m``, ``max_abs_angle_rad``, ``t_end_s``, its tracking
+        figures and, where a sensor closes the loop, ``sensor_split_at_s``; ``status``,
+        ``status_at_s``, ``error`` and the contact figures of the model's own run.
+        ``physical`` is what the physical ball does (:func:`deviation.physical_outcome`,
+        with its ``plant``), None where the scenario has none.
     claims : list of dict
         Rentsch's §4.1 claims with numbers (when the suite has those experiments).
     runs : dict
-        Scenario name -> model -> record (column name -> numpy array).
+        Scenario name -> model -> record (column name -> numpy array) of the closed loops.
     wall_s : float
+        The comparison's wall time (the runs, on ``jobs`` workers).
+    sim_s : float
+        The runs' own wall times, summed: the cost with no overhead.
     jobs : int
+    tol : float
+        The tolerance (m) of the verdicts and of the figure.
     """
 
     def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int,
                  tol: float = 1e-3):
         self.scenarios, self.claims, self.runs = scenarios, claims, runs
         self.wall_s, self.jobs, self.tol = wall_s, jobs, tol
+        self.sim_s = 0.0     # the runs' own wall time, summed over the workers
+        self.run_walls = {}  # "scenario/model" (and "scenario/fine/model", ...) -> s
+
+    def verdict_counts(self) -> dict:
+        """Per model, the cells of each verdict: see :func:`report.verdict_counts`."""
+        from cosim.studies.report import verdict_counts
+        return verdict_counts(self.scenarios, self.tol)
 
     def verdicts(self) -> dict[str, str]:
-        """One sentence per model: in how many scenarios it stays within ``tol`` of the
-        reference, and where it does not."""
-        out = {}
-        models = []
-        for b in self.scenarios.values():
-            models += [m for m in b["models"] if m not in models and m != b["reference"]]
-        for m in models:
-            within, beyond, failed, unresolved = [], [], [], 0
-            for s, b in self.scenarios.items():
-                r = b["models"].get(m)
-                if r is None or m == b["reference"]:
-                    continue
-                # in camera loops the runs part at a flipped reading: judge the model on
-                # the reference's own plate motion
-                dev = r.get("shared_motion_max_dev_m", r.get("max_dev_m"))
-                if dev is None:
-                    failed.append(s)
-                elif dev <= self.tol:
-                    within.append(s)
-                    unresolved += not r.get("resolved", True)
-                else:
-                    beyond.append((dev, s))
-            n = len(within) + len(beyond) + len(failed)
-            text = (f"{m} stays within {self.tol * 1e3:g} mm of the reference in "
-                    f"{len(within)} of {n} scenarios")
-            if unresolved:
-                text += f" ({unresolved} of them below the reference's own error)"
-            if beyond:
-                worst = ", ".join(f"{s} ({d * 1e3:.3g} mm)" for d, s in sorted(beyond)[::-1])
-                text += f"; it leaves that band in {worst}"
-            if failed:
-                text += f"; its run failed in {', '.join(failed)}"
-            out[m] = text + "."
-        return out
+        """One sentence per model: within the tolerance, beyond it and not resolved,
+        against the rolling reference and against the physical ball."""
+        from cosim.studies.report import verdict_sentences
+        return verdict_sentences(self.verdict_counts(), self.tol)
 
     def summary(self) -> dict:
         """What summary.json holds."""
@@ -240,32 +162,91 @@ class Comparison:
                        half_sizes=_edges(SCENARIOS[scenario], None))
 
     def write(self, out_dir: str = "results/compare-models", plot: bool = True,
-              jobs: int | None = None) -> None:
+              jobs: int | None = None, scenario_files: bool = True) -> None:
         """Write DIR/report.md, DIR/summary.json, DIR/trajectories/NAME.csv and (``plot``)
-        one PNG per scenario."""
+        DIR/summary.png and one PNG per scenario (``scenario_files=False``: those of the
+        scenarios are already written, by :func:`compare_models`' ``out_dir``)."""
+        import json
+        from cosim.studies import figures
+        from cosim.studies.report import format_report
         os.makedirs(os.path.join(out_dir, "trajectories"), exist_ok=True)
         summary = self.summary()
         with open(os.path.join(out_dir, "summary.json"), "w") as fh:
             json.dump(summary, fh, indent=2)
-        for s, runs in self.runs.items():
-            if runs:
-                _write_trajectories(os.path.join(out_dir, "trajectories", f"{s}.csv"), runs)
         plotted = [s for s, b in self.scenarios.items() if b["reference"] in self.runs[s]]
+        if scenario_files:
+            from cosim.studies.parallel import run_jobs
+            run_jobs(_files_job, [(out_dir, s, self.runs[s], self.scenarios[s]["reference"],
+                                   plot and s in plotted) for s in self.runs if self.runs[s]],
+                     1 if jobs is None else jobs, progress=False)
         if plot:
-            plot_summary(os.path.join(out_dir, "summary.png"), self.scenarios, self.tol)
-        if plot:  # about a second a figure: the workers draw them too
-            run_jobs(_plot_job, [(os.path.join(out_dir, f"{s}.png"), s, self.runs[s],
-                                  self.scenarios[s]["reference"]) for s in plotted],
-                     jobs or self.jobs, progress=False)
+            figures.plot_summary(os.path.join(out_dir, "summary.png"), self.scenarios,
+                                 self.tol)
         with open(os.path.join(out_dir, "report.md"), "w") as fh:
             fh.write(format_report(summary, plots=plot, plotted=plotted))
+
+
+# --- the jobs (run on workers) ----------------------------------------------------------
+
+def run_job(task):
+    """Runs on a worker: one job of a comparison, ``(kind, args)`` with kind ``run``
+    (:func:`run_case`), ``replay`` (:func:`replay_case`) or ``files``."""
+    kind, args = task
+    if kind == "run":
+        return run_case(*args)
+    if kind == "files":
+        return _scenario_files(*args)
+    try:
+        return replay_case(*args)
+    except CosimError as exc:  # refused at set-up
+        return {"data": None, "status": "failed", "status_at_s": None, "error": str(exc),
+                "wall_s": 0.0}
+
+
+def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
+                    plot: bool) -> dict:
+    """DIR/trajectories/SCENARIO.csv and (``plot``) DIR/SCENARIO.png of one scenario."""
+    from cosim.studies import figures
+    from cosim.studies.report import write_trajectories
+    t0 = time.perf_counter()
+    os.makedirs(os.path.join(out_dir, "trajectories"), exist_ok=True)
+    write_trajectories(os.path.join(out_dir, "trajectories", f"{scenario}.csv"), runs)
+    if plot:
+        figures.plot_scenario(os.path.join(out_dir, f"{scenario}.png"), scenario, runs,
+                              reference)
+    return {"files_s": time.perf_counter() - t0}
+
+
+def _files_job(args):
+    return _scenario_files(*args)
+
+
+def _keyed_job(job):
+    return run_job(job[1])
+
+
+def _cost(task) -> float:
+    """A rough price of a job, to start the longest first (two workers then finish
+    together): simulated seconds, doubled for the multibody plants and refined runs."""
+    kind, args = task
+    if kind == "files":
+        return 0.5
+    scn = SCENARIOS[args[0]] if isinstance(args[0], str) else args[0]
+    stop = args[5] if len(args) > 5 and args[5] is not None else scn.stop_time
+    entry = REGISTRY.get(args[1])
+    factor = 2.0 if entry is not None and entry.refine_key == "solver.substeps" else 1.0
+    settings = (args[3] if kind == "replay" else args[2]) or {}
+    factor *= 2.0 if any(k in settings for k in ("substeps", "solver.substeps")) else 1.0
+    return stop * factor
 
 
 def compare_models(scenarios=None, models=None, reference: str | None = None,
                    jobs: int = 1, *, settings=None, seed: int = 0, progress: bool = False,
                    mapping: dict | None = None, tol: float = 1e-3,
-                   scheduler: str | None = None) -> Comparison:
-    """Run scenarios on several models and measure each against a reference model.
+                   scheduler: str | None = None, physical: bool = True,
+                   out_dir: str | None = None, plot: bool = True) -> Comparison:
+    """Run scenarios on several models and measure each against a reference model and
+    against the physical ball.
 
     Parameters
     ----------
@@ -274,11 +255,13 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     models : list of str, optional
         Plant names or FMU paths (default: each scenario's own list).
     reference : str, optional
-        The model the others are measured against (default: Exudyn where the scenario
-        lists it, else the full model; Ker's coupled model for force-driven scenarios,
-        the nonlinear beam for the beam). It is added to the models if missing.
+        The rolling model the others are measured against (default: Exudyn where the
+        scenario lists it, else the full model; Ker's coupled model for force-driven
+        scenarios, the nonlinear beam for the beam). It is added to the models if
+        missing. A plant with unilateral contact (``exudyn-contact``) makes the physical
+        ball the reference; then no second physical run is made.
     jobs : int
-        Worker processes (1: serial).
+        Worker processes (1: this process, 0: every core).
     settings : dict, optional
         Plant settings for every model (typed or text).
     seed : int
@@ -292,6 +275,15 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     scheduler : str, optional
         A Dask scheduler (``tcp://HOST:8786`` or its scheduler file): the runs go to its
         workers instead of ``jobs`` local processes.
+    physical : bool
+        Also run the physical ball (unilateral contact) in every plate and Ker
+        scenario and measure each model against it (default True).
+    out_dir : str, optional
+        Also write the files of :meth:`Comparison.write` there; the per-scenario
+        figures and trajectories are then made by the workers while the second round
+        of runs goes on.
+    plot : bool
+        With ``out_dir``: draw the figures (default True).
 
     Returns
     -------
@@ -308,7 +300,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     Examples
     --------
     >>> import cosim
-    >>> c = cosim.compare_models(["lqr-step"], models=["full", "linear"])
+    >>> c = cosim.compare_models(["lqr-step"], models=["full", "linear"], physical=False)
     >>> c.scenarios["lqr-step"]["models"]["linear"]["max_dev_m"] < 0.01
     True
     """
@@ -330,390 +322,203 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     for s in scenarios:
         scn = SCENARIOS[s]
         ms = list(models) if models is not None else list(scn.models)
-        ref = _reference_for(scn, ms, reference)
+        ref = reference_for(scn, ms, reference)
         if ref not in ms:
             ms.insert(0, ref)
         for m in ms:  # refuse a model that cannot run the scenario before anything runs
             check_plant(scn, m)
-        plan[s] = (ref, ms)
-    tasks = [(s, m, settings, seed, mapping if is_fmu_plant(m) else None)
-             for s, (_, ms) in plan.items() for m in ms]
-    # the reference once more at twice the solver steps: its own numerical error bar.
-    # Where a quantising sensor closes the loop on a kinematic plate the two runs would
-    # part at the first flipped reading, so there the refined reference replays the
-    # reference's own plate motion instead (below).
-    fine = {s: refined_settings(ref, settings) for s, (ref, _) in plan.items()}
-    replayed = {s for s in plan if SCENARIOS[s].sensor is not None
-                and SCENARIOS[s].family == "robot"}
-    fine_tasks = [(s, ref, fine[s], seed, None) for s, (ref, _) in plan.items()
-                  if fine[s] is not None and s not in replayed]
+        contact_ref = ref in REGISTRY and REGISTRY[ref].contact
+        phys = physical_for(scn, ref) if physical or contact_ref else None
+        plan[s] = (ref, ms, phys)
+
+    def fmu_map(m):
+        return mapping if is_fmu_plant(m) else None
+
+    runs_a = {}  # (scenario, model) -> task: the closed loops and the physical balls
+    for s, (ref, ms, phys) in plan.items():
+        for m in ms + ([phys] if phys is not None and phys not in ms else []):
+            runs_a[(s, m)] = ("run", (s, m, settings, seed, fmu_map(m)))
     t_start = time.perf_counter()
-    outputs = run_jobs(_job, tasks + fine_tasks, jobs, "compare-models", progress,
-                       scheduler=scheduler)
-    fine_out = {task[0]: out for task, out in zip(fine_tasks, outputs[len(tasks):])}
-    outputs = outputs[:len(tasks)]
-    refused = [o["error"] for o in outputs if o["exit_code"] == 2]
-    if refused:  # bad input (a setting, a mapping), not a model's failure: nothing is written
-        raise RefusedInput(refused[0])
-    runs: dict[str, dict] = {s: {} for s in scenarios}
-    cases: dict[tuple, dict] = {}
-    for (s, m, _, _, _), out in zip(tasks, outputs):
-        if out["data"] is not None:
-            runs[s][m] = out["data"]
-        cases[(s, m)] = out
-    report = {}
-    for s, (ref, ms) in plan.items():
-        scn = SCENARIOS[s]
-        rc = cases[(s, ref)]
-        block = {"reference": ref, "description": scn.description,
-                 "paper_claim": scn.paper_claim, "status": "ok", "error": None,
-                 "reference_uncertainty_m": None, "models": {}}
-        if rc["data"] is None or len(rc["data"]["time"]) < 2 or rc["status"] == "failed":
-            block["status"] = "failed"
-            block["error"] = f"reference '{ref}' failed: {rc['error']}"
-        elif s in fine_out and fine_out[s]["data"] is not None:
-            block["reference_uncertainty_m"] = _richardson(
-                ref, _uncertainty(rc["data"], fine_out[s]["data"]))
-        for m in ms:
-            case = cases[(s, m)]
-            if m in runs[s] and block["status"] == "ok" and len(runs[s][m]["time"]):
-                # against the physical ball (unilateral contact) the whole run counts:
-                # how far each glued model's fiction is from what happens
-                row = _deviation(runs[s][m], runs[s][ref], case, scn.family != "open-loop",
-                                 None if ref in CONTACT_REFERENCE.values() else rc)
-                unc = block["reference_uncertainty_m"]
-                row["resolved"] = m == ref or unc is None or row["max_dev_m"] > RESOLUTION * unc
-            else:
-                row = {"status": "failed", "status_at_s": case["status_at_s"],
-                       "error": case["error"] or block["error"]}
-            block["models"][m] = row
-        report[s] = block
-    # loops whose quantising sensor makes the runs part: the models on the reference's
-    # own recorded motion as well
-    replays = [(s, m, runs[s][ref], settings, mapping if is_fmu_plant(m) else None)
-               for s, (ref, ms) in plan.items()
-               if report[s]["status"] == "ok" and s in replayed
-               and all(k in runs[s][ref] for k in _motion_columns(runs[s][ref]))
-               for m in ms if m != ref and "max_dev_m" in report[s]["models"][m]]
-    n_models = len(replays)
-    replays += [(s, ref, runs[s][ref], fine[s], None) for s, (ref, _) in plan.items()
-                if s in replayed and report[s]["status"] == "ok" and fine[s] is not None]
-    for i, ((s, m, _, _, _), out) in enumerate(zip(replays, run_jobs(
-            _replay_job, replays, jobs, progress=False, scheduler=scheduler))):
-        if i < n_models:
-            report[s]["models"][m].update(out)
-        else:  # the refined reference on the reference's motion
-            unc = None if out["shared_motion_max_dev_m"] is None else _richardson(
-                report[s]["reference"], out["shared_motion_max_dev_m"])
-            report[s]["reference_uncertainty_m"] = unc
-            for m, row in report[s]["models"].items():
-                if m != report[s]["reference"] and "max_dev_m" in row and unc is not None:
-                    row["resolved"] = row.get("shared_motion_max_dev_m",
-                                              row["max_dev_m"]) > RESOLUTION * unc
+    workers = resolve_jobs(jobs)
+    out_a, out_b = {}, {}
+    waiting = {s: {m for (s2, m) in runs_a if s2 == s} for s in plan}
+
+    def more(job, value):
+        key = job[0]
+        if key not in runs_a:  # a second-round job
+            return []
+        if value.get("exit_code") == 2:  # bad input (a setting, a mapping): nothing more
+            raise RefusedInput(value["error"])
+        s, m = key
+        waiting[s].discard(m)
+        if waiting[s]:
+            return []
+        ref, ms, phys = plan[s]
+        return list(second_round(SCENARIOS[s], ref, ms, phys, out_a, settings, seed,
+                                 fmu_map, files=out_dir and (out_dir, plot)).items())
+
+    # the engine's jobs are (key, task); the keys of runs_a are the first round's
+    with Engine(scheduler, min(workers, len(runs_a))) as engine:
+        for (key, _), value in engine.stream(_keyed_job, list(runs_a.items()), more,
+                                             cost=lambda job: _cost(job[1]),
+                                             desc="compare-models", progress=progress):
+            (out_a if key in runs_a else out_b)[key] = value
+    wall = time.perf_counter() - t_start
+    # the runs' own time, summed: what the suite would cost with no overhead at all
+    sim_s = sum(o.get("wall_s", 0.0) for o in (*out_a.values(), *out_b.values()))
+    report, closed = {}, {}
+    for s, (ref, ms, phys) in plan.items():
+        report[s], closed[s] = scenario_block(SCENARIOS[s], ref, ms, phys, out_a, out_b)
     claims = []
-    ok_runs = {s: r for s, r in runs.items() if report[s]["status"] == "ok"}
+    ok_runs = {s: r for s, r in closed.items() if report[s]["status"] == "ok"}
     if all(f"beam-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
         claims += rentsch_41(ok_runs, "beam", "beam", "beam-linear")
     if all(f"plate-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
         claims += rentsch_41(ok_runs, "plate", "full", "linear")
         claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
-    return Comparison(report, claims, runs, time.perf_counter() - t_start, jobs, tol)
+    c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0, tol)
+    c.sim_s = sim_s
+    c.run_walls = {f"{k[0]}/{'/'.join(k[1:])}": o.get("wall_s", 0.0)
+                   for k, o in (*out_a.items(), *out_b.items())}
+    if out_dir is not None:
+        c.write(out_dir, plot=plot, scenario_files=False)
+    return c
 
 
-#: a deviation counts as a finding only above this many times the reference's own error
-RESOLUTION = 2.0
+def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, settings: dict,
+                 seed: int, fmu_map=lambda m: None, refine: bool = True,
+                 files: tuple | None = None) -> dict:
+    """The runs that need the first round's records of scenario ``scn``: (``refine``)
+    the reference at twice its solver steps over the reference's window; in
+    shared-motion scenarios each model on the reference's (and the physical ball's)
+    recorded plate motion; with ``files`` = (out_dir, plot) the scenario's files.
+
+    ``out_a`` maps (scenario name, model) to :func:`run_case`'s result for ``ms`` and
+    ``phys``; returns key -> job for :func:`run_job`, keys (name, kind, model)."""
+    s, rc = scn.name, out_a[(scn.name, ref)]
+    jobs_b = {}
+    if files:  # the scenario's files need only the first round
+        closed = {m: {k: out_a[(s, m)]["data"][k] for k in _DRAWN}
+                  for m in ms if _has_rows(out_a[(s, m)])}
+        if closed:
+            jobs_b[(s, "files", "")] = ("files", (files[0], s, closed, ref,
+                                                  files[1] and _ran(rc)))
+    if not _ran(rc):
+        return jobs_b
+    contact_ref = ref in REGISTRY and REGISTRY[ref].contact
+    ref_end = None if contact_ref else D.assumption_end(rc)
+    upto = None if ref_end is None else ref_end + 0.002
+    fine = refined_settings(ref, settings) if refine else None
+    shared = scn.headline == "shared motion"
+    ref_motion = _motion(rc["data"], scn)
+    if fine is not None:
+        jobs_b[(s, "fine", ref)] = (
+            ("replay", (scn, ref, ref_motion, fine, None, upto)) if shared else
+            ("run", (scn, ref, fine, seed, None, upto)))
+    if shared:
+        for m in ms:
+            if m != ref and _ran(out_a[(s, m)]):
+                jobs_b[(s, "shared", m)] = ("replay", (scn, m, ref_motion, settings,
+                                                       fmu_map(m), upto))
+        pc = out_a.get((s, phys)) if phys is not None else None
+        if pc is not None and _ran(pc) and phys != ref:
+            phys_motion = _motion(pc["data"], scn)
+            for m in ms:
+                if m != phys and _ran(out_a[(s, m)]):
+                    jobs_b[(s, "physical", m)] = (
+                        "replay", (scn, m, phys_motion, settings, fmu_map(m), None))
+    return jobs_b
 
 
-def _richardson(model: str, difference: float) -> float:
-    """The reference's error from its difference to the run at twice the solver steps:
-    difference / (1 - 2^-p), p = 2 for Exudyn's generalized-alpha, 4 for RK4."""
-    p = 2 if model.startswith("exudyn") else 4
-    return difference / (1.0 - 2.0 ** -p)
+#: the columns the scenario files draw and write (the jobs carry no more than that)
+_DRAWN = ("time", "u", "v", "u_ref", "v_ref")
 
 
-def _motion_columns(ref: dict) -> tuple[str, ...]:
-    if "F1" in ref:
-        return ("F1", "F2")
-    return ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
+def _motion(data: dict, scn) -> dict:
+    """The columns of a record that drive a plant of the scenario's input kind."""
+    return {k: data[k] for k in ("time",) + REGISTRY[scn.default_plant].inputs if k in data}
 
 
-def _uncertainty(ref: dict, fine: dict) -> float:
-    """The reference's own numerical error, estimated as the largest distance between
-    the reference and the same run at twice the solver steps, up to the first tick at
-    which a quantising sensor reads differently in the two (after it the runs part for
-    reasons that are not numerical error)."""
-    n = min(len(ref["time"]), len(fine["time"]), _split(ref, fine) or len(ref["time"]))
-    return float(np.hypot(ref["u"][:n] - fine["u"][:n], ref["v"][:n] - fine["v"][:n]).max())
+def _has_rows(case: dict) -> bool:
+    return case["data"] is not None and len(case["data"]["time"]) > 0
 
 
-def _split(run: dict, ref: dict) -> int | None:
-    """The first tick at which the two runs' sensor readings differ (None: never, or no
-    sensor)."""
-    if "u_meas" not in run or "u_meas" not in ref:
-        return None
-    n = min(len(run["time"]), len(ref["time"]))
-    differ = np.flatnonzero((run["u_meas"][:n] != ref["u_meas"][:n])
-                            | (run["v_meas"][:n] != ref["v_meas"][:n]))
-    return int(differ[0]) if len(differ) else None
+def _ran(case: dict | None) -> bool:
+    return (case is not None and case["data"] is not None and len(case["data"]["time"]) > 1
+            and case["status"] != "failed")
 
 
-def _assumption_ends(case: dict | None) -> float | None:
-    """When a run's contact assumption broke (contact lost or slip), None if it held."""
-    if not case or case.get("status") not in ("contact-lost", "slip"):
-        return None
-    return case.get("status_at_s")
-
-
-def _deviation(run, ref, case: dict, closed_loop: bool, ref_case: dict | None = None) -> dict:
-    """One row of the report: ``run`` against ``ref`` (column name -> array). Where the
-    reference's contact assumption breaks (contact lost, slip), the deviation is taken up
-    to that time and what follows is reported apart (``max_dev_outside_m``): the models'
-    fiction. Each model's own contact figures and status stay in the row."""
-    n = min(len(run["time"]), len(ref["time"]))
-    p = np.column_stack([run["u"][:n], run["v"][:n]])
-    q = np.column_stack([ref["u"][:n], ref["v"][:n]])
-    full_dev = np.linalg.norm(p - q, axis=1)
-    # the reference's physics decides when the glued models leave their assumption; a
-    # simpler model that only claims so by its own (cruder) motion is still compared
-    ends = [x for x in (_assumption_ends(ref_case),) if x is not None]
-    k = n if not ends else max(1, min(n, int(np.searchsorted(run["time"][:n], min(ends)))))
-    dev = full_dev[:k]
-    r_end = np.array([run["u_ref"][n - 1], run["v_ref"][n - 1]])
-    angles = ("theta_x", "theta_y") if "theta_x" in run else ("alpha", "beta")
-    out = {
-        "max_dev_m": float(dev.max()),
-        "rms_dev_m": float(np.sqrt(np.mean(dev ** 2))),
-        "final_dev_m": float(dev[-1]),
-        "final_error_m": float(np.linalg.norm(p[-1] - r_end)),
-        "max_abs_angle_rad": float(max(np.abs(run[a][:n]).max() for a in angles)),
-        "t_end_s": float(run["time"][n - 1]),
-        "status": case["status"],
-        "status_at_s": case["status_at_s"],
-        "error": case["error"],
-        **case.get("contact", {}),
-    }
-    if k < n:
-        out["assumption_holds_until_s"] = float(run["time"][k])
-        out["max_dev_outside_m"] = float(full_dev[k:].max())
-    split = _split(run, ref)
-    if "u_meas" in run:
-        out["sensor_split_at_s"] = None if split is None else float(run["time"][split])
-        out["max_dev_before_split_m"] = (float(full_dev[:split].max()) if split
-                                         else out["max_dev_m"])
-    if closed_loop:  # the scenario's figures of merit on this model
-        m = tracking_metrics(run["time"][:n], run["u"][:n], run["v"][:n], run["u_ref"][:n],
-                             run["v_ref"][:n])
-        out.update({k: m[k] for k in ("settling_time_s", "max_error_after_2s_m",
-                                      "rms_error_m")})
-    return out
-
-
-def _write_trajectories(path, runs):
-    names = list(runs)
-    first = runs[names[0]]
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["time", "u_ref", "v_ref"] + [f"{m}.{c}" for m in names for c in ("u", "v")])
-        for i in range(len(first["time"])):
-            row = [f"{first['time'][i]:.6f}", first["u_ref"][i], first["v_ref"][i]]
-            for m in names:
-                r = runs[m]
-                row += [r["u"][i], r["v"][i]] if i < len(r["time"]) else ["", ""]
-            w.writerow(row)
-
-
-def _plot_job(args):
-    _plot(*args)
-
-
-def _plot(path, scenario, runs, reference):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
-    ref = runs[reference]
-    # a plot needs no more than a few thousand points a line; the data files keep all
-    k = max(1, len(ref["time"]) // 4000)
-    for i, (name, r) in enumerate(runs.items()):
-        color = f"C{i}"
-        axes[0].plot(r["time"][::k], r["u"][::k], color=color, label=name)
-        axes[1].plot(r["time"][::k], r["v"][::k], color=color, label=name)
-        n = min(len(r["time"]), len(ref["time"]))
-        dev = np.hypot(r["u"][:n] - ref["u"][:n], r["v"][:n] - ref["v"][:n])
-        if name != reference:
-            axes[2].semilogy(r["time"][:n:k], np.maximum(dev[::k], 1e-12), color=color,
-                             label=name)
-    if np.any(ref["u_ref"]) or np.any(ref["v_ref"]):
-        axes[0].plot(ref["time"][::k], ref["u_ref"][::k], "k--", lw=0.8, label="reference")
-        axes[1].plot(ref["time"][::k], ref["v_ref"][::k], "k--", lw=0.8, label="reference")
-    axes[0].set_ylabel("u [m]")
-    axes[1].set_ylabel("v [m]")
-    axes[2].set_ylabel(f"|p - p_{reference}| [m]")
-    axes[2].set_xlabel("time [s]")
-    for ax in axes:
-        ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
-    axes[0].set_title(f"compare-models: {scenario}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def status_words(row: dict) -> str:
-    """What became of a run, in words: "ok", "left the plate at t = 0.42 s", ..."""
-    st, at = row.get("status", "ok"), row.get("status_at_s")
-    when = "" if at is None else f" at t = {at:.3f} s"
-    return {"ok": "ok", "off-plate": f"left the plate{when}",
-            "contact-lost": f"contact lost{when}", "slip": f"slipped{when}"}.get(
-                st, f"failed{when}")
-
-
-def plot_summary(path: str, scenarios: dict, tol: float) -> None:
-    """Scenarios x models: log10 of the max deviation from the reference as a heat map;
-    cells above ``tol`` outlined, unresolved ones (below the reference's own error)
-    hatched, failed runs crossed."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.patches import Rectangle
-    names = list(scenarios)
-    models = []
-    for b in scenarios.values():
-        models += [m for m in b["models"] if m not in models and m != b["reference"]]
-    data = np.full((len(names), max(1, len(models))), np.nan)
-    for i, s in enumerate(names):
-        for j, m in enumerate(models):
-            r = scenarios[s]["models"].get(m, {})
-            if "max_dev_m" in r and m != scenarios[s]["reference"]:
-                data[i, j] = np.log10(max(r["max_dev_m"], 1e-12))
-    fig, ax = plt.subplots(figsize=(1.6 + 1.1 * len(models), 1.2 + 0.38 * len(names)))
-    im = ax.imshow(data, cmap="viridis", aspect="auto", vmin=-9, vmax=0)
-    for i, s in enumerate(names):
-        for j, m in enumerate(models):
-            r = scenarios[s]["models"].get(m)
-            if r is None or m == scenarios[s]["reference"]:
-                continue
-            if "max_dev_m" not in r:
-                ax.text(j, i, "x", ha="center", va="center", color="red")
-                continue
-            if r["max_dev_m"] > tol:
-                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, ec="red", lw=2))
-            if not r.get("resolved", True):
-                ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="//",
-                                       ec="white", lw=0))
-            ax.text(j, i, f"{r['max_dev_m']:.0e}", ha="center", va="center", fontsize=7,
-                    color="white" if data[i, j] < -4 else "black")
-    ax.set_xticks(range(len(models)), models, rotation=30, ha="right")
-    ax.set_yticks(range(len(names)), [f"{s} ({scenarios[s]['reference']})" for s in names])
-    cb = fig.colorbar(im, ax=ax)
-    cb.set_label("log10 max deviation from the reference [m]")
-    cb.ax.axhline(np.log10(tol), color="red", lw=2)
-    ax.set_title(f"max deviation from the reference; red: above {tol * 1e3:g} mm, "
-                 "hatched: below the reference's own error", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-
-
-def format_table(block: dict, scenario: str) -> str:
-    ref = block["reference"]
-    unc = block.get("reference_uncertainty_m")
-    lines = [f"scenario {scenario}: deviation of the ball position from '{ref}'"
-             + ("" if unc is None else f" (its own error about {unc:.1e} m)"),
-             f"{'model':<16} {'max dev [m]':>12} {'rms dev [m]':>12} {'end dev [m]':>12} "
-             f"{'final err [m]':>13} {'max angle':>10}  status"]
-    for name, r in block["models"].items():
-        if "max_dev_m" not in r:
-            lines.append(f"{name:<16} failed: {r['error']}")
+def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
+                   out_b: dict) -> tuple[dict, dict]:
+    """The report's block of scenario ``scn`` (its rows, see :class:`Comparison`) and its
+    closed-loop records, from the first round's runs ``out_a`` and the second round's
+    ``out_b`` (:func:`second_round`)."""
+    s = scn.name
+    rc = out_a[(s, ref)]
+    entry = REGISTRY.get(ref)
+    contact_ref = entry is not None and entry.contact
+    shared = scn.headline == "shared motion"
+    block = {"reference": ref, "headline": scn.headline, "description": scn.description,
+             "paper_claim": scn.paper_claim, "status": "ok", "error": None,
+             "reference_uncertainty_m": None, "physical": None, "models": {}}
+    runs = {m: out_a[(s, m)]["data"] for m in ms if _has_rows(out_a[(s, m)])}
+    if not _ran(rc):
+        block["status"] = "failed"
+        block["error"] = f"reference '{ref}' failed: {rc['error']}"
+    ref_data = rc["data"]
+    ref_end = None if contact_ref else D.assumption_end(rc)
+    fine = out_b.get((s, "fine", ref))
+    fine_ok = fine is not None and fine["data"] is not None and len(fine["data"]["time"])
+    order = entry.order if entry is not None else 4
+    pc = out_a.get((s, phys)) if phys is not None else None
+    if pc is not None and _ran(pc):
+        block["physical"] = {"plant": phys, **D.physical_outcome(pc)}
+    elif pc is not None:
+        block["physical"] = {"plant": phys, "outcome": None, "error": pc["error"]}
+    for m in ms:
+        case = out_a[(s, m)]
+        row = {"status": case["status"], "status_at_s": case["status_at_s"],
+               "error": case["error"] or (block["error"] if m != ref else None)}
+        if block["status"] != "ok" or m not in runs:
+            row["status"] = "failed"
+            block["models"][m] = row
             continue
-        if r.get("shared_motion_max_dev_m") is not None:
-            extra = (f"; readings part at {r['sensor_split_at_s']} s, on the shared plate "
-                     f"motion {r['shared_motion_max_dev_m']:.3e} m")
-        else:
-            extra = ""
-        lines.append(f"{name:<16} {r['max_dev_m']:>12.3e} {r['rms_dev_m']:>12.3e} "
-                     f"{r['final_dev_m']:>12.3e} {r['final_error_m']:>13.3e} "
-                     f"{r['max_abs_angle_rad']:>10.4f}  {status_words(r)}"
-                     + ("" if r.get("resolved", True) else " (not resolved)") + extra)
-    return "\n".join(lines)
-
-
-def format_claims(claims) -> str:
-    lines = []
-    for c in claims:
-        nums = ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
-                         for k, v in c["numbers"].items())
-        word = {True: "agrees", False: "DISAGREES", None: "not checkable"}[c["holds"]]
-        lines.append(f"[{word}] {c['claim']}: {nums}")
-    return "\n".join(lines)
-
-
-def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
-    out = ["# Model fidelity report", ""]
-    if plots:
-        out += ["![summary](summary.png)", ""]
-    out += [f"- {v}" for v in summary.get("verdicts", {}).values()]
-    out += ["", f"Wall time {summary['wall_s']:.1f} s with {summary['jobs']} job(s). "
-            "Deviations are distances of the ball position (u, v) from the reference model "
-            "at the same ticks (1 ms), while both balls are on the plate. The reference's "
-            "own error is estimated by the same run at twice the solver steps (Richardson: "
-            "their difference / (1 - 2^-p), p = 2 for Exudyn, 4 for RK4; in camera loops on "
-            "the reference's own plate motion); a deviation below twice that is marked *not "
-            "resolved*. Where a quantising sensor closes the loop, the runs part at the first "
-            "differing reading; there the models are also compared on the reference's recorded "
-            "plate motion (*shared motion*).", ""]
-    for s, block in summary["scenarios"].items():
-        out += [f"## {s}", "", block["description"] + ".", "",
-                f"Reference: `{block['reference']}`"
-                + ("" if block.get("reference_uncertainty_m") is None else
-                   f" (its own error about {block['reference_uncertainty_m']:.1e} m)")
-                + f". Paper: {block['paper_claim']}.", ""]
-        if block.get("status", "ok") != "ok":
-            out += [f"**The scenario failed**: {block['error']}", ""]
-        out += [
-                "| model | max dev [m] | rms dev [m] | end dev [m] | final error [m] | "
-                "max angle [rad] | settling [s] | rms tracking error [m] | status |",
-                "|---|---|---|---|---|---|---|---|---|"]
-        for m, r in block["models"].items():
-            if "max_dev_m" not in r:
-                out.append(f"| {m} | - | - | - | - | - | - | - | failed: {r['error']} |")
+        run = runs[m]
+        if shared and m != ref:
+            rep = out_b.get((s, "shared", m))
+            if rep is None or rep["data"] is None or not len(rep["data"]["time"]):
+                row.update({"status": "failed", "error": (rep or {}).get("error")
+                            or "no run on the reference's plate motion"})
+                block["models"][m] = row
                 continue
-            settle = r.get("settling_time_s", "-")
-            settle = "never" if settle is None else (
-                f"{settle:.2f}" if isinstance(settle, float) else settle)
-            track = f"{r['rms_error_m']:.3e}" if "rms_error_m" in r else "-"
-            dev = f"{r['max_dev_m']:.3e}" + ("" if r.get("resolved", True)
-                                             else " (not resolved)")
-            out.append(f"| {m} | {dev} | {r['rms_dev_m']:.3e} | "
-                       f"{r['final_dev_m']:.3e} | {r['final_error_m']:.3e} | "
-                       f"{r['max_abs_angle_rad']:.4f} | {settle} | {track} | "
-                       f"{status_words(r)} |")
-        split_rows = [(m, r) for m, r in block["models"].items()
-                      if "sensor_split_at_s" in r and m != block["reference"]]
-        if split_rows:
-            out += ["", "The sensor quantises, so the closed loops part at the first differing "
-                    "reading; on the reference's recorded plate motion (open loop):", "",
-                    "| model | readings part at [s] | max dev before [m] | max dev on the "
-                    "shared motion [m] | shared motion |", "|---|---|---|---|---|"]
-            for m, r in split_rows:
-                at = "never" if r["sensor_split_at_s"] is None else f"{r['sensor_split_at_s']:.3f}"
-                sm = r.get("shared_motion_max_dev_m")
-                smw = status_words({"status": r.get("shared_motion_status", "ok"),
-                                    "status_at_s": r.get("shared_motion_status_at_s")})
-                out.append(f"| {m} | {at} | {r['max_dev_before_split_m']:.3e} | "
-                           f"{'-' if sm is None else f'{sm:.3e}'} | {smw} |")
-        if plots and (plotted is None or s in plotted):
-            out += ["", f"![{s}]({s}.png)"]
-        out.append("")
-    if summary["claims"]:
-        out += ["## Rentsch §4.1 claims", ""]
-        for c in summary["claims"]:
-            nums = ", ".join(f"{k} = {v:.4g}" if isinstance(v, float) else f"{k} = {v}"
-                             for k, v in c["numbers"].items())
-            word = {True: "agrees", False: "disagrees",
-                    None: "not checkable (the ball left the plate before)"}[c["holds"]]
-            out.append(f"- **{word}**: {c['claim']} "
-                       f"({nums})")
-        out.append("")
-    return "\n".join(out)
+            head = rep["data"]
+            row["shared_motion_status"] = rep["status"]
+            row["shared_motion_status_at_s"] = rep["status_at_s"]
+        else:
+            head = run  # the reference on its own plate motion is its closed loop
+        row.update(D.headline(head, ref_data, ref_end))
+        row.update(D.closed_loop_figures(run, ref_data, scn.family != "open-loop"))
+        if fine_ok:
+            row["reference_uncertainty_m"] = D.uncertainty(ref_data, fine["data"],
+                                                           row["window_s"], order)
+        else:
+            row["reference_uncertainty_m"] = None
+        row["resolved"] = (None if m == ref else
+                           D.is_resolved(row["max_dev_m"], row["reference_uncertainty_m"]))
+        if block["physical"] is not None and block["physical"]["outcome"] is not None:
+            phys_data = pc["data"]
+            if shared and phys != ref:
+                rep = out_b.get((s, "physical", m))
+                mine = None if rep is None else rep["data"]
+            else:
+                mine = run
+            if m == phys:
+                mine = phys_data
+            if mine is not None and len(mine["time"]):
+                row.update(D.physical(mine, phys_data))
+        row.update(case.get("contact", {}))
+        block["models"][m] = row
+    ref_row = block["models"].get(ref, {})
+    block["reference_uncertainty_m"] = ref_row.get("reference_uncertainty_m")
+    block["window_s"] = ref_row.get("window_s")
+    return block, runs

@@ -309,6 +309,88 @@ class Engine:
             if bar is not None:
                 bar.close()
 
+    def stream(self, fn: Callable, items: list, more: Callable | None = None, *,
+               cost: Callable | None = None, desc: str = "", progress: bool = True
+               ) -> Iterator[tuple[Any, Any]]:
+        """``fn`` over ``items`` and over the jobs that finished ones lead to, each
+        started as soon as what it needs is there (no round waits for another).
+
+        Parameters
+        ----------
+        fn : callable
+            A module-level function of one item.
+        items : list
+            The first jobs.
+        more : callable, optional
+            ``more(item, value) -> list`` of new jobs, called here as each job finishes
+            (after it was yielded).
+        cost : callable, optional
+            ``cost(item) -> float``: the dearest waiting job starts first (with two
+            workers, the longest runs then do not all come last).
+        desc, progress
+            The progress bar, over the first jobs.
+
+        Yields
+        ------
+        (item, value)
+            In the order the jobs finish.
+
+        Raises
+        ------
+        Exception
+            The first error of a job, as ``fn`` raised it.
+        """
+        import heapq
+        import itertools
+        more = more or (lambda item, value: [])
+        cost = cost or (lambda item: 0.0)
+        bar = _bar(len(items), desc) if progress else None
+        try:
+            if self.kind == "serial":
+                order = itertools.count()
+                heap = [(-cost(it), next(order), it) for it in items]
+                heapq.heapify(heap)
+                while heap:
+                    it = heapq.heappop(heap)[2]
+                    value = fn(it)
+                    if bar is not None:
+                        bar.update()
+                    yield it, value  # first: ``more`` may read what the caller kept of it
+                    for new in more(it, value):
+                        heapq.heappush(heap, (-cost(new), next(order), new))
+                return
+            if self.client is None:
+                self.start()
+            from distributed import as_completed
+            pending = as_completed()
+            jobs = {}
+
+            def submit(it):
+                fut = self.client.submit(_run_chunk, [it], fn=fn, pure=False,
+                                         priority=int(cost(it) * 1000))
+                jobs[fut.key] = it
+                pending.add(fut)
+
+            for it in items:
+                submit(it)
+            for fut in pending:
+                it = jobs.pop(fut.key)
+                try:
+                    ok, val = fut.result()[0]
+                except Exception as exc:  # the worker died on every try
+                    ok, val = False, ("exc", exc)
+                fut.release()
+                if not ok:
+                    raise _restore(val)
+                if bar is not None:
+                    bar.update()
+                yield it, val
+                for new in more(it, val):
+                    submit(new)
+        finally:
+            if bar is not None:
+                bar.close()
+
     def map(self, fn: Callable, items: list, *, chunksize: int = 1, desc: str = "",
             progress: bool = True) -> list:
         """``[fn(item) for item in items]``, in the order of ``items``, wherever they ran.

@@ -63,6 +63,11 @@ class Scenario:
     excitation: dict | None = None        # open loop: the plate motion (cosim.studies.excitations)
     servo: dict = field(default_factory=dict)  # ServoParams fields (wn, zeta, accel_max, ...)
     models: tuple[str, ...] = ("exudyn", "full", "reduced", "linear", "linear-di")  # compare
+    # what compare-models measures a model by (its max_dev_m): "closed loop", the runs as
+    # the scenario runs them, or "shared motion", each model driven open loop by the
+    # reference run's recorded plate motion (a quantising camera makes closed loops part
+    # at the first differing reading, which is not the models' difference)
+    headline: str = "closed loop"
 
 
 SCENARIOS: dict[str, Scenario] = {}
@@ -392,7 +397,7 @@ register(Scenario(
     "x(k+1|k), integrator, state feedback; 10 cm step from 0.4 m on both axes",
     stop_time=10.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
     reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4}, ball=dict(BILLIARD),
-    sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
+    headline="shared motion", sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
     paper_claim="Rentsch §4.4, Fig 4.25/4.26: simulated step responses with full state "
                 "estimator, state feedback and integrator, without and with 2 mm position "
                 "noise; no figure of merit is printed (design: omega_n = 4 rad/s, zeta = 0.8, "
@@ -402,7 +407,7 @@ register(Scenario(
     "applied 70 ms after the image; reduced estimator, PI state feedback; 10 cm step "
     "from 0.4 m", stop_time=10.0, controller={"kind": "rentsch-4.5", "tau": 0.07},
     controller_period=0.2, reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4},
-    ball=dict(BILLIARD), sensor={"period": 0.2, "sigma": 0.002, "pixel": 0.001},
+    ball=dict(BILLIARD), headline="shared motion", sensor={"period": 0.2, "sigma": 0.002, "pixel": 0.001},
     paper_claim="Rentsch §4.5, Fig 4.32/4.33: 'only minor differences between the "
                 "controllers based on the full and the reduced estimator' (compare with "
                 "rentsch-sync)"))
@@ -411,7 +416,7 @@ register(Scenario(
     "period 10 s; Rentsch prints no radius or period for Fig 4.28, these are ours)",
     stop_time=20.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
     reference={"kind": "circle", "radius": 0.1, "period": 10.0}, initial={"u0": 0.1},
-    ball=dict(BILLIARD), sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
+    ball=dict(BILLIARD), headline="shared motion", sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
     paper_claim="Rentsch §4.4, Fig 4.28/4.29: experimental 'attempt to follow a circle "
                 "trajectory'; no figure of merit is printed"))
 

@@ -8,6 +8,7 @@ parameters to vary::
     seed = 7                         # seeds the random draws and the noise
     samples = 3                      # random draws per grid point
     stop_time = 2.0                  # optional: a shorter run than the scenario's (s)
+    physical = true                  # optional: also the physical ball (default false)
     [grid]                           # lists: Cartesian product
     "ball.hollow" = [true, false]
     "u0" = [0.0, 0.05]
@@ -25,7 +26,7 @@ every grid point of one sample shares its noise (common random numbers). The ran
 draws of a point come from a generator seeded by the SPEC's seed, the grid point's index
 and the sample index: the same SPEC gives the same points and the same numbers, wherever
 they run. Each point runs the scenario on every model and measures it against the
-reference model as compare-models does (:func:`cosim.studies.compare._deviation`).
+reference model as compare-models does (:mod:`cosim.studies.deviation`).
 
 A run that fails (a refused parameter value, a failed step, the ball off the plate, a
 crashed plant process, a lost worker) is a row with ``status = "failed"`` and its
@@ -65,9 +66,11 @@ SCENARIO_KEYS = ("servo.omega", "servo.zeta", "servo.accel_limit", "delay", "sen
 DISTRIBUTIONS = {"uniform": "[lo, hi], lo < hi", "normal": "[mean, std], std > 0",
                  "loguniform": "[lo, hi], 0 < lo < hi"}
 _TOP_KEYS = ("scenario", "models", "reference", "seed", "samples", "stop_time", "grid",
-             "random")
+             "random", "physical")
 #: the metric columns, as compare-models names them; those a compare row lacks stay empty
-METRICS = ("max_dev_m", "rms_dev_m", "final_dev_m", "final_error_m", "max_abs_angle_rad",
+METRICS = ("max_dev_m", "window_start_s", "window_end_s", "rms_dev_m", "final_dev_m",
+           "physical_max_dev_m", "physical_window_start_s", "physical_window_end_s",
+           "final_error_m", "max_abs_angle_rad",
            "t_end_s", "settling_time_s", "max_error_after_2s_m", "rms_error_m",
            "reference_uncertainty_m", "min_normal_force_n", "max_friction_demand",
            "contact_lost_at_s", "slip_at_s")
@@ -102,6 +105,7 @@ class SweepSpec:
     random: dict                     # key -> (distribution, a, b)
     stop_time: float | None
     source: dict = field(default_factory=dict)   # the SPEC as given
+    physical: bool = False           # also the physical ball (unilateral contact)
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -222,7 +226,7 @@ def load_spec(spec) -> SweepSpec:
     raw = _read(spec)
     from cosim.plants.fmu_plants import is_fmu_plant
     from cosim.plants.registry import REGISTRY
-    from cosim.studies.compare import _reference_for
+    from cosim.studies.compare import reference_for
     from cosim.studies.scenarios import SCENARIOS
     for k in raw:
         if k not in _TOP_KEYS:
@@ -243,7 +247,7 @@ def load_spec(spec) -> SweepSpec:
             raise _refuse(f"unknown model {m!r}", "reference" if m is reference else "models",
                           "a path to an FMU or one of: " + ", ".join(REGISTRY))
     models = list(dict.fromkeys(models))
-    reference = reference or _reference_for(scn, models)
+    reference = reference_for(scn, models, reference)
     if reference not in models:  # as compare-models: the reference runs first
         models.insert(0, reference)
     seed = raw.get("seed", 0)
@@ -274,8 +278,11 @@ def load_spec(spec) -> SweepSpec:
                                   for v in grid["seed"]):
         raise _refuse(f"grid key 'seed' = {grid['seed']!r}", "seed",
                       "a list of non-negative integers")
+    physical = raw.get("physical", False)
+    if not isinstance(physical, bool):
+        raise _refuse(f"physical = {physical!r}", "physical", "true or false")
     out = SweepSpec(name, tuple(models), reference, seed, samples, grid, random,
-                    None if stop is None else float(stop), raw)
+                    None if stop is None else float(stop), raw, physical)
     _check_keys(out)
     return out
 
@@ -393,20 +400,35 @@ def _one_line(exc: BaseException) -> str:
 
 def _run_model(scn, model: str, settings: dict, seed: int) -> dict:
     """One run of ``scn`` (with this point's parameters) on ``model``, as compare-models
-    runs it (:func:`cosim.studies.compare.run_case`); every failure is data."""
-    from cosim.studies.compare import run_case
+    runs it (:func:`cosim.studies.cases.run_case`); every failure is data."""
+    from cosim.studies.cases import run_case
     t0 = time.perf_counter()
     try:
         case = run_case(scn, model, settings, seed)
     except Exception as exc:  # a plant's own bug while it is built
-        return {"data": None, "error": _one_line(exc), "at": getattr(exc, "time", None),
-                "status": "failed", "contact": {}, "wall_s": time.perf_counter() - t0}
+        return _failed_case(_one_line(exc), getattr(exc, "time", None), t0)
     data, at = case["data"], case["status_at_s"]
     if case["error"] is not None and at is None and data is not None and len(data["time"]):
         at = float(data["time"][-1])
-    return {"data": data, "error": None if case["error"] is None else
-            " ".join(case["error"].split()), "at": at, "status": case["status"],
-            "contact": case.get("contact", {}), "wall_s": case["wall_s"]}
+    return {**case, "status_at_s": at,
+            "error": None if case["error"] is None else " ".join(case["error"].split())}
+
+
+def _failed_case(error: str, at, t0: float) -> dict:
+    return {"data": None, "error": error, "status": "failed", "status_at_s": at,
+            "ended": "failed", "ended_at_s": at, "contact": {},
+            "wall_s": time.perf_counter() - t0, "exit_code": 1}
+
+
+def _guarded(model: str, fn, *args) -> dict:
+    """``fn(*args)``, in an isolated child for a plant with compiled code."""
+    if not _needs_isolation(model):
+        return fn(*args)
+    t0 = time.perf_counter()
+    try:
+        return isolated(fn, *args)
+    except PlantCrash as exc:
+        return _failed_case(f"model '{model}': {_one_line(exc)}", None, t0)
 
 
 def _needs_isolation(model: str) -> bool:
@@ -426,44 +448,44 @@ def _cell_value(v):
 
 
 def _point_job(task) -> list[dict]:
-    """Runs on a worker: every model of one point, then each measured against the
-    reference. Returns one dict per model (metrics, wall_s, status, status_at_s, error)."""
-    from cosim.studies.compare import _deviation
-    scn, models, reference, settings, seed = task
-    runs = {}
-    for m in models:
-        if _needs_isolation(m):
-            t0 = time.perf_counter()
-            try:
-                runs[m] = isolated(_run_model, scn, m, settings, seed)
-            except PlantCrash as exc:
-                runs[m] = {"data": None, "error": f"model '{m}': {_one_line(exc)}",
-                           "at": None, "status": "failed",
-                           "wall_s": time.perf_counter() - t0}
-        else:
-            runs[m] = _run_model(scn, m, settings, seed)
-    ref = runs[reference]
+    """Runs on a worker: every model of one point (and the physical ball, where the SPEC
+    asks for it), then each measured against the reference as compare-models measures it
+    (:func:`cosim.studies.compare.second_round` and ``scenario_block``, without the
+    reference's error bar). Returns one dict per model (metrics, wall_s, status,
+    status_at_s, error)."""
+    from cosim.studies.compare import physical_for, run_job, scenario_block, second_round
+    scn, models, reference, settings, seed, physical = task
+    phys = physical_for(scn, reference) if physical else None
+    out_a = {}
+    for m in list(models) + ([phys] if phys is not None and phys not in models else []):
+        out_a[(scn.name, m)] = _guarded(m, _run_model, scn, m, settings, seed)
+    jobs = second_round(scn, reference, list(models), phys, out_a, settings, seed,
+                        refine=False)
+    out_b = {k: _guarded(job[1][1], run_job, job) for k, job in jobs.items()}
+    try:
+        block, _ = scenario_block(scn, reference, list(models), phys, out_a, out_b)
+    except Exception as exc:
+        block = {"status": "failed", "error": f"metrics: {_one_line(exc)}", "models": {}}
+    ref = out_a[(scn.name, reference)]
     out = []
     for m in models:
-        r = runs[m]
+        case = out_a[(scn.name, m)]
+        r = block["models"].get(m, {})
         row = dict.fromkeys(METRICS)
-        error, at, status = r["error"], r["at"], r.get("status", "failed")
-        if m != reference and ref.get("status", "failed") == "failed" and ref["error"]:
-            error, at = f"reference '{reference}' failed: {ref['error']}", ref["at"]
+        row.update({k: _cell_value(v) for k, v in r.items() if k in METRICS})
+        for name, key in (("window", "window_s"), ("physical_window", "physical_window_s")):
+            if r.get(key) is not None:
+                row[f"{name}_start_s"], row[f"{name}_end_s"] = map(float, r[key])
+        row["reference_uncertainty_m"] = None  # sweeps make no refined reference run
+        error, at, status = case["error"], case["status_at_s"], case["status"]
+        if m != reference and ref["status"] == "failed" and ref["error"]:
+            error, at = f"reference '{reference}' failed: {ref['error']}", ref["status_at_s"]
             status = "failed"
-        have = (r["data"] is not None and ref["data"] is not None
-                and len(r["data"]["time"]) and len(ref["data"]["time"]))
-        if have:
-            try:
-                case = {"status": status, "status_at_s": at, "error": error,
-                        "contact": r.get("contact", {})}
-                ref_case = {"status": ref.get("status"), "status_at_s": ref.get("at")}
-                dev = _deviation(r["data"], ref["data"], case, scn.family != "open-loop",
-                                 ref_case)
-                row.update({k: _cell_value(v) for k, v in dev.items() if k in METRICS})
-            except Exception as exc:
-                error = error or f"metrics: {_one_line(exc)}"
-        row.update({"wall_s": r["wall_s"], "status": status,
+        elif block["status"] != "ok" and not error:
+            error = block["error"]
+        elif r.get("error") and not error:  # e.g. its run on the reference's motion
+            error, status = r["error"], r.get("status", status)
+        row.update({"wall_s": case["wall_s"], "status": status,
                     "status_at_s": at if error is not None or status != "ok" else None,
                     "error": error})
         out.append(row)
@@ -758,7 +780,8 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
     tasks = []
     for p in todo:
         scn, settings = _point_setup(spec, p.values)
-        tasks.append((scn, spec.models, spec.reference, settings, p.noise_seed))
+        tasks.append((scn, spec.models, spec.reference, settings, p.noise_seed,
+                      spec.physical))
     fmus = _fmu_hashes(spec.models)
     by_point = dict(done)
     # the engine first: a scheduler that does not answer leaves earlier results alone

@@ -24,6 +24,7 @@ from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import MU_DEFAULT, contact_metrics
 from cosim.core.motion import tick_motion
 from cosim.core.master import Master
+from cosim.studies.engine import resolve_jobs
 from cosim.studies.parallel import run_jobs
 from cosim.models import RENTSCH_BALL
 from cosim.plants import registry
@@ -72,6 +73,7 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
     names = [reference, *[m for m in models if m != reference]]
     tasks = [(m, a, f, d, horizon, settings) for (a, f, d) in grid for m in names]
     t0 = time.perf_counter()
+    jobs = resolve_jobs(jobs)
     results = run_jobs(_run_point, tasks, jobs, "validity-map", progress,
                        chunksize=max(1, len(tasks) // (8 * max(jobs, 1))), scheduler=scheduler)
     by = {(t[0], t[1], t[2], t[3]): r for t, r in zip(tasks, results)}

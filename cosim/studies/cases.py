@@ -1,0 +1,134 @@
+"""The runs a comparison is made of: one scenario on one model, and one model driven open
+loop by another run's recorded plate motion.
+
+Both return plain data (column name -> array and what became of the run), so they run on
+any worker; :mod:`cosim.studies.deviation` measures them and
+:mod:`cosim.studies.compare` plans them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.plants.registry import REGISTRY
+from cosim.studies.run import run_scenario
+from cosim.studies.scenarios import SCENARIOS
+
+__all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS"]
+
+#: the contact figures of a run (cosim.studies.metrics.contact_metrics)
+CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
+
+
+def _scenario(scenario, stop_time: float | None):
+    scn = SCENARIOS[scenario] if isinstance(scenario, str) else scenario
+    if stop_time is not None and stop_time < scn.stop_time:
+        scn = dataclasses.replace(scn, stop_time=stop_time)
+    return scn
+
+
+def run_case(scenario, model: str, settings=None, seed: int = 0,
+             mapping: dict | None = None, stop_time: float | None = None) -> dict:
+    """One scenario (a name or a Scenario) on one model.
+
+    Parameters
+    ----------
+    scenario : str or Scenario
+    model : str
+        A registered plant or an FMU path.
+    settings : dict, optional
+        Plant settings over the scenario's.
+    seed : int
+        Seeds the sensor noise.
+    mapping : dict, optional
+        ``{ours: theirs}`` names of an FMU model.
+    stop_time : float, optional
+        End the run earlier than the scenario does (a run needed only up to a time).
+
+    Returns
+    -------
+    dict
+        ``data`` (column name -> array, None when refused before the first tick),
+        ``error`` (text or None), ``status`` (``ok``, ``failed``, ``off-plate``, or
+        ``contact-lost`` / ``slip`` where the model's contact assumption broke first),
+        ``status_at_s`` (when, None for ok), ``ended`` and ``ended_at_s`` (how the run
+        itself ended: ``ok``, ``off-plate``, ``failed``, ...; the time for any but ok),
+        ``contact`` (the contact figures), ``wall_s`` and ``exit_code`` (0, 1 for a
+        failed run, 2 for refused input). A failed run keeps its rows.
+    """
+    t0 = time.perf_counter()
+    try:
+        r = run_scenario(_scenario(scenario, stop_time), model, seed=seed, settings=settings,
+                         mapping=mapping, raise_on_failure=False)
+    except CosimError as exc:  # refused before the first tick
+        return {"data": None, "error": str(exc), "status": "failed", "status_at_s": None,
+                "ended": "failed", "ended_at_s": None, "contact": {},
+                "wall_s": time.perf_counter() - t0, "exit_code": exc.exit_code}
+    err = r.error
+    contact = {k: r.metrics.get(k) for k in CONTACT_KEYS if k in r.metrics}
+    ended = "ok" if err is None else getattr(err, "status", "failed")
+    return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
+            "error": None if err is None else str(err), "status": r.status,
+            "status_at_s": (r.metrics.get("status_at_s") if r.status in ("contact-lost", "slip")
+                            else None if err is None else err.time),
+            "ended": ended, "ended_at_s": None if err is None else err.time,
+            "contact": contact,
+            "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
+
+
+def replay_case(scenario, model: str, motion: dict, settings=None,
+                mapping: dict | None = None, stop_time: float | None = None) -> dict:
+    """``model`` driven open loop by the plate motion recorded in ``motion`` (another
+    run's record: the servo's angles, rates and accelerations, or Ker's actuator
+    forces), from the scenario's initial state: two plants on the same input, which a
+    quantising sensor cannot make part.
+
+    Returns
+    -------
+    dict
+        ``data`` (``time``, ``u``, ``v``), ``status`` (``ok``, ``off-plate``,
+        ``failed``), ``status_at_s``, ``error`` and ``wall_s``.
+    """
+    from cosim.blocks.sources import Replay
+    from cosim.core.master import Master
+    from cosim.plants import registry
+    from cosim.studies.scenarios import _settings
+    t0 = time.perf_counter()
+    scn = _scenario(scenario, None)
+    m = Master()
+    p = m.add(registry.plant(model, _settings(scn, model, settings), mapping=mapping))
+    missing = [s for s in p.inputs if s not in motion]
+    if missing:
+        raise ConfigurationError(model, f"the recorded motion has no '{missing[0]}'",
+                                 variable=missing[0], expected="a record of the plant's "
+                                 "inputs: " + ", ".join(p.inputs))
+    m.add(Replay("motion", {s: motion[s] for s in p.inputs}))
+    for s in p.inputs:
+        m.connect(f"motion.{s}", f"plant.{s}")
+    stop = float(motion["time"][-1])
+    if stop_time is not None:
+        stop = min(stop, stop_time)
+    status, at, error = "ok", None, None
+    try:
+        r = m.run(stop, record=["plant.u", "plant.v"])
+    except CosimError as exc:
+        r, status, at, error = exc.result, getattr(exc, "status", "failed"), exc.time, str(exc)
+    return {"data": {"time": np.asarray(r.time).copy(), "u": np.asarray(r["plant.u"]).copy(),
+                     "v": np.asarray(r["plant.v"]).copy()},
+            "status": status, "status_at_s": at, "error": error,
+            "wall_s": time.perf_counter() - t0}
+
+
+def refined_settings(model: str, settings: dict) -> dict | None:
+    """The settings that run ``model`` at a finer numerical resolution (twice the solver
+    steps per tick, by the knob its registry entry declares), or None where the model has
+    no such knob (a user's FMU)."""
+    entry = REGISTRY.get(model)
+    if entry is None or entry.refine_key is None:
+        return None
+    key = entry.refine_key
+    return {**settings, key: 2 * int(float(settings.get(key, 1)))}
