@@ -1,6 +1,12 @@
-"""Shared fixtures: the default compare-models suite, run once for the tests that read it."""
+"""Shared fixtures: the default compare-models suite, run once for the tests that read it.
+The tests folder is on the path for its helper modules (fault FMUs, ...)."""
+
+import os
+import sys
 
 import pytest
+
+sys.path.insert(0, os.path.dirname(__file__))
 
 
 @pytest.fixture(scope="session")
