@@ -244,12 +244,23 @@ def test_a_refused_step_names_the_status_and_the_fmus_message(make, isolate):
 
 
 @pytest.mark.parametrize("isolate", [False, True])
-def test_an_fmu_that_ends_the_simulation_says_why(make, isolate):
+def test_an_fmu_that_ends_the_simulation_ends_the_run_normally_and_says_why(make, isolate):
+    """The FMU's own end is a normal end: the run stops at that tick (its step from
+    0.300 s ended at 0.301 s, so the row of 0.301 s is the last), status "ended", no
+    error, the FMU's message kept once."""
     path = make("terminate_step 0.3")
-    rec, err = run_failing(fmu(path, name="probe", isolate=isolate))
+    comp = fmu(path, name="probe", isolate=isolate)
+    m = Master(h=H)
+    m.add(Signal("input", {"x": lambda t: X, "n": lambda t: N, "on": lambda t: ON}))
+    m.add(comp)
+    for s in ("x", "n", "on"):
+        m.connect(f"input.{s}", f"probe.{s}")
+    r = m.run(1.0)
+    assert r.status == "ended" and r.error is None
+    assert r.metrics["status_at_s"] == pytest.approx(0.301) and len(r) == 302
+    assert r.time[-1] == pytest.approx(0.301) and r.metrics["ended_by"] == "probe"
     assert (f"the FMU ended the simulation at t = 0.301 s ({path}): the tank ran empty"
-            in str(err))
-    assert err.time == pytest.approx(0.301) and rec.rows == 301
+            == r.metrics["end_message"])
 
 
 @pytest.mark.parametrize("isolate", [False, True])

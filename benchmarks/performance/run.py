@@ -8,8 +8,10 @@
    the same Python controller and servo between its steps. Target: master at least as
    fast.
 3. Real-time factor of each plant at 1 ms in the master (open loop, recorded).
-4. Wall time of the default compare-models suite and of validity-map at its default
-   size, serial and with 2 jobs.
+4. Wall time of the default compare-models suite (the physical ball included) and of
+   validity-map at its default size, serial and with 2 jobs; beside compare-models' the
+   sum of its runs' own times (``runs_s``: what the suite costs with no overhead) and
+   the wall time of the runs alone (``runs_wall_s``). Target: <= 30 s with 2 jobs.
 5. A profile of the closed loop: where the time goes.
 
 Run:  .venv/bin/python -m benchmarks.performance.run [--seconds 10] [--quick]
@@ -173,9 +175,14 @@ def main(argv=None):
         with tempfile.TemporaryDirectory() as tmp:
             w = {}
             for jobs in (1, 2):
+                out = os.path.join(tmp, f"cm{jobs}")
                 w[f"compare_models_jobs{jobs}_s"] = timed_cli(
-                    ["compare-models", "--no-progress", "--jobs", str(jobs), "--out",
-                     os.path.join(tmp, f"cm{jobs}")])
+                    ["compare-models", "--no-progress", "--jobs", str(jobs), "--out", out])
+                # beside it, what its runs cost by themselves (the physical ball included)
+                with open(os.path.join(out, "summary.json")) as fh:
+                    cm = json.load(fh)
+                w[f"compare_models_jobs{jobs}_runs_s"] = cm["sim_s"]
+                w[f"compare_models_jobs{jobs}_runs_wall_s"] = cm["wall_s"]
                 w[f"validity_map_jobs{jobs}_s"] = timed_cli(
                     ["validity-map", "--no-progress", "--jobs", str(jobs), "--out",
                      os.path.join(tmp, f"vm{jobs}")])

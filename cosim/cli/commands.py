@@ -18,6 +18,8 @@ def _cmd_simulate(args) -> int:
                 **isolation_settings(args.isolate, args.step_timeout)}
     summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
                        seed=args.seed, record_every=args.record_every)
+    if summary["status"] == "ended":  # the FMU's own end of the run, said once
+        print(summary["end_message"])
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -244,8 +246,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="comma-separated plant names or FMU paths (default: each scenario's "
                         "own list, e.g. exudyn,full,reduced,linear,linear-di)")
     c.add_argument("--reference", default=None,
-                   help="reference model (default: exudyn when listed, else full; beam for "
-                        "the beam experiments)")
+                   help="rolling reference model (default: exudyn when listed, else full; "
+                        "exudyn-ker, else ker, in Ker's scenarios; beam for the beam "
+                        "experiments); exudyn-contact makes the physical ball the reference")
     c.add_argument("--jobs", type=int, default=0, help="parallel worker processes (default 0: "
                    "one a core; 1 runs in this process)")
     c.add_argument("--no-physical", action="store_true",

@@ -45,6 +45,15 @@ class SimulationError(CosimError, RuntimeError):
     exit_code = 1
 
 
+class RunEnded(CosimError):
+    """A component ended the run itself at ``time`` (an FMU's ``terminateSimulation``):
+    a normal end, not a failure. The master stops there and returns its rows with
+    ``Result.status == "ended"``; it is raised only out of a component's step."""
+
+    exit_code = 0
+    status = "ended"
+
+
 class BallOffPlate(SimulationError):
     """The ball left the plate's half-sizes."""
 

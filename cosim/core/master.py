@@ -24,7 +24,8 @@ import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.connection import Connection
-from cosim.core.errors import ConfigurationError, CosimError, Interrupted, SimulationError
+from cosim.core.errors import (ConfigurationError, CosimError, Interrupted, RunEnded,
+                               SimulationError)
 from cosim.core.observers import Recorder
 from cosim.core.result import Result
 
@@ -269,6 +270,7 @@ class Master:
         # the wall time is the step loop's (set-up, an FMU's instantiation or a child
         # process's start, is not stepping); a run that fails in set-up has none
         self._t_loop = None
+        self._ended = None  # the RunEnded of a component that ended the run itself
         try:
             n_end = to_ticks("master", "stop time", stop_time, h, allow_zero=True)
             if int(every) != every or every < 1:
@@ -313,12 +315,22 @@ class Master:
                 bar.close()
         wall = 0.0 if self._t_loop is None else _time.perf_counter() - self._t_loop
         status = "ok" if error is None else getattr(error, "status", "failed")
+        if error is None and self._ended is not None:
+            status = "ended"
         if rec is not None:
             result = rec.result(status, error, wall)
             result.h = h
             result._t_end = k * h
         else:
             result = Result(h, [], {}, status=status, error=error, wall_s=wall, t_end=k * h)
+        # what the components report of their events (a Model Exchange FMU's), by time
+        result.events = sorted(((c.name, t, kind) for c in comps
+                                for t, kind in getattr(c, "events", ())),
+                               key=lambda e: e[1])
+        if error is None and self._ended is not None:  # a normal end, told once
+            e = self._ended
+            result.metrics.update({"status_at_s": k * h, "ended_by": e.component,
+                                   "end_message": e.detail})
         if error is not None:
             error.result = result
             raise error
@@ -352,9 +364,19 @@ class Master:
                 buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
             c.set_inputs(buf)
 
+        stop = [n_end]
+
         def step(c, k, n):
             try:
                 c.do_step(k, n)
+            except RunEnded as exc:
+                # the component ended the run: its outputs stand for its end; the run
+                # stops at the last tick it reached (the step's end where it got there)
+                if self._ended is None:
+                    self._ended = exc
+                t = exc.time if exc.time is not None else k * h
+                at = round(t / h)
+                stop[0] = min(stop[0], max(k, at if abs(at - t / h) < 1e-9 else int(t / h)))
             except CosimError:
                 raise
             except Exception as exc:  # a component's own failure becomes data with a name
@@ -389,7 +411,7 @@ class Master:
                     deliver(c, k)
             for ob in observers:
                 ob.observe(k)
-            if k >= n_end:
+            if k >= stop[0]:
                 break
             for c, p in pl_sched:
                 if k % p == 0:

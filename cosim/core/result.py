@@ -52,6 +52,9 @@ class Result:
         Figures of merit, filled by the studies (scenarios fill the tracking metrics).
     t_end : float, optional
         The time the run reached (s); default: the last recorded time.
+    events : list of tuple, optional
+        ``(component, time, kind)`` of every event a component reported (a Model
+        Exchange FMU's ``state``, ``time`` and ``step`` events), in time order.
 
     Examples
     --------
@@ -65,8 +68,9 @@ class Result:
 
     def __init__(self, h: float, ticks, columns: dict, status: str = "ok", error=None,
                  wall_s: float = 0.0, metrics: dict | None = None,
-                 t_end: float | None = None):
+                 t_end: float | None = None, events: list | None = None):
         self.h = float(h)
+        self.events = list(events or [])
         self.ticks = np.asarray(ticks, dtype=np.int64)
         self._columns = dict(columns)
         self.status = status

@@ -20,7 +20,7 @@ import shutil
 from ctypes import byref
 
 from cosim.core.component import Component
-from cosim.core.errors import ConfigurationError, CosimError, SimulationError
+from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
 from cosim.fmi.naming import REAL_TYPES, Ports, feedthrough, port_type, resolve_settings
@@ -30,9 +30,9 @@ __all__ = ["FMUInstance", "FMUEnded", "end_of_simulation"]
 log = logging.getLogger("cosim.fmi")
 
 
-class FMUEnded(SimulationError):
+class FMUEnded(RunEnded):
     """The FMU asked to end the simulation (FMI 2 Terminated status, FMI 3
-    terminateSimulation); carries the FMU's last message."""
+    terminateSimulation): a normal end of the run; carries the FMU's last message."""
 
     def __init__(self, component: str, message: str, *, time: float, path: str = ""):
         super().__init__(component, f"the FMU ended the simulation at t = {time:g} s "

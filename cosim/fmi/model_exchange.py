@@ -8,6 +8,17 @@ the FMU asks for one (``completedIntegratorStep``). Each instance integrates alo
 its inputs as delivered at the step's start, so several connected Model Exchange FMUs
 are stepped like any other components.
 
+Events follow the standard: a state event is an event indicator changing its domain (from
+z > 0 to z <= 0, or from z < 0 to z >= 0; leaving z = 0 is no crossing), located by
+brentq on the dense output and placed on the far side of the crossing, within
+``EVENT_TOL`` of it, so the FMU sees the new domain and the root is never found twice; a
+time event at the FMU's ``nextEventTime``; a step event when ``completedIntegratorStep``
+asks for one; an input event when a discrete input (a discrete Real, an Integer, a
+Boolean) changes, which FMI allows in event mode only: it is set there, at the step's
+start, and the continuous Real inputs alone in continuous-time mode. Each event goes into ``events`` as (time, kind), which the master returns
+in ``Result.events``. An FMU whose events come closer than ``EVENT_TOL`` or more than
+``MAX_EVENTS_PER_STEP`` in one communication step chatters: the run fails, naming it.
+
 Inputs are held over the step, except a kinematic triple (inputs named ``X``, ``X_dot``,
 ``X_ddot`` under our names): it is extrapolated by :func:`cosim.core.motion.extrapolate`,
 the rule every kinematic plant uses. A component with feedthrough publishes its outputs
@@ -18,12 +29,26 @@ from __future__ import annotations
 
 from ctypes import c_double
 
-from cosim.core.errors import ConfigurationError, SimulationError
+import numpy as np
+
+from cosim.core.errors import SimulationError
 from cosim.core.motion import extrapolate
 from cosim.fmi.archive import ME
 from cosim.fmi.instance import FMUInstance
 
-__all__ = ["ModelExchangeFMU", "kinematic_triples"]
+__all__ = ["ModelExchangeFMU", "kinematic_triples", "EVENT_TOL", "MAX_EVENTS_PER_STEP"]
+
+#: how close to its crossing a state event is placed (s); also the shortest time two
+#: events may be apart before the FMU counts as chattering
+EVENT_TOL = 1e-12
+#: more events than this in one communication step: the FMU chatters
+MAX_EVENTS_PER_STEP = 10_000
+
+
+def _crossed(before, after):
+    """Indices of the indicators whose domain changed from ``before`` to ``after``."""
+    import numpy as np
+    return np.flatnonzero(((before > 0) & (after <= 0)) | ((before < 0) & (after >= 0)))
 
 
 def kinematic_triples(names) -> list[tuple[int, int, int]]:
@@ -79,6 +104,9 @@ class ModelExchangeFMU(FMUInstance):
         self._z = self._indicators() if nz else None
         self._h_try = None
         self._t_event = self._next_event  # from the event iteration
+        self.events = []          # (time, kind) of every event, in order
+        self._last_event = None
+        self._split_inputs()
         me = f.md.modelExchange
         if f.fmi3:
             self._needs_completed = bool(getattr(me, "needsCompletedIntegratorStep", True))
@@ -94,22 +122,72 @@ class ModelExchangeFMU(FMUInstance):
             else:
                 (need, terminate, _, _, defined, t_next) = fmu.newDiscreteStates()
             if terminate:
-                if initial:
-                    raise ConfigurationError(self.name, f"{f.path}: the FMU ended the "
-                                             f"simulation at initialisation: "
-                                             f"{self.last_message()}", variable="initial",
-                                             expected="a state the FMU accepts")
+                if initial:  # it never ran: a failed simulation, not a normal end
+                    raise SimulationError(self.name, f"{f.path}: the FMU ended the "
+                                          f"simulation at initialisation: "
+                                          f"{self.last_message()}", time=t,
+                                          expected="an FMU that starts")
                 self._ended(t)
             if defined:
                 self._next_event = t_next
             if not need:
                 return
 
+    def _split_inputs(self) -> None:
+        """The continuous Real inputs, set in continuous-time mode, apart from the
+        discrete ones (discrete Reals, Integers, Booleans), which FMI allows to change in
+        event mode only."""
+        from fmpy import fmi2, fmi3
+        f = self.file
+        vt, rt = ((fmi3.fmi3ValueReference, fmi3.fmi3Float64) if f.fmi3 else
+                  (fmi2.fmi2ValueReference, fmi2.fmi2Real))
+        ins = self.ports.in_vars
+        cont = [i for i in self._in_real if (ins[i].variability or "continuous") == "continuous"]
+        self._discrete_in = [i for i in range(len(ins)) if i not in cont]
+        self._cont_in = cont
+        vrs = [ins[i].valueReference for i in cont]
+        self._vr_cont, self._n_cont = (vt * len(vrs))(*vrs), len(vrs)
+        self._buf_cont = (rt * len(vrs))()
+        self._discrete_set = [self.w[i] for i in self._discrete_in]
+
+    def _push_continuous(self) -> None:
+        if not self._n_cont:
+            return
+        w = self._win
+        self._buf_cont[:] = [w[i] for i in self._cont_in]
+        comp = self._fmu.component
+        if self.file.fmi3:
+            self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont, self._n_cont)
+        else:
+            self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont)
+
+    def _discrete_inputs_event(self, t0: float) -> None:
+        """New values of discrete inputs: set in event mode, the FMU's event iteration
+        after them (an ``input`` event)."""
+        now = [self.w[i] for i in self._discrete_in]
+        if now == self._discrete_set:
+            return
+        fmu = self._fmu
+        fmu.setTime(t0)
+        fmu.enterEventMode()
+        self._win = list(self.w)
+        self._push_inputs()
+        self._discrete_set = now
+        self._count_event(t0, "input", t0)
+        self._event_iteration(t0)
+        fmu.enterContinuousTimeMode()
+        fmu.getContinuousStates(self._xb, self._nx)
+        self._x = self._xv.copy()
+        self._t_event = self._next_event
+        if self._nz:
+            self._load(t0, self._x, t0)
+            self._z = self._indicators()
+
     def _load(self, t: float, x, t0: float) -> None:
         fmu = self._fmu
         fmu.setTime(t)
         self._win = extrapolate(self.w, self.triples, t - t0)
-        self._push_inputs()
+        self._push_continuous()
         self._xv[:] = x
         fmu.setContinuousStates(self._xb, self._nx)
 
@@ -129,11 +207,63 @@ class ModelExchangeFMU(FMUInstance):
         except FMICallException as exc:
             self._step_failed(exc, tick * self.h)
 
+    def _locate(self, solver, t_prev: float, crossed, t0: float, brentq) -> float:
+        """The earliest crossing among the indicators ``crossed`` in (t_prev, solver.t],
+        placed where the indicator is in its new domain, at most EVENT_TOL past the
+        crossing."""
+        dense = solver.dense_output()
+        before = self._z
+
+        def z_at(tt):
+            self._load(tt, dense(tt), t0)
+            return self._indicators()
+
+        first = solver.t
+        for i in crossed:
+            i = int(i)
+            try:
+                root = brentq(lambda tt: z_at(tt)[i], t_prev, solver.t, xtol=EVENT_TOL / 4,
+                              rtol=4 * np.finfo(float).eps)
+            except ValueError:  # the indicator reached zero at the step's end exactly
+                root = solver.t
+            # brentq may stop a hair before the crossing: step over it, never further
+            # than the tolerance (and never past the solver's step)
+            lo, hi, step = root, solver.t, EVENT_TOL / 4
+            t_new = root
+            while not _crossed(before[i:i + 1], z_at(t_new)[i:i + 1]).size:
+                lo = t_new
+                t_new = min(lo + step, hi)
+                step *= 2
+                if t_new >= hi:
+                    t_new = hi
+                    break
+            first = min(first, t_new)
+        return first
+
+    def _count_event(self, t: float, kind: str, t0: float) -> None:
+        """Record an event; refuse an FMU whose events chatter."""
+        last = self._last_event
+        self.events.append((t, kind))
+        self._events_in_step += 1
+        if last is not None and t - last < EVENT_TOL and kind != "time":
+            raise SimulationError(self.name, f"{self.path}: events chatter, {kind} event "
+                                  f"{t - last:.1e} s after the last one", time=t,
+                                  expected=f"events at least {EVENT_TOL:g} s apart")
+        if self._events_in_step > MAX_EVENTS_PER_STEP:
+            raise SimulationError(self.name, f"{self.path}: events chatter, more than "
+                                  f"{MAX_EVENTS_PER_STEP} in the step from t = {t0:g} s",
+                                  time=t, expected=f"at most {MAX_EVENTS_PER_STEP} events "
+                                  "in one communication step")
+        self._last_event = t
+
     def _integrate(self, tick: int, n: int) -> None:
         import numpy as np
         from scipy.integrate import DOP853
         from scipy.optimize import brentq
         t0, t1 = tick * self.h, (tick + n) * self.h
+        self._events_in_step = 0
+        if self._discrete_in:
+            self._discrete_inputs_event(t0)
         x, t = self._x, t0
         fmu = self._fmu
         if self.feedthrough:  # outputs at the sample instant, from the inputs just set
@@ -148,7 +278,7 @@ class ModelExchangeFMU(FMUInstance):
             solver = DOP853(lambda tt, xx: self._rhs(tt, xx, t0), t, x, t_stop,
                             rtol=self.rtol, atol=self.atol,
                             first_step=min(self._h_try or (t_stop - t), t_stop - t))
-            event_at = None
+            event_at, kind = None, None
             while solver.status == "running":
                 t_prev = solver.t
                 msg = solver.step()
@@ -159,23 +289,11 @@ class ModelExchangeFMU(FMUInstance):
                 if self._nz:
                     self._load(solver.t, solver.y, t0)
                     z = self._indicators()
-                    crossed = np.flatnonzero(np.sign(z) != np.sign(self._z))
+                    crossed = _crossed(self._z, z)
                     if crossed.size:
-                        dense = solver.dense_output()
-
-                        def zi(tt, i):
-                            self._load(tt, dense(tt), t0)
-                            return self._indicators()[i]
-                        roots = []
-                        for i in crossed:
-                            try:
-                                roots.append(brentq(zi, t_prev, solver.t, args=(int(i),),
-                                                    xtol=1e-12, rtol=1e-14))
-                            except ValueError:  # touched zero without a sign change
-                                roots.append(solver.t)
-                        event_at = min(roots)
-                        x = dense(event_at)
-                        t = event_at
+                        event_at = self._locate(solver, t_prev, crossed, t0, brentq)
+                        x, t = solver.dense_output()(event_at), event_at
+                        kind = "state"
                         break
                     self._z = z
                 if self._needs_completed:
@@ -186,10 +304,14 @@ class ModelExchangeFMU(FMUInstance):
                     if enter:
                         event_at = solver.t
                         x, t = solver.y.copy(), solver.t
+                        kind = "step"
                         break
             else:
                 x, t = solver.y.copy(), solver.t
-            if event_at is not None or (self._t_event is not None and t == self._t_event):
+            if event_at is None and self._t_event is not None and t == self._t_event:
+                event_at, kind = t, "time"
+            if event_at is not None:
+                self._count_event(t, kind, t0)
                 self._load(t, x, t0)
                 fmu.enterEventMode()
                 self._event_iteration(t)

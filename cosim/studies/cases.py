@@ -73,9 +73,11 @@ def run_case(scenario, model: str, settings=None, seed: int = 0,
     ended = "ok" if err is None else getattr(err, "status", "failed")
     return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
             "error": None if err is None else str(err), "status": r.status,
-            "status_at_s": (r.metrics.get("status_at_s") if r.status in ("contact-lost", "slip")
+            "status_at_s": (r.metrics.get("status_at_s")
+                            if r.status in ("contact-lost", "slip", "ended")
                             else None if err is None else err.time),
-            "ended": ended, "ended_at_s": None if err is None else err.time,
+            "ended": "ended" if "ended_at_s" in r.metrics else ended,
+            "ended_at_s": r.metrics.get("ended_at_s", None if err is None else err.time),
             "contact": contact,
             "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
 

@@ -143,7 +143,8 @@ class Comparison:
         block = self.scenarios[first]
         return {"scenario": first, "reference": block["reference"], "models": block["models"],
                 "scenarios": self.scenarios, "claims": self.claims, "wall_s": self.wall_s,
-                "jobs": self.jobs, "tol_m": self.tol, "verdicts": self.verdicts()}
+                "sim_s": self.sim_s, "jobs": self.jobs, "tol_m": self.tol,
+                "verdicts": self.verdicts()}
 
     def __getitem__(self, key):
         return self.summary()[key]

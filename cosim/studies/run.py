@@ -128,6 +128,10 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     if len(result):
         mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
         result.metrics = scenario_metrics(scn, result.as_dict(), mu)
+        if run.status == "ended":  # a component ended the run itself: when, and why
+            result.metrics.update({k: run.metrics[k] for k in
+                                   ("status_at_s", "ended_by", "end_message")})
+            result.metrics["ended_at_s"] = run.metrics["status_at_s"]
         broke = assumption_break(result.metrics)
         if broke is not None and (error is None or error.time is None
                                   or broke[1] < error.time):

@@ -132,8 +132,13 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
 
 def _summary_of(rec: Recorder, result, error) -> dict:
     last = {n: float(rec.data[rec.rows - 1, j]) for j, n in enumerate(rec.names)} if rec.rows else {}
+    status = getattr(result, "status", "ok") if error is None else "failed"
+    out_end = {}
+    if error is None and status == "ended":  # a component ended the run itself: normal
+        out_end = {"status_at_s": result.metrics.get("status_at_s"),
+                   "end_message": result.metrics.get("end_message")}
     return {
-        "status": "ok" if error is None else "failed",
+        "status": status, **out_end,
         "error": None if error is None else str(error),
         "t_end_s": result.t_end,
         "rows": rec.rows,

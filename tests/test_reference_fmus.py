@@ -1,0 +1,155 @@
+"""The FMI standard's own test FMUs (Modelica Reference-FMUs, ../shared/reference-fmus/),
+FMI 2.0 and 3.0, each interface they have, run through ``cosim.fmu`` and compared with
+``fmpy.simulate_fmu`` on the same 10 ms grid: Co-Simulation to 1e-9, Model Exchange
+against CVode at relative tolerance 1e-10."""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cosim
+
+REF = Path(__file__).resolve().parents[1].parent / "shared" / "reference-fmus"
+pytestmark = pytest.mark.skipif(not REF.is_dir(), reason=f"no Reference-FMUs at {REF} "
+                                "(the shared test data is not beside this checkout)")
+H = 0.01
+
+
+def _path(version: str, model: str) -> str:
+    return str(REF / version / f"{model}.fmu")
+
+
+def _ours(path, kind, stop, **kw):
+    m = cosim.Master(h=H)
+    c = m.add(cosim.fmu(path, name="m", kind=kind, isolate=False, **kw))
+    return m.run(stop), c
+
+
+def _fmpy(path, kind, stop):
+    import fmpy
+    extra = {"solver": "CVode", "relative_tolerance": 1e-10} if kind == "ModelExchange" else {}
+    ref = fmpy.simulate_fmu(path, stop_time=stop, output_interval=H, fmi_type=kind, **extra)
+    # fmpy writes a row before and after each event at its time: the grid keeps the last
+    t = ref["time"]
+    return ref[np.r_[t[1:] != t[:-1], True]]
+
+
+def _max_diff(r, ref) -> dict:
+    """Per output, the largest difference on the grid times both have."""
+    idx = np.minimum(np.searchsorted(ref["time"], r.time - 1e-9), len(ref) - 1)
+    on = np.abs(ref["time"][idx] - r.time) < 1e-9
+    assert on.sum() == len(r.time)
+    out = {}
+    for sig in r.signals:
+        name = sig.split(".", 1)[1]
+        if name in ref.dtype.names:
+            out[name] = float(np.abs(r[sig] - ref[name][idx].astype(float)).max())
+    assert out
+    return out
+
+
+CASES = [(v, m) for v in ("2", "3") for m in ("BouncingBall", "Dahlquist", "VanDerPol",
+                                               "Feedthrough")] + [("2", "Resource")]
+
+
+@pytest.mark.parametrize("version,model", CASES)
+def test_co_simulation_agrees_with_fmpy(version, model):
+    path = _path(version, model)
+    r, _ = _ours(path, "CoSimulation", 2.0)
+    assert r.status == "ok"
+    for name, d in _max_diff(r, _fmpy(path, "CoSimulation", 2.0)).items():
+        assert d <= 1e-9, (name, d)
+
+
+@pytest.mark.parametrize("version,model,tol", [
+    (v, m, t) for v in ("2", "3") for m, t in (("Dahlquist", 1e-8), ("VanDerPol", 1e-6),
+                                               ("Feedthrough", 1e-12))] + [
+    ("2", "Resource", 1e-12)])
+def test_model_exchange_agrees_with_cvode(version, model, tol):
+    path = _path(version, model)
+    r, _ = _ours(path, "ModelExchange", 2.0)
+    assert r.status == "ok"
+    for name, d in _max_diff(r, _fmpy(path, "ModelExchange", 2.0)).items():
+        assert d <= tol, (name, d)
+
+
+def _bounce_times(h0=1.0, g=9.81, e=0.7, n=10):
+    """The exact bounces of a ball dropped from h0 at rest, restitution e."""
+    t = [math.sqrt(2 * h0 / g)]
+    v = g * t[0]
+    for _ in range(n - 1):
+        v *= e
+        t.append(t[-1] + 2 * v / g)
+    return t
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_bouncing_ball_model_exchange_bounces_at_the_exact_times(version):
+    """Each state event is found once, on the far side of its crossing (the FMU bounces
+    only when h <= 0 and v < 0): the ball bounces, at the times of the closed form, and
+    its path is CVode's."""
+    path = _path(version, "BouncingBall")
+    r, c = _ours(path, "ModelExchange", 3.0)
+    d = _max_diff(r, _fmpy(path, "ModelExchange", 3.0))
+    assert d["h"] < 2e-3 and d["v"] < 2e-3
+    bounces = [t for comp, t, kind in r.events if kind == "state"]
+    assert all(comp == "m" for comp, _, _ in r.events)
+    exact = _bounce_times(n=len(bounces))
+    assert len(bounces) >= 8
+    # the FMU stops the ball once a bounce is too slow: compare the bounces it made
+    assert np.max(np.abs(np.array(bounces) - exact)) < 1e-6
+    assert np.all(np.diff(bounces) > 0)
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_stair_ends_the_run_itself_at_9_s_and_that_is_a_normal_end(version, kind):
+    path = _path(version, "Stair")
+    r, _ = _ours(path, kind, 10.0)
+    assert r.status == "ended" and r.error is None
+    assert r.metrics["status_at_s"] == pytest.approx(9.0) and r.time[-1] == pytest.approx(9.0)
+    ref = _fmpy(path, kind, 10.0)
+    assert ref["time"][-1] == pytest.approx(9.0)
+    n = len(r.time) - 1
+    assert np.array_equal(r["m.counter"][:n], ref["counter"][:n])   # the counter exactly
+    # at 9 s the last event has counted (10), as fmpy's Co-Simulation run shows; fmpy's
+    # Model Exchange run stops before that event's outputs
+    assert r["m.counter"][-1] == _fmpy(path, "CoSimulation", 10.0)["counter"][-1] == 10
+    if kind == "ModelExchange":
+        times = [t for _, t, k in r.events if k == "time"]
+        assert times == pytest.approx([float(i) for i in range(1, 10)], abs=1e-12)
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+@pytest.mark.parametrize("kind", ["CoSimulation", "ModelExchange"])
+def test_feedthrough_passes_every_input_through_discrete_ones_in_event_mode(version, kind):
+    """Discrete inputs (a discrete Float64, Int32, Boolean) change only in event mode
+    under Model Exchange: each change is an input event, and every output is its input
+    at the same tick."""
+    path = _path(version, "Feedthrough")
+    m = cosim.Master(h=H)
+    c = m.add(cosim.fmu(path, name="m", kind=kind, isolate=False))
+
+    def step(t):
+        return float(int(t * 10))
+    src = {"Float64_continuous_input": lambda t: math.sin(t),
+           "Float64_discrete_input": step, "Int32_input": step,
+           "Boolean_input": lambda t: float(int(t * 10) % 2)}
+    m.add(cosim.Signal("src", src))
+    for port in src:
+        m.connect(f"src.{port}", f"m.{port}")
+    r = m.run(1.0)
+    for port in src:
+        out = port.replace("input", "output")
+        assert np.array_equal(r[f"m.{out}"], r[f"src.{port}"]), (port, out)
+    if kind == "ModelExchange":
+        changes = [t for _, t, k in r.events if k == "input"]
+        assert changes == pytest.approx([0.1 * i for i in range(1, 11)], abs=1e-9)
+
+
+def test_clocks_is_refused_in_one_line():
+    with pytest.raises(cosim.ConfigurationError, match=r"Clocks\.fmu supports neither "
+                       r"Co-Simulation nor Model Exchange"):
+        cosim.fmu(_path("3", "Clocks"), name="m", isolate=False)
