@@ -18,11 +18,11 @@ Examples
 ...                                  "alpha_cmd": 0.0}, ["u"], ["alpha_cmd", "beta_cmd"]),
 ...              period=0.01)
 >>> servo = m.add(cosim.PlateServo())
->>> m.connect("plant.u", "ctrl.u")
+>>> _ = m.connect("plant.u", "ctrl.u")
 >>> for c in ("alpha_cmd", "beta_cmd"):
-...     m.connect(f"ctrl.{c}", f"servo.{c}")
+...     _ = m.connect(f"ctrl.{c}", f"servo.{c}")
 >>> for s in p.inputs:
-...     m.connect(f"servo.{s}", f"plant.{s}")
+...     _ = m.connect(f"servo.{s}", f"plant.{s}")
 >>> r = m.run(1.0, record=["plant.u", "servo.beta"])
 >>> r.signals
 ['plant.u', 'servo.beta']

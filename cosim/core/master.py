@@ -76,8 +76,8 @@ class Master:
 
     Examples
     --------
-    >>> from cosim.core import Master
-    >>> from cosim.blocks import FunctionBlock
+    >>> from cosim.core.master import Master
+    >>> from cosim.blocks.sources import FunctionBlock
     >>> m = Master(h=0.001)
     >>> src = m.add(FunctionBlock("ramp", lambda t, u: {"y": 2.0 * t}, [], ["y"]))
     >>> r = m.run(0.01)
