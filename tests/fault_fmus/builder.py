@@ -82,3 +82,46 @@ def probe_fmu(path: Path, lib: Path, fault: str | None = None, xml: str | None =
         if fault:
             zf.writestr("resources/fault.txt", fault + "\n")
     return str(path)
+
+
+# --- the event FMU (events.c): Model Exchange events the Reference-FMUs do not show -------
+
+EVENT_XML = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="events" guid="{6b7e0c1a-events}"
+                     numberOfEventIndicators="1">
+  <ModelExchange modelIdentifier="events"/>
+  <ModelVariables>
+    <ScalarVariable name="x" valueReference="0" causality="output" variability="continuous"
+                    initial="exact"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="der(x)" valueReference="1" causality="local"
+                    variability="continuous"><Real derivative="1"/></ScalarVariable>
+    <ScalarVariable name="count" valueReference="0" causality="output"
+                    variability="discrete"><Integer/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs><Unknown index="1" dependencies=""/><Unknown index="3" dependencies=""/></Outputs>
+    <Derivatives><Unknown index="2" dependencies=""/></Derivatives>
+    <InitialUnknowns><Unknown index="3" dependencies=""/></InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def compile_events(out_dir: Path) -> Path:
+    lib = Path(out_dir) / "events.so"
+    subprocess.run([fmu_build.compiler(), "-shared", "-fPIC", "-O1", "-std=c99",
+                    "-D_POSIX_C_SOURCE=200809L", "-I", str(fmu_build.fmi_header_dir()),
+                    str(HERE / "events.c"), "-o", str(lib)], check=True)
+    return lib
+
+
+def events_fmu(path: Path, lib: Path, mode: str | None = None) -> str:
+    """An archive ``path`` with the compiled event FMU and, for a ``mode`` such as
+    ``"time 0.0125"``, its resources/mode.txt."""
+    import fmpy
+    with zipfile.ZipFile(path, "w") as zf:
+        zf.writestr("modelDescription.xml", EVENT_XML)
+        zf.write(lib, f"binaries/{fmpy.platform}/events{fmpy.sharedLibraryExtension}")
+        if mode:
+            zf.writestr("resources/mode.txt", mode + "\n")
+    return str(path)
