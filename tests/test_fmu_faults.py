@@ -345,6 +345,31 @@ def test_feedthrough_follows_the_declared_dependencies(make):
     assert not ft({"z": None}, "CoSimulation") and ft({"z": None}, "ModelExchange")
 
 
+@pytest.mark.parametrize("isolate", [False, True])
+def test_feedthrough_can_be_overridden_per_fmu_and_per_output(make, isolate):
+    """What the FMU declares is not always what it does: ``feedthrough=`` says it, for the
+    whole FMU or per output (by our port names), in the child process too."""
+    z = VARIABLES + [("z", "Real", 3, "output", "continuous", {})]
+    path = make(xml=model_description(z, dependencies={"z": None}))  # CS: not counted
+
+    def ft(**kw):
+        return fmu(path, name="probe", isolate=isolate, **kw).feedthrough
+    assert not ft() and ft(feedthrough=True) and ft(feedthrough={"z": ["x"]})
+    assert not ft(feedthrough=False) and not ft(feedthrough={"z": []})
+    # with it, z = 2 x of the input delivered at t = 0 is the output at t = 0; without,
+    # the output at t = 0 is the initialisation's (x at its start value 0)
+    rec, err = run(fmu(path, name="probe", isolate=isolate, feedthrough={"z": ["x"]}), 0.05)
+    assert err is None and rec.column("probe.z")[0] == 2 * X != 0.0
+    rec, err = run(fmu(path, name="probe", isolate=isolate), 0.05)
+    assert err is None and rec.column("probe.z")[0] == 0.0
+    with pytest.raises(ConfigurationError, match=r"variable 'w': .*feedthrough names no "
+                       r"output 'w' \(expected one of: y, count, flag, z\)"):
+        ft(feedthrough={"w": ["x"]})
+    with pytest.raises(ConfigurationError, match=r"variable 'q': .*feedthrough of 'z' names "
+                       r"no input 'q'"):
+        ft(feedthrough={"z": ["q"]})
+
+
 def test_a_feedthrough_fmu_publishes_outputs_at_the_sample_instant(make):
     """z = 2 x, declared as depending on x: at each tick its output is that of the input
     delivered at the same tick (read after the inputs are set, before doStep)."""

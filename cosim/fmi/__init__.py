@@ -18,7 +18,8 @@ __all__ = ["fmu"]
 
 
 def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None = None,
-        isolate: bool | None = None, step_timeout: float = 10.0, kind: str | None = None):
+        isolate: bool | None = None, step_timeout: float = 10.0, kind: str | None = None,
+        feedthrough: bool | dict | None = None):
     """An FMU as a component: a plant, a controller, a sensor, anything with ports.
 
     Parameters
@@ -45,20 +46,26 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     kind : {"CoSimulation", "ModelExchange"}, optional
         The interface to use (default: Co-Simulation where the FMU has it). A Model
         Exchange FMU is integrated by :class:`~cosim.fmi.model_exchange.ModelExchangeFMU`.
+    feedthrough : bool or dict, optional
+        Overrides what the FMU declares of its outputs' dependencies on its inputs:
+        ``False`` (no output depends on an input of the same instant), ``True``, or
+        ``{"y": ["u"]}`` per output by our port names (the outputs not named keep the
+        declaration). Default: the declaration, by the rule of docs/semantics.md.
 
     Returns
     -------
     Component
         A component with the FMU's ports; its period is given at ``Master.add``. It has
         feedthrough where the FMU declares an output that depends on an input
-        (ModelStructure; see docs/semantics.md, "FMUs").
+        (ModelStructure; see docs/semantics.md, "FMUs"), or where ``feedthrough`` says.
 
     Raises
     ------
     ConfigurationError
         A file that is not a usable FMU (FMI 1.0, no binary for this platform, duplicate
         variable names, ...), a mapping or setting naming what the FMU does not have, two
-        inputs on one value reference, bad ``isolate`` or ``step_timeout``.
+        inputs on one value reference, bad ``isolate``, ``step_timeout`` or
+        ``feedthrough`` (naming a port the FMU does not have).
 
     Examples
     --------
@@ -92,6 +99,8 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     if cls is None:
         f.check_kind(kind)  # refuses it, naming the kinds that exist
     kw = {"mapping": dict(mapping or {}), "settings": dict(settings or {})}
+    if feedthrough is not None:
+        kw["feedthrough"] = feedthrough
     local = cls(f, name, **kw)
     if isolate is None:
         isolate = not is_built(f.path)

@@ -23,7 +23,8 @@ from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
-from cosim.fmi.naming import REAL_TYPES, Ports, feedthrough, port_type, resolve_settings
+from cosim.fmi.naming import REAL_TYPES, Ports, port_type, resolve_settings
+from cosim.fmi.naming import feedthrough as declared_feedthrough
 
 __all__ = ["FMUInstance", "FMUEnded", "end_of_simulation"]
 
@@ -69,19 +70,24 @@ class FMUInstance(Component):
         initialisation (text is parsed by the variable's type).
     initial_inputs : dict, optional
         ``{port: value}`` inputs at t = 0 (by our names).
+    feedthrough : bool or dict, optional
+        Overrides the FMU's declared dependencies (docs/semantics.md, "FMUs"): True or
+        False for the whole FMU, or ``{output: [inputs]}`` (our port names) for the
+        outputs named; the others keep their declaration.
     """
 
     kind = CS
 
     def __init__(self, file, name: str, *, mapping: dict | None = None,
-                 settings: dict | None = None, initial_inputs: dict | None = None):
+                 settings: dict | None = None, initial_inputs: dict | None = None,
+                 feedthrough: bool | dict | None = None):
         self.name = name
         self.file = f = file if isinstance(file, FMUFile) else FMUFile(file, name)
         self.path = f.path
         f.check_kind(self.kind)
         self.ports = p = Ports(f, mapping, name)
         self.inputs, self.outputs = p.inputs, p.outputs
-        self.feedthrough = feedthrough(f, self.kind, p.in_vars, p.out_vars)
+        self.feedthrough = self._feedthrough(feedthrough)
         self._settings = resolve_settings(f, settings, name)
         self.w = p.start_inputs(self._settings, initial_inputs, name)
         self._y = [0.0] * len(self.outputs)
@@ -93,6 +99,32 @@ class FMUInstance(Component):
         self._unzip = None
         self._env = None
         self._started = False
+
+    def _feedthrough(self, override) -> bool:
+        """Whether an output depends on an input of the same instant: the FMU's
+        declaration, or the caller's ``override``."""
+        p = self.ports
+        if override is None:
+            return declared_feedthrough(self.file, self.kind, p.in_vars, p.out_vars)
+        if isinstance(override, bool):
+            return override
+        if not isinstance(override, dict):
+            raise ConfigurationError(self.name, f"feedthrough={override!r}",
+                                     variable="feedthrough", expected="True, False or "
+                                     "{output: [inputs it depends on]}")
+        for out, ins in override.items():
+            if out not in self.outputs:
+                raise ConfigurationError(self.name, f"{self.path}: feedthrough names no "
+                                         f"output '{out}'", variable=out,
+                                         expected="one of: " + ", ".join(self.outputs))
+            for i in ins:
+                if i not in self.inputs:
+                    raise ConfigurationError(self.name, f"{self.path}: feedthrough of "
+                                             f"'{out}' names no input '{i}'", variable=i,
+                                             expected="one of: " + ", ".join(self.inputs))
+        rest = [v for o, v in zip(self.outputs, p.out_vars) if o not in override]
+        return any(override.values()) or declared_feedthrough(self.file, self.kind,
+                                                              p.in_vars, rest)
 
     # --- the FMU's log -----------------------------------------------------------------
     def on_log(self, status: int, category, message) -> None:
