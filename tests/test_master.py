@@ -343,3 +343,26 @@ def test_a_long_record_streams_to_disk_and_reads_back_the_same_bits(tmp_path, mo
     spooled.result().to_csv(str(a), block=777)
     memory.result().to_csv(str(b))
     assert a.read_bytes() == b.read_bytes()
+
+
+def test_a_run_from_a_start_time_counts_its_ticks_from_there(tmp_path):
+    """start_time: every component's time is t0 + k h (a source samples there), the
+    record's times too, written to the microsecond; the run length is what counts for
+    the tick grid."""
+    from cosim.blocks.sources import Signal
+    from cosim.core.errors import ConfigurationError
+    from cosim.core.master import Master
+    m = Master(h=0.01)
+    m.add(Signal("clock", {"t": lambda t: t}))
+    r = m.run(2.5, start_time=2.0)
+    assert len(r) == 51 and r.time[0] == 2.0 and r.time[-1] == pytest.approx(2.5)
+    assert np.array_equal(r["clock.t"], 2.0 + np.arange(51) * 0.01)
+    r.to_csv(tmp_path / "r.csv")
+    rows = (tmp_path / "r.csv").read_text().splitlines()
+    assert rows[1] == "2.000000,2" and rows[-1].startswith("2.500000,2.5")
+    with pytest.raises(ConfigurationError, match=r"start time -1\.0 is refused \(expected a "
+                       r"non-negative time in s\)"):
+        m.run(1.0, start_time=-1.0)
+    with pytest.raises(ConfigurationError, match=r"run length .* is not a multiple of the "
+                       r"base step"):
+        m.run(2.505, start_time=2.0)

@@ -153,3 +153,23 @@ def test_clocks_is_refused_in_one_line():
     with pytest.raises(cosim.ConfigurationError, match=r"Clocks\.fmu supports neither "
                        r"Co-Simulation nor Model Exchange"):
         cosim.fmu(_path("3", "Clocks"), name="m", isolate=False)
+
+
+@pytest.mark.parametrize("kind,tol", [("CoSimulation", 1e-9), ("ModelExchange", 1e-8)])
+def test_roberts_starts_at_its_experiments_start_time(kind, tol):
+    """Roberts' experiment starts at t = 1e-5 s: the run starts there too (ticks count
+    from it), and agrees with fmpy over its first second."""
+    import fmpy
+    path = _path("3", "Roberts")
+    t0 = float(fmpy.read_model_description(path).defaultExperiment.startTime)
+    assert t0 == 1e-5
+    m = cosim.Master(h=H)
+    m.add(cosim.fmu(path, name="m", kind=kind, isolate=False))
+    r = m.run(t0 + 1.0, start_time=t0)
+    assert r.time[0] == t0 and r.time[-1] == pytest.approx(t0 + 1.0, abs=1e-15)
+    extra = {"solver": "CVode", "relative_tolerance": 1e-10} if kind == "ModelExchange" else {}
+    ref = fmpy.simulate_fmu(path, start_time=t0, stop_time=t0 + 1.0, output_interval=H,
+                            fmi_type=kind, **extra)
+    t = ref["time"]
+    for name, d in _max_diff(r, ref[np.r_[t[1:] != t[:-1], True]]).items():
+        assert d <= tol, (name, d)

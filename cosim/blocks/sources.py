@@ -114,7 +114,7 @@ class FunctionBlock(Component):
         return vals
 
     def do_step(self, tick: int, n: int) -> None:
-        t = (tick if self.feedthrough else tick + n) * self.h
+        t = self.t0 + (tick if self.feedthrough else tick + n) * self.h
         self._y = self._call(t)
 
     def get_outputs(self):
@@ -145,7 +145,7 @@ class Signal(Component):
     """A source whose outputs are functions of time, sampled at its ticks.
 
     ``functions`` maps output names to callables f(t) -> float; t is computed from the
-    integer tick (t = tick * h), never accumulated.
+    integer tick (t = t0 + tick * h), never accumulated.
     """
 
     feedthrough = True
@@ -158,13 +158,13 @@ class Signal(Component):
 
     def setup(self, h):
         self.h = h
-        self._y = [float(f(0.0)) for f in self._f]
+        self._y = [float(f(self.t0)) for f in self._f]
 
     def set_inputs(self, values):
         pass
 
     def do_step(self, tick, n):
-        t = tick * self.h
+        t = self.t0 + tick * self.h
         self._y = [float(f(t)) for f in self._f]
 
     def get_outputs(self):

@@ -14,6 +14,10 @@ controller, a sensor, a reference, the servo) samples its inputs at t_k and its 
 after ``do_step(k, n)`` are the values it holds over [t_k, t_{k+n}). A component without
 feedthrough (a plant) has outputs that depend on its state only: after ``do_step(k, n)``
 they are the values at t_{k+n}.
+
+Time is ``t0 + tick * h``: ``t0`` is the run's start time (0 unless the run says
+otherwise), set by the master on every component before ``setup``; a component whose
+behaviour depends on the time (an FMU, a source, a function block) reads it.
 """
 
 from __future__ import annotations
@@ -30,6 +34,8 @@ class Component:
     inputs: tuple[str, ...] = ()
     outputs: tuple[str, ...] = ()
     feedthrough: bool = False
+    #: the run's start time (s), set by the master before ``setup``
+    t0: float = 0.0
 
     def setup(self, h: float) -> None:
         self.h = h

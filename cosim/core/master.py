@@ -1,6 +1,7 @@
 """The fixed-step multi-rate co-simulation master.
 
-Time is an integer tick count; t = tick * h with the base step h (1 ms by default).
+Time is an integer tick count; t = t0 + tick * h with the base step h (1 ms by default)
+and the run's start time t0 (0 by default).
 Every component has a period of a whole number of ticks and is stepped at the ticks
 that are multiples of it. The order inside one tick k (see docs/semantics.md):
 
@@ -90,6 +91,7 @@ class Master:
             raise ConfigurationError("master", f"base step {h!r}", variable="h",
                                      expected="a positive number of seconds")
         self.h = float(h)
+        self.t0 = 0.0  # the start time of the run (s), set by run()
         self.seed = int(seed)
         self.components: dict[str, Component] = {}
         self.period: dict[str, int] = {}
@@ -229,13 +231,16 @@ class Master:
                     m.bind(np.random.default_rng(seeds.spawn(1)[0]))
                 m.reset()
 
-    def run(self, stop_time: float, record=None, every: int = 1, progress=False) -> Result:
-        """Run from t = 0 to ``stop_time``, afresh: every component and modifier resets.
+    def run(self, stop_time: float, record=None, every: int = 1, progress=False,
+            start_time: float = 0.0) -> Result:
+        """Run from ``start_time`` (default 0) to ``stop_time``, afresh: every component
+        and modifier resets.
 
         Parameters
         ----------
         stop_time : float
-            Seconds, a multiple of ``h``; the record holds t = 0 .. stop_time inclusive.
+            Seconds; ``stop_time - start_time`` a multiple of ``h``; the record holds
+            t = start_time .. stop_time inclusive.
         record : None, False, list of str or dict of str to str
             What to record: ``None`` (default) every output of every component, named
             "comp.port"; a list of "comp.port" (outputs or inputs as delivered); a dict
@@ -272,7 +277,17 @@ class Master:
         self._t_loop = None
         self._ended = None  # the RunEnded of a component that ended the run itself
         try:
-            n_end = to_ticks("master", "stop time", stop_time, h, allow_zero=True)
+            try:
+                t0 = float(start_time)
+            except (TypeError, ValueError):
+                t0 = math.nan
+            if not (math.isfinite(t0) and t0 >= 0):
+                raise ConfigurationError("master", f"start time {start_time!r} is refused",
+                                         variable="start_time",
+                                         expected="a non-negative time in s")
+            self.t0 = t0
+            n_end = to_ticks("master", "run length", float(stop_time) - t0, h,
+                             allow_zero=True)
             if int(every) != every or every < 1:
                 raise ConfigurationError("master", f"every={every!r}", variable="every",
                                          expected="a positive integer")
@@ -286,6 +301,8 @@ class Master:
             self._reseed()
             ft = self._order()
             for c in comps:
+                c.t0 = self.t0  # time is t0 + tick * h for every component
+            for c in comps:
                 try:
                     c.setup(h)
                 except CosimError:
@@ -298,7 +315,8 @@ class Master:
         except CosimError as exc:
             error = exc
         except KeyboardInterrupt:  # Ctrl-C: a failure like any other, the record kept
-            error = Interrupted("master", "interrupted by the user", time=self._tick * h)
+            error = Interrupted("master", "interrupted by the user",
+                                time=self.t0 + self._tick * h)
         finally:
             k = self._tick
             for ob in observers:
@@ -320,16 +338,17 @@ class Master:
         if rec is not None:
             result = rec.result(status, error, wall)
             result.h = h
-            result._t_end = k * h
+            result._t_end = self.t0 + k * h
         else:
-            result = Result(h, [], {}, status=status, error=error, wall_s=wall, t_end=k * h)
+            result = Result(h, [], {}, status=status, error=error, wall_s=wall,
+                            t_end=self.t0 + k * h, t0=self.t0)
         # what the components report of their events (a Model Exchange FMU's), by time
         result.events = sorted(((c.name, t, kind) for c in comps
                                 for t, kind in getattr(c, "events", ())),
                                key=lambda e: e[1])
         if error is None and self._ended is not None:  # a normal end, told once
             e = self._ended
-            result.metrics.update({"status_at_s": k * h, "ended_by": e.component,
+            result.metrics.update({"status_at_s": self.t0 + k * h, "ended_by": e.component,
                                    "end_message": e.detail})
         if error is not None:
             error.result = result
@@ -374,19 +393,20 @@ class Master:
                 # stops at the last tick it reached (the step's end where it got there)
                 if self._ended is None:
                     self._ended = exc
-                t = exc.time if exc.time is not None else k * h
+                t = (exc.time if exc.time is not None else self.t0 + k * h) - self.t0
                 at = round(t / h)
                 stop[0] = min(stop[0], max(k, at if abs(at - t / h) < 1e-9 else int(t / h)))
             except CosimError:
                 raise
             except Exception as exc:  # a component's own failure becomes data with a name
-                raise SimulationError(c.name, f"step failed: {exc}", time=k * h) from exc
+                raise SimulationError(c.name, f"step failed: {exc}",
+                                      time=self.t0 + k * h) from exc
             y = c.get_outputs()
             valid = k if c.feedthrough else k + n
             for i, v in enumerate(y):
                 if not math.isfinite(v):
                     raise SimulationError(c.name, "output is not finite",
-                                          variable=c.outputs[i], time=valid * h,
+                                          variable=c.outputs[i], time=self.t0 + valid * h,
                                           expected="a finite value")
             for conn in conns_out[c.name]:
                 conn.publish(valid, y[conn.src_port])

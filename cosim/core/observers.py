@@ -59,12 +59,14 @@ class Recorder:
         self.rows = 0
         # empty until start(): a run that fails before its first tick still has a record
         self.h = 0.0
+        self.t0 = 0.0
         self._ticks = np.zeros(0, dtype=np.int64)
         self._data = np.zeros((0, len(self.signals)))
         self._file = None
 
     def start(self, master, n_end: int) -> None:
         self.h = master.h
+        self.t0 = getattr(master, "t0", 0.0)
         getters = []
         for sig in self.signals:
             comp_name, _, port = sig.partition(".")
@@ -165,7 +167,7 @@ class Recorder:
 
     @property
     def time(self) -> np.ndarray:
-        return self.ticks[: self.rows] * self.h
+        return self.t0 + self.ticks[: self.rows] * self.h
 
     def column(self, name: str) -> np.ndarray:
         return self.data[: self.rows, self.names.index(name)]
@@ -183,4 +185,5 @@ class Recorder:
         """The record as a :class:`~cosim.core.result.Result` (views, no copy)."""
         n = self.rows
         cols = {name: self.data[:n, j] for j, name in enumerate(self.names)}
-        return Result(self.h, self.ticks[:n], cols, status=status, error=error, wall_s=wall_s)
+        return Result(self.h, self.ticks[:n], cols, status=status, error=error, wall_s=wall_s,
+                      t0=self.t0)

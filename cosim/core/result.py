@@ -52,6 +52,8 @@ class Result:
         Figures of merit, filled by the studies (scenarios fill the tracking metrics).
     t_end : float, optional
         The time the run reached (s); default: the last recorded time.
+    t0 : float, optional
+        The run's start time (s): ``time = t0 + ticks * h``.
     events : list of tuple, optional
         ``(component, time, kind)`` of every event a component reported (a Model
         Exchange FMU's ``state``, ``time`` and ``step`` events), in time order.
@@ -68,8 +70,9 @@ class Result:
 
     def __init__(self, h: float, ticks, columns: dict, status: str = "ok", error=None,
                  wall_s: float = 0.0, metrics: dict | None = None,
-                 t_end: float | None = None, events: list | None = None):
+                 t_end: float | None = None, events: list | None = None, t0: float = 0.0):
         self.h = float(h)
+        self.t0 = float(t0)
         self.events = list(events or [])
         self.ticks = np.asarray(ticks, dtype=np.int64)
         self._columns = dict(columns)
@@ -81,8 +84,8 @@ class Result:
 
     @property
     def time(self) -> np.ndarray:
-        """Recorded times (s), ``ticks * h`` (never accumulated)."""
-        return self.ticks * self.h
+        """Recorded times (s), ``t0 + ticks * h`` (never accumulated)."""
+        return self.t0 + self.ticks * self.h
 
     @property
     def signals(self) -> list[str]:
@@ -94,7 +97,7 @@ class Result:
         """The time the run reached (s): the last complete tick."""
         if self._t_end is not None:
             return float(self._t_end)
-        return float(self.ticks[-1] * self.h) if len(self.ticks) else 0.0
+        return float(self.t0 + self.ticks[-1] * self.h) if len(self.ticks) else self.t0
 
     def __getitem__(self, name: str) -> np.ndarray:
         if name == "time":
@@ -133,9 +136,9 @@ class Result:
         with open(path, "wb") as fh:
             fh.write((",".join(["time"] + names) + "\n").encode())
             for s in range(0, len(self.ticks), block):
-                # whole microseconds of t = k h (times are >= 0), split at the point
-                us = pa.array(np.rint(self.ticks[s:s + block] * (self.h * 1e6))
-                              .astype(np.int64))
+                # whole microseconds of t = t0 + k h (times are >= 0), split at the point
+                us = pa.array(np.rint(self.ticks[s:s + block] * (self.h * 1e6)
+                                      + self.t0 * 1e6).astype(np.int64))
                 sec = pc.divide(us, 1_000_000)
                 frac = pc.utf8_lpad(pc.cast(pc.subtract(us, pc.multiply(sec, 1_000_000)),
                                             pa.string()), 6, "0")

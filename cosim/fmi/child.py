@@ -54,7 +54,7 @@ def serve(rfd: int, wfd: int) -> None:
                     raise
                 except Exception as exc:  # as the master would name it
                     raise SimulationError(comp.name, f"step failed: {exc}",
-                                          time=tick * comp.h) from exc
+                                          time=comp.t0 + tick * comp.h) from exc
                 wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
             elif op == b"S":
                 body = data[5:]
@@ -62,6 +62,7 @@ def serve(rfd: int, wfd: int) -> None:
                 comp = cfg["cls"](cfg["path"], cfg["name"], **cfg["kw"])
                 extra = cfg["extra"]
                 comp.on_setup = lambda h: extra
+                comp.t0 = cfg.get("t0", 0.0)
                 comp.setup(cfg["h"])
                 step = struct.Struct(f"<qq{len(comp.inputs)}d")
                 step_len = 5 + step.size

@@ -49,17 +49,20 @@ class CoSimulationFMU(FMUInstance):
 
     def do_step(self, tick: int, n: int) -> None:
         from fmpy.fmi1 import FMICallException
-        h = self.h
+        h, t0 = self.h, self.t0
         comp = self._fmu.component
         if self.feedthrough:
             self._pull_outputs()
+        t = t0 + tick * h
+        # from a start time the step ends on the grid, t0 + (tick + n) h, as fmpy steps
+        dt = n * h if t0 == 0.0 else (t0 + (tick + n) * h) - t
         try:
             if self.file.fmi3:
-                self._do_step_c(comp, tick * h, n * h, self._no_set_prior, *self._step_args)
+                self._do_step_c(comp, t, dt, self._no_set_prior, *self._step_args)
                 if self._flags[1].value:  # terminateSimulation
-                    self._ended((tick + n) * h)
+                    self._ended(t0 + (tick + n) * h)
             else:
-                self._do_step_c(comp, tick * h, n * h, 1)
+                self._do_step_c(comp, t, dt, 1)
         except FMICallException as exc:
             self._refused(exc, tick, n)
         if not self.feedthrough:
@@ -69,12 +72,12 @@ class CoSimulationFMU(FMUInstance):
         from fmpy import fmi2
         if self.file.fmi3:
             if self._flags[1].value:
-                self._ended((tick + n) * self.h)
+                self._ended(self.t0 + (tick + n) * self.h)
         elif exc.status == fmi2.fmi2Discard:
             try:
                 ended = self._fmu.getBooleanStatus(fmi2.fmi2Terminated)
             except Exception:  # the status is optional: no answer means "not ended"
                 ended = False
             if ended:
-                self._ended((tick + n) * self.h)
-        self._step_failed(exc, tick * self.h)
+                self._ended(self.t0 + (tick + n) * self.h)
+        self._step_failed(exc, self.t0 + tick * self.h)

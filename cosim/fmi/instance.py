@@ -237,14 +237,14 @@ class FMUInstance(Component):
     def _initialise(self, h: float) -> None:
         f, fmu = self.file, self._fmu
         if not f.fmi3:
-            fmu.setupExperiment(startTime=0.0)
+            fmu.setupExperiment(startTime=self.t0)
         for var, val in self._settings:
             self.set_value(var.name, val)
         if self.on_setup is not None:
             for n, val in self.on_setup(h).items():
                 self.set_value(n, val)
         if f.fmi3:
-            fmu.enterInitializationMode(startTime=0.0)
+            fmu.enterInitializationMode(startTime=self.t0)
         else:
             fmu.enterInitializationMode()
         self._make_io()

@@ -252,7 +252,7 @@ class IsolatedFMU(Component):
         op, body = self._call(b"", "the start of the FMU process", 0.0, START_TIMEOUT)
         extra = dict(self.on_setup(h)) if self.on_setup is not None else {}
         cfg = {"cls": type(self.local), "path": self.path, "name": self.name, "kw": self._kw,
-               "h": h, "extra": extra}
+               "h": h, "extra": extra, "t0": self.t0}
         init = "fmi3Instantiate" if self.file.fmi3 else "fmi2Instantiate"
         op, body = self._call(wire.pack(b"S", pickle.dumps(cfg)),
                               f"set-up ({init}, initialisation)", 0.0)
@@ -279,11 +279,11 @@ class IsolatedFMU(Component):
             ready = self._poll.poll(self._timeout_ms)
             data = os.read(self._rfd, 1 << 16) if ready else b""
         except (BrokenPipeError, ConnectionResetError):
-            raise self._died(self._step_fn, tick * self.h) from None
+            raise self._died(self._step_fn, self.t0 + tick * self.h) from None
         if len(data) == self._reply_len and data[4] == 79:  # b"O": the outputs
             self._y = list(self._out.unpack_from(data, 5))
             return
-        t = tick * self.h
+        t = self.t0 + tick * self.h
         if not ready:
             self._wait(self.step_timeout, self._step_fn, t)()  # raises: no answer
         if not data:

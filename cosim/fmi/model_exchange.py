@@ -82,7 +82,7 @@ class ModelExchangeFMU(FMUInstance):
     def _start(self) -> None:
         import numpy as np
         fmu, f = self._fmu, self.file
-        self._event_iteration(0.0, initial=True)
+        self._event_iteration(self.t0, initial=True)
         fmu.enterContinuousTimeMode()
         if f.fmi3:
             self._nx = fmu.getNumberOfContinuousStates()
@@ -205,7 +205,7 @@ class ModelExchangeFMU(FMUInstance):
         try:
             self._integrate(tick, n)
         except FMICallException as exc:
-            self._step_failed(exc, tick * self.h)
+            self._step_failed(exc, self.t0 + tick * self.h)
 
     def _locate(self, solver, t_prev: float, crossed, t0: float, brentq) -> float:
         """The earliest crossing among the indicators ``crossed`` in (t_prev, solver.t],
@@ -260,7 +260,7 @@ class ModelExchangeFMU(FMUInstance):
         import numpy as np
         from scipy.integrate import DOP853
         from scipy.optimize import brentq
-        t0, t1 = tick * self.h, (tick + n) * self.h
+        t0, t1 = self.t0 + tick * self.h, self.t0 + (tick + n) * self.h
         self._events_in_step = 0
         if self._discrete_in:
             self._discrete_inputs_event(t0)
