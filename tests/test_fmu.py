@@ -362,6 +362,34 @@ def test_me_component_matches_python(py_ref, fmus):
     assert pos_err(got, py_ref["ker"]) <= 1e-7
 
 
+def test_only_a_plate_plant_moves_its_inputs_inside_a_step(fmus):
+    """The plate's motion inside a step (angle, rate, acceleration triples) belongs to
+    the plate plants: the same Model Exchange FMU as a generic component holds its
+    inputs, as any user's FMU named X, X_dot, X_ddot must be held."""
+    from cosim.fmi import fmu
+    plant = make_fmu_plant("fmu-me:reduced")
+    generic = fmu(plant.path, name="plant", kind="ModelExchange", isolate=False)
+    w = [0.0, 0.0, 0.0, 0.0, 0.5, 20.0]   # beta starts level, turning and speeding up
+    out = []
+    for comp in (plant, generic):
+        comp.setup(H)
+        comp.set_inputs(w)
+        for k in range(10):
+            comp.do_step(10 * k, 10)
+            comp.set_inputs(w)
+        out.append(list(comp.get_outputs()))
+        comp.terminate()
+    ref = registry.plant("reduced")
+    ref.setup(H)
+    ref.set_inputs(w)
+    for k in range(10):
+        ref.do_step(10 * k, 10)
+        ref.set_inputs(w)
+    u = plant.outputs.index("u")
+    assert abs(out[0][u] - ref.get_outputs()[u]) < 1e-9      # the plate plant moves it
+    assert abs(out[1][u] - out[0][u]) > 1e-6                 # the generic FMU holds it
+
+
 def test_substeps_set_the_fmus_rk4_step(fmus):
     ref1 = run_open_loop(registry.plant("reduced", {"substeps": 1}), 2.0)
     ref4 = run_open_loop(registry.plant("reduced", {"substeps": 4}), 2.0)

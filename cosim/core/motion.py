@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
-__all__ = ["extrapolate", "tick_triple", "tick_motion"]
+__all__ = ["extrapolate", "kinematic_triples", "tick_triple", "tick_motion"]
+
+
+def kinematic_triples(names) -> list[tuple[int, int, int]]:
+    """Index triples (X, X_dot, X_ddot) among port names: the angles held with their
+    rates and accelerations, which :func:`extrapolate` moves over a step."""
+    idx = {n: i for i, n in enumerate(names)}
+    return [(idx[n], idx[n + "_dot"], idx[n + "_ddot"]) for n in names
+            if n + "_dot" in idx and n + "_ddot" in idx]
 
 
 def extrapolate(w, triples, tau: float):

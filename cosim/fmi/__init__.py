@@ -19,7 +19,7 @@ __all__ = ["fmu"]
 
 def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None = None,
         isolate: bool | None = None, step_timeout: float = 10.0, kind: str | None = None,
-        feedthrough: bool | dict | None = None):
+        feedthrough: bool | dict | None = None, input_motion=None):
     """An FMU as a component: a plant, a controller, a sensor, anything with ports.
 
     Parameters
@@ -51,6 +51,10 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
         ``False`` (no output depends on an input of the same instant), ``True``, or
         ``{"y": ["u"]}`` per output by our port names (the outputs not named keep the
         declaration). Default: the declaration, by the rule of docs/semantics.md.
+    input_motion : object, optional
+        Model Exchange: how the inputs move inside a communication step
+        (``input_motion.bind(inputs)`` returns ``motion(w, tau)``; picklable, for the
+        child process). Default: held. The plate plants pass theirs.
 
     Returns
     -------
@@ -101,6 +105,8 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     kw = {"mapping": dict(mapping or {}), "settings": dict(settings or {})}
     if feedthrough is not None:
         kw["feedthrough"] = feedthrough
+    if input_motion is not None and kind == ME:
+        kw["input_motion"] = input_motion
     local = cls(f, name, **kw)
     if isolate is None:
         isolate = not is_built(f.path)

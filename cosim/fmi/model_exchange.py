@@ -19,9 +19,10 @@ start, and the continuous Real inputs alone in continuous-time mode. Each event 
 in ``Result.events``. An FMU whose events come closer than ``EVENT_TOL`` or more than
 ``MAX_EVENTS_PER_STEP`` in one communication step chatters: the run fails, naming it.
 
-Inputs are held over the step, except a kinematic triple (inputs named ``X``, ``X_dot``,
-``X_ddot`` under our names): it is extrapolated by :func:`cosim.core.motion.extrapolate`,
-the rule every kinematic plant uses. A component with feedthrough publishes its outputs
+Inputs are held over the step (zero-order hold), unless the component is given an
+``input_motion``: an object whose ``bind(inputs)`` returns ``motion(w, tau)``, the inputs
+``tau`` seconds into a step from the held ``w``. The plate plants pass theirs
+(:class:`cosim.plants.fmu_plants.PlateMotion`); a user's FMU in any other role gets none. A component with feedthrough publishes its outputs
 at the step's start (with the inputs just set), one without at its end.
 """
 
@@ -32,11 +33,10 @@ from ctypes import c_double
 import numpy as np
 
 from cosim.core.errors import SimulationError
-from cosim.core.motion import extrapolate
 from cosim.fmi.archive import ME
 from cosim.fmi.instance import FMUInstance
 
-__all__ = ["ModelExchangeFMU", "kinematic_triples", "EVENT_TOL", "MAX_EVENTS_PER_STEP"]
+__all__ = ["ModelExchangeFMU", "EVENT_TOL", "MAX_EVENTS_PER_STEP"]
 
 #: how close to its crossing a state event is placed (s); also the shortest time two
 #: events may be apart before the FMU counts as chattering
@@ -51,13 +51,6 @@ def _crossed(before, after):
     return np.flatnonzero(((before > 0) & (after <= 0)) | ((before < 0) & (after >= 0)))
 
 
-def kinematic_triples(names) -> list[tuple[int, int, int]]:
-    """Index triples (X, X_dot, X_ddot) among port names."""
-    idx = {n: i for i, n in enumerate(names)}
-    return [(idx[n], idx[n + "_dot"], idx[n + "_ddot"]) for n in names
-            if n + "_dot" in idx and n + "_ddot" in idx]
-
-
 class ModelExchangeFMU(FMUInstance):
     """An FMU integrated through its Model Exchange interface (FMI 2.0 or 3.0).
 
@@ -65,16 +58,20 @@ class ModelExchangeFMU(FMUInstance):
     ----------
     rtol, atol : float
         DOP853's tolerances (default 1e-10, 1e-12).
+    input_motion : object, optional
+        How the inputs move inside a step: ``input_motion.bind(inputs)`` returns
+        ``motion(w, tau) -> inputs``. Default: held.
     **kw
         Those of :class:`cosim.fmi.instance.FMUInstance`.
     """
 
     kind = ME
 
-    def __init__(self, file, name: str, *, rtol: float = 1e-10, atol: float = 1e-12, **kw):
+    def __init__(self, file, name: str, *, rtol: float = 1e-10, atol: float = 1e-12,
+                 input_motion=None, **kw):
         super().__init__(file, name, **kw)
         self.rtol, self.atol = float(rtol), float(atol)
-        self.triples = kinematic_triples(self.inputs)
+        self._motion = None if input_motion is None else input_motion.bind(self.inputs)
 
     def set_inputs(self, values) -> None:
         self.w = list(values)
@@ -186,7 +183,7 @@ class ModelExchangeFMU(FMUInstance):
     def _load(self, t: float, x, t0: float) -> None:
         fmu = self._fmu
         fmu.setTime(t)
-        self._win = extrapolate(self.w, self.triples, t - t0)
+        self._win = self.w if self._motion is None else self._motion(self.w, t - t0)
         self._push_continuous()
         self._xv[:] = x
         fmu.setContinuousStates(self._xb, self._nx)

@@ -6,7 +6,7 @@ import math
 
 from cosim.core.component import Component
 from cosim.core.errors import SimulationError
-from cosim.core.motion import extrapolate
+from cosim.core.motion import extrapolate, kinematic_triples
 from cosim.core.settings import parse_int
 from cosim.models.base import ensure_on_plate
 from cosim.models.contact import MU_DEFAULT, parse_contact_mu
@@ -68,12 +68,8 @@ class ModelPlant(Component):
         for k, val in (initial_inputs or {}).items():
             w0[self.input_index(k)] = float(val)
         self._w0 = w0
-        if model.input_kind == "kinematic":
-            idx = {n: i for i, n in enumerate(self.inputs)}
-            self._triples = [(idx[n], idx[n + "_dot"], idx[n + "_ddot"]) for n in self.inputs
-                             if n + "_dot" in idx and n + "_ddot" in idx]
-        else:
-            self._triples = []
+        self._triples = (kinematic_triples(self.inputs) if model.input_kind == "kinematic"
+                         else [])
         self._half = model.half_sizes
         self._pos = [self.outputs.index(n) for n in model.position] if self._half else []
         self._x0 = [float(v) for v in model.initial_state(self.initial, w0)]

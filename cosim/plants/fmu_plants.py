@@ -21,6 +21,7 @@ from pathlib import Path
 
 from cosim.core.errors import BallOffPlate, ConfigurationError
 from cosim.core.settings import parse_bool, parse_float, parse_int
+from cosim.core.motion import extrapolate, kinematic_triples
 from cosim.fmi import fmu
 from cosim.fmi.archive import CS, ME, FMUFile
 from cosim.fmi.naming import split_settings
@@ -154,13 +155,30 @@ def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant"
                                  f"FMUs only (no {_SUBSTEP})", variable="substeps",
                                  expected="an FMU built from models/fmu")
     comp = fmu(path, name=name, mapping=mapping, settings=starts, isolate=isolate,
-               step_timeout=timeout, kind=kind)
+               step_timeout=timeout, kind=kind, input_motion=PlateMotion())
     check_units(comp)
     if substeps is not None:
         comp.on_setup = lambda h: {_SUBSTEP: h / substeps}
     comp.on_terminate = _off_plate
     comp.contact_mu = mu
     return comp
+
+
+class PlateMotion:
+    """The plate's motion inside a step, for a plant integrated by the master's side (a
+    Model Exchange FMU): each held (angle, rate, acceleration) triple among its inputs,
+    ``X``, ``X_dot``, ``X_ddot`` (cosim.core.motion.kinematic_triples), moves by
+    :func:`cosim.core.motion.extrapolate`, the rule every kinematic plant uses; the other
+    inputs are held."""
+
+    def __init__(self, triples=None):
+        self.triples = triples
+
+    def bind(self, inputs) -> "PlateMotion":
+        return PlateMotion(kinematic_triples(inputs))
+
+    def __call__(self, w, tau: float):
+        return extrapolate(w, self.triples, tau)
 
 
 def fmu_factory(plant: str):
