@@ -481,3 +481,15 @@ def test_scenarios_agree_with_exudyn_while_in_contact(scenario, monkeypatch):
     assert b[2].phase == ROLL and len(b[2].events) == 1
     err = max(np.max(np.abs(a[0] - b[0])), np.max(np.abs(a[1] - b[1])))
     assert np.max(np.abs(a[1])) > 0.05 and err <= 1e-5, err
+
+
+def test_the_contact_plants_phase_changes_are_in_the_results_events():
+    """The ball's lift-off and landing come back in Result.events, by the master, as any
+    component's events do: (component, time, "phase before -> phase after")."""
+    from cosim.studies.run import run_scenario
+    r = run_scenario("rentsch-sync", "exudyn-contact", raise_on_failure=False)
+    phases = [(t, kind) for comp, t, kind in r.events if comp == "plant"]
+    assert phases[0] == (0.0, "None -> roll")          # the phase it starts in
+    assert phases[1][1] == "roll -> fly" and 0.499 <= phases[1][0] <= 0.501
+    assert sum(kind == "fly -> impact" for _, kind in phases) >= 3   # it bounces
+    assert [t for t, _ in phases] == sorted(t for t, _ in phases)

@@ -342,9 +342,10 @@ class Master:
         else:
             result = Result(h, [], {}, status=status, error=error, wall_s=wall,
                             t_end=self.t0 + k * h, t0=self.t0)
-        # what the components report of their events (a Model Exchange FMU's), by time
-        result.events = sorted(((c.name, t, kind) for c in comps
-                                for t, kind in getattr(c, "events", ())),
+        # what the components report of their events, by time: a Model Exchange FMU's
+        # (time, kind), a contact plant's (time, phase before, phase after)
+        result.events = sorted(((c.name, e[0], " -> ".join(map(str, e[1:])))
+                                for c in comps for e in getattr(c, "events", ())),
                                key=lambda e: e[1])
         if error is None and self._ended is not None:  # a normal end, told once
             e = self._ended

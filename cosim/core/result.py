@@ -55,8 +55,9 @@ class Result:
     t0 : float, optional
         The run's start time (s): ``time = t0 + ticks * h``.
     events : list of tuple, optional
-        ``(component, time, kind)`` of every event a component reported (a Model
-        Exchange FMU's ``state``, ``time`` and ``step`` events), in time order.
+        ``(component, time, kind)`` of every event a component reported, in time order:
+        a Model Exchange FMU's ``state``, ``time``, ``step`` and ``input`` events, a
+        contact plant's phase changes (``roll -> fly``, ...).
 
     Examples
     --------

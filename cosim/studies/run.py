@@ -124,7 +124,7 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     except CosimError as exc:
         error, run = exc, exc.result
     result = rec.result(run.status, error, run.wall_s)
-    result.h, result._t_end = master.h, run.t_end
+    result.h, result._t_end, result.events = master.h, run.t_end, run.events
     if len(result):
         mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
         result.metrics = scenario_metrics(scn, result.as_dict(), mu)
