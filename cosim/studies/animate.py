@@ -53,8 +53,9 @@ def animate(path: str, runs: dict, title: str = "", fps: int = 15,
     --------
     >>> import cosim, tempfile, os
     >>> r = cosim.run_scenario("lqr-step", plant="linear")
-    >>> n = animate(os.path.join(tempfile.mkdtemp(), "a.gif"), {"linear": r.as_dict()})
-    >>> n > 50
+    >>> first = {k: v[:1001] for k, v in r.as_dict().items()}   # its first second
+    >>> n = animate(os.path.join(tempfile.mkdtemp(), "a.gif"), {"linear": first})
+    >>> n > 10
     True
     """
     import matplotlib
