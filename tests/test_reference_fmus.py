@@ -173,3 +173,40 @@ def test_roberts_starts_at_its_experiments_start_time(kind, tol):
     t = ref["time"]
     for name, d in _max_diff(r, ref[np.r_[t[1:] != t[:-1], True]]).items():
         assert d <= tol, (name, d)
+
+
+@pytest.mark.parametrize("kind,tol", [("CoSimulation", 1e-12), ("ModelExchange", 1e-7)])
+def test_statespace_arrays_are_ports_named_by_element(kind, tol):
+    """FMI 3.0 arrays: u and y (sized by the structural parameters m, r) are a port per
+    element, 1-based, as SSP and Modelica name them; y agrees with fmpy's array."""
+    path = _path("3", "StateSpace")
+    r, c = _ours(path, kind, 1.0)
+    assert c.inputs == ("u[1]", "u[2]", "u[3]") and c.outputs == ("y[1]", "y[2]", "y[3]")
+    ref = _fmpy(path, kind, 1.0)
+    y = np.column_stack([r[f"m.y[{i}]"] for i in (1, 2, 3)])
+    assert np.abs(y - ref["y"]).max() <= tol
+    # the start value "1 2 3" of u reaches each element: y = C x + D u, D = I at first
+    assert list(y[0]) == [1.0, 2.0, 3.0]
+
+
+def test_array_parameters_take_lists_and_mapping_works_per_element():
+    """A, B, C, D as nested lists (row-major), x0 as a list: with A = -I, B = I, C = I,
+    D = 0 and u = (1, 2, 3) held, y(t) = u (1 - exp(-t)); an element mapped to our name."""
+    path = _path("3", "StateSpace")
+    eye = [[1, 0, 0], [0, 1, 0], [0, 0, 1]]
+    settings = {"A": [[-1, 0, 0], [0, -1, 0], [0, 0, -1]], "B": eye, "C": eye,
+                "D": [[0] * 3] * 3, "x0": [0, 0, 0]}
+    for kind in ("CoSimulation", "ModelExchange"):
+        m = cosim.Master(h=H)
+        c = m.add(cosim.fmu(path, name="m", kind=kind, isolate=False, settings=settings,
+                            mapping={"y_mid": "y[2]"}))
+        assert c.outputs == ("y[1]", "y_mid", "y[3]")
+        r = m.run(1.0)
+        t = r.time
+        for i, name in enumerate(("y[1]", "y_mid", "y[3]")):
+            want = (i + 1) * (1 - np.exp(-t))
+            assert np.abs(r[f"m.{name}"] - want).max() < (1e-3 if kind == "CoSimulation"
+                                                         else 1e-8), (kind, name)
+    with pytest.raises(cosim.ConfigurationError, match=r"variable 'A': .*A takes 9 values "
+                       r"\(dimensions 3x3\), got 4 \(expected a list of 9 values, row-major\)"):
+        cosim.fmu(path, name="m", isolate=False, settings={"A": [1, 2, 3, 4]})

@@ -23,7 +23,8 @@ from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
-from cosim.fmi.naming import REAL_TYPES, Ports, port_type, resolve_settings
+from cosim.fmi.naming import (REAL_TYPES, Ports, port_type, resolve_settings,
+                              structural_values)
 from cosim.fmi.naming import feedthrough as declared_feedthrough
 
 __all__ = ["FMUInstance", "FMUEnded", "end_of_simulation"]
@@ -85,10 +86,11 @@ class FMUInstance(Component):
         self.file = f = file if isinstance(file, FMUFile) else FMUFile(file, name)
         self.path = f.path
         f.check_kind(self.kind)
-        self.ports = p = Ports(f, mapping, name)
+        # the settings first: structural parameters size the arrays among the ports
+        self._settings = resolve_settings(f, settings, name)
+        self.ports = p = Ports(f, mapping, name, structural_values(self._settings))
         self.inputs, self.outputs = p.inputs, p.outputs
         self.feedthrough = self._feedthrough(feedthrough)
-        self._settings = resolve_settings(f, settings, name)
         self.w = p.start_inputs(self._settings, initial_inputs, name)
         self._y = [0.0] * len(self.outputs)
         self.on_setup = None
@@ -216,14 +218,15 @@ class FMUInstance(Component):
         var = self.file.variables[name]
         t = port_type(var, self.file.fmi3) or var.type
         fmu, vr = self._fmu, [var.valueReference]
+        values = value if isinstance(value, list) else [value]  # an array: all, row-major
         if t == "Boolean":
-            fmu.setBoolean(vr, [bool(value)])
+            fmu.setBoolean(vr, [bool(v) for v in values])
         elif t in REAL_TYPES or t == "Float32":
-            getattr(fmu, "set" + t)(vr, [float(value)])
+            getattr(fmu, "set" + t)(vr, [float(v) for v in values])
         elif t == "String":
-            fmu.setString(vr, [str(value)])
+            fmu.setString(vr, [str(v) for v in values])
         else:
-            getattr(fmu, "set" + t)(vr, [int(value)])
+            getattr(fmu, "set" + t)(vr, [int(v) for v in values])
 
     def read(self, names) -> list[float]:
         """Values of the variables ``names`` (the FMU's names) as floats."""
@@ -238,8 +241,16 @@ class FMUInstance(Component):
         f, fmu = self.file, self._fmu
         if not f.fmi3:
             fmu.setupExperiment(startTime=self.t0)
+        structural = [(v, val) for v, val in self._settings
+                      if v.causality == "structuralParameter"]
+        if f.fmi3 and structural:  # FMI 3 sets them in Configuration Mode, before the rest
+            fmu.enterConfigurationMode()
+            for var, val in structural:
+                self.set_value(var.name, val)
+            fmu.exitConfigurationMode()
         for var, val in self._settings:
-            self.set_value(var.name, val)
+            if not (f.fmi3 and var.causality == "structuralParameter"):
+                self.set_value(var.name, val)
         if self.on_setup is not None:
             for n, val in self.on_setup(h).items():
                 self.set_value(n, val)
@@ -267,36 +278,44 @@ class FMUInstance(Component):
         self._c_get = fmu.fmi3GetFloat64 if f.fmi3 else fmu.fmi2GetReal
 
         def groups(variables, unique):
+            """Per type: the value references (each once), every port's position among
+            the values, the number of values (an array element's position is its
+            variable's first plus its index; an aliased output reads its twin's)."""
             by = {}
-            for i, v in enumerate(variables):
-                g = by.setdefault(port_type(v, f.fmi3), ([], []))
-                if unique and v.valueReference in g[0]:
-                    g[1].append(g[0].index(v.valueReference))
+            for v in variables:
+                vrs, pos, off, n = by.setdefault(port_type(v, f.fmi3), ([], [], {}, [0]))
+                vr, idx = v.valueReference, getattr(v, "index", 0)
+                if vr in off and (unique or idx > 0):
+                    pos.append(off[vr] + idx)
                     continue
-                g[0].append(v.valueReference)
-                g[1].append(len(g[0]) - 1)
-            return by
+                off[vr] = n[0]
+                n[0] += getattr(v, "size", 1)
+                vrs.append(vr)
+                pos.append(off[vr] + idx)
+            return {t: (vrs, pos, n[0]) for t, (vrs, pos, off, n) in by.items()}
         ins = groups(self.ports.in_vars, unique=False)
         outs = groups(self.ports.out_vars, unique=True)
         t_in = [port_type(v, f.fmi3) for v in self.ports.in_vars]
         t_out = [port_type(v, f.fmi3) for v in self.ports.out_vars]
         self._in_real = [i for i, t in enumerate(t_in) if t == real]
         self._out_real = [i for i, t in enumerate(t_out) if t == real]
-        vr_in, _ = ins.get(real, ([], []))
-        vr_out, where = outs.get(real, ([], []))
-        self._vr_in, self._n_in = (vt * len(vr_in))(*vr_in), len(vr_in)
-        self._buf_in = (rt * len(vr_in))()
+        vr_in, _, nv_in = ins.get(real, ([], [], 0))
+        vr_out, where, nv_out = outs.get(real, ([], [], 0))
+        # nValueReferences and nValues differ only where a variable is an array (FMI 3)
+        self._vr_in, self._n_in, self._nv_in = (vt * len(vr_in))(*vr_in), len(vr_in), nv_in
+        self._buf_in = (rt * nv_in)()
         self._vr_out, self._n_out = (vt * len(vr_out))(*vr_out), len(vr_out)
-        self._buf_out = (rt * len(vr_out))()
+        self._nv_out = nv_out
+        self._buf_out = (rt * nv_out)()
         self._out_where = where  # position in the buffer of each Real output
         self._all_real_in = len(self._in_real) == len(t_in)
         self._plain_out = (len(self._out_real) == len(t_out) and where == list(range(len(where))))
         self._in_other = [(getattr(fmu, "set" + t), vrs, [i for i, tt in enumerate(t_in)
                                                           if tt == t], t)
-                          for t, (vrs, _) in ins.items() if t != real]
+                          for t, (vrs, _, _) in ins.items() if t != real]
         self._out_other = [(getattr(fmu, "get" + t), vrs, pos,
-                            [i for i, tt in enumerate(t_out) if tt == t])
-                           for t, (vrs, pos) in outs.items() if t != real]
+                            [i for i, tt in enumerate(t_out) if tt == t], nv)
+                           for t, (vrs, pos, nv) in outs.items() if t != real]
 
     def _push_inputs(self) -> None:
         w = self._win
@@ -304,7 +323,7 @@ class FMUInstance(Component):
             self._buf_in[:] = w if self._all_real_in else [w[i] for i in self._in_real]
             if self.file.fmi3:
                 self._c_set(self._fmu.component, self._vr_in, self._n_in, self._buf_in,
-                            self._n_in)
+                            self._nv_in)
             else:
                 self._c_set(self._fmu.component, self._vr_in, self._n_in, self._buf_in)
         for setter, vrs, idx, t in self._in_other:
@@ -317,7 +336,7 @@ class FMUInstance(Component):
         if self._n_out:
             if self.file.fmi3:
                 self._c_get(self._fmu.component, self._vr_out, self._n_out, self._buf_out,
-                            self._n_out)
+                            self._nv_out)
             else:
                 self._c_get(self._fmu.component, self._vr_out, self._n_out, self._buf_out)
         if self._plain_out:
@@ -327,8 +346,8 @@ class FMUInstance(Component):
         buf, where = self._buf_out, self._out_where
         for j, i in enumerate(self._out_real):
             y[i] = buf[where[j]]
-        for getter, vrs, pos, idx in self._out_other:
-            vals = getter(vrs)
+        for getter, vrs, pos, idx, nv in self._out_other:
+            vals = getter(vrs, nv) if nv != len(vrs) else getter(vrs)
             for j, i in enumerate(idx):
                 y[i] = float(vals[pos[j]])
         self._y = y

@@ -142,9 +142,11 @@ class ModelExchangeFMU(FMUInstance):
         cont = [i for i in self._in_real if (ins[i].variability or "continuous") == "continuous"]
         self._discrete_in = [i for i in range(len(ins)) if i not in cont]
         self._cont_in = cont
-        vrs = [ins[i].valueReference for i in cont]
+        # an array's elements are consecutive ports on one value reference (FMI 3)
+        vrs = list(dict.fromkeys(ins[i].valueReference for i in cont))
         self._vr_cont, self._n_cont = (vt * len(vrs))(*vrs), len(vrs)
-        self._buf_cont = (rt * len(vrs))()
+        self._nv_cont = len(cont)
+        self._buf_cont = (rt * len(cont))()
         self._discrete_set = [self.w[i] for i in self._discrete_in]
 
     def _push_continuous(self) -> None:
@@ -154,7 +156,7 @@ class ModelExchangeFMU(FMUInstance):
         self._buf_cont[:] = [w[i] for i in self._cont_in]
         comp = self._fmu.component
         if self.file.fmi3:
-            self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont, self._n_cont)
+            self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont, self._nv_cont)
         else:
             self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont)
 

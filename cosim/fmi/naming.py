@@ -22,8 +22,8 @@ from __future__ import annotations
 from cosim.core.errors import ConfigurationError
 from cosim.core.settings import parse_bool
 
-__all__ = ["Ports", "port_type", "parse_value", "resolve_settings", "feedthrough",
-           "parse_maps", "split_settings", "MAP_PREFIX"]
+__all__ = ["Ports", "Element", "array_shape", "element_names", "port_type", "parse_value",
+           "resolve_settings", "feedthrough", "parse_maps", "split_settings", "MAP_PREFIX"]
 
 _FMI3_PORT = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
               "Int64", "UInt64", "Boolean")
@@ -44,6 +44,53 @@ def port_type(var, fmi3: bool) -> str | None:
     return "Integer" if t == "Enumeration" else None
 
 
+class Element:
+    """One element of an FMI 3.0 array variable as a port: the variable, seen through its
+    flat (row-major) ``index`` among ``size`` values, named as SSP and Modelica name
+    array elements (``y[2]``, ``A[1,2]``; 1-based)."""
+
+    def __init__(self, var, index: int, size: int, name: str):
+        self.var, self.index, self.size, self.name = var, index, size, name
+        starts = str(var.start).split() if var.start is not None else []
+        self.start = starts[index] if index < len(starts) else (
+            starts[0] if len(starts) == 1 else None)
+
+    def __getattr__(self, attr):
+        return getattr(self.var, attr)
+
+
+def array_shape(file, var, structural: dict | None = None) -> tuple[int, ...]:
+    """The dimensions of ``var`` (empty for a scalar): fixed sizes, or the values of the
+    structural parameters that size it (``structural``: name -> value given in the
+    settings, else the parameter's start value)."""
+    shape = []
+    for d in getattr(var, "dimensions", None) or []:
+        if d.start is not None:
+            shape.append(int(d.start))
+            continue
+        sp = d.variable if getattr(d, "variable", None) is not None else next(
+            v for v in file.md.modelVariables if v.valueReference == d.valueReference)
+        value = (structural or {}).get(sp.name, sp.start)
+        shape.append(int(float(value)))
+    return tuple(shape)
+
+
+def element_names(name: str, shape: tuple[int, ...]) -> list[str]:
+    """``y[1]``, ``y[2]``, ... (row-major, 1-based) of an array of ``shape``."""
+    import itertools
+    return [f"{name}[{','.join(str(i + 1) for i in idx)}]"
+            for idx in itertools.product(*(range(n) for n in shape))]
+
+
+def _expand(file, var, structural):
+    """The ports of ``var``: itself, or one :class:`Element` per value of an array."""
+    shape = array_shape(file, var, structural) if file.fmi3 else ()
+    if not shape:
+        return [var]
+    names = element_names(var.name, shape)
+    return [Element(var, i, len(names), n) for i, n in enumerate(names)]
+
+
 def _vr_space(var, fmi3: bool) -> str:
     """FMI 2.0 numbers value references per base type; FMI 3.0 across all variables."""
     if fmi3:
@@ -62,13 +109,15 @@ class Ports:
         fmpy's variables behind them, in the same order.
     """
 
-    def __init__(self, file, mapping: dict | None, component: str):
+    def __init__(self, file, mapping: dict | None, component: str,
+                 structural: dict | None = None):
         f, fmi3 = file, file.fmi3
-        ports = [v for v in f.md.modelVariables if v.causality in ("input", "output")
-                 and port_type(v, fmi3) is not None]
+        ports = [e for v in f.md.modelVariables if v.causality in ("input", "output")
+                 and port_type(v, fmi3) is not None for e in _expand(f, v, structural)]
+        by_name = {p.name: p for p in ports}
         theirs_to_ours = {}
         for ours, theirs in (mapping or {}).items():
-            var = f.variables.get(theirs)
+            var = by_name.get(theirs, f.variables.get(theirs))
             if var is None or var not in ports:
                 what = (f"the FMU has no variable '{theirs}'" if var is None else
                         f"'{theirs}' is a {var.causality} {var.type}, not an input or output "
@@ -93,7 +142,7 @@ class Ports:
                                          expected="distinct signal names")
         seen = {}
         for v in self.in_vars:
-            key = (_vr_space(v, fmi3), v.valueReference)
+            key = (_vr_space(v, fmi3), v.valueReference, getattr(v, "index", 0))
             if key in seen:
                 raise ConfigurationError(component, f"{f.path}: inputs '{seen[key].name}' and "
                                          f"'{v.name}' share value reference {v.valueReference}",
@@ -113,8 +162,9 @@ class Ports:
             except ValueError:  # "true"/"false" of a Boolean
                 w.append(1.0 if str(v.start).strip().lower() == "true" else 0.0)
         for var, val in settings_values:
-            if var in self.in_vars:
-                w[self.in_vars.index(var)] = float(val)
+            for i, v in enumerate(self.in_vars):
+                if getattr(v, "var", v) is var:
+                    w[i] = float(val[v.index] if isinstance(val, list) else val)
         for k, val in (initial_inputs or {}).items():
             if k not in self.inputs:
                 raise ConfigurationError(component, "no such input", variable=k,
@@ -123,8 +173,21 @@ class Ports:
         return w
 
 
-def parse_value(component: str, path: str, var, text):
-    """A setting's value as the Python type of ``var`` (text accepted)."""
+def parse_value(component: str, path: str, var, text, file=None, structural=None):
+    """A setting's value as the Python type of ``var`` (text accepted); for an array
+    variable a list (or nested lists, row-major) of as many values as it has, flat."""
+    shape = array_shape(file, var, structural) if file is not None and file.fmi3 else ()
+    if shape:
+        import numpy as np
+        values = np.asarray(text.split() if isinstance(text, str) else text,
+                            dtype=object).reshape(-1)
+        n = int(np.prod(shape))
+        if len(values) != n:
+            raise ConfigurationError(component, f"{path}: {var.name} takes {n} values "
+                                     f"(dimensions {'x'.join(map(str, shape))}), got "
+                                     f"{len(values)}", variable=var.name,
+                                     expected=f"a list of {n} values, row-major")
+        return [parse_value(component, path, var, v) for v in values]
     t = var.type
     try:
         if t in REAL_TYPES or t == "Float32":
@@ -155,8 +218,18 @@ def resolve_settings(file, settings: dict | None, component: str) -> list[tuple]
         if var is None or var.name not in settable:
             raise ConfigurationError(component, f"{file.path}: no parameter or input '{key}'",
                                      variable=key, expected="one of: " + ", ".join(settable))
-        out.append((var, parse_value(component, file.path, var, text)))
-    return out
+        out.append((var, text))
+    # the structural parameters first: they size the arrays set after them
+    structural = {var.name: parse_value(component, file.path, var, text)
+                  for var, text in out if var.causality == "structuralParameter"}
+    out.sort(key=lambda vt: vt[0].causality != "structuralParameter")
+    return [(var, parse_value(component, file.path, var, text, file, structural))
+            for var, text in out]
+
+
+def structural_values(settings: list) -> dict:
+    """name -> value of the structural parameters among resolved ``settings``."""
+    return {var.name: val for var, val in settings if var.causality == "structuralParameter"}
 
 
 def feedthrough(file, kind: str, in_vars, out_vars) -> bool:
@@ -169,8 +242,8 @@ def feedthrough(file, kind: str, in_vars, out_vars) -> bool:
     """
     if not in_vars:
         return False
-    inputs = set(map(id, in_vars))
-    outs = set(map(id, out_vars))
+    inputs = {id(getattr(v, "var", v)) for v in in_vars}
+    outs = {id(getattr(v, "var", v)) for v in out_vars}
     for u in file.md.outputs:
         if id(u.variable) not in outs:
             continue
