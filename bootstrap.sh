@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets up the project in ./.venv (idempotent) and runs one job:
 #   bash bootstrap.sh compare-models [ARGS...]   -> python -m cosim compare-models ARGS
-#   bash bootstrap.sh test [PYTEST ARGS...]      -> the whole test suite
+#   bash bootstrap.sh test [PYTEST ARGS...]      -> the whole test suite, a worker a core
 #   bash bootstrap.sh cosim ARGS...              -> python -m cosim ARGS
 # Needs only python3 (>= 3.11) and a C compiler.
 set -euo pipefail
@@ -25,7 +25,9 @@ fi
 job=${1:-test}
 shift || true
 case "$job" in
-    test) exec .venv/bin/python -m pytest -q "$@" ;;
+    # one pytest worker a core (pytest-xdist); the tests that read the one suite run
+    # share a worker (tests/conftest.py)
+    test) exec .venv/bin/python -m pytest -q -n auto --dist loadgroup "$@" ;;
     compare-models) exec .venv/bin/python -m cosim compare-models "$@" ;;
     cosim) exec .venv/bin/python -m cosim "$@" ;;
     *) echo "bootstrap.sh: unknown job '$job' (expected test, compare-models or cosim)" >&2; exit 2 ;;

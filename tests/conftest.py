@@ -18,3 +18,11 @@ def default_suite(tmp_path_factory):
     c = compare_models(jobs=2, out_dir=str(out))
     c.out_dir = out
     return c
+
+
+def pytest_collection_modifyitems(config, items):
+    """Under pytest-xdist (``-n``), the tests that read the suite run share one worker,
+    so the suite runs once."""
+    for item in items:
+        if "default_suite" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.xdist_group("default-suite"))
