@@ -137,6 +137,8 @@ def test_feedthrough_passes_every_input_through_discrete_ones_in_event_mode(vers
     src = {"Float64_continuous_input": lambda t: math.sin(t),
            "Float64_discrete_input": step, "Int32_input": step,
            "Boolean_input": lambda t: float(int(t * 10) % 2)}
+    if version == "3":  # a Float32 is no integer: 0.25 steps pass as they are
+        src["Float32_continuous_input"] = lambda t: 0.25 * int(t * 10)
     m.add(cosim.Signal("src", src))
     for port in src:
         m.connect(f"src.{port}", f"m.{port}")
@@ -210,3 +212,58 @@ def test_array_parameters_take_lists_and_mapping_works_per_element():
     with pytest.raises(cosim.ConfigurationError, match=r"variable 'A': .*A takes 9 values "
                        r"\(dimensions 3x3\), got 4 \(expected a list of 9 values, row-major\)"):
         cosim.fmu(path, name="m", isolate=False, settings={"A": [1, 2, 3, 4]})
+
+
+def test_fmi3_types_strings_binaries_and_ranges():
+    """Every FMI 3.0 number type is a port; String and Binary are settable but no port;
+    a value that does not fit its type, or an integer port beyond 2^53 (a port carries a
+    float), is refused in one line naming the variable."""
+    path = _path("3", "Feedthrough")
+
+    def make(**settings):
+        return cosim.fmu(path, name="m", isolate=False, settings=settings)
+    c = make(String_input="hello", Binary_input="0a0b", Int64_input=2 ** 50,
+             UInt8_input=255, Float32_discrete_input=0.5)
+    m = cosim.Master(h=H)
+    m.add(c)
+    r = m.run(0.02)
+    assert r["m.Int64_output"][0] == 2 ** 50 and r["m.UInt8_output"][0] == 255
+    assert r["m.Float32_discrete_output"][0] == 0.5
+    assert "m.String_output" not in r.signals
+    for settings, match in (
+            ({"Int8_input": 300}, r"variable 'Int8_input': .*Int8_input=300 does not fit "
+                                  r"Int8 \(expected an integer in \[-128, 127\]\)"),
+            ({"UInt8_input": -1}, r"UInt8_input=-1 does not fit UInt8"),
+            ({"Int64_input": 2 ** 60}, r"variable 'Int64_input': .*does not fit Int64 "
+                                       r"carried as a float \(expected an integer in "
+                                       r"\[-9007199254740992, 9007199254740992\]\)"),
+            ({"Int32_input": "1.5"}, r"Int32_input='1\.5' is not a Int32")):
+        with pytest.raises(cosim.ConfigurationError, match=match):
+            make(**settings)
+    m = cosim.Master(h=H)
+    m.add(make())
+    with pytest.raises(cosim.ConfigurationError, match=r"variable 'String_output': .*output "
+                       r"'String_output' is a String, which is no port"):
+        m.connect("m.String_output", "m.Float64_continuous_input")
+    # an integer input that the connection carries out of range: one line, at the step
+    m = cosim.Master(h=H)
+    m.add(make())
+    m.add(cosim.Signal("s", {"x": lambda t: 300.0}))
+    m.connect("s.x", "m.Int8_input")
+    with pytest.raises(cosim.SimulationError, match=r"variable 'Int8_input': .*input 300 "
+                       r"does not fit Int8 \(expected an integer in \[-128, 127\]\)"):
+        m.run(0.02)
+
+
+@pytest.mark.parametrize("version", ["2", "3"])
+def test_a_start_value_the_fmu_takes_as_given_is_a_setting(version):
+    """BouncingBall's h has initial="exact": dropped from 2 m it bounces first at
+    sqrt(2 h / g)."""
+    path = _path(version, "BouncingBall")
+    m = cosim.Master(h=H)
+    m.add(cosim.fmu(path, name="m", kind="ModelExchange", isolate=False,
+                    settings={"h": 2.0}))
+    r = m.run(1.0)
+    assert r["m.h"][0] == 2.0
+    first = next(t for _, t, k in r.events if k == "state")
+    assert first == pytest.approx(math.sqrt(2 * 2.0 / 9.81), abs=1e-9)

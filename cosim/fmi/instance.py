@@ -23,8 +23,8 @@ from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
-from cosim.fmi.naming import (REAL_TYPES, Ports, port_type, resolve_settings,
-                              structural_values)
+from cosim.fmi.naming import (EXACT_IN_FLOAT, INT_RANGE, REAL_TYPES, Ports, port_type,
+                              resolve_settings, structural_values)
 from cosim.fmi.naming import feedthrough as declared_feedthrough
 
 __all__ = ["FMUInstance", "FMUEnded", "end_of_simulation"]
@@ -225,6 +225,8 @@ class FMUInstance(Component):
             getattr(fmu, "set" + t)(vr, [float(v) for v in values])
         elif t == "String":
             fmu.setString(vr, [str(v) for v in values])
+        elif t == "Binary":
+            fmu.setBinary(vr, [bytes(v) for v in values])
         else:
             getattr(fmu, "set" + t)(vr, [int(v) for v in values])
 
@@ -313,6 +315,10 @@ class FMUInstance(Component):
         self._in_other = [(getattr(fmu, "set" + t), vrs, [i for i, tt in enumerate(t_in)
                                                           if tt == t], t)
                           for t, (vrs, _, _) in ins.items() if t != real]
+        # an integer port carries its value as a float: exact within +-2^53
+        self._int_range = {t: (max(INT_RANGE.get(t, (-2 ** 63, 0))[0], -EXACT_IN_FLOAT),
+                               min(INT_RANGE.get(t, (0, 2 ** 63 - 1))[1], EXACT_IN_FLOAT))
+                           for _, _, _, t in self._in_other if t in INT_RANGE}
         self._out_other = [(getattr(fmu, "get" + t), vrs, pos,
                             [i for i, tt in enumerate(t_out) if tt == t], nv)
                            for t, (vrs, pos, nv) in outs.items() if t != real]
@@ -329,8 +335,17 @@ class FMUInstance(Component):
         for setter, vrs, idx, t in self._in_other:
             if t == "Boolean":
                 setter(vrs, [w[i] != 0.0 for i in idx])
-            else:  # integers: the nearest (a float port carries them)
-                setter(vrs, [int(round(w[i])) for i in idx])
+            elif t == "Float32":
+                setter(vrs, [w[i] for i in idx])
+            else:  # integers: the nearest (a float port carries them), if it fits
+                values = [int(round(w[i])) for i in idx]
+                lo, hi = self._int_range[t]
+                if not all(lo <= v <= hi for v in values):
+                    j = next(j for j, v in enumerate(values) if not lo <= v <= hi)
+                    raise SimulationError(self.name, f"{self.path}: input {values[j]} does "
+                                          f"not fit {t}", variable=self.inputs[idx[j]],
+                                          expected=f"an integer in [{lo}, {hi}]")
+                setter(vrs, values)
 
     def _pull_outputs(self) -> None:
         if self._n_out:
@@ -354,6 +369,25 @@ class FMUInstance(Component):
 
     def get_outputs(self):
         return self._y
+
+    def output_index(self, name: str) -> int:
+        self._not_a_port(name, "output")
+        return super().output_index(name)
+
+    def input_index(self, name: str) -> int:
+        self._not_a_port(name, "input")
+        return super().input_index(name)
+
+    def _not_a_port(self, name: str, what: str) -> None:
+        """A String or Binary (or Clock) variable is no port: say so by its type."""
+        ports = self.outputs if what == "output" else self.inputs
+        var = self.file.variables.get(name)
+        if name not in ports and var is not None and var.causality == what:
+            raise ConfigurationError(self.name, f"{self.path}: {what} '{name}' is a "
+                                     f"{var.type}, which is no port", variable=name,
+                                     expected="a Real, Integer, Boolean or Enumeration "
+                                     f"{what} (a {var.type} is settable as a parameter "
+                                     "or start value only)")
 
     def _ended(self, t: float):
         """The FMU asked to end the simulation at ``t``."""

@@ -150,6 +150,7 @@ class Ports:
                                          expected="one value reference per input")
             seen[key] = v
         self.variable = dict(zip(self.inputs + self.outputs, self.in_vars + self.out_vars))
+        self.path = f.path
 
     def start_inputs(self, settings_values: dict, initial_inputs: dict | None,
                      component: str) -> list[float]:
@@ -164,13 +165,39 @@ class Ports:
         for var, val in settings_values:
             for i, v in enumerate(self.in_vars):
                 if getattr(v, "var", v) is var:
-                    w[i] = float(val[v.index] if isinstance(val, list) else val)
+                    x = val[v.index] if isinstance(val, list) else val
+                    if isinstance(x, int) and not isinstance(x, bool):  # carried as a float
+                        check_integer(component, self.path, var, x, port=True)
+                    w[i] = float(x)
         for k, val in (initial_inputs or {}).items():
             if k not in self.inputs:
                 raise ConfigurationError(component, "no such input", variable=k,
                                          expected="one of: " + ", ".join(self.inputs))
             w[self.inputs.index(k)] = float(val)
         return w
+
+
+#: the range of each integer type (FMI 3.0 names; FMI 2.0 Integer is 32-bit)
+INT_RANGE = {"Int8": (-2 ** 7, 2 ** 7 - 1), "UInt8": (0, 2 ** 8 - 1),
+             "Int16": (-2 ** 15, 2 ** 15 - 1), "UInt16": (0, 2 ** 16 - 1),
+             "Int32": (-2 ** 31, 2 ** 31 - 1), "UInt32": (0, 2 ** 32 - 1),
+             "Int64": (-2 ** 63, 2 ** 63 - 1), "UInt64": (0, 2 ** 64 - 1),
+             "Integer": (-2 ** 31, 2 ** 31 - 1), "Enumeration": (-2 ** 63, 2 ** 63 - 1)}
+#: a port carries its value as a float: integers beyond this are not exact in it
+EXACT_IN_FLOAT = 2 ** 53
+
+
+def check_integer(component: str, path: str, var, value: int, port: bool = False) -> int:
+    """``value`` if it fits the integer type of ``var`` (and, for a port, which carries
+    it as a float, lies within +-2^53), else a ConfigurationError naming the variable."""
+    lo, hi = INT_RANGE.get(var.type, (-2 ** 63, 2 ** 63 - 1))
+    if port:
+        lo, hi = max(lo, -EXACT_IN_FLOAT), min(hi, EXACT_IN_FLOAT)
+    if not lo <= value <= hi:
+        raise ConfigurationError(component, f"{path}: {var.name}={value} does not fit "
+                                 f"{var.type}" + (" carried as a float" if port else ""),
+                                 variable=var.name, expected=f"an integer in [{lo}, {hi}]")
+    return value
 
 
 def parse_value(component: str, path: str, var, text, file=None, structural=None):
@@ -196,11 +223,22 @@ def parse_value(component: str, path: str, var, text, file=None, structural=None
             return parse_bool(var.name, float(text) if str(text).strip() in ("0.0", "1.0")
                               else text, component)
         if t in ("Integer", "Enumeration") or t.startswith(("Int", "UInt")):
-            f = float(text)
-            if f != int(f):
-                raise ValueError(text)
-            return int(f)
+            if isinstance(text, int) and not isinstance(text, bool):
+                value = text
+            elif isinstance(text, str) and text.strip().lstrip("+-").isdigit():
+                value = int(text)  # exact, even beyond 2^53
+            else:
+                f = float(text)
+                if f != int(f):
+                    raise ValueError(text)
+                value = int(f)
+            return check_integer(component, path, var, value)
+        if t == "Binary":  # bytes, or their hex text (as the model description writes it)
+            return bytes(text) if isinstance(text, (bytes, bytearray)) else \
+                bytes.fromhex(str(text))
         return str(text)
+    except ConfigurationError:  # it parsed, but does not fit its type
+        raise
     except (TypeError, ValueError, OverflowError):
         raise ConfigurationError(component, f"{path}: {var.name}={text!r} is not a {t}",
                                  variable=var.name, expected=f"a {t} value") from None
@@ -209,9 +247,11 @@ def parse_value(component: str, path: str, var, text, file=None, structural=None
 def resolve_settings(file, settings: dict | None, component: str) -> list[tuple]:
     """``{variable: value}`` -> ``[(fmpy variable, parsed value)]``, refusing what cannot
     be set before initialisation."""
-    settable = [v.name for v in file.md.modelVariables
-                if v.causality in ("parameter", "input", "structuralParameter")
-                and v.variability != "constant"]
+    # parameters and inputs, and the start values of states and outputs the FMU takes
+    # as given (initial="exact", BouncingBall's h)
+    settable = [v.name for v in file.md.modelVariables if v.variability != "constant" and (
+        v.causality in ("parameter", "input", "structuralParameter")
+        or (v.causality in ("output", "local") and v.initial == "exact"))]
     out = []
     for key, text in (settings or {}).items():
         var = file.variables.get(key)
