@@ -67,3 +67,12 @@ def test_an_fmu_that_ends_the_run_at_initialisation_has_failed(make):
                        r"initialisation") as e:
         _run(make("end_init 0"))
     assert e.value.exit_code == 1
+
+
+def test_an_isolated_fmus_events_come_back_from_its_process(make):
+    m = cosim.Master(h=H)
+    m.add(cosim.fmu(make("time 0.0125"), name="ev", isolate=True))
+    r = m.run(0.05)
+    assert r.events == [("ev", 0.0125, "time")]
+    r = m.run(0.05)                      # a second run: afresh, the same events
+    assert r.events == [("ev", 0.0125, "time")]

@@ -69,6 +69,8 @@ def serve(rfd: int, wfd: int) -> None:
                 out = struct.Struct(f"<Ic{len(comp.outputs)}d")
                 out_len = out.size - 4
                 wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
+            elif op == b"L":
+                reply(b"V", pickle.dumps(list(getattr(comp, "events", ()))))
             elif op == b"R":
                 reply(b"V", pickle.dumps(comp.read(pickle.loads(data[5:]))))
             elif op == b"W":

@@ -246,6 +246,7 @@ class IsolatedFMU(Component):
     def setup(self, h: float) -> None:
         if self._proc is not None:  # a second run: a fresh child
             self.terminate()
+        self.events = []
         self.h = h
         self.w = list(self.local.w)
         self._start_child()
@@ -310,6 +311,12 @@ class IsolatedFMU(Component):
     def terminate(self) -> None:
         if self._proc is None:
             return
+        try:
+            # the events the FMU had (a Model Exchange FMU's), before the child ends
+            op, body = self._call(wire.pack(b"L"), "the list of events", 0.0)
+            self.events = pickle.loads(self._answer(op, body, 0.0))
+        except SimulationError:
+            pass  # killed or died: its events went with it
         try:
             op, body = self._call(wire.pack(b"T"), "fmiTerminate", 0.0)
         except SimulationError:
