@@ -410,3 +410,15 @@ def test_a_point_that_kills_its_worker_is_failed_after_one_retry(cluster, monkey
     assert tries.read_text() == "xx"                  # the first try and one retry
     kept = [r for r in res.rows if r["u0"] != 0.05]
     assert _physics(kept) == _physics([r for r in local.rows if r["u0"] != 0.05])
+
+
+def test_a_run_that_slides_is_measured_not_failed():
+    """A ball whose contact assumption breaks (it would slide) is a finding with its
+    numbers over the window, not a failed run."""
+    res = sweep({"scenario": "plate-step", "models": ["full", "linear"], "stop_time": 0.5,
+                 "grid": {"u0": [0.05]}}, progress=False)
+    assert {r["status"] for r in res.rows} == {"slip"}
+    assert all(r["error"] is None for r in res.rows)
+    assert res.summary["status"] == {"ok": 2, "failed": 0}
+    assert res.summary["per_model"]["linear"]["failed"] == 0
+    assert res.summary["per_model"]["linear"]["max_dev_m"]["max"] > 1e-4

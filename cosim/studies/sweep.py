@@ -699,7 +699,7 @@ def _statistics(spec: SweepSpec, rows: list, tol: float) -> dict:
     per = {}
     for m in spec.models:
         mine = [r for r in rows if r["model"] == m]
-        ok = [r for r in mine if r["status"] == "ok"]
+        ok = [r for r in mine if r["error"] is None]  # slid or lifted off: still measured
         block = {"runs": len(mine), "failed": len(mine) - len(ok),
                  "run_wall_s_mean": float(np.mean([r["wall_s"] for r in mine
                                                    if r["wall_s"] is not None]))
@@ -813,7 +813,7 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
                 fh.close()
         info = engine.info()
     rows = [r for i in sorted(by_point) for r in by_point[i]]
-    failed = [r for r in rows if r["status"] != "ok"]
+    failed = [r for r in rows if r["error"] is not None]  # a slip or a lift-off is no failure
     summary = {
         "spec": spec.source, "scenario": spec.scenario, "models": list(spec.models),
         "reference": spec.reference, "seed": spec.seed, "samples": spec.samples,
