@@ -127,3 +127,26 @@ def test_a_job_that_kills_its_local_worker_is_an_error_after_one_retry(tmp_path)
     assert [(i, v) for i, v, err in out if err is None] == [(0, 0), (2, -2)]
     assert out[1][1] is None and "KilledWorker" in type(out[1][2]).__name__
     assert tries.read_text() == "xx"          # the first try and one retry
+
+
+def _double(x):
+    return 2 * x
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_stream_starts_the_jobs_that_finished_ones_lead_to(jobs):
+    """Each finished first job leads to a second one, started once it is there (after
+    its parent, in the order of the stream); one worker takes the dearest waiting job
+    first."""
+    def more(item, value):
+        return [value + 100] if item < 100 else []
+    with Engine(jobs=jobs) as engine:
+        order = list(engine.stream(_double, [1, 2, 3], more, progress=False))
+    assert dict(order) == {1: 2, 2: 4, 3: 6, 102: 204, 104: 208, 106: 212}
+    items = [item for item, _ in order]
+    for parent, child in ((1, 102), (2, 104), (3, 106)):
+        assert items.index(parent) < items.index(child)
+    with Engine(jobs=1) as engine:   # cost -x: the smallest waiting item first
+        order = [item for item, _ in engine.stream(_double, [3, 1, 2], more,
+                                                   cost=lambda x: -x, progress=False)]
+    assert order == [1, 2, 3, 102, 104, 106]

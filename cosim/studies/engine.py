@@ -328,7 +328,7 @@ class Engine:
             ``cost(item) -> float``: the dearest waiting job starts first (with two
             workers, the longest runs then do not all come last).
         desc, progress
-            The progress bar, over the first jobs.
+            The progress bar, over every job (its total grows with what ``more`` adds).
 
         Yields
         ------
@@ -358,6 +358,8 @@ class Engine:
                     yield it, value  # first: ``more`` may read what the caller kept of it
                     for new in more(it, value):
                         heapq.heappush(heap, (-cost(new), next(order), new))
+                        if bar is not None:  # the bar counts every job there is
+                            bar.total += 1
                 return
             if self.client is None:
                 self.start()
@@ -387,6 +389,8 @@ class Engine:
                 yield it, val
                 for new in more(it, val):
                     submit(new)
+                    if bar is not None:
+                        bar.total += 1
         finally:
             if bar is not None:
                 bar.close()
