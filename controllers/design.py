@@ -22,6 +22,7 @@ same search on ``frequency_response``, which evaluates z = e^{j omega T}).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -197,10 +198,19 @@ def bessel_axis(ball: Ball, w0: float = 4.0, axis: str = "v", g: float = G) -> A
 
 def lqr_axis(ball: Ball, q: float = 10.0, r: float = 1.0, axis: str = "v",
              g: float = G) -> AxisDesign:
-    """LQR with Q = q C'C and R = r (Rentsch §4.2, eq 4.11)."""
+    """LQR with Q = q C'C and R = r (Rentsch §4.2, eq 4.11).
+
+    A design is computed once per process for each distinct (ball, q, r, axis, g) and
+    shared by every scenario run that needs it (a sweep's points, compare-models' models):
+    the closed-loop bandwidth costs python-control more than a short run."""
     if not (q > 0 and r > 0 and math.isfinite(q) and math.isfinite(r)):
         raise DesignError("lqr", f"weights q={q!r}, r={r!r}", variable="q, r",
                           expected="positive finite weights")
+    return _lqr_axis(ball, float(q), float(r), axis, float(g))
+
+
+@functools.lru_cache(maxsize=256)
+def _lqr_axis(ball: Ball, q: float, r: float, axis: str, g: float) -> AxisDesign:
     sys = plate_axis_plant(ball, axis, g)
     C = np.asarray(sys.C)
     K, _, _ = control.lqr(sys, q * C.T @ C, np.array([[r]]))

@@ -325,3 +325,17 @@ def test_cli_every_option_is_explained():
     for name, sp in methods.choices.items():
         for action in sp._actions:
             assert action.help, f"{name}: option {action.option_strings} has no help"
+
+
+def test_an_lqr_design_is_computed_once_per_ball_and_weights():
+    """The same (ball, q, r, axis) gives the very same design, from the cache; another
+    ball is designed anew."""
+    from cosim.controllers.design import _lqr_axis
+    from cosim.models import Ball
+    ball = Ball(m=0.0123, r=0.02, hollow=True)
+    a = D.lqr_axis(ball, 10.0, 1.0, axis="u")
+    hits = _lqr_axis.cache_info().hits
+    b = D.lqr_axis(ball, 10, 1, axis="u")
+    assert b is a and _lqr_axis.cache_info().hits == hits + 1
+    c = D.lqr_axis(Ball(m=0.0124, r=0.02, hollow=True), 10.0, 1.0, axis="u")
+    assert c is not a and c.K != a.K
