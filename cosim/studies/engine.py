@@ -192,7 +192,10 @@ class Engine:
             # one retry of a task whose worker died (a crash that isolation missed), then
             # it is an error value; the scheduler of a local cluster lives in this process.
             # A worker holds only the task it runs (saturation 1.0, one thread), so a
-            # worker's death takes no innocent queued task with it.
+            # worker's death takes no innocent queued task with it. The workers log
+            # nothing below CRITICAL: a job's error comes back as its value, and a study
+            # that stops early (refused input) closes the cluster under a running job,
+            # whose lost heartbeat is no news for the user's one line.
             with dask.config.set({"distributed.scheduler.allowed-failures": 1,
                                   "distributed.scheduler.worker-saturation": 1.0}):
                 # no dashboard; its health routes on a free port, not on 8787, which
@@ -201,7 +204,7 @@ class Engine:
                                             processes=True, dashboard_address=None,
                                             worker_dashboard_address=None,
                                             scheduler_kwargs={"dashboard_address": ":0"},
-                                            silence_logs=logging.ERROR)
+                                            silence_logs=logging.CRITICAL)
             self.client = Client(self.cluster)
             self._info = {"kind": "local", "workers": self.jobs, "in_process": False,
                           "threads_per_worker": 1}
