@@ -366,3 +366,7 @@ def test_a_run_from_a_start_time_counts_its_ticks_from_there(tmp_path):
     with pytest.raises(ConfigurationError, match=r"run length .* is not a multiple of the "
                        r"base step"):
         m.run(2.505, start_time=2.0)
+    # without a start time the stop time is what is refused, by that name
+    with pytest.raises(ConfigurationError, match=r"variable 'stop time': stop time 'abc' "
+                       r"is not a number \(expected seconds\)"):
+        m.run("abc")

@@ -286,8 +286,14 @@ class Master:
                                          variable="start_time",
                                          expected="a non-negative time in s")
             self.t0 = t0
-            n_end = to_ticks("master", "run length", float(stop_time) - t0, h,
-                             allow_zero=True)
+            if t0 == 0.0:
+                n_end = to_ticks("master", "stop time", stop_time, h, allow_zero=True)
+            else:  # the ticks count the run's length from its start
+                try:
+                    length = float(stop_time) - t0
+                except (TypeError, ValueError):
+                    length = stop_time  # refused by to_ticks as not a number
+                n_end = to_ticks("master", "run length", length, h, allow_zero=True)
             if int(every) != every or every < 1:
                 raise ConfigurationError("master", f"every={every!r}", variable="every",
                                          expected="a positive integer")
