@@ -23,7 +23,7 @@ from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
-from cosim.fmi.naming import (EXACT_IN_FLOAT, INT_RANGE, REAL_TYPES, Ports, port_type,
+from cosim.fmi.naming import (INT_RANGE, REAL_TYPES, Ports, int_range, port_type,
                               resolve_settings, structural_values)
 from cosim.fmi.naming import feedthrough as declared_feedthrough
 
@@ -316,9 +316,8 @@ class FMUInstance(Component):
                                                           if tt == t], t)
                           for t, (vrs, _, _) in ins.items() if t != real]
         # an integer port carries its value as a float: exact within +-2^53
-        self._int_range = {t: (max(INT_RANGE.get(t, (-2 ** 63, 0))[0], -EXACT_IN_FLOAT),
-                               min(INT_RANGE.get(t, (0, 2 ** 63 - 1))[1], EXACT_IN_FLOAT))
-                           for _, _, _, t in self._in_other if t in INT_RANGE}
+        self._int_range = {t: int_range(t, port=True) for _, _, _, t in self._in_other
+                           if t in INT_RANGE}
         self._out_other = [(getattr(fmu, "get" + t), vrs, pos,
                             [i for i, tt in enumerate(t_out) if tt == t], nv)
                            for t, (vrs, pos, nv) in outs.items() if t != real]

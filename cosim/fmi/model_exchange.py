@@ -15,15 +15,16 @@ brentq on the dense output and placed on the far side of the crossing, within
 time event at the FMU's ``nextEventTime``; a step event when ``completedIntegratorStep``
 asks for one; an input event when a discrete input (a discrete Real, an Integer, a
 Boolean) changes, which FMI allows in event mode only: it is set there, at the step's
-start, and the continuous Real inputs alone in continuous-time mode. Each event goes into ``events`` as (time, kind), which the master returns
-in ``Result.events``. An FMU whose events come closer than ``EVENT_TOL`` or more than
+start, and the continuous Real inputs alone in continuous-time mode. Each event goes
+into ``events`` as (time, kind), which the master returns in ``Result.events``. An FMU whose events come closer than ``EVENT_TOL`` or more than
 ``MAX_EVENTS_PER_STEP`` in one communication step chatters: the run fails, naming it.
 
 Inputs are held over the step (zero-order hold), unless the component is given an
 ``input_motion``: an object whose ``bind(inputs)`` returns ``motion(w, tau)``, the inputs
 ``tau`` seconds into a step from the held ``w``. The plate plants pass theirs
-(:class:`cosim.plants.fmu_plants.PlateMotion`); a user's FMU in any other role gets none. A component with feedthrough publishes its outputs
-at the step's start (with the inputs just set), one without at its end.
+(:class:`cosim.plants.fmu_plants.PlateMotion`); a user's FMU in any other role gets
+none. A component with feedthrough publishes its outputs at the step's start (with the
+inputs just set), one without at its end.
 """
 
 from __future__ import annotations
@@ -47,7 +48,6 @@ MAX_EVENTS_PER_STEP = 10_000
 
 def _crossed(before, after):
     """Indices of the indicators whose domain changed from ``before`` to ``after``."""
-    import numpy as np
     return np.flatnonzero(((before > 0) & (after <= 0)) | ((before < 0) & (after >= 0)))
 
 
@@ -77,7 +77,6 @@ class ModelExchangeFMU(FMUInstance):
         self.w = list(values)
 
     def _start(self) -> None:
-        import numpy as np
         fmu, f = self._fmu, self.file
         self._event_iteration(self.t0, initial=True)
         fmu.enterContinuousTimeMode()
@@ -256,7 +255,6 @@ class ModelExchangeFMU(FMUInstance):
         self._last_event = t
 
     def _integrate(self, tick: int, n: int) -> None:
-        import numpy as np
         from scipy.integrate import DOP853
         from scipy.optimize import brentq
         t0, t1 = self.t0 + tick * self.h, self.t0 + (tick + n) * self.h

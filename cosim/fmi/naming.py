@@ -23,7 +23,8 @@ from cosim.core.errors import ConfigurationError
 from cosim.core.settings import parse_bool
 
 __all__ = ["Ports", "Element", "array_shape", "element_names", "port_type", "parse_value",
-           "resolve_settings", "feedthrough", "parse_maps", "split_settings", "MAP_PREFIX"]
+           "resolve_settings", "feedthrough", "parse_maps", "split_settings", "MAP_PREFIX",
+           "int_range", "check_integer"]
 
 _FMI3_PORT = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
               "Int64", "UInt64", "Boolean")
@@ -187,12 +188,19 @@ INT_RANGE = {"Int8": (-2 ** 7, 2 ** 7 - 1), "UInt8": (0, 2 ** 8 - 1),
 EXACT_IN_FLOAT = 2 ** 53
 
 
-def check_integer(component: str, path: str, var, value: int, port: bool = False) -> int:
-    """``value`` if it fits the integer type of ``var`` (and, for a port, which carries
-    it as a float, lies within +-2^53), else a ConfigurationError naming the variable."""
-    lo, hi = INT_RANGE.get(var.type, (-2 ** 63, 2 ** 63 - 1))
+def int_range(type_name: str, port: bool = False) -> tuple[int, int]:
+    """The values an integer type holds; for a port, which carries them as floats, no
+    more than +-2^53."""
+    lo, hi = INT_RANGE.get(type_name, INT_RANGE["Int64"])
     if port:
         lo, hi = max(lo, -EXACT_IN_FLOAT), min(hi, EXACT_IN_FLOAT)
+    return lo, hi
+
+
+def check_integer(component: str, path: str, var, value: int, port: bool = False) -> int:
+    """``value`` if it fits the integer type of ``var`` (:func:`int_range`), else a
+    ConfigurationError naming the variable."""
+    lo, hi = int_range(var.type, port)
     if not lo <= value <= hi:
         raise ConfigurationError(component, f"{path}: {var.name}={value} does not fit "
                                  f"{var.type}" + (" carried as a float" if port else ""),
@@ -263,7 +271,8 @@ def resolve_settings(file, settings: dict | None, component: str) -> list[tuple]
     structural = {var.name: parse_value(component, file.path, var, text)
                   for var, text in out if var.causality == "structuralParameter"}
     out.sort(key=lambda vt: vt[0].causality != "structuralParameter")
-    return [(var, parse_value(component, file.path, var, text, file, structural))
+    return [(var, structural[var.name] if var.name in structural else
+             parse_value(component, file.path, var, text, file, structural))
             for var, text in out]
 
 

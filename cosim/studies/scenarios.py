@@ -407,7 +407,8 @@ register(Scenario(
     "applied 70 ms after the image; reduced estimator, PI state feedback; 10 cm step "
     "from 0.4 m", stop_time=10.0, controller={"kind": "rentsch-4.5", "tau": 0.07},
     controller_period=0.2, reference=_STEP_04, initial={"u0": 0.4, "v0": 0.4},
-    ball=dict(BILLIARD), headline="shared motion", sensor={"period": 0.2, "sigma": 0.002, "pixel": 0.001},
+    ball=dict(BILLIARD), headline="shared motion",
+    sensor={"period": 0.2, "sigma": 0.002, "pixel": 0.001},
     paper_claim="Rentsch §4.5, Fig 4.32/4.33: 'only minor differences between the "
                 "controllers based on the full and the reduced estimator' (compare with "
                 "rentsch-sync)"))
@@ -416,7 +417,8 @@ register(Scenario(
     "period 10 s; Rentsch prints no radius or period for Fig 4.28, these are ours)",
     stop_time=20.0, controller={"kind": "rentsch-4.4"}, controller_period=0.25,
     reference={"kind": "circle", "radius": 0.1, "period": 10.0}, initial={"u0": 0.1},
-    ball=dict(BILLIARD), headline="shared motion", sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
+    ball=dict(BILLIARD), headline="shared motion",
+    sensor={"period": 0.25, "sigma": 0.002, "pixel": 0.001},
     paper_claim="Rentsch §4.4, Fig 4.28/4.29: experimental 'attempt to follow a circle "
                 "trajectory'; no figure of merit is printed"))
 
