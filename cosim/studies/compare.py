@@ -120,11 +120,16 @@ class Comparison:
     """
 
     def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int,
-                 tol: float = 1e-3):
+                 tol: float = 1e-3, run_walls: dict | None = None):
         self.scenarios, self.claims, self.runs = scenarios, claims, runs
         self.wall_s, self.jobs, self.tol = wall_s, jobs, tol
-        self.sim_s = 0.0     # the runs' own wall time, summed over the workers
-        self.run_walls = {}  # "scenario/model" (and "scenario/fine/model", ...) -> s
+        # "scenario/model" (and "scenario/fine/model", ...) -> that run's own wall time
+        self.run_walls = dict(run_walls or {})
+
+    @property
+    def sim_s(self) -> float:
+        """The runs' own wall times, summed over the workers."""
+        return sum(self.run_walls.values())
 
     def verdict_counts(self) -> dict:
         """Per model, the cells of each verdict: see :func:`report.verdict_counts`."""
@@ -365,8 +370,6 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                                              desc="compare-models", progress=progress):
             (out_a if key in runs_a else out_b)[key] = value
     wall = time.perf_counter() - t_start
-    # the runs' own time, summed: what the suite would cost with no overhead at all
-    sim_s = sum(o.get("wall_s", 0.0) for o in (*out_a.values(), *out_b.values()))
     report, closed = {}, {}
     for s, (ref, ms, phys) in plan.items():
         report[s], closed[s] = scenario_block(SCENARIOS[s], ref, ms, phys, out_a, out_b)
@@ -377,10 +380,9 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     if all(f"plate-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
         claims += rentsch_41(ok_runs, "plate", "full", "linear")
         claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
-    c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0, tol)
-    c.sim_s = sim_s
-    c.run_walls = {f"{k[0]}/{'/'.join(k[1:])}": o.get("wall_s", 0.0)
-                   for k, o in (*out_a.items(), *out_b.items())}
+    c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0, tol,
+                   run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
+                              for k, o in (*out_a.items(), *out_b.items())})
     if out_dir is not None:
         c.write(out_dir, plot=plot, scenario_files=False)
     return c

@@ -157,8 +157,8 @@ def closed_loop_figures(run: dict, ref: dict, tracking: bool) -> dict:
         split = split_tick(run, ref)
         out["closed_loop_max_dev_m"] = float(dev.max())
         out["sensor_split_at_s"] = None if split is None else float(run["time"][split])
-        out["closed_loop_max_dev_before_split_m"] = (
-            float(dev[:split].max()) if split else float(dev.max()) if split is None else 0.0)
+        before = dev if split is None else dev[:split]   # split 0: parted at once
+        out["closed_loop_max_dev_before_split_m"] = float(before.max()) if len(before) else 0.0
     if tracking:
         m = tracking_metrics(run["time"][:n], run["u"][:n], run["v"][:n], run["u_ref"][:n],
                              run["v_ref"][:n])

@@ -16,21 +16,7 @@ PANELS = (("max_dev_m", "max_dev_m: from the rolling reference"),
           ("physical_max_dev_m", "physical_max_dev_m: from the physical ball"))
 
 
-def _models(scenarios: dict, references: bool) -> list[str]:
-    out = []
-    for b in scenarios.values():
-        out += [m for m in b["models"] if m not in out and (references or m != b["reference"])]
-    return out
-
-
-def _shown(b: dict, m: str, key: str) -> bool:
-    """Whether the cell (scenario block ``b``, model ``m``) of panel ``key`` is drawn:
-    the reference is no cell of its own panel; of the physical one, where there is a
-    physical ball, every model but that ball's own plant."""
-    if key == "physical_max_dev_m":
-        p = b.get("physical") or {}
-        return p.get("outcome") is not None and p.get("plant") != m
-    return m != b["reference"]
+from cosim.studies.report import is_cell, model_names
 
 
 def cell_values(scenarios: dict, key: str) -> tuple[list, list, np.ndarray]:
@@ -38,13 +24,13 @@ def cell_values(scenarios: dict, key: str) -> tuple[list, list, np.ndarray]:
     cell is not drawn or its row has no such figure. The physical panel has the rolling
     references as columns too."""
     names = list(scenarios)
-    models = [m for m in _models(scenarios, references=key == "physical_max_dev_m")
-              if any(m in b["models"] and _shown(b, m, key) for b in scenarios.values())]
+    models = [m for m in model_names(scenarios, references=key == "physical_max_dev_m")
+              if any(m in b["models"] and is_cell(b, m, key) for b in scenarios.values())]
     data = np.full((len(names), max(1, len(models))), np.nan)
     for i, s in enumerate(names):
         for j, m in enumerate(models):
             r = scenarios[s]["models"].get(m, {})
-            if r.get(key) is not None and _shown(scenarios[s], m, key):
+            if r.get(key) is not None and is_cell(scenarios[s], m, key):
                 data[i, j] = r[key]
     return names, models, data
 
@@ -80,7 +66,7 @@ def plot_summary(path: str, scenarios: dict, tol: float) -> None:
             b = scenarios[s]
             for j, m in enumerate(models):
                 r = b["models"].get(m)
-                if r is None or not _shown(b, m, key):
+                if r is None or not is_cell(b, m, key):
                     continue
                 if r.get(key) is None:
                     ax.text(j, i, "x", ha="center", va="center", color="red")

@@ -12,7 +12,7 @@ import csv
 
 from cosim.studies.deviation import RESOLUTION
 
-__all__ = ["verdict_counts", "verdict_sentences", "format_table", "format_claims",
+__all__ = ["model_names", "is_cell", "verdict_counts", "verdict_sentences", "format_table", "format_claims",
            "format_report", "status_words", "physical_words", "fmt_m", "fmt_mm", "LEGEND",
            "write_trajectories"]
 
@@ -27,12 +27,23 @@ def fmt_mm(v: float) -> str:
     return f"{v * 1e3:.3g} mm"
 
 
-def _models(scenarios: dict) -> list[str]:
-    """Every model of the comparison, the rolling references included, in order."""
+def model_names(scenarios: dict, references: bool = True) -> list[str]:
+    """Every model of the comparison in order, with or without the rolling references."""
     out = []
     for b in scenarios.values():
-        out += [m for m in b["models"] if m not in out]
+        out += [m for m in b["models"] if m not in out and (references or m != b["reference"])]
     return out
+
+
+def is_cell(block: dict, model: str, key: str) -> bool:
+    """Whether (scenario ``block``, ``model``) is a cell of the ``key`` figure, in the
+    verdicts and the heat map alike: of ``max_dev_m`` every model but the rolling
+    reference; of ``physical_max_dev_m``, where there is a physical ball, every model
+    but that ball's own plant."""
+    if key == "physical_max_dev_m":
+        p = block.get("physical") or {}
+        return p.get("outcome") is not None and p.get("plant") != model
+    return model != block["reference"]
 
 
 def verdict_counts(scenarios: dict, tol: float) -> dict:
@@ -51,7 +62,7 @@ def verdict_counts(scenarios: dict, tol: float) -> dict:
         included).
     """
     out = {}
-    for m in _models(scenarios):
+    for m in model_names(scenarios):
         roll = {"within": [], "beyond": [], "unresolved": [], "failed": []}
         phys = {"within": [], "beyond": [], "failed": []}
         as_ref = []
@@ -68,8 +79,7 @@ def verdict_counts(scenarios: dict, tol: float) -> dict:
                 key = ("unresolved" if not r["resolved"] else "within" if v <= tol
                        else "beyond")
                 roll[key].append((s, v))
-            p = b.get("physical") or {}
-            if p.get("outcome") is None or p.get("plant") == m:
+            if not is_cell(b, m, "physical_max_dev_m"):
                 continue
             if r.get("physical_max_dev_m") is None:
                 phys["failed"].append(s)
