@@ -52,6 +52,8 @@ _LAZY = {
     "plant": "cosim.plants.registry",
     "PLANTS": ("cosim.plants.registry", "REGISTRY"),
     "fmu": "cosim.fmi",
+    "load_ssp": "cosim.ssp",
+    "run_ssp": "cosim.ssp",
     "run_scenario": "cosim.studies.run",
     "SCENARIOS": "cosim.studies.scenarios",
     "compare_models": "cosim.studies.compare",
@@ -71,7 +73,7 @@ __all__ = [
     "FunctionBlock", "Signal", "Constant", "PlateServo", "ServoParams", "Sampler",
     "camera", "touch_panel",
     # plants and FMUs
-    "plant", "PLANTS", "fmu",
+    "plant", "PLANTS", "fmu", "load_ssp", "run_ssp",
     # studies
     "run_scenario", "SCENARIOS", "compare_models", "Comparison", "sweep", "SweepResult",
     # subpackages

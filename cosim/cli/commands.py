@@ -193,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_design_parser(sub)
     from cosim.cli.sweep import add_parser as add_sweep_parser
     add_sweep_parser(sub)
+    from cosim.cli.ssp import add_parser as add_ssp_parser
+    add_ssp_parser(sub)
 
     s = sub.add_parser("simulate", help="replay an input file open loop through one plant",
                        description="Replay FILE.csv (time and alpha/beta [+ derivatives] in "

@@ -2,7 +2,8 @@
 
 A connection carries one output of a component to one input of another, with a delay
 of whole ticks (a value produced at tick k arrives at tick k + delay) and a chain of
-modifiers (libcosim's manipulators): noise, quantisation, saturation. Modifiers act
+modifiers (libcosim's manipulators): noise, quantisation, saturation, and the
+transformations of SSP connections (a gain and offset, a table of values). Modifiers act
 when the target samples its input, so a held value keeps its noise sample and a sensor
 with period T draws one noise value per measurement.
 """
@@ -16,7 +17,8 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["Modifier", "GaussianNoise", "Quantize", "Saturate", "Connection"]
+__all__ = ["Modifier", "GaussianNoise", "Quantize", "Saturate", "Linear", "Mapping",
+           "Connection"]
 
 
 class Modifier:
@@ -77,6 +79,30 @@ class Saturate(Modifier):
 
     def apply(self, value):
         return min(self.hi, max(self.lo, value))
+
+
+class Linear(Modifier):
+    """``factor * value + offset`` (SSP's LinearTransformation, a unit conversion)."""
+
+    def __init__(self, factor: float = 1.0, offset: float = 0.0):
+        self.factor, self.offset = float(factor), float(offset)
+        if not (math.isfinite(self.factor) and math.isfinite(self.offset)):
+            raise ConfigurationError("linear", f"factor={factor!r}, offset={offset!r}",
+                                     variable="factor", expected="finite numbers")
+
+    def apply(self, value):
+        return self.factor * value + self.offset
+
+
+class Mapping(Modifier):
+    """A table of values (SSP's Boolean and IntegerMappingTransformation): a value in
+    the table becomes its image; one not in it passes unchanged, as SSP says."""
+
+    def __init__(self, table: dict):
+        self.table = {float(k): float(v) for k, v in table.items()}
+
+    def apply(self, value):
+        return self.table.get(value, value)
 
 
 class Connection:

@@ -15,6 +15,13 @@ that are multiples of it. The order inside one tick k (see docs/semantics.md):
 A connection with delay D delivers at tick k the value its source held at tick k - D.
 So a controller sampled at t_k sees the plant state at t_k, and its output reaches the
 plant's step that starts at t_k + D.
+
+That is the ``"feedthrough"`` coupling, the master's own. The ``"jacobi"`` coupling is
+libcosim's fixed-step algorithm: every component is stepped as one without feedthrough
+(from t_k on the values its inputs had at t_k, its outputs belonging to t_{k+period}),
+so a value passes one step later per component it goes through; before the first step
+the components' start values are propagated along the connections, once per component,
+as libcosim does in its initialisation.
 """
 
 from __future__ import annotations
@@ -30,7 +37,10 @@ from cosim.core.errors import (ConfigurationError, CosimError, Interrupted, RunE
 from cosim.core.observers import Recorder
 from cosim.core.result import Result
 
-__all__ = ["Master", "to_ticks"]
+__all__ = ["Master", "to_ticks", "COUPLINGS"]
+
+#: the couplings a master steps by (see the module's docstring and docs/semantics.md)
+COUPLINGS = ("feedthrough", "jacobi")
 
 
 def to_ticks(component: str, variable: str, seconds: float, h: float, *,
@@ -69,11 +79,17 @@ class Master:
         Seeds every noise modifier (one child of ``numpy.random.SeedSequence(seed)``
         per modifier, in the order the connections were made): the same system and
         seed give the same bits, run after run.
+    coupling : {"feedthrough", "jacobi"}
+        How values pass between components inside a tick: ``"feedthrough"`` (default)
+        evaluates the components with feedthrough at t_k in the order of their
+        connections, so a reference reaches the plant's step from t_k; ``"jacobi"`` is
+        libcosim's fixed-step algorithm, every component stepping on the values of
+        t_k (docs/semantics.md, "Couplings").
 
     Raises
     ------
     ConfigurationError
-        for a base step that is not a positive number.
+        for a base step that is not a positive number, or an unknown coupling.
 
     Examples
     --------
@@ -86,10 +102,15 @@ class Master:
     0.02
     """
 
-    def __init__(self, h: float = 1e-3, seed: int = 0):
+    def __init__(self, h: float = 1e-3, seed: int = 0, coupling: str = "feedthrough"):
         if not (isinstance(h, (int, float)) and h > 0 and math.isfinite(h)):
             raise ConfigurationError("master", f"base step {h!r}", variable="h",
                                      expected="a positive number of seconds")
+        if coupling not in COUPLINGS:
+            raise ConfigurationError("master", f"coupling {coupling!r} is unknown",
+                                     variable="coupling",
+                                     expected=" or ".join(f"'{c}'" for c in COUPLINGS))
+        self.coupling = coupling
         self.h = float(h)
         self.t0 = 0.0  # the start time of the run (s), set by run()
         self.seed = int(seed)
@@ -276,7 +297,13 @@ class Master:
         # process's start, is not stepping); a run that fails in set-up has none
         self._t_loop = None
         self._ended = None  # the RunEnded of a component that ended the run itself
+        # under the jacobi coupling every component is stepped as one without
+        # feedthrough for this run (an FMU then reads its outputs after its step)
+        declared = {c.name: c.feedthrough for c in comps}
         try:
+            if self.coupling == "jacobi":
+                for c in comps:
+                    c.feedthrough = False
             try:
                 t0 = float(start_time)
             except (TypeError, ValueError):
@@ -337,6 +364,8 @@ class Master:
                     pass
             if bar is not None:
                 bar.close()
+            for c in comps:
+                c.feedthrough = declared[c.name]
         wall = 0.0 if self._t_loop is None else _time.perf_counter() - self._t_loop
         status = "ok" if error is None else getattr(error, "status", "failed")
         if error is None and self._ended is not None:
@@ -362,6 +391,31 @@ class Master:
             raise error
         return result
 
+    def _settle(self, comps, conns_in, out, inb) -> None:
+        """The start values along the connections, as libcosim's initialisation: as many
+        rounds as components, each setting every input from the outputs of the round
+        before and reading the outputs again (``settle()``, where a component has it),
+        so a chain of feedthrough components starts from its sources' values."""
+        settling = [c for c in comps if hasattr(c, "settle")]
+        for _ in range(len(settling)):
+            now = {c.name: list(out[c.name]) for c in comps}
+            for c in settling:
+                buf = inb[c.name]
+                for conn in conns_in[c.name]:
+                    value = now[conn.src.name][conn.src_port]
+                    for m in conn.modifiers:
+                        value = m.apply(value)
+                    buf[conn.dst_port] = value
+                c.set_inputs(buf)
+                try:
+                    c.settle()
+                except CosimError:
+                    raise
+                except Exception as exc:
+                    raise SimulationError(c.name, f"start values failed: {exc}",
+                                          time=self.t0) from exc
+                out[c.name] = list(c.get_outputs())
+
     def _loop(self, comps, ft, n_end, observers, progress) -> int:
         h = self.h
         plants = [c for c in comps if not c.feedthrough]
@@ -377,6 +431,8 @@ class Master:
         for c in comps:
             out[c.name] = list(c.get_outputs())
             inb[c.name] = list(getattr(c, "w", [0.0] * len(c.inputs)))
+        if self.coupling == "jacobi":
+            self._settle(comps, conns_in, out, inb)
         for conn in self.connections:
             conn.start(out[conn.src.name][conn.src_port])
             if not conn.src.feedthrough:

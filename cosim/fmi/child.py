@@ -69,6 +69,10 @@ def serve(rfd: int, wfd: int) -> None:
                 out = struct.Struct(f"<Ic{len(comp.outputs)}d")
                 out_len = out.size - 4
                 wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
+            elif op == b"P":
+                comp.set_inputs(pickle.loads(data[5:]))
+                comp.settle()
+                reply(b"V", pickle.dumps(list(comp.get_outputs())))
             elif op == b"L":
                 reply(b"V", pickle.dumps(list(getattr(comp, "events", ()))))
             elif op == b"R":

@@ -47,6 +47,11 @@ class CoSimulationFMU(FMUInstance):
         self.w = self._win = values
         self._push_inputs()
 
+    def settle(self) -> None:
+        """Outputs for the inputs just set, at the start time, without a step (the
+        start values the jacobi coupling propagates; FMI allows reading them there)."""
+        self._pull_outputs()
+
     def do_step(self, tick: int, n: int) -> None:
         from fmpy.fmi1 import FMICallException
         h, t0 = self.h, self.t0

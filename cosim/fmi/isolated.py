@@ -252,7 +252,9 @@ class IsolatedFMU(Component):
         self._start_child()
         op, body = self._call(b"", "the start of the FMU process", 0.0, START_TIMEOUT)
         extra = dict(self.on_setup(h)) if self.on_setup is not None else {}
-        cfg = {"cls": type(self.local), "path": self.path, "name": self.name, "kw": self._kw,
+        # the flag as the master has set it for this run (the jacobi coupling clears it)
+        kw = {**self._kw, "feedthrough": self.feedthrough}
+        cfg = {"cls": type(self.local), "path": self.path, "name": self.name, "kw": kw,
                "h": h, "extra": extra, "t0": self.t0}
         init = "fmi3Instantiate" if self.file.fmi3 else "fmi2Instantiate"
         op, body = self._call(wire.pack(b"S", pickle.dumps(cfg)),
@@ -298,6 +300,12 @@ class IsolatedFMU(Component):
 
     def get_outputs(self):
         return self._y
+
+    def settle(self) -> None:
+        """The child's outputs for the inputs just set, at the start time."""
+        op, body = self._call(wire.pack(b"P", pickle.dumps(list(self.w))),
+                              "the start values", self.t0)
+        self._y = pickle.loads(self._answer(op, body, self.t0))
 
     def read(self, names) -> list[float]:
         """Values of FMU variables by name, read in the child."""

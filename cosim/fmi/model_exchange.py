@@ -76,6 +76,11 @@ class ModelExchangeFMU(FMUInstance):
     def set_inputs(self, values) -> None:
         self.w = list(values)
 
+    def settle(self) -> None:
+        """Outputs for the inputs just set, at the start time, without integrating."""
+        self._load(self.t0, self._x, self.t0)
+        self._pull_outputs()
+
     def _start(self) -> None:
         fmu, f = self._fmu, self.file
         self._event_iteration(self.t0, initial=True)

@@ -1,0 +1,276 @@
+"""An SSP system as a :class:`~cosim.core.master.Master`, and its run to files.
+
+:func:`load_ssp` builds the master: one :func:`cosim.fmi.fmu` component per FMU of the
+flattened system (:mod:`cosim.ssp.reader`), named by its path, its parameters set, its
+period the OSP step size hint; one connection per input, carrying the connection's
+transformations and unit conversions as modifiers. :func:`run_ssp` runs it and writes
+``trajectory.csv`` and ``summary.json``.
+
+The coupling (docs/semantics.md, "Couplings"): what the caller says; else the one our
+own annotation names (an export writes it); else ``jacobi`` for an SSD written for
+libcosim (it carries the OSP ``FixedStepAlgorithm``); else ``feedthrough``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import dataclass
+
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.core.master import COUPLINGS, Master
+from cosim.ssp.reader import SSPError, System, read_ssp
+
+__all__ = ["load_ssp", "run_ssp", "Experiment", "choose_coupling", "output_signals"]
+
+#: SSP connector kinds and the FMU causalities each may name
+_CAUSALITY = {"input": ("input",), "output": ("output",), "inout": ("input", "output"),
+              "parameter": ("parameter", "structuralParameter", "input"),
+              "calculatedParameter": ("calculatedParameter",)}
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """The SSD's DefaultExperiment: ``start`` and ``stop`` (s; stop None if not given)
+    and the base ``step`` (s) the master runs at."""
+    start: float
+    stop: float | None
+    step: float
+
+
+def choose_coupling(system: System, coupling: str | None) -> str:
+    """The coupling to run ``system`` with (see the module's docstring)."""
+    chosen = coupling or system.coupling or ("jacobi" if system.osp else "feedthrough")
+    if chosen not in COUPLINGS:
+        where = "the SSD's annotation" if coupling is None else "coupling"
+        raise SSPError(system.file, where, f"coupling {chosen!r} is unknown",
+                       expected=" or ".join(COUPLINGS))
+    return chosen
+
+
+def _kind_of(var, fmi3: bool) -> str:
+    t = var.type
+    if t in ("Real", "Float64", "Float32"):
+        return "Real"
+    if t == "Integer" or t.startswith("Int") or t.startswith("UInt"):
+        return "Integer"
+    return t
+
+
+def _check_connectors(system: System, comp, fmu_file) -> None:
+    variables = fmu_file.variables
+    for c in comp.connectors.values():
+        element = f"connector '{comp.name}.{c.name}'"
+        var = variables.get(c.name)
+        if var is None:
+            raise SSPError(system.file, element, f"the FMU {os.path.basename(comp.source)} "
+                           f"has no variable '{c.name}'", expected="a connector named as a "
+                           "variable of the FMU")
+        if var.causality not in _CAUSALITY.get(c.kind, ()):
+            raise SSPError(system.file, element, f"is a {c.kind} connector of the FMU's "
+                           f"{var.causality} '{c.name}'", expected=f"a {c.kind} variable")
+        have = _kind_of(var, fmu_file.fmi3)
+        if c.type is not None and c.type != have:
+            raise SSPError(system.file, element, f"is a {c.type} connector of the FMU's "
+                           f"{have} '{c.name}'", expected=f"a {have} connector")
+
+
+def _apply_settings(system: System, settings: dict) -> None:
+    """``--set NAME=VALUE``: a top-level parameter connector (onto every component
+    parameter it feeds), or ``component.parameter`` directly."""
+    for name, value in settings.items():
+        if name in system.top_parameters or (name in system.connectors and
+                                             system.connectors[name].kind == "parameter"):
+            system.top_values[name] = value
+            continue
+        comp, dot, rest = name.partition(".")
+        if dot and comp in system.components:
+            system.components[comp].parameters[rest] = value
+            continue
+        tops = sorted(n for n, c in system.connectors.items() if c.kind == "parameter")
+        raise SSPError(system.file, f"parameter '{name}'", "no such top-level parameter "
+                       "connector", expected="one of: " + (", ".join(tops) or "(none)")
+                       + ", or COMPONENT.PARAMETER")
+
+
+def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
+             settings: dict | None = None, isolate: bool | None = None,
+             seed: int = 0, step_timeout: float = 10.0) -> Master:
+    """An SSP system as a master, ready to run.
+
+    Parameters
+    ----------
+    path : str or path-like
+        An ``.ssp`` archive, an ``.ssd`` file or a folder with ``SystemStructure.ssd``.
+    coupling : {"jacobi", "feedthrough"}, optional
+        Default: as the module's docstring says.
+    h : float, optional
+        The base step (s); default the OSP ``FixedStepAlgorithm`` base step, else 1 ms.
+    settings : dict, optional
+        ``{name: value}``: a top-level parameter connector by name, or
+        ``component.parameter``; text is parsed by the variable's type.
+    isolate : bool, optional
+        Run each FMU in a child process (default: as :func:`cosim.fmi.fmu`, a user's
+        FMU isolated).
+    seed : int, optional
+        The master's seed.
+    step_timeout : float, optional
+        Isolated FMUs: seconds a step may take.
+
+    Returns
+    -------
+    Master
+        Components named as in the SSD (``sub/comp`` in a nested system);
+        ``master.default_experiment`` (:class:`Experiment`), ``master.ssp`` (the
+        :class:`~cosim.ssp.reader.System`).
+
+    Raises
+    ------
+    SSPError
+        For a file refused (what :func:`~cosim.ssp.reader.read_ssp` refuses, a connector
+        or parameter the FMU does not have, a period that is not a multiple of the base
+        step), before any FMU is loaded.
+
+    Examples
+    --------
+    >>> import cosim
+    >>> m = cosim.load_ssp("system.ssp")          # doctest: +SKIP
+    >>> r = m.run(m.default_experiment.stop)       # doctest: +SKIP
+    """
+    from cosim.fmi import fmu
+    from cosim.fmi.archive import FMUFile
+    system = read_ssp(path)
+    chosen = choose_coupling(system, coupling)
+    _apply_settings(system, dict(settings or {}))
+    for name, value in system.top_values.items():
+        for comp, conn, mods in system.top_parameters.get(name, ()):
+            v = value
+            if isinstance(v, (int, float)) and not isinstance(v, bool) and mods:
+                v = float(v)
+                for m in mods:
+                    v = m.apply(v)
+            system.components[comp].parameters[conn] = v
+    step = h if h is not None else (system.base_step or 1e-3)
+    try:
+        master = Master(h=step, seed=seed, coupling=chosen)
+    except ConfigurationError as exc:
+        raise SSPError(system.file, "base step", exc.detail, expected=exc.expected) from None
+    master.ssp = system
+    master.default_experiment = Experiment(system.start, system.stop, master.h)
+    for comp in system.components.values():
+        element = f"component '{comp.name}'"
+        try:
+            f = FMUFile(comp.source, comp.name)
+        except ConfigurationError as exc:
+            raise SSPError(system.file, element, exc.detail, expected=exc.expected) from None
+        _check_connectors(system, comp, f)
+        for p in comp.parameters:
+            if p not in f.variables:
+                raise SSPError(system.file, f"parameter '{comp.name}.{p}'", "the FMU "
+                               f"{os.path.basename(comp.source)} has no such variable",
+                               expected="a parameter of the FMU")
+        try:
+            c = fmu(comp.source, name=comp.name, settings=comp.parameters, isolate=isolate,
+                    kind=comp.kind, step_timeout=step_timeout)
+            master.add(c, period=comp.step_hint)
+        except ConfigurationError as exc:
+            what = f"{element}, variable '{exc.variable}'" if exc.variable else element
+            raise SSPError(system.file, what, exc.detail, expected=exc.expected) from None
+    for link in system.links:
+        if link.external:
+            continue  # a top-level input: fed from outside (an SSP plant), else its start
+        try:
+            master.connect(link.src, link.dst, modifiers=link.modifiers)
+        except ConfigurationError as exc:
+            raise SSPError(system.file, link.element, exc.detail,
+                           expected=exc.expected) from None
+    return master
+
+
+def output_signals(master: Master) -> list[str]:
+    """Every output of the system as ``Component.connector``: the output connectors the
+    SSD declares of each component (all of the FMU's outputs where it declares none)."""
+    out = []
+    for comp in master.ssp.components.values():
+        c = master.components[comp.name]
+        declared = [n for n, k in comp.connectors.items() if k.kind in ("output", "inout")
+                    and n in c.outputs]
+        has_outputs = any(k.kind in ("output", "inout") for k in comp.connectors.values())
+        out += [f"{comp.name}.{n}" for n in (declared if has_outputs else c.outputs)]
+    return out
+
+
+def fmu_hashes(master: Master) -> dict[str, str]:
+    """``{component: sha256 of its FMU file}``."""
+    out = {}
+    for comp in master.ssp.components.values():
+        with open(comp.source, "rb") as fh:
+            out[comp.name] = hashlib.sha256(fh.read()).hexdigest()
+    return out
+
+
+def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = None,
+            h: float | None = None, coupling: str | None = None, record_every: int = 1,
+            settings: dict | None = None, isolate: bool | None = None,
+            progress=False) -> dict:
+    """Run an SSP and write ``out_dir``/trajectory.csv and summary.json.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The SSP (see :func:`load_ssp`).
+    out_dir : str
+        Output folder (default ``results/ssp``).
+    stop_time : float, optional
+        Default: the DefaultExperiment's stopTime.
+    h, coupling, settings, isolate
+        As :func:`load_ssp`.
+    record_every : int
+        Record every N-th base step.
+
+    Returns
+    -------
+    dict
+        The summary: file, coupling, start and stop, h, status, the FMUs' hashes, the
+        components' periods, wall time.
+
+    Raises
+    ------
+    SSPError
+        A refused file, before any step (nothing written).
+    SimulationError
+        A failure during the run, after what was recorded is written.
+    """
+    master = load_ssp(path, coupling=coupling, h=h, settings=settings, isolate=isolate)
+    system, exp = master.ssp, master.default_experiment
+    stop = stop_time if stop_time is not None else exp.stop
+    if stop is None:
+        raise SSPError(system.file, "DefaultExperiment", "no stop time", expected="a "
+                       "DefaultExperiment stopTime or a stop time")
+    signals = output_signals(master)
+    summary = {"file": os.path.basename(str(path)), "system": system.name,
+               "coupling": master.coupling, "start_time_s": exp.start,
+               "stop_time_s": float(stop), "h_s": master.h,
+               "components": {n: {"fmu": os.path.basename(c.source),
+                                  "period_s": master.period[n] * master.h}
+                              for n, c in system.components.items()},
+               "fmu_sha256": fmu_hashes(master), "settings": dict(settings or {})}
+    error = None
+    try:
+        result = master.run(stop, record=signals, every=record_every, progress=progress,
+                            start_time=exp.start)
+    except CosimError as exc:
+        if exc.result is None:
+            raise
+        error, result = exc, exc.result
+    summary.update({"status": result.status, "error": None if error is None else str(error),
+                    "t_end_s": result.t_end, "rows": len(result), "wall_s": result.wall_s,
+                    "signals": signals})
+    os.makedirs(out_dir, exist_ok=True)
+    result.to_csv(os.path.join(out_dir, "trajectory.csv"))
+    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
+        json.dump(summary, fh, indent=2)
+    if error is not None:
+        raise error
+    return summary
