@@ -223,9 +223,15 @@ class Master:
             ready = [c for c in ft if c.name not in done and deps[c.name] <= done]
             if not ready:
                 loop = sorted(n for n in deps if n not in done)
+                links = sorted(f"{c.src.name}.{c.src.outputs[c.src_port]} -> "
+                         f"{c.dst.name}.{c.dst.inputs[c.dst_port]}"
+                         for c in self.connections if c.delay == 0
+                         and c.src.name in loop and c.dst.name in loop)
                 raise ConfigurationError(loop[0], "algebraic loop through feedthrough "
-                                         "components " + ", ".join(loop),
-                                         expected="a delay or a plant in every loop")
+                                         "components " + ", ".join(loop) + ": "
+                                         + ", ".join(links),
+                                         expected="a delay or a component without "
+                                         "feedthrough in every loop, or the jacobi coupling")
             for c in ready:
                 order.append(c)
                 done.add(c.name)
