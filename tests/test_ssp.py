@@ -410,3 +410,106 @@ def test_an_algebraic_loop_under_feedthrough_names_its_connections(tmp_path):
         m.run(0.01)
     r = load_ssp(p, isolate=False, coupling="jacobi").run(0.01)
     assert r.status == "ok"
+
+
+# --- SSP out ------------------------------------------------------------------------------
+
+def _python_system(coupling="feedthrough"):
+    """The chain built in Python: Dahlquist -> gain -> ft1 (every 2 steps) -> ft2, our
+    reduced plant tilted by VanDerPol through a gain and an offset."""
+    from cosim.core.connection import Linear
+    from cosim.fmi.build import build
+    m = cosim.Master(h=0.01, coupling=coupling)
+    m.add(cosim.fmu(ref("Dahlquist"), name="dq", settings={"k": 2.0}, isolate=False))
+    m.add(cosim.fmu(ref("Feedthrough"), name="ft1", isolate=False), period=0.02)
+    m.add(cosim.fmu(ref("Feedthrough"), name="ft2", isolate=False))
+    m.add(cosim.fmu(ref("VanDerPol"), name="vdp", isolate=False))
+    m.add(cosim.fmu(build("reduced", "2.0").path, name="plant", settings={"u0": 0.05},
+                    isolate=False))
+    m.connect("dq.x", f"ft1.{FT_IN}", modifiers=[Linear(3.0, 0.5)])
+    m.connect(f"ft1.{FT_OUT}", f"ft2.{FT_IN}")
+    m.connect("vdp.x0", "plant.beta", modifiers=[Linear(0.02), Linear(1.0, 0.001)])
+    m.connect("vdp.x1", "plant.beta_dot", modifiers=[Linear(0.02)])
+    return m
+
+
+def _validate(archive_path):
+    """The SSD against the SSP 1.0 schema (the XSDs fmpy ships), with lxml."""
+    import os
+    import fmpy
+    from lxml import etree
+    schema = etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.__file__), "ssp",
+                                               "schema", "SystemStructureDescription.xsd"))
+    with zipfile.ZipFile(archive_path) as zf:
+        doc = etree.fromstring(zf.read("SystemStructure.ssd"))
+        ssvs = [etree.fromstring(zf.read(n)) for n in zf.namelist() if n.endswith(".ssv")]
+    assert schema.validate(doc), schema.error_log
+    pschema = etree.XMLSchema(file=os.path.join(os.path.dirname(fmpy.__file__), "ssp",
+                                                "schema", "SystemStructureParameterValues.xsd"))
+    for s in ssvs:
+        assert pschema.validate(s), pschema.error_log
+
+
+@pytest.mark.parametrize("coupling", ["feedthrough", "jacobi"])
+def test_round_trip_runs_to_the_same_bits(tmp_path, coupling):
+    m = _python_system(coupling)
+    a = m.run(1.0)
+    path = m.to_ssp(tmp_path / "sys.ssp", stop_time=1.0)
+    _validate(path)
+    back = load_ssp(path, isolate=False)
+    assert back.coupling == coupling and back.period == m.period and back.h == m.h
+    b = back.run(back.default_experiment.stop)
+    assert a.signals == b.signals
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s]), s
+    assert np.ptp(a["plant.u"]) > 1e-4
+    # isolated (a user's FMUs, the default on load) gives the same bits too
+    c = load_ssp(path).run(1.0)
+    for s in a.signals:
+        assert np.array_equal(a[s], c[s]), s
+
+
+def test_an_export_runs_in_libcosim_as_here_under_jacobi(tmp_path):
+    ok, why = S.libcosim_usable()
+    if not ok:
+        pytest.skip(why)
+    m = _python_system("jacobi")
+    path = m.to_ssp(tmp_path / "sys.ssp", stop_time=1.0)
+    folder = tmp_path / "x"
+    with zipfile.ZipFile(path) as zf:
+        zf.extractall(folder)
+    r = load_ssp(path, isolate=False).run(1.0)
+    signals = ["dq.x", f"ft1.{FT_OUT}", f"ft2.{FT_OUT}", "plant.u", "plant.v", "plant.F_n"]
+    theirs = S.libcosim_run(folder, signals, len(r) - 1)
+    for s in signals:
+        assert _close_to(r[s][1:], theirs[s]), s
+
+
+def test_what_ssp_cannot_hold_is_refused_by_name(tmp_path):
+    from cosim.core.connection import GaussianNoise
+    m = _python_system()
+    m.add(cosim.FunctionBlock("ctrl", lambda t, x: {"y": 0.0}, [], ["y"]))
+    with pytest.raises(cosim.ConfigurationError, match=r"component 'ctrl'.*is a "
+                       r"FunctionBlock, not an FMU: an SSP holds FMUs only"):
+        m.to_ssp(tmp_path / "a.ssp")
+    m = _python_system()
+    m.connect("vdp.x0", "plant.alpha", delay=0.02)
+    with pytest.raises(cosim.ConfigurationError, match=r"the connection vdp\.x0 -> "
+                       r"plant\.alpha has a delay of 0\.02 s, which SSP cannot hold"):
+        m.to_ssp(tmp_path / "b.ssp")
+    m = _python_system()
+    m.connect("vdp.x0", "plant.alpha", modifiers=[GaussianNoise(0.1)])
+    with pytest.raises(cosim.ConfigurationError, match=r"has a GaussianNoise modifier, "
+                       r"which SSP cannot hold"):
+        m.to_ssp(tmp_path / "c.ssp")
+    assert not list(tmp_path.iterdir())  # nothing half-written
+
+
+def test_ssp_export_of_a_scenario_names_what_is_not_an_fmu(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "cosim", "ssp", "export", "lqr-step",
+                        "--plant", "fmu:reduced", "--out", str(tmp_path / "l.ssp")],
+                       capture_output=True, text=True)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == [
+        "error: component 'reference', variable 'component': is a Signal, not an FMU: an "
+        "SSP holds FMUs only (expected every component an FMU (cosim.fmu))"]

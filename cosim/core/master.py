@@ -26,6 +26,7 @@ as libcosim does in its initialisation.
 
 from __future__ import annotations
 
+import importlib
 import math
 import time as _time
 import numpy as np
@@ -195,6 +196,13 @@ class Master:
         conn = Connection(s, si, d, di, ticks, list(modifiers))
         self.connections.append(conn)
         return conn
+
+    def to_ssp(self, path, stop_time: float | None = None, start_time: float = 0.0) -> str:
+        """Write this system as an SSP archive (every component an FMU); see
+        :func:`cosim.ssp.to_ssp`, which this calls. Returns the path."""
+        # the SSP layer sits above the core; the method is its entry point on the master
+        writer = importlib.import_module("cosim.ssp.writer")
+        return writer.to_ssp(self, path, stop_time=stop_time, start_time=start_time)
 
     def observe(self, observer) -> None:
         """Add an observer (``start(master, n_end)``, ``observe(tick)``, ``finish(tick)``)."""

@@ -1,0 +1,224 @@
+"""A master whose components are all FMUs, written as an SSP 1.0 archive.
+
+:func:`to_ssp` writes ``SystemStructure.ssd`` (one Component per FMU with its ports as
+connectors, one Connection per connection), the FMUs under ``resources/`` and each
+component's settings as ``resources/<component>.ssv``, bound by ParameterBinding. The
+base step becomes ``osp:FixedStepAlgorithm``, each period ``osp:StepSizeHint`` (what
+libcosim reads), the coupling an annotation of ours (:data:`~cosim.ssp.reader.OUR_TYPE`),
+gains and offsets (:class:`~cosim.core.connection.Linear`) a LinearTransformation and
+tables (:class:`~cosim.core.connection.Mapping`) a Boolean or Integer mapping.
+
+What an SSP cannot hold is refused, naming it: a component that is not an FMU, a
+connection with a delay, a modifier other than those two (noise, quantisation,
+saturation), an array port of an FMI 3.0 FMU.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import zipfile
+
+from cosim.core.connection import Linear, Mapping
+from cosim.core.errors import ConfigurationError
+from cosim.ssp.reader import OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME
+
+__all__ = ["to_ssp", "SSD_NS", "SSC_NS", "SSV_NS"]
+
+SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
+SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
+#: the type of each FMU variable's connector and parameter value in SSP 1.0
+_SSP_TYPE = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Boolean": "Boolean",
+             "Enumeration": "Enumeration", "String": "String", "Binary": "Binary"}
+
+
+def _ssp_type(var) -> str:
+    t = var.type
+    return _SSP_TYPE.get(t, "Integer" if ("Int" in t) else t)
+
+
+def _fmu_of(c):
+    """The in-process FMU component behind ``c`` (an isolated one's local twin), or None."""
+    local = getattr(c, "local", c)
+    return local if hasattr(local, "file") and hasattr(local, "ports") else None
+
+
+def _text(value, typ: str) -> str:
+    if typ == "Boolean":
+        return "true" if bool(value) and value not in ("false", "0") else "false"
+    if typ == "Real":
+        return repr(float(value))
+    if typ in ("Integer", "Enumeration"):
+        return str(int(value))
+    if typ == "Binary":
+        return bytes(value).hex() if not isinstance(value, str) else value
+    return str(value)
+
+
+def _modifiers(conn, name: str, typ: str):
+    """The SSP transformation of a connection's modifiers (one element or None)."""
+    factor, offset, table = 1.0, 0.0, None
+    for m in conn.modifiers:
+        if type(m) is Linear:
+            factor, offset = m.factor * factor, m.factor * offset + m.offset
+        elif type(m) is Mapping and table is None and factor == 1.0 and offset == 0.0:
+            table = m.table
+        else:
+            raise ConfigurationError(conn.dst.name, f"the connection {name} has a "
+                                     f"{type(m).__name__} modifier, which SSP cannot hold",
+                                     variable=name, expected="connections with gains, "
+                                     "offsets or value tables only")
+    return factor, offset, table
+
+
+def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 0.0,
+           name: str = "system") -> str:
+    """Write ``master`` as an SSP archive at ``path``; return the path.
+
+    Parameters
+    ----------
+    master : Master
+        Every component an FMU (:func:`cosim.fmi.fmu`, in-process or isolated).
+    path : str or path-like
+        The ``.ssp`` file to write.
+    stop_time, start_time : float, optional
+        The DefaultExperiment (stop omitted when None).
+    name : str
+        The system's name.
+
+    Raises
+    ------
+    ConfigurationError
+        Naming the component or connection SSP cannot hold (see the module's docstring).
+    """
+    from lxml import etree
+    h = master.h
+    ssd, ssc, ssv = (f"{{{SSD_NS}}}", f"{{{SSC_NS}}}", f"{{{SSV_NS}}}")
+    nsmap = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS, "bpc": OUR_NS}
+    root = etree.Element(ssd + "SystemStructureDescription", nsmap=nsmap, name=name,
+                         version="1.0", generationTool="ballplate-cosim")
+    system = etree.SubElement(root, ssd + "System", name=name)
+    elements = etree.SubElement(system, ssd + "Elements")
+    files: dict[str, bytes] = {}
+    sources: dict[str, str] = {}   # FMU path -> its name in the archive
+    var_of = {}                    # (component, port) -> FMU variable
+    for cname, c in master.components.items():
+        f = _fmu_of(c)
+        if f is None:
+            raise ConfigurationError(cname, f"is a {type(c).__name__}, not an FMU: an SSP "
+                                     "holds FMUs only", variable="component",
+                                     expected="every component an FMU (cosim.fmu)")
+        ports = f.ports
+        for port, var in list(zip(f.inputs, ports.in_vars)) + list(zip(f.outputs,
+                                                                       ports.out_vars)):
+            if hasattr(var, "index"):
+                raise ConfigurationError(cname, f"port '{port}' is an element of the array "
+                                         f"'{var.name}', which SSP 1.0 cannot connect",
+                                         variable=port, expected="scalar ports")
+            var_of[cname, port] = var
+        src = os.path.abspath(f.path)
+        if src not in sources:
+            base, n = os.path.basename(src), 1
+            while f"resources/{base}" in files:
+                n += 1
+                base = f"{n}_{os.path.basename(src)}"
+            with open(src, "rb") as fh:
+                files[f"resources/{base}"] = fh.read()
+            sources[src] = f"resources/{base}"
+        kw = {"name": cname, "type": "application/x-fmu-sharedlibrary", "source": sources[src]}
+        if f.kind == "ModelExchange":
+            kw["implementation"] = "ModelExchange"
+        comp = etree.SubElement(elements, ssd + "Component", **kw)
+        conns = etree.SubElement(comp, ssd + "Connectors")
+        settings = list(f._settings)
+        extra = f.on_setup(h) if f.on_setup is not None else {}
+        values = [(var, val) for var, val in settings if var.name not in extra]
+        values += [(f.file.variables[n], v) for n, v in extra.items()]
+        # an Enumeration connector only where it is connected: libcosim (0.0.6) fails
+        # to load an SSD with one, so the unconnected stay out
+        connected = {(cn.src.name, cn.src.outputs[cn.src_port]) for cn in master.connections}
+        connected |= {(cn.dst.name, cn.dst.inputs[cn.dst_port]) for cn in master.connections}
+        declared = [(var, kind) for kind, vars_, names in (
+            ("input", ports.in_vars, f.inputs), ("output", ports.out_vars, f.outputs))
+            for var, port in zip(vars_, names)
+            if _ssp_type(var) != "Enumeration" or (cname, port) in connected]
+        declared += [(var, "parameter") for var, _ in values
+                     if var.causality in ("parameter", "structuralParameter")]
+        for var, kind in declared:
+            el = etree.SubElement(conns, ssd + "Connector", name=var.name, kind=kind)
+            typ = etree.SubElement(el, ssc + _ssp_type(var))
+            if _ssp_type(var) == "Enumeration":  # SSP names the enumeration type
+                typ.set("name", getattr(var.declaredType, "name", None) or var.name)
+        if values:
+            ssv_name = f"resources/{cname.replace('/', '_')}.ssv"
+            pset = etree.Element(ssv + "ParameterSet", nsmap={"ssv": SSV_NS}, version="1.0",
+                                 name=cname)
+            params = etree.SubElement(pset, ssv + "Parameters")
+            for var, val in values:
+                typ = _ssp_type(var)
+                p = etree.SubElement(params, ssv + "Parameter", name=var.name)
+                etree.SubElement(p, ssv + typ, value=_text(val, typ))
+            files[ssv_name] = etree.tostring(pset, xml_declaration=True, encoding="UTF-8",
+                                             pretty_print=True)
+            pb = etree.SubElement(etree.SubElement(comp, ssd + "ParameterBindings"),
+                                  ssd + "ParameterBinding", source=ssv_name)
+            pb.set("type", "application/x-ssp-parameter-set")
+        if master.period[cname] != 1:
+            ann = etree.SubElement(etree.SubElement(comp, ssd + "Annotations"),
+                                   ssc + "Annotation", type=OSP_TYPE)
+            etree.SubElement(ann, f"{{{OSP_NS}}}StepSizeHint",
+                             value=repr(master.period[cname] * h))
+    connections = etree.SubElement(system, ssd + "Connections")
+    for conn in master.connections:
+        s, d = conn.src.name, conn.dst.name
+        sp, dp = conn.src.outputs[conn.src_port], conn.dst.inputs[conn.dst_port]
+        label = f"{s}.{sp} -> {d}.{dp}"
+        if conn.delay:
+            raise ConfigurationError(d, f"the connection {label} has a delay of "
+                                     f"{conn.delay * h:g} s, which SSP cannot hold",
+                                     variable=label, expected="connections without delay")
+        sv, dv = var_of[s, sp], var_of[d, dp]
+        factor, offset, table = _modifiers(conn, label, _ssp_type(dv))
+        el = etree.SubElement(connections, ssd + "Connection", startElement=s,
+                              startConnector=sv.name, endElement=d, endConnector=dv.name)
+        if factor != 1.0 or offset != 0.0:
+            etree.SubElement(el, ssc + "LinearTransformation", factor=repr(factor),
+                             offset=repr(offset))
+        elif table is not None:
+            typ = _ssp_type(dv)
+            kind = "Boolean" if typ == "Boolean" else "Integer"
+            t = etree.SubElement(el, ssc + f"{kind}MappingTransformation")
+            for a, b in table.items():
+                etree.SubElement(t, ssc + "MapEntry", source=_text(a, kind),
+                                 target=_text(b, kind))
+    if not len(connections):
+        system.remove(connections)
+    exp = etree.SubElement(root, ssd + "DefaultExperiment", startTime=repr(float(start_time)))
+    if stop_time is not None:
+        exp.set("stopTime", repr(float(stop_time)))
+    anns = etree.SubElement(exp, ssd + "Annotations")
+    osp = etree.SubElement(anns, ssc + "Annotation", type=OSP_TYPE)
+    alg = etree.SubElement(osp, f"{{{OSP_NS}}}Algorithm")
+    etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(h))
+    ours = etree.SubElement(anns, ssc + "Annotation", type=OUR_TYPE)
+    etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=master.coupling)
+    files[SSD_NAME] = etree.tostring(root, xml_declaration=True, encoding="UTF-8",
+                                     pretty_print=True)
+    path = str(path)
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tmp = path + ".part"
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        for n in sorted(files, key=lambda n: (n != SSD_NAME, n)):
+            info = zipfile.ZipInfo(n, date_time=(1980, 1, 1, 0, 0, 0))  # same bytes each time
+            info.compress_type = zipfile.ZIP_DEFLATED
+            zf.writestr(info, files[n])
+    os.replace(tmp, path)
+    return path
+
+
+def digest(path) -> str:
+    """sha256 of a file (an exported archive's identity)."""
+    with open(path, "rb") as fh:
+        return hashlib.sha256(fh.read()).hexdigest()
