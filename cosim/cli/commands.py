@@ -63,7 +63,8 @@ def _cmd_run(args) -> int:
     from cosim.studies.run import run_named
     args.out = args.out or f"results/run/{args.name}"
     s = run_named(args.name, args.out, plant=args.plant, seed=args.seed, animate=args.animate,
-                  servo=not args.no_servo, settings=_settings(args.set))
+                  servo=not args.no_servo, settings=_settings(args.set),
+                  coupling=args.coupling)
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
             "saturated", "amplitude_ratio")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
@@ -298,6 +299,11 @@ def build_parser() -> argparse.ArgumentParser:
                         "derivatives, i.e. linear-di)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="plant setting, one per flag")
+    r.add_argument("--coupling", choices=("feedthrough", "jacobi"), default="feedthrough",
+                   help="feedthrough (default): reference, sensor, controller and servo "
+                        "pass their values on within the tick (docs/semantics.md); jacobi: "
+                        "libcosim's fixed-step algorithm, each component on the values of "
+                        "the tick before (one step more per component in the loop)")
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validity-map", help="deviation of the simpler models over a grid of "

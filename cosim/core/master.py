@@ -107,10 +107,6 @@ class Master:
         if not (isinstance(h, (int, float)) and h > 0 and math.isfinite(h)):
             raise ConfigurationError("master", f"base step {h!r}", variable="h",
                                      expected="a positive number of seconds")
-        if coupling not in COUPLINGS:
-            raise ConfigurationError("master", f"coupling {coupling!r} is unknown",
-                                     variable="coupling",
-                                     expected=" or ".join(f"'{c}'" for c in COUPLINGS))
         self.coupling = coupling
         self.h = float(h)
         self.t0 = 0.0  # the start time of the run (s), set by run()
@@ -121,6 +117,20 @@ class Master:
         self.observers: list = []
         self._out: dict[str, list] = {}
         self._in: dict[str, list] = {}
+
+    @property
+    def coupling(self) -> str:
+        """``"feedthrough"`` or ``"jacobi"`` (see the class's parameters); settable
+        between runs."""
+        return self._coupling
+
+    @coupling.setter
+    def coupling(self, value: str) -> None:
+        if value not in COUPLINGS:
+            raise ConfigurationError("master", f"coupling {value!r} is unknown",
+                                     variable="coupling",
+                                     expected=" or ".join(f"'{c}'" for c in COUPLINGS))
+        self._coupling = value
 
     # --- building -------------------------------------------------------------------
     def add(self, component: Component, period: float | None = None) -> Component:

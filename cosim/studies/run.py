@@ -58,7 +58,8 @@ def scenario_metrics(scn, d: dict, mu: float = MU_DEFAULT) -> dict:
 
 def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = True,
                  controller=None, settings: dict | None = None, progress=False,
-                 raise_on_failure: bool = True, mapping: dict | None = None) -> Result:
+                 raise_on_failure: bool = True, mapping: dict | None = None,
+                 coupling: str = "feedthrough") -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
@@ -87,6 +88,9 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     raise_on_failure : bool
         True (default) raises a failed run's error (with ``exc.result``); False returns
         the result with ``status`` and ``error`` set.
+    coupling : {"feedthrough", "jacobi"}
+        The master's coupling (docs/semantics.md, "Couplings"); the seeds' loops are
+        designed for ``feedthrough``, under ``jacobi`` every component adds a step.
 
     Returns
     -------
@@ -118,6 +122,7 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                                  expected="one of: " + ", ".join(SCENARIOS))
     master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
                         mapping=mapping)
+    master.coupling = coupling
     error = None
     try:
         run = master.run(scn.stop_time, record=False, progress=progress)
@@ -148,14 +153,14 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
 
 def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
               servo: bool = True, settings: dict | None = None, plot: bool = True,
-              animate: bool = False) -> dict:
+              animate: bool = False, coupling: str = "feedthrough") -> dict:
     """``run NAME``: run the scenario, write trajectory.csv, summary.json, run.png and
     (``animate``) animation.gif."""
     bar = TickProgress(name)
     error = None
     try:
         result = run_scenario(name, plant, seed=seed, servo=servo, settings=settings,
-                              progress=bar)
+                              progress=bar, coupling=coupling)
     except CosimError as exc:
         if exc.result is None or isinstance(exc, ConfigurationError) and not len(exc.result):
             raise  # refused before the first tick: nothing to write
@@ -165,6 +170,7 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     scn = SCENARIOS[name]
     summary = {"scenario": name, "description": scn.description,
                "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
+               "coupling": coupling,
                "status": result.status, "error": None if error is None else str(error),
                **result.metrics, "paper_claim": scn.paper_claim}
     os.makedirs(out_dir, exist_ok=True)
