@@ -513,3 +513,12 @@ def test_ssp_export_of_a_scenario_names_what_is_not_an_fmu(tmp_path):
     assert r.stderr.strip().splitlines() == [
         "error: component 'reference', variable 'component': is a Signal, not an FMU: an "
         "SSP holds FMUs only (expected every component an FMU (cosim.fmu))"]
+
+
+def test_ssp_2_namespaces_and_typed_connectors_are_read(tmp_path):
+    text = chain().replace("/SSP1/", "/SSP2/").replace("<ssc:Real/>", "<ssc:Float64/>")
+    p = S.write(tmp_path, text, FMUS)
+    a = run(p)[1]
+    b = run(S.write(tmp_path / "one", chain(), FMUS))[1]
+    for s in b.signals:
+        assert np.array_equal(a[s], b[s]), s
