@@ -17,9 +17,12 @@ def _cmd_simulate(args) -> int:
     settings = {**_with_maps(_settings(args.set), args),
                 **isolation_settings(args.isolate, args.step_timeout)}
     summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
-                       seed=args.seed, record_every=args.record_every)
+                       seed=args.seed, record_every=args.record_every,
+                       real_time=args.real_time)
     if summary["status"] == "ended":  # the FMU's own end of the run, said once
         print(summary["end_message"])
+    if summary.get("real_time"):
+        print(_pace_line(summary["real_time"]))
     print(f"{args.plant}: {summary['t_end_s']:.3f} s simulated in {summary['wall_s']:.2f} s "
           f"({summary['real_time_factor']:.1f}x real time); wrote {args.out}/trajectory.csv, "
           f"{args.out}/summary.json")
@@ -64,15 +67,28 @@ def _cmd_run(args) -> int:
     args.out = args.out or f"results/run/{args.name}"
     s = run_named(args.name, args.out, plant=args.plant, seed=args.seed, animate=args.animate,
                   servo=not args.no_servo, settings=_settings(args.set),
-                  coupling=args.coupling)
+                  coupling=args.coupling, real_time=args.real_time,
+                  stop_time=args.stop_time)
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
             "saturated", "amplitude_ratio")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
         f"{k}={s[k]:.4g}" if isinstance(s[k], float) else f"{k}={s[k]}" for k in keys if k in s))
     print(f"paper: {s['paper_claim']}")
+    if s.get("real_time"):
+        print(_pace_line(s["real_time"]))
     print(f"wrote {args.out}/trajectory.csv, {args.out}/summary.json, {args.out}/run.png"
           + (f", {args.out}/animation.gif" if args.animate else ""))
     return 0
+
+
+def _pace_line(rt: dict) -> str:
+    return (f"real time x{rt['factor']:g}: achieved x{rt['achieved_factor']:.3f}, "
+            f"{rt['late_ticks']} late ticks (at most {rt['max_lateness_s'] * 1e3:.2f} ms)")
+
+
+REAL_TIME_HELP = ("pace the run to the wall clock at FACTOR times real time (default 1 "
+                  "when given without a value); the loop sleeps between ticks, a late "
+                  "tick is counted, never skipped (summary.json: real_time)")
 
 
 def _floats(text: str, option: str) -> list[float]:
@@ -225,6 +241,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "hang fails the run (default: a user's FMU isolated, ours not)")
     s.add_argument("--step-timeout", type=float, default=None, metavar="S",
                    help="isolated FMU plants: seconds of wall time per step (default 10)")
+    s.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None,
+                   metavar="FACTOR", help=REAL_TIME_HELP)
     s.set_defaults(func=_cmd_simulate)
 
     c = sub.add_parser("compare-models", help="run scenarios on several models and report "
@@ -304,6 +322,10 @@ def build_parser() -> argparse.ArgumentParser:
                         "pass their values on within the tick (docs/semantics.md); jacobi: "
                         "libcosim's fixed-step algorithm, each component on the values of "
                         "the tick before (one step more per component in the loop)")
+    r.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None,
+                   metavar="FACTOR", help=REAL_TIME_HELP)
+    r.add_argument("--stop-time", type=float, default=None, metavar="T",
+                   help="end time in s (default: the scenario's own)")
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validity-map", help="deviation of the simpler models over a grid of "

@@ -19,7 +19,7 @@ def _cmd_run(args) -> int:
     s = run_ssp(args.file, args.out, stop_time=args.stop_time, h=args.h,
                 coupling=args.coupling, record_every=args.record_every,
                 settings=_settings(args.set), isolate=args.isolate,
-                progress=not args.no_progress)
+                progress=not args.no_progress, real_time=args.real_time)
     rate = s["t_end_s"] - s["start_time_s"]
     print(f"{s['file']}: {len(s['components'])} FMUs, coupling {s['coupling']}, "
           f"h = {s['h_s']:g} s, {rate:.3f} s simulated in {s['wall_s']:.2f} s; wrote "
@@ -77,6 +77,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--out", default="results/ssp", metavar="DIR",
                    help="output folder (default results/ssp)")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from cosim.cli.commands import REAL_TIME_HELP
+    r.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None,
+                   metavar="FACTOR", help=REAL_TIME_HELP)
     r.set_defaults(func=_cmd_run)
     e = sub.add_parser(
         "export", help="write a scenario's closed loop as an .ssp archive",

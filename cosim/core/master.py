@@ -277,7 +277,7 @@ class Master:
                 m.reset()
 
     def run(self, stop_time: float, record=None, every: int = 1, progress=False,
-            start_time: float = 0.0) -> Result:
+            start_time: float = 0.0, real_time: float | None = None) -> Result:
         """Run from ``start_time`` (default 0) to ``stop_time``, afresh: every component
         and modifier resets.
 
@@ -295,6 +295,13 @@ class Master:
         progress : bool or callable
             ``True`` shows a progress bar on a terminal; a callable gets
             ``(tick, n_end)`` every 100 ticks.
+        start_time : float
+            The run's start time (s).
+        real_time : float, optional
+            Pace the ticks to the wall clock at this factor of real time (1: real time),
+            sleeping between them (:class:`cosim.core.pacing.Pacer`); a late tick is
+            counted, never skipped. ``result.metrics["real_time"]`` then holds
+            ``factor``, ``achieved_factor``, ``late_ticks``, ``max_lateness_s``.
 
         Returns
         -------
@@ -314,6 +321,7 @@ class Master:
         self._tick = 0
         rec = None
         observers: list = []
+        pacer = None
         error = None
         bar = None
         comps = list(self.components.values())
@@ -350,6 +358,10 @@ class Master:
                                          expected="a positive integer")
             rec = self._recorder(record, int(every))
             observers = ([rec] if rec is not None else []) + list(self.observers)
+            if real_time is not None:  # last: the tick waits after everything observed it
+                from cosim.core.pacing import Pacer
+                pacer = Pacer(real_time)
+                observers.append(pacer)
             if progress is True:
                 from cosim.core.progress import TickProgress
                 bar = progress = TickProgress("run")
@@ -406,6 +418,8 @@ class Master:
         result.events = sorted(((c.name, e[0], " -> ".join(map(str, e[1:])))
                                 for c in comps for e in getattr(c, "events", ())),
                                key=lambda e: e[1])
+        if pacer is not None:
+            result.metrics["real_time"] = pacer.report()
         if error is None and self._ended is not None:  # a normal end, told once
             e = self._ended
             result.metrics.update({"status_at_s": self.t0 + k * h, "ended_by": e.component,

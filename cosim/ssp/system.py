@@ -213,7 +213,7 @@ def fmu_hashes(master: Master) -> dict[str, str]:
 def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = None,
             h: float | None = None, coupling: str | None = None, record_every: int = 1,
             settings: dict | None = None, isolate: bool | None = None,
-            progress=False) -> dict:
+            progress=False, real_time: float | None = None) -> dict:
     """Run an SSP and write ``out_dir``/trajectory.csv and summary.json.
 
     Parameters
@@ -228,6 +228,8 @@ def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = Non
         As :func:`load_ssp`.
     record_every : int
         Record every N-th base step.
+    real_time : float, optional
+        Pace the run to the wall clock at this factor (``Master.run``).
 
     Returns
     -------
@@ -259,7 +261,7 @@ def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = Non
     error = None
     try:
         result = master.run(stop, record=signals, every=record_every, progress=progress,
-                            start_time=exp.start)
+                            start_time=exp.start, real_time=real_time)
     except CosimError as exc:
         if exc.result is None:
             raise
@@ -267,6 +269,8 @@ def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = Non
     summary.update({"status": result.status, "error": None if error is None else str(error),
                     "t_end_s": result.t_end, "rows": len(result), "wall_s": result.wall_s,
                     "signals": signals})
+    if "real_time" in result.metrics:
+        summary["real_time"] = result.metrics["real_time"]
     os.makedirs(out_dir, exist_ok=True)
     result.to_csv(os.path.join(out_dir, "trajectory.csv"))
     with open(os.path.join(out_dir, "summary.json"), "w") as fh:

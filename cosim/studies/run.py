@@ -59,7 +59,8 @@ def scenario_metrics(scn, d: dict, mu: float = MU_DEFAULT) -> dict:
 def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = True,
                  controller=None, settings: dict | None = None, progress=False,
                  raise_on_failure: bool = True, mapping: dict | None = None,
-                 coupling: str = "feedthrough") -> Result:
+                 coupling: str = "feedthrough", real_time: float | None = None,
+                 stop_time: float | None = None) -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
@@ -91,6 +92,10 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     coupling : {"feedthrough", "jacobi"}
         The master's coupling (docs/semantics.md, "Couplings"); the seeds' loops are
         designed for ``feedthrough``, under ``jacobi`` every component adds a step.
+    real_time : float, optional
+        Pace the run to the wall clock at this factor (``Master.run``).
+    stop_time : float, optional
+        Shortens or lengthens the scenario (default: its own stop time).
 
     Returns
     -------
@@ -125,11 +130,13 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     master.coupling = coupling
     error = None
     try:
-        run = master.run(scn.stop_time, record=False, progress=progress)
+        run = master.run(scn.stop_time if stop_time is None else stop_time, record=False,
+                         progress=progress, real_time=real_time)
     except CosimError as exc:
         error, run = exc, exc.result
     result = rec.result(run.status, error, run.wall_s)
     result.h, result._t_end, result.events = master.h, run.t_end, run.events
+    pace = run.metrics.get("real_time")
     if len(result):
         mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
         result.metrics = scenario_metrics(scn, result.as_dict(), mu)
@@ -137,6 +144,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
             result.metrics.update({k: run.metrics[k] for k in
                                    ("status_at_s", "ended_by", "end_message")})
             result.metrics["ended_at_s"] = run.metrics["status_at_s"]
+        if pace is not None:
+            result.metrics["real_time"] = pace
         broke = assumption_break(result.metrics)
         if broke is not None and (error is None or error.time is None
                                   or broke[1] < error.time):
@@ -153,14 +162,16 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
 
 def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
               servo: bool = True, settings: dict | None = None, plot: bool = True,
-              animate: bool = False, coupling: str = "feedthrough") -> dict:
+              animate: bool = False, coupling: str = "feedthrough",
+              real_time: float | None = None, stop_time: float | None = None) -> dict:
     """``run NAME``: run the scenario, write trajectory.csv, summary.json, run.png and
     (``animate``) animation.gif."""
     bar = TickProgress(name)
     error = None
     try:
         result = run_scenario(name, plant, seed=seed, servo=servo, settings=settings,
-                              progress=bar, coupling=coupling)
+                              progress=bar, coupling=coupling, real_time=real_time,
+                              stop_time=stop_time)
     except CosimError as exc:
         if exc.result is None or isinstance(exc, ConfigurationError) and not len(exc.result):
             raise  # refused before the first tick: nothing to write

@@ -64,7 +64,7 @@ class _Replay(Component):
 
 def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
              settings: dict | None = None, h: float = 1e-3, seed: int = 0,
-             record_every: int = 1) -> dict:
+             record_every: int = 1, real_time: float | None = None) -> dict:
     """Replay ``input_path`` into ``plant`` from 0 to ``stop_time``; write ``out_dir``.
 
     Parameters
@@ -86,6 +86,8 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     record_every : int, optional
         Record every N-th tick (default 1: every tick). Long records stream to disk,
         so memory stays bounded either way.
+    real_time : float, optional
+        Pace the run to the wall clock at this factor (``Master.run``).
 
     Returns
     -------
@@ -117,13 +119,15 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     error = None
     bar = TickProgress(f"simulate {plant}")
     try:
-        result = master.run(stop_time, record=False, progress=bar)
+        result = master.run(stop_time, record=False, progress=bar, real_time=real_time)
     except CosimError as exc:
         error = exc
         result = exc.result
     finally:
         bar.close()
     summary.update(_summary_of(rec, result, error))
+    if "real_time" in getattr(result, "metrics", {}):
+        summary["real_time"] = result.metrics["real_time"]
     write_outputs(out_dir, rec, summary)
     if error is not None:
         raise error
