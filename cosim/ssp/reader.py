@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "OSP_TYPE",
+__all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "ssp_kind", "OSP_TYPE",
            "OUR_TYPE", "OUR_NS", "OSP_NS", "SSD_NAME"]
 
 SSD_NAME = "SystemStructure.ssd"
@@ -44,6 +44,11 @@ _TYPES = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Integer": "Inte
           "UInt64": "Integer", "Boolean": "Boolean", "String": "String",
           "Enumeration": "Enumeration", "Binary": "Binary"}
 _FMU_TYPES = ("application/x-fmu-sharedlibrary", None)
+
+
+def ssp_kind(fmi_type: str) -> str:
+    """The SSP 1.0 connector kind of an FMU variable's type (FMI 2 or 3 names)."""
+    return _TYPES.get(fmi_type, "Integer" if "Int" in fmi_type else fmi_type)
 
 
 class SSPError(ConfigurationError):

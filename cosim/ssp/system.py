@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.core.master import COUPLINGS, Master
-from cosim.ssp.reader import SSPError, System, read_ssp
+from cosim.ssp.reader import SSPError, System, read_ssp, ssp_kind
 
 __all__ = ["load_ssp", "run_ssp", "Experiment", "choose_coupling", "output_signals"]
 
@@ -49,15 +49,6 @@ def choose_coupling(system: System, coupling: str | None) -> str:
     return chosen
 
 
-def _kind_of(var, fmi3: bool) -> str:
-    t = var.type
-    if t in ("Real", "Float64", "Float32"):
-        return "Real"
-    if t == "Integer" or t.startswith("Int") or t.startswith("UInt"):
-        return "Integer"
-    return t
-
-
 def _check_connectors(system: System, comp, fmu_file) -> None:
     variables = fmu_file.variables
     for c in comp.connectors.values():
@@ -70,7 +61,7 @@ def _check_connectors(system: System, comp, fmu_file) -> None:
         if var.causality not in _CAUSALITY.get(c.kind, ()):
             raise SSPError(system.file, element, f"is a {c.kind} connector of the FMU's "
                            f"{var.causality} '{c.name}'", expected=f"a {c.kind} variable")
-        have = _kind_of(var, fmu_file.fmi3)
+        have = ssp_kind(var.type)
         if c.type is not None and c.type != have:
             raise SSPError(system.file, element, f"is a {c.type} connector of the FMU's "
                            f"{have} '{c.name}'", expected=f"a {have} connector")

@@ -21,7 +21,7 @@ import zipfile
 
 from cosim.core.connection import Linear, Mapping
 from cosim.core.errors import ConfigurationError
-from cosim.ssp.reader import OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME
+from cosim.ssp.reader import OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME, ssp_kind
 
 __all__ = ["to_ssp", "SSD_NS", "SSC_NS", "SSV_NS"]
 
@@ -29,14 +29,9 @@ SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
 
-#: the type of each FMU variable's connector and parameter value in SSP 1.0
-_SSP_TYPE = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Boolean": "Boolean",
-             "Enumeration": "Enumeration", "String": "String", "Binary": "Binary"}
-
-
 def _ssp_type(var) -> str:
-    t = var.type
-    return _SSP_TYPE.get(t, "Integer" if ("Int" in t) else t)
+    """The SSP 1.0 type of an FMU variable's connector and parameter value."""
+    return ssp_kind(var.type)
 
 
 def _fmu_of(c):
