@@ -234,10 +234,12 @@ def test_sources_in_the_fmu_rebuild_the_same_binary(fmus, tmp_path):
 def test_fmu_list_json_and_build_print_the_fmus(capsys):
     assert cli.main(["fmu", "list", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)
+    blocks = ("servo", "state_feedback", "ref_step", "ref_sine", "ref_circle")
     assert sorted((r["name"], r["fmi_version"]) for r in rows) == sorted(
-        (m, v) for m in ("reduced", "linear", "ker") for v in ("2.0", "3.0"))
+        (m, v) for m in ("reduced", "linear", "ker") + blocks for v in ("2.0", "3.0"))
     for r in rows:
-        assert r["kinds"] == ["CoSimulation", "ModelExchange"] and r["path"].endswith(".fmu")
+        kinds = ["CoSimulation"] if r["name"] in blocks else ["CoSimulation", "ModelExchange"]
+        assert r["kinds"] == kinds and r["path"].endswith(".fmu")
     assert cli.main(["fmu", "build"]) == 0
     paths = capsys.readouterr().out.split()
     assert sorted(paths) == sorted(r["path"] for r in rows)

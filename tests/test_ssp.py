@@ -505,14 +505,14 @@ def test_what_ssp_cannot_hold_is_refused_by_name(tmp_path):
     assert not list(tmp_path.iterdir())  # nothing half-written
 
 
-def test_ssp_export_of_a_scenario_names_what_is_not_an_fmu(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "cosim", "ssp", "export", "lqr-step",
+def test_ssp_export_of_a_scenario_names_what_has_no_fmu_twin(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "cosim", "ssp", "export", "rentsch-sync",
                         "--plant", "fmu:reduced", "--out", str(tmp_path / "l.ssp")],
                        capture_output=True, text=True)
     assert r.returncode == 2
-    assert r.stderr.strip().splitlines() == [
-        "error: component 'reference', variable 'component': is a Signal, not an FMU: an "
-        "SSP holds FMUs only (expected every component an FMU (cosim.fmu))"]
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: component 'camera'")
+    assert "which has no FMU twin" in lines[0] and not list(tmp_path.iterdir())
 
 
 def test_ssp_2_namespaces_and_typed_connectors_are_read(tmp_path):
@@ -522,3 +522,42 @@ def test_ssp_2_namespaces_and_typed_connectors_are_read(tmp_path):
     b = run(S.write(tmp_path / "one", chain(), FMUS))[1]
     for s in b.signals:
         assert np.array_equal(a[s], b[s]), s
+
+
+# --- the seeds' loop leaves as SSP --------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def lqr_step_ssp(tmp_path_factory):
+    from cosim.studies.export import export_scenario
+    out = tmp_path_factory.mktemp("lqr") / "lqr-step.ssp"
+    return export_scenario("lqr-step", out, plant="fmu:reduced")
+
+
+def test_lqr_step_leaves_as_an_ssp_and_runs_here_to_the_same_trajectory(lqr_step_ssp):
+    _validate(lqr_step_ssp)
+    r = cosim.run_scenario("lqr-step", plant="fmu:reduced")
+    m = load_ssp(lqr_step_ssp)  # its FMUs are a user's now: isolated
+    assert m.coupling == "feedthrough" and m.period == {"reference": 10, "plant": 1,
+                                                        "controller": 10, "servo": 1}
+    q = m.run(m.default_experiment.stop)
+    assert m.default_experiment.stop == 5.0
+    for ours, theirs in (("plant.u", "u"), ("plant.v", "v")):
+        assert np.abs(q[ours] - r[theirs]).max() <= 1e-9, ours
+    assert np.abs(q["plant.u"][-1] - 0.1) < 1e-3  # it settled on the step's target
+
+
+def test_lqr_step_as_an_ssp_runs_in_libcosim_as_jacobi_here(lqr_step_ssp, tmp_path):
+    ok, why = S.libcosim_usable()
+    if not ok:
+        pytest.skip(why)
+    folder = tmp_path / "x"
+    with zipfile.ZipFile(lqr_step_ssp) as zf:
+        zf.extractall(folder)
+    r = load_ssp(lqr_step_ssp, isolate=False, coupling="jacobi").run(5.0)
+    signals = ["plant.u", "plant.v", "servo.alpha", "servo.beta_ddot", "controller.beta_cmd",
+               "reference.u_ref"]
+    theirs = S.libcosim_run(folder, signals, len(r) - 1)
+    for s in signals:
+        assert _close_to(r[s][1:], theirs[s]), s
+    feed = load_ssp(lqr_step_ssp, isolate=False).run(5.0)
+    assert np.abs(feed["plant.u"] - r["plant.u"]).max() > 1e-4  # the couplings differ

@@ -383,9 +383,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     fm = sub.add_parser("fmu", help="build or list the plants' FMUs",
                         description="The lightweight plants (reduced, linear, ker) as FMUs "
-                        "(FMI 2.0 and 3.0, Co-Simulation and Model Exchange), compiled from "
-                        "models/fmu with the system C compiler; cached and rebuilt when a "
-                        "source changes.", epilog=EPILOG)
+                        "(FMI 2.0 and 3.0, Co-Simulation and Model Exchange) and the seeds' "
+                        "discrete blocks (servo, state_feedback, ref_step, ref_sine, "
+                        "ref_circle; Co-Simulation), compiled from models/fmu with the "
+                        "system C compiler; cached and rebuilt when a source changes.",
+                        epilog=EPILOG)
     fsub = fm.add_subparsers(dest="fmu_command", required=True, metavar="ACTION")
     fb = fsub.add_parser("build", help="build the FMUs and print their paths")
     fb.add_argument("--out", metavar="DIR", help="output folder (default: the build cache, "

@@ -16,7 +16,7 @@ The FMI headers are fmpy's (``fmpy/c-code``), not copies kept in this repository
 
 from __future__ import annotations
 
-__all__ = ["build", "build_all", "is_built", "BuiltFMU", "source_dir", "default_out_dir",
+__all__ = ["BLOCKS", "build", "build_all", "is_built", "BuiltFMU", "source_dir", "default_out_dir",
            "compiler", "MODELS", "VERSIONS", "KINDS"]
 
 import contextlib
@@ -37,6 +37,9 @@ from xml.sax.saxutils import quoteattr
 from cosim.core.errors import ConfigurationError
 
 MODELS = ("reduced", "linear", "ker")
+#: the seeds' discrete blocks (servo, references, state feedback) as Co-Simulation FMUs,
+#: built by the same core: their loops can leave as SSP (cosim.ssp)
+BLOCKS = ("servo", "state_feedback", "ref_step", "ref_sine", "ref_circle")
 VERSIONS = ("2.0", "3.0")
 KINDS = ("CoSimulation", "ModelExchange")
 GENERATOR = "ballplate-cosim fmu_build 1"
@@ -45,6 +48,7 @@ _UNITS = {  # name -> base-unit exponents
     "s": {"s": 1}, "m": {"m": 1}, "m/s": {"m": 1, "s": -1}, "m/s2": {"m": 1, "s": -2},
     "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1}, "rad/s2": {"rad": 1, "s": -2},
     "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2}, "N": {"kg": 1, "m": 1, "s": -2},
+    "Hz": {"s": -1},
 }
 _DISPLAY = {"rad": [("deg", 57.29577951308232)], "rad/s": [("deg/s", 57.29577951308232)]}
 _DER_UNIT = {"m": "m/s", "m/s": "m/s2", "rad": "rad/s", "rad/s": "rad/s2"}
@@ -108,9 +112,9 @@ class BuiltFMU:
 def load_spec(model: str, src: Path | None = None) -> dict:
     src = source_dir() if src is None else src
     path = src / model / "model.json"
-    if model not in MODELS or not path.is_file():
+    if model not in MODELS + BLOCKS or not path.is_file():
         raise ConfigurationError("fmu-build", f"unknown FMU model '{model}'", variable="model",
-                                 expected="one of: " + ", ".join(MODELS))
+                                 expected="one of: " + ", ".join(MODELS + BLOCKS))
     with open(path) as fh:
         return json.load(fh)
 
@@ -125,10 +129,13 @@ def variables(spec: dict) -> list[dict]:
     for state, start in spec["states"]:
         sv = by_name[state]
         sv["state_start"] = start
+        if spec.get("discrete"):  # a discrete block's state has no derivative
+            continue
         out.append({"name": f"der({state})", "causality": "local", "variability": "continuous",
                     "unit": _DER_UNIT.get(sv.get("unit")), "derivative": state,
                     "description": f"time derivative of {state}"})
-    pos, half = spec["plate"]["position"], spec["plate"]["half"]
+    pos, half = (spec["plate"]["position"], spec["plate"]["half"]) if "plate" in spec \
+        else ((), ())
     for p, hname in zip(pos, half):
         out.append({"name": f"plate.margin_{p}", "causality": "local",
                     "variability": "continuous", "indicator": True,
@@ -184,11 +191,16 @@ def gen_header(spec: dict, token: str) -> str:
         f"#define N_VARS {len(vs)}",
         f"#define N_STATES {len(spec['states'])}",
         f"#define N_INPUTS {sum(v['causality'] == 'input' for v in vs)}",
-        f"#define KINEMATIC_INPUTS {1 if spec['kinematic_inputs'] else 0}", "",
+        f"#define KINEMATIC_INPUTS {1 if spec.get('kinematic_inputs') else 0}",
+        f"#define DISCRETE_MODEL {1 if spec.get('discrete') else 0}",
+        f"#define HAS_PLATE {1 if 'plate' in spec else 0}", "",
         "enum {",
     ]
     lines += [f"    VR_{v['c_name']} = {v['vr']}," for v in vs]
-    lines += ["};", "", f"#define VR_SUBSTEP VR_{SUBSTEP.replace('.', '_')}", "", "#endif", ""]
+    lines += ["};", ""]
+    if any(v["name"] == SUBSTEP for v in vs):
+        lines += [f"#define VR_SUBSTEP VR_{SUBSTEP.replace('.', '_')}"]
+    lines += ["", "#endif", ""]
     return "\n".join(lines)
 
 
@@ -212,18 +224,32 @@ def gen_tables(spec: dict) -> str:
         t = "T_BOOL" if v["type"] == "Boolean" else "T_REAL"
         lines.append(f'    {{"{v["name"]}", {t}, {cz[v["causality"]]}, '
                      f'{var[v["variability"]]}, {_c_start(v)}}},')
+    # a table with no entries gets one unused 0, as C99 has no empty initialiser
     lines += ["};", "",
-              f"const unsigned STATE_VR[N_STATES] = {{{refs(states)}}};",
-              f"const unsigned DERIV_VR[N_STATES] = {{{refs(f'der({s})' for s in states)}}};",
-              f"const unsigned STATE_START_VR[N_STATES] = "
-              f"{{{refs(s for _, s in spec['states'])}}};",
-              f"const unsigned INPUT_VR[N_INPUTS] = "
-              f"{{{refs(v['name'] for v in vs if v['causality'] == 'input')}}};",
-              f"const unsigned POSITION_VR[2] = {{{refs(spec['plate']['position'])}}};",
-              f"const unsigned HALF_VR[2] = {{{refs(spec['plate']['half'])}}};",
-              f"const unsigned INDICATOR_VR[2] = "
-              f"{{{refs(f'plate.margin_{p}' for p in spec['plate']['position'])}}};", ""]
+              f"const unsigned STATE_VR[N_STATES + 1] = {{{refs(states) or 0}}};",
+              f"const unsigned STATE_START_VR[N_STATES + 1] = "
+              f"{{{refs(s for _, s in spec['states']) or 0}}};",
+              f"const unsigned INPUT_VR[N_INPUTS + 1] = "
+              f"{{{refs(v['name'] for v in vs if v['causality'] == 'input') or 0}}};"]
+    if not spec.get("discrete"):
+        lines += [f"const unsigned DERIV_VR[N_STATES + 1] = "
+                  f"{{{refs(f'der({s})' for s in states)}}};"]
+    if "plate" in spec:
+        lines += [f"const unsigned POSITION_VR[2] = {{{refs(spec['plate']['position'])}}};",
+                  f"const unsigned HALF_VR[2] = {{{refs(spec['plate']['half'])}}};",
+                  f"const unsigned INDICATOR_VR[2] = "
+                  f"{{{refs(f'plate.margin_{p}' for p in spec['plate']['position'])}}};"]
+    lines.append("")
     return "\n".join(lines)
+
+
+ME_KIND = "ModelExchange"
+
+
+def spec_kinds(spec: dict) -> tuple[str, ...]:
+    """The interfaces a model's FMU has: both for the plants, Co-Simulation only for the
+    discrete blocks (``"kinds"`` in model.json)."""
+    return tuple(spec.get("kinds", KINDS))
 
 
 def _units_xml(vs, indent="  ") -> list[str]:
@@ -262,6 +288,7 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
               enumerate(v for v in vs if v["causality"] != "independent")]
     by = {v["name"]: v for v in vs}
     ident = spec["model_identifier"]
+    me = ME_KIND in spec_kinds(spec)
     n_ind = sum(1 for v in vs if v.get("indicator"))
     head = ['<?xml version="1.0" encoding="UTF-8"?>']
     common = (f'modelName="{ident}" description={quoteattr(spec["description"])} '
@@ -273,12 +300,13 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
         files = "".join(f'<File name="{f}"/>' for f in c_files)
         head.append(f'<fmiModelDescription fmiVersion="2.0" {common} guid="{token}" '
                     f'numberOfEventIndicators="{n_ind}">')
-        head.append(f'  <ModelExchange modelIdentifier="{ident}" {caps} '
-                    'canNotUseMemoryManagementFunctions="false" '
-                    'completedIntegratorStepNotNeeded="false" '
-                    'providesDirectionalDerivative="false">')
-        head.append(f"    <SourceFiles>{files}</SourceFiles>")
-        head.append("  </ModelExchange>")
+        if me:
+            head.append(f'  <ModelExchange modelIdentifier="{ident}" {caps} '
+                        'canNotUseMemoryManagementFunctions="false" '
+                        'completedIntegratorStepNotNeeded="false" '
+                        'providesDirectionalDerivative="false">')
+            head.append(f"    <SourceFiles>{files}</SourceFiles>")
+            head.append("  </ModelExchange>")
         head.append(f'  <CoSimulation modelIdentifier="{ident}" {caps} '
                     'canNotUseMemoryManagementFunctions="false" '
                     'canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" '
@@ -290,9 +318,12 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
         caps = caps.format(S="FMUState")
         head.append(f'<fmiModelDescription fmiVersion="3.0" {common} '
                     f'instantiationToken="{token}">')
-        head.append(f'  <ModelExchange modelIdentifier="{ident}" {caps} '
-                    'providesDirectionalDerivatives="false" providesAdjointDerivatives="false" '
-                    'needsCompletedIntegratorStep="true" providesEvaluateDiscreteStates="false"/>')
+        if me:
+            head.append(f'  <ModelExchange modelIdentifier="{ident}" {caps} '
+                        'providesDirectionalDerivatives="false" '
+                        'providesAdjointDerivatives="false" '
+                        'needsCompletedIntegratorStep="true" '
+                        'providesEvaluateDiscreteStates="false"/>')
         head.append(f'  <CoSimulation modelIdentifier="{ident}" {caps} '
                     'providesDirectionalDerivatives="false" providesAdjointDerivatives="false" '
                     'canHandleVariableCommunicationStepSize="true" maxOutputDerivativeOrder="0" '
@@ -327,24 +358,30 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
             body.append(f"    <{t} {attrs}{tattrs}/>")
     body.append("  </ModelVariables>")
     outputs = [v for v in vs if v["causality"] == "output"]
-    ders = [by[f"der({s})"] for s, _ in spec["states"]]
+    ders = [by[f"der({s})"] for s, _ in spec["states"] if not spec.get("discrete")]
+    inputs = [v for v in vs if v["causality"] == "input"]
     initial = sorted([v for v in vs if v["causality"] in ("output", "calculatedParameter")]
                      + ders, key=lambda v: v["vr"])
     inds = [v for v in vs if v.get("indicator")]
     body.append("  <ModelStructure>")
-    # the outputs are states: an explicit empty dependency list says they depend on no
-    # input (without it the standard's default is "on all inputs": direct feedthrough)
+    # the plants' outputs are states: an explicit empty dependency list says they depend
+    # on no input (without it the standard's default is "on all inputs": direct
+    # feedthrough); a block with "feedthrough" (servo, state feedback) lists its inputs
+    key = "index" if version == "2.0" else "vr"
+    deps = " ".join(str(v[key]) for v in inputs) if spec.get("feedthrough") else ""
     if version == "2.0":
         for group, items in (("Outputs", outputs), ("Derivatives", ders),
                              ("InitialUnknowns", initial)):
+            if not items:
+                continue
             body.append(f"    <{group}>")
-            dep = ' dependencies=""' if group == "Outputs" else ""
+            dep = f' dependencies="{deps}"' if group == "Outputs" else ""
             body += [f'      <Unknown index="{v["index"]}"{dep}/>' for v in items]
             body.append(f"    </{group}>")
     else:
         for tag, items in (("Output", outputs), ("ContinuousStateDerivative", ders),
                            ("InitialUnknown", initial), ("EventIndicator", inds)):
-            dep = ' dependencies=""' if tag == "Output" else ""
+            dep = f' dependencies="{deps}"' if tag == "Output" else ""
             body += [f'    <{tag} valueReference="{v["vr"]}"{dep}/>' for v in items]
     body.append("  </ModelStructure>")
     body.append("</fmiModelDescription>")
@@ -496,11 +533,14 @@ def build(model: str, version: str = "2.0", out_dir: str | Path | None = None,
         with _lock(out):
             if force or not fresh():  # another process may have built it meanwhile
                 _build_one(model, version, out, src, cc, digest)
-    return BuiltFMU(model, version, target.resolve(), spec["model_identifier"])
+    return BuiltFMU(model, version, target.resolve(), spec["model_identifier"],
+                    spec_kinds(spec))
 
 
 def build_all(out_dir: str | Path | None = None, force: bool = False) -> list[BuiltFMU]:
-    return [build(m, v, out_dir, force) for v in VERSIONS for m in MODELS]
+    """Every FMU of ``models/fmu``: the plants (both interfaces) and the discrete
+    blocks (Co-Simulation), for FMI 2.0 and 3.0."""
+    return [build(m, v, out_dir, force) for v in VERSIONS for m in MODELS + BLOCKS]
 
 
 def is_built(path) -> bool:

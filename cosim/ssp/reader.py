@@ -278,6 +278,8 @@ def _value(p, file, element):
             continue
         kind, text = _TYPES[tag], t.get("value")
         if kind == "Real":
+            if text in ("INF", "-INF"):  # xs:double's infinities (a limit left open)
+                return float(text.lower()), t.get("unit")
             return _float(file, element, text, "value"), t.get("unit")
         if kind == "Integer":
             try:

@@ -16,6 +16,7 @@ saturation), an array port of an FMI 3.0 FMU.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import zipfile
 
@@ -44,12 +45,31 @@ def _text(value, typ: str) -> str:
     if typ == "Boolean":
         return "true" if bool(value) and value not in ("false", "0") else "false"
     if typ == "Real":
-        return repr(float(value))
+        v = float(value)
+        if v in (math.inf, -math.inf):  # xs:double spells them INF and -INF
+            return "INF" if v > 0 else "-INF"
+        return repr(v)
     if typ in ("Integer", "Enumeration"):
         return str(int(value))
     if typ == "Binary":
         return bytes(value).hex() if not isinstance(value, str) else value
     return str(value)
+
+
+def _is_start(var, value) -> bool:
+    """Whether ``value`` is the variable's own start value (a Real or Boolean scalar)."""
+    start = getattr(var, "start", None)
+    if start is None or isinstance(value, (list, tuple, bytes)):
+        return False
+    try:
+        if _ssp_type(var) == "Boolean":
+            return (str(start).lower() in ("true", "1")) == (
+                value not in (False, 0, "false", "0"))
+        if _ssp_type(var) == "Real":
+            return float(start) == float(value)
+    except (TypeError, ValueError):
+        return False
+    return False
 
 
 def _modifiers(conn, name: str, typ: str):
@@ -131,6 +151,9 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
         extra = f.on_setup(h) if f.on_setup is not None else {}
         values = [(var, val) for var, val in settings if var.name not in extra]
         values += [(f.file.variables[n], v) for n, v in extra.items()]
+        # a value the FMU starts with anyway stays out: libcosim (0.0.6) cannot read the
+        # INF of an open limit, and the archive says only what differs
+        values = [(var, val) for var, val in values if not _is_start(var, val)]
         # an Enumeration connector only where it is connected: libcosim (0.0.6) fails
         # to load an SSD with one, so the unconnected stay out
         connected = {(cn.src.name, cn.src.outputs[cn.src_port]) for cn in master.connections}

@@ -125,11 +125,18 @@ static void gather(const Instance *c, double *x, double *w) {
 
 /* calculated parameters, derivatives and event indicators at the current time */
 static void refresh(Instance *c) {
-    double x[N_STATES], w[N_INPUTS], dx[N_STATES];
+    double x[N_STATES + 1], w[N_INPUTS + 1];
     if (c->mode == M_INIT || c->mode == M_INSTANTIATED) init_states(c);
     c->s.v[VR_time] = c->s.time;
     model_calculated(c->s.v);
     gather(c, x, w);
+#if DISCRETE_MODEL
+    /* a block's outputs: its state and the inputs as set (feedthrough) at this instant */
+    model_outputs(c->s.v, x, w);
+    c->dirty = 0;
+}
+#else
+    double dx[N_STATES + 1];
     model_derivatives(c->s.v, x, w, dx);
     for (int i = 0; i < N_STATES; i++) c->s.v[DERIV_VR[i]] = dx[i];
     /* the contact force belongs to the plate's motion at this instant: after a CS step
@@ -139,7 +146,9 @@ static void refresh(Instance *c) {
         c->s.v[INDICATOR_VR[i]] = 1.0 - fabs(c->s.v[POSITION_VR[i]]) / c->s.v[HALF_VR[i]];
     c->dirty = 0;
 }
+#endif
 
+#if HAS_PLATE
 /* index of the position that is off the plate (|pos| > half (1 - margin), or NaN), or -1 */
 static int off_plate_axis(const Instance *c, double margin) {
     for (int i = 0; i < 2; i++) {
@@ -155,6 +164,10 @@ static void report_off_plate(Instance *c, int axis) {
              "ball left the plate at t = %.6f s: %s = %.6f m (expected |%s| <= %s = %g m)",
              c->s.time, VARS[p].name, c->s.v[p], VARS[p].name, VARS[hv].name, c->s.v[hv]);
 }
+#else
+static int off_plate_axis(const Instance *c, double margin) { (void)c; (void)margin; return -1; }
+static void report_off_plate(Instance *c, int axis) { (void)c; (void)axis; }
+#endif
 
 /* ---- life cycle -------------------------------------------------------------------- */
 
@@ -174,15 +187,19 @@ int core_enter_init(Instance *c) {
 
 int core_check_parameters(Instance *c, const char *fn) {
     const char *msg = model_check(c->s.v);
-    double hmax = c->s.v[VR_SUBSTEP];
     if (msg) return core_fail(c, fn, "%s", msg);
+#ifdef VR_SUBSTEP
+    double hmax = c->s.v[VR_SUBSTEP];
     if (!(hmax > 0.0) || !isfinite(hmax))
         return core_fail(c, fn, "%s = %g s is refused (expected a positive sub-step)",
                          VARS[VR_SUBSTEP].name, hmax);
+#endif
+#if HAS_PLATE
     for (int i = 0; i < 2; i++)
         if (!(c->s.v[HALF_VR[i]] > 0.0))
             return core_fail(c, fn, "%s = %g m is refused (expected a positive half-size)",
                              VARS[HALF_VR[i]].name, c->s.v[HALF_VR[i]]);
+#endif
     return S_OK;
 }
 
@@ -191,6 +208,7 @@ int core_exit_init(Instance *c) {
     init_states(c);
     if ((st = core_check_parameters(c, "exitInitializationMode")) != S_OK) return st;
     refresh(c);
+#if HAS_PLATE
     axis = off_plate_axis(c, 0.0);
     if (axis >= 0) {
         unsigned p = POSITION_VR[axis];
@@ -199,6 +217,9 @@ int core_exit_init(Instance *c) {
                          VARS[p].name, c->s.v[p], VARS[p].name, VARS[HALF_VR[axis]].name,
                          c->s.v[HALF_VR[axis]]);
     }
+#else
+    (void)axis;
+#endif
     c->mode = c->is_cs ? M_STEP : M_EVENT;
     return S_OK;
 }
@@ -303,8 +324,7 @@ static void inputs_at(const double *w0, double tau, double *w) {
 
 int core_do_step(Instance *c, double t, double h) {
     const char *fn = "doStep";
-    double x[N_STATES], w0[N_INPUTS], w[N_INPUTS], xs[N_STATES];
-    double k1[N_STATES], k2[N_STATES], k3[N_STATES], k4[N_STATES];
+    double x[N_STATES + 1], w0[N_INPUTS + 1];
     if (c->s.off_plate)
         return core_fail(c, fn, "the ball has left the plate at t = %.6f s; the simulation "
                          "has ended", c->s.time);
@@ -313,6 +333,13 @@ int core_do_step(Instance *c, double t, double h) {
                          "%.17g s", t, c->s.time);
     if (!(h > 0.0) || !isfinite(h))
         return core_fail(c, fn, "communicationStepSize = %g s (expected > 0)", h);
+#if DISCRETE_MODEL
+    model_calculated(c->s.v);
+    gather(c, x, w0);
+    model_step(c->s.v, x, w0, h);
+#else
+    double w[N_INPUTS + 1], xs[N_STATES + 1];
+    double k1[N_STATES + 1], k2[N_STATES + 1], k3[N_STATES + 1], k4[N_STATES + 1];
     double hmax = c->s.v[VR_SUBSTEP];
     long n = (long)ceil(h / hmax - 1e-9);
     if (n < 1) n = 1;
@@ -334,10 +361,11 @@ int core_do_step(Instance *c, double t, double h) {
         for (int i = 0; i < N_STATES; i++)
             x[i] = x[i] + s / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     }
-    for (int i = 0; i < N_STATES; i++) c->s.v[STATE_VR[i]] = x[i];
     /* the inputs stay those set at the step's start: the importer sets new ones */
     inputs_at(w0, h, c->s.w_end);
     c->s.inputs_at_end = 1;
+#endif
+    for (int i = 0; i < N_STATES; i++) c->s.v[STATE_VR[i]] = x[i];
     c->s.time = t + h;
     c->dirty = 1;
     for (int i = 0; i < N_STATES; i++)
@@ -387,15 +415,24 @@ int core_get_derivatives(Instance *c, double *dx, size_t n) {
     int st;
     if ((st = check_n(c, "getDerivatives", n, N_STATES, "derivatives")) != S_OK) return st;
     if (c->dirty || c->mode == M_INIT) refresh(c);
+#if DISCRETE_MODEL  /* no Model Exchange interface is declared for a discrete block */
+    (void)dx;
+#else
     for (int i = 0; i < N_STATES; i++) dx[i] = c->s.v[DERIV_VR[i]];
+#endif
     return S_OK;
 }
 
 int core_get_indicators(Instance *c, double *z, size_t n) {
     int st;
-    if ((st = check_n(c, "getEventIndicators", n, 2, "event indicators")) != S_OK) return st;
+    if ((st = check_n(c, "getEventIndicators", n, 2 * HAS_PLATE, "event indicators"))
+        != S_OK) return st;
     if (c->dirty || c->mode == M_INIT) refresh(c);
+#if HAS_PLATE
     for (int i = 0; i < 2; i++) z[i] = c->s.v[INDICATOR_VR[i]];
+#else
+    (void)z;
+#endif
     return S_OK;
 }
 

@@ -37,7 +37,7 @@ typedef struct {
     int inputs_at_end;         /* CS: since the last doStep no input was set; the
                                   outputs then use w_end, the inputs extrapolated to the
                                   step's end (the plate motion the step integrated) */
-    double w_end[N_INPUTS];
+    double w_end[N_INPUTS + 1];
 } Snapshot;
 
 struct Instance;

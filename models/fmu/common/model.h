@@ -31,15 +31,19 @@ typedef struct {
 
 #include "variables.h"
 
-/* generated tables (variables.c) */
+/* generated tables (variables.c); one unused entry more, so that none is empty */
 extern const VarInfo VARS[N_VARS];
-extern const unsigned STATE_VR[N_STATES];        /* continuous states, in state order */
-extern const unsigned DERIV_VR[N_STATES];        /* der(state) variables */
-extern const unsigned STATE_START_VR[N_STATES];  /* parameter holding the initial value */
-extern const unsigned INPUT_VR[N_INPUTS];        /* real inputs, in input order */
+extern const unsigned STATE_VR[N_STATES + 1];        /* states, in state order */
+extern const unsigned STATE_START_VR[N_STATES + 1];  /* parameter holding the initial value */
+extern const unsigned INPUT_VR[N_INPUTS + 1];        /* real inputs, in input order */
+#if !DISCRETE_MODEL
+extern const unsigned DERIV_VR[N_STATES + 1];        /* der(state) variables */
+#endif
+#if HAS_PLATE
 extern const unsigned POSITION_VR[2];            /* ball position on the plate */
 extern const unsigned HALF_VR[2];                /* plate half-sizes along them */
 extern const unsigned INDICATOR_VR[2];           /* event indicators 1 - |pos|/half */
+#endif
 
 /* ---- the model callbacks ------------------------------------------------------ */
 
@@ -49,9 +53,15 @@ const char *model_check(const double *v);
 /* Set the calculated parameters in v from the parameters. */
 void model_calculated(double *v);
 
+#if DISCRETE_MODEL
+/* A discrete block (Co-Simulation only): advance the states x over a communication step
+ * of dt seconds with the inputs w held (the block's own sub-steps are its business). */
+void model_step(const double *v, double *x, const double *w, double dt);
+#else
 /* dx = f(x, w) with the parameters in v, states x (state order) and inputs w
  * (input order, already extrapolated to the evaluation time by the wrapper). */
 void model_derivatives(const double *v, const double *x, const double *w, double *dx);
+#endif
 
 /* The outputs that are not states (the contact force F_n, F_t) from the parameters in v,
  * the states x and the inputs w at the same instant (the wrapper passes, in
@@ -59,6 +69,7 @@ void model_derivatives(const double *v, const double *x, const double *w, double
  * initialisation the inputs as set). Writes them into v. */
 void model_outputs(double *v, const double *x, const double *w);
 
+#if HAS_PLATE
 /* ---- the contact force, shared by every model (as models/contact.py) ---------- */
 
 /* F = (F_n, F_u, F_v) = m (a_centre - g_p) in plate axes (N), Newton's law for the ball
@@ -106,5 +117,6 @@ static inline double ball_calculated(double *v) {
     v[VR_c] = mr2 / (mr2 + J);
     return J;
 }
+#endif /* HAS_PLATE */
 
 #endif
