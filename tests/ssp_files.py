@@ -58,11 +58,18 @@ def component(name, source, connectors=(), inline=None, ssv=None, prefix=None, h
             f'{"".join(connectors)}</ssd:Connectors>{b}{ann}</ssd:Component>')
 
 
-def connection(a, b, factor=None, offset=None, extra=""):
-    ae, _, ac = a.partition(".")
-    be, _, bc = b.partition(".")
-    start = f'startElement="{ae}" startConnector="{ac}"' if ac else f'startConnector="{ae}"'
-    end = f'endElement="{be}" endConnector="{bc}"' if bc else f'endConnector="{be}"'
+def connection(a, b, factor=None, offset=None, extra="", system_start=False,
+               system_end=False):
+    """``a`` -> ``b`` as "element.connector" (split at the first dot), or a connector of
+    the system itself (no dot, or ``system_start``/``system_end`` for a name with dots)."""
+    ae, _, ac = ("", "", a) if system_start else a.partition(".")
+    be, _, bc = ("", "", b) if system_end else b.partition(".")
+    if not ac:
+        ae, ac = "", ae
+    if not bc:
+        be, bc = "", be
+    start = f'startElement="{ae}" startConnector="{ac}"' if ae else f'startConnector="{ac}"'
+    end = f'endElement="{be}" endConnector="{bc}"' if be else f'endConnector="{bc}"'
     t = ""
     if factor is not None or offset is not None:
         t = (f'<ssc:LinearTransformation factor="{factor if factor is not None else 1.0}" '

@@ -561,3 +561,85 @@ def test_lqr_step_as_an_ssp_runs_in_libcosim_as_jacobi_here(lqr_step_ssp, tmp_pa
         assert _close_to(r[s][1:], theirs[s]), s
     feed = load_ssp(lqr_step_ssp, isolate=False).run(5.0)
     assert np.abs(feed["plant.u"] - r["plant.u"]).max() > 1e-4  # the couplings differ
+
+
+# --- an SSP as a plant --------------------------------------------------------------------
+
+KIN = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
+PLANT_OUT = ("u", "v", "u_dot", "v_dot", "F_n", "F_t")
+
+
+@pytest.fixture(scope="module")
+def plant_ssp(tmp_path_factory):
+    """Our reduced plant FMU inside a system whose top-level connectors carry the plant's
+    port names; its ball and start as top-level parameters (u0 through a gain of 1 in a
+    nested system, to cross a level)."""
+    from cosim.fmi.build import build
+    folder = tmp_path_factory.mktemp("plant")
+    (folder / "reduced.fmu").write_bytes(open(build("reduced", "2.0").path, "rb").read())
+    params = ("ball.m", "ball.r", "ball.hollow", "u0", "v0", "plate.half_u", "plate.half_v")
+
+    def par(n):
+        return S.connector(n, "parameter", "Boolean" if n == "ball.hollow" else "Real")
+    comp = S.component("fmu", "reduced.fmu", [S.connector(n, "input") for n in KIN]
+                       + [S.connector(n, "output") for n in PLANT_OUT]
+                       + [par(n) for n in params])
+    conns = ([S.connection(n, f"fmu.{n}") for n in KIN]
+             + [S.connection(f"fmu.{n}", n) for n in PLANT_OUT]
+             + [S.connection(n, f"fmu.{n}", system_start=True) for n in params])
+    top = S.system("plant", [comp], conns,
+                   connectors=[S.connector(n, "input") for n in KIN]
+                   + [S.connector(n, "output") for n in PLANT_OUT]
+                   + [par(n) for n in params])
+    S.write(folder, S.ssd(top, stop=5.0))
+    return str(S.archive(folder, folder.parent / "my_plant.ssp"))
+
+
+def test_an_ssp_plant_runs_a_scenario_as_the_fmu_plant_does(plant_ssp):
+    a = cosim.run_scenario("lqr-step", plant="fmu:reduced")
+    b = cosim.run_scenario("lqr-step", plant=plant_ssp)
+    for s in ("u", "v", "u_dot", "beta", "F_n"):
+        assert np.array_equal(a[s], b[s]), s
+    p = cosim.plant(plant_ssp, {"u0": 0.05})
+    assert p.inputs == KIN and p.outputs == PLANT_OUT and not p.feedthrough
+
+
+def test_an_ssp_plant_takes_its_settings_by_top_level_connector(plant_ssp):
+    r = cosim.run_scenario("lqr-step", plant=plant_ssp, settings={"u0": 0.07, "v0": -0.03})
+    assert r["u"][0] == 0.07 and r["v"][0] == -0.03
+    with pytest.raises(SSPError, match=r"parameter 'ball\.mass': no such top-level "
+                       r"parameter connector \(expected one of: ball\.hollow, ball\.m, ball\.r, "
+                       r"plate\.half_u, plate\.half_v, u0, v0, or COMPONENT.PARAMETER\)"):
+        cosim.plant(plant_ssp, {"ball.mass": 0.1})
+
+
+def test_an_ssp_plant_enters_compare_models(plant_ssp, tmp_path):
+    c = cosim.compare_models(["lqr-step"], ["full", plant_ssp], reference="full", jobs=1,
+                             physical=False, plot=False)
+    rows = c.scenarios["lqr-step"]["models"]
+    fmu_row = cosim.compare_models(["lqr-step"], ["full", "fmu:reduced"], reference="full",
+                                   jobs=1, physical=False, plot=False
+                                   ).scenarios["lqr-step"]["models"]["fmu:reduced"]
+    for key in ("status", "status_at_s", "max_dev_m", "window_s", "resolved"):
+        assert rows[plant_ssp][key] == fmu_row[key], key
+    assert fmu_row["max_dev_m"] > 0
+
+
+def test_an_ssp_plant_by_the_command_line(plant_ssp, tmp_path):
+    r = subprocess.run([sys.executable, "-m", "cosim", "run", "lqr-step", "--plant",
+                        plant_ssp, "--out", str(tmp_path / "r"), "--stop-time", "1"],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert f"lqr-step on {plant_ssp}" in r.stdout
+
+
+def test_simulate_replays_an_input_file_into_an_ssp_plant(plant_ssp, tmp_path):
+    (tmp_path / "in.csv").write_text("time,alpha,beta\n0,0,0\n1,0.01,0.02\n")
+    outs = {}
+    for name, plant in (("ssp", plant_ssp), ("fmu", "fmu:reduced")):
+        r = subprocess.run([sys.executable, "-m", "cosim", "simulate", "--plant", plant,
+                            "--input", str(tmp_path / "in.csv"), "--stop-time", "1", "--out",
+                            str(tmp_path / name)], capture_output=True, text=True)
+        assert r.returncode == 0, r.stderr
+        outs[name] = (tmp_path / name / "trajectory.csv").read_text()
+    assert outs["ssp"] == outs["fmu"]

@@ -367,20 +367,10 @@ class Master:
                 bar = progress = TickProgress("run")
             elif progress is False:
                 progress = None
-            self._reseed()
-            ft = self._order()
-            for c in comps:
-                c.t0 = self.t0  # time is t0 + tick * h for every component
-            for c in comps:
-                try:
-                    c.setup(h)
-                except CosimError:
-                    raise
-                except Exception as exc:  # the component's own failure, with its name
-                    raise SimulationError(c.name, f"set-up failed: {type(exc).__name__}: "
-                                          f"{exc}", time=0.0) from exc
+            ft = self._prepare(comps)
             self._t_loop = _time.perf_counter()
-            self._loop(comps, ft, n_end, observers, progress)
+            for _ in self._ticks(comps, ft, n_end, observers, progress):
+                pass
         except CosimError as exc:
             error = exc
         except KeyboardInterrupt:  # Ctrl-C: a failure like any other, the record kept
@@ -429,6 +419,50 @@ class Master:
             raise error
         return result
 
+    def _prepare(self, comps) -> list[Component]:
+        """Fresh noise, the order of the feedthrough components, every component set up
+        (at ``self.t0``); returns that order."""
+        self._reseed()
+        ft = self._order()
+        for c in comps:
+            c.t0 = self.t0  # time is t0 + tick * h for every component
+        for c in comps:
+            try:
+                c.setup(self.h)
+            except CosimError:
+                raise
+            except Exception as exc:  # the component's own failure, with its name
+                raise SimulationError(c.name, f"set-up failed: {type(exc).__name__}: "
+                                      f"{exc}", time=0.0) from exc
+        return ft
+
+    def steps(self, start_time: float = 0.0):
+        """The system stepped tick by tick, for a component that holds a master (an SSP
+        system as a plant): a generator that sets every component up, then yields the
+        tick k at the start of each tick, with the outputs of t_k published
+        (:attr:`output_values`) and before any component samples, so that inputs from
+        outside (written into :attr:`input_values` of an input no connection feeds) act
+        from t_k on; resuming it runs the tick. Closing it ends the components. No
+        observers, no stop: the holder decides when to stop.
+        """
+        comps = list(self.components.values())
+        declared = {c.name: c.feedthrough for c in comps}
+        self._ended = None
+        try:
+            if self.coupling == "jacobi":
+                for c in comps:
+                    c.feedthrough = False
+            self.t0 = float(start_time)
+            ft = self._prepare(comps)
+            yield from self._ticks(comps, ft, None, [], None)
+        finally:
+            for c in comps:
+                try:
+                    c.terminate()
+                except Exception:  # terminate must not hide the holder's own error
+                    pass
+                c.feedthrough = declared[c.name]
+
     def _settle(self, comps, conns_in, out, inb) -> None:
         """The start values along the connections, as libcosim's initialisation: as many
         rounds as components, each setting every input from the outputs of the round
@@ -454,7 +488,9 @@ class Master:
                                           time=self.t0) from exc
                 out[c.name] = list(c.get_outputs())
 
-    def _loop(self, comps, ft, n_end, observers, progress) -> int:
+    def _ticks(self, comps, ft, n_end, observers, progress):
+        """The step loop, as a generator: yields each tick k once its plants' outputs
+        of t_k are published, before anything samples (n_end None: no end)."""
         h = self.h
         plants = [c for c in comps if not c.feedthrough]
         conns_in = {c.name: [] for c in comps}
@@ -484,7 +520,7 @@ class Master:
                 buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
             c.set_inputs(buf)
 
-        stop = [n_end]
+        stop = [n_end if n_end is not None else math.inf]
 
         def step(c, k, n):
             try:
@@ -523,6 +559,7 @@ class Master:
             for c, p in pl_sched:
                 if k % p == 0 and c.name in pending:
                     out[c.name] = pending.pop(c.name)
+            yield k
             for c, p in ft_sched:
                 if k % p == 0:
                     deliver(c, k)

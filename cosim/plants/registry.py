@@ -81,17 +81,22 @@ def register(entry: PlantEntry) -> PlantEntry:
     return entry
 
 
-def _is_fmu(kind: str) -> bool:
+def is_file_plant(kind: str) -> bool:
+    """Whether ``kind`` names a plant by its file: an FMU (``.fmu``, ``fmu:NAME``, ...)
+    or an SSP system (``.ssp``, ``.ssd``)."""
     from cosim.plants.fmu_plants import is_fmu_plant
-    return is_fmu_plant(kind)
+    from cosim.ssp.plant import is_ssp
+    return is_fmu_plant(kind) or is_ssp(kind)
 
 
 def entry_for(kind: str, component: str = "plant") -> PlantEntry | None:
-    """The entry of ``kind``; None for a user's FMU path; refuses an unknown name."""
+    """The entry of ``kind``; None for a user's FMU or SSP path; refuses an unknown
+    name."""
     entry = REGISTRY.get(kind)
-    if entry is None and not _is_fmu(kind):
+    if entry is None and not is_file_plant(kind):
         raise ConfigurationError(component, f"unknown plant '{kind}'", variable="plant",
-                                 expected="a path to an FMU or one of: " + ", ".join(REGISTRY))
+                                 expected="a path to an FMU or an SSP, or one of: "
+                                 + ", ".join(REGISTRY))
     return entry
 
 
@@ -150,6 +155,9 @@ def plant(kind: str, settings: dict | None = None, *, name: str = "plant",
     """
     settings = dict(settings or {})
     entry = entry_for(kind, name)
+    from cosim.ssp.plant import is_ssp
+    if entry is None and is_ssp(kind):
+        return _ssp_plant(kind, settings, name, mapping, initial_inputs)
     if entry is None or kind.startswith(("fmu", "fmu3")) and ":" in kind:
         if mapping:
             from cosim.fmi.naming import MAP_PREFIX
@@ -161,6 +169,20 @@ def plant(kind: str, settings: dict | None = None, *, name: str = "plant",
         raise ConfigurationError(name, f"plant '{kind}' takes no variable mapping",
                                  variable="mapping", expected="a mapping for FMU plants only")
     return entry.factory(settings, name, initial_inputs)
+
+
+def _ssp_plant(path: str, settings: dict, name: str, mapping, initial_inputs):
+    """An SSP system whose top-level connectors carry the plant's port names."""
+    from cosim.plants.fmu_plants import ISOLATE, STEP_TIMEOUT
+    from cosim.ssp.plant import SystemComponent
+    if mapping:
+        raise ConfigurationError(name, f"plant '{path}' takes no variable mapping",
+                                 variable="mapping", expected="top-level connectors named "
+                                 "as the plant's signals")
+    iso = settings.pop(ISOLATE, None)
+    settings.pop(STEP_TIMEOUT, None)
+    isolate = None if iso is None else str(iso).lower() in ("1", "true", "yes")
+    return SystemComponent(path, name, settings, initial_inputs, isolate=isolate)
 
 
 def _analytic(cls, ic_keys: tuple[str, ...], kind: str, default_ball=M.Ball()):

@@ -311,6 +311,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     True
     """
     from cosim.plants.fmu_plants import is_fmu_plant
+    from cosim.plants.registry import is_file_plant
     settings = dict(settings or {})
     if isinstance(scenarios, str):
         scenarios = [scenarios]
@@ -320,7 +321,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             raise ConfigurationError("compare-models", f"unknown scenario '{s}'",
                                      variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
     for m in list(models or ()) + ([reference] if reference else []):
-        if m not in REGISTRY and not is_fmu_plant(m):
+        if m not in REGISTRY and not is_file_plant(m):
             raise ConfigurationError("compare-models", f"unknown model '{m}'",
                                      variable="models", expected="a path to an FMU or one "
                                      "of: " + ", ".join(REGISTRY))

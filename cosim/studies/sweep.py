@@ -224,8 +224,7 @@ def load_spec(spec) -> SweepSpec:
     if isinstance(spec, SweepSpec):
         return spec
     raw = _read(spec)
-    from cosim.plants.fmu_plants import is_fmu_plant
-    from cosim.plants.registry import REGISTRY
+    from cosim.plants.registry import REGISTRY, is_file_plant
     from cosim.studies.compare import reference_for
     from cosim.studies.scenarios import SCENARIOS
     for k in raw:
@@ -243,7 +242,7 @@ def load_spec(spec) -> SweepSpec:
         raise _refuse(f"models = {models!r}", "models", "a non-empty list of model names")
     reference = raw.get("reference")
     for m in models + ([reference] if reference is not None else []):
-        if not isinstance(m, str) or (m not in REGISTRY and not is_fmu_plant(m)):
+        if not isinstance(m, str) or (m not in REGISTRY and not is_file_plant(m)):
             raise _refuse(f"unknown model {m!r}", "reference" if m is reference else "models",
                           "a path to an FMU or one of: " + ", ".join(REGISTRY))
     models = list(dict.fromkeys(models))
