@@ -62,13 +62,37 @@ def _cmd_scenarios(args) -> int:
     return 0
 
 
+def _manipulations(path: str | None):
+    """``--manipulations FILE``: a JSON list of [tick, input, value], or a run's
+    summary.json (its "manipulations")."""
+    import json
+    if path is None:
+        return None
+    try:
+        with open(path) as fh:
+            data = json.load(fh)
+    except (OSError, ValueError) as exc:
+        raise ConfigurationError("run", f"--manipulations {path}: {exc}",
+                                 variable="--manipulations",
+                                 expected="a JSON list of [tick, input, value] or a "
+                                 "summary.json") from None
+    return data.get("manipulations", []) if isinstance(data, dict) else data
+
+
 def _cmd_run(args) -> int:
     from cosim.studies.run import run_named
     args.out = args.out or f"results/run/{args.name}"
+    live = None
+    if args.live:
+        live = {"host": args.host, "port": args.port,
+                "on_url": lambda url: print(f"live view: {url}", flush=True)}
     s = run_named(args.name, args.out, plant=args.plant, seed=args.seed, animate=args.animate,
                   servo=not args.no_servo, settings=_settings(args.set),
                   coupling=args.coupling, real_time=args.real_time,
-                  stop_time=args.stop_time)
+                  stop_time=args.stop_time, manipulations=_manipulations(args.manipulations),
+                  live=live)
+    if s["status"] == "stopped":
+        print(f"stopped at t = {s.get('status_at_s', 0.0) or 0.0:.3f} s")
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
             "saturated", "amplitude_ratio")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
@@ -326,6 +350,17 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar="FACTOR", help=REAL_TIME_HELP)
     r.add_argument("--stop-time", type=float, default=None, metavar="T",
                    help="end time in s (default: the scenario's own)")
+    r.add_argument("--live", action="store_true",
+                   help="serve the run in the browser while it goes and print the page's "
+                        "address: the plate from above, strip charts, pause/resume/stop; "
+                        "a click on the plate moves the set-point (recorded in "
+                        "summary.json as manipulations). Best with --real-time")
+    r.add_argument("--port", type=int, default=0, help="--live: port (default 0: a free one)")
+    r.add_argument("--host", default="127.0.0.1",
+                   help="--live: address to listen on (default 127.0.0.1)")
+    r.add_argument("--manipulations", default=None, metavar="FILE",
+                   help="replay set-point changes: a JSON list of [tick, input, value] or a "
+                        "live run's summary.json; the run gives the same bits")
     r.set_defaults(func=_cmd_run)
 
     v = sub.add_parser("validity-map", help="deviation of the simpler models over a grid of "

@@ -54,6 +54,14 @@ class RunEnded(CosimError):
     status = "ended"
 
 
+class Stopped(RunEnded):
+    """The user stopped the run (the live view's stop button): a normal end at the tick
+    it was asked at, the rows kept, ``Result.status == "stopped"``; raised by an
+    observer."""
+
+    status = "stopped"
+
+
 class BallOffPlate(SimulationError):
     """The ball left the plate's half-sizes."""
 

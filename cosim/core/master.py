@@ -35,6 +35,7 @@ from cosim.core.component import Component
 from cosim.core.connection import Connection
 from cosim.core.errors import (ConfigurationError, CosimError, Interrupted, RunEnded,
                                SimulationError)
+from cosim.core.manipulation import Schedule
 from cosim.core.observers import Recorder
 from cosim.core.result import Result
 
@@ -115,6 +116,9 @@ class Master:
         self.period: dict[str, int] = {}
         self.connections: list[Connection] = []
         self.observers: list = []
+        self.manipulators: list = []
+        self.applied: list = []
+        self.pacer = None
         self._out: dict[str, list] = {}
         self._in: dict[str, list] = {}
 
@@ -218,6 +222,22 @@ class Master:
         """Add an observer (``start(master, n_end)``, ``observe(tick)``, ``finish(tick)``)."""
         self.observers.append(observer)
 
+    def manipulate(self, manipulator) -> None:
+        """Add a manipulator: ``due(tick)`` returns the ``(input, value)`` pairs to apply
+        at the start of that tick (see ``manipulations`` of :meth:`run`)."""
+        self.manipulators.append(manipulator)
+
+    def _manipulate(self, tick: int, target: str, value) -> None:
+        comp_name, _, name = target.partition(".")
+        comp = self.components.get(comp_name)
+        setter = getattr(comp, "set_parameter", None)
+        if setter is None:
+            raise ConfigurationError(comp_name or target, f"cannot manipulate '{target}'",
+                                     variable=target, time=self.t0 + tick * self.h,
+                                     expected="COMPONENT.NAME of a component with "
+                                     "set_parameter (a reference, an FMU)")
+        setter(name, value)
+
     # --- read access for observers ---------------------------------------------------
     @property
     def output_values(self) -> dict[str, list]:
@@ -277,7 +297,8 @@ class Master:
                 m.reset()
 
     def run(self, stop_time: float, record=None, every: int = 1, progress=False,
-            start_time: float = 0.0, real_time: float | None = None) -> Result:
+            start_time: float = 0.0, real_time: float | None = None,
+            manipulations=None) -> Result:
         """Run from ``start_time`` (default 0) to ``stop_time``, afresh: every component
         and modifier resets.
 
@@ -302,6 +323,12 @@ class Master:
             sleeping between them (:class:`cosim.core.pacing.Pacer`); a late tick is
             counted, never skipped. ``result.metrics["real_time"]`` then holds
             ``factor``, ``achieved_factor``, ``late_ticks``, ``max_lateness_s``.
+        manipulations : list of (tick, input, value), optional
+            Settings changed during the run (libcosim's manipulators): at the start of
+            ``tick``, before anything samples, ``component.set_parameter(name, value)``
+            for ``input`` = ``"component.name"``. What a run applied (these and those of
+            the manipulators added by :meth:`manipulate`, a live view's clicks) is
+            ``result.manipulations``: replayed, the run gives the same bits.
 
         Returns
         -------
@@ -362,6 +389,10 @@ class Master:
                 from cosim.core.pacing import Pacer
                 pacer = Pacer(real_time)
                 observers.append(pacer)
+            self.pacer = pacer
+            manips = ([Schedule(manipulations, self)] if manipulations else []) \
+                + list(self.manipulators)
+            applied = self.applied = []
             if progress is True:
                 from cosim.core.progress import TickProgress
                 bar = progress = TickProgress("run")
@@ -369,8 +400,17 @@ class Master:
                 progress = None
             ft = self._prepare(comps)
             self._t_loop = _time.perf_counter()
-            for _ in self._ticks(comps, ft, n_end, observers, progress):
-                pass
+            if manips:
+                for k in self._ticks(comps, ft, n_end, observers, progress):
+                    for m in manips:
+                        for target, value in m.due(k):
+                            self._manipulate(k, target, value)
+                            applied.append((k, target, value))
+            else:
+                for _ in self._ticks(comps, ft, n_end, observers, progress):
+                    pass
+        except RunEnded as exc:  # an observer ended the run (the live view's stop)
+            self._ended = exc
         except CosimError as exc:
             error = exc
         except KeyboardInterrupt:  # Ctrl-C: a failure like any other, the record kept
@@ -395,7 +435,7 @@ class Master:
         wall = 0.0 if self._t_loop is None else _time.perf_counter() - self._t_loop
         status = "ok" if error is None else getattr(error, "status", "failed")
         if error is None and self._ended is not None:
-            status = "ended"
+            status = self._ended.status
         if rec is not None:
             result = rec.result(status, error, wall)
             result.h = h
@@ -410,6 +450,8 @@ class Master:
                                key=lambda e: e[1])
         if pacer is not None:
             result.metrics["real_time"] = pacer.report()
+        result.manipulations = list(getattr(self, "applied", []))
+        self.pacer = None
         if error is None and self._ended is not None:  # a normal end, told once
             e = self._ended
             result.metrics.update({"status_at_s": self.t0 + k * h, "ended_by": e.component,

@@ -35,12 +35,20 @@ class Pacer:
         self.factor = factor
         self.late_ticks = 0
         self.max_lateness_s = 0.0
+        self.paused_s = 0.0
         self._wall0 = None
         self._tick = 0
 
+    def shift(self, seconds: float) -> None:
+        """The run was paused for ``seconds`` of wall time: the schedule moves on by as
+        much, and the paused time counts neither as lateness nor in the achieved factor."""
+        self.paused_s += seconds
+        if self._wall0 is not None:
+            self._wall0 += seconds
+
     def start(self, master, n_end: int) -> None:
         self._dt = master.h / self.factor  # wall seconds per tick
-        self.late_ticks, self.max_lateness_s, self._tick = 0, 0.0, 0
+        self.late_ticks, self.max_lateness_s, self._tick, self.paused_s = 0, 0.0, 0, 0.0
         self._wall0 = time.perf_counter()
 
     def observe(self, tick: int) -> None:
@@ -58,9 +66,11 @@ class Pacer:
         self._tick = tick
 
     def report(self) -> dict:
+        # _wall0 moved on by every pause: this is the wall time the run was not paused
         wall = (self._wall_end if hasattr(self, "_wall_end") else time.perf_counter()) \
             - (self._wall0 or 0.0)
         sim = self._tick * self._dt * self.factor if self._wall0 is not None else 0.0
         return {"factor": self.factor,
                 "achieved_factor": sim / wall if wall > 0 else None,
-                "late_ticks": self.late_ticks, "max_lateness_s": self.max_lateness_s}
+                "late_ticks": self.late_ticks, "max_lateness_s": self.max_lateness_s,
+                "paused_s": self.paused_s}

@@ -41,9 +41,9 @@ def _twin(c, scn, h: float, version: str):
     if hasattr(getattr(c, "local", c), "file"):
         return c
     if isinstance(c, Signal) and c.name == "reference":
-        kind = scn.reference["kind"]
-        return fmu(build(_REFERENCE_FMUS[kind], version).path, name=c.name,
-                   settings=_reference_settings(scn.reference))
+        spec = getattr(c, "spec", scn.reference)
+        return fmu(build(_REFERENCE_FMUS[spec["kind"]], version).path, name=c.name,
+                   settings=_reference_settings(spec))
     if type(c) is StateFeedback:
         (ku1, ku2), (kv1, kv2) = c.K_u, c.K_v
         return fmu(build("state_feedback", version).path, name=c.name, settings={

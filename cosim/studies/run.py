@@ -60,7 +60,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                  controller=None, settings: dict | None = None, progress=False,
                  raise_on_failure: bool = True, mapping: dict | None = None,
                  coupling: str = "feedthrough", real_time: float | None = None,
-                 stop_time: float | None = None) -> Result:
+                 stop_time: float | None = None, manipulations=None,
+                 live: dict | None = None) -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
@@ -96,6 +97,13 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
         Pace the run to the wall clock at this factor (``Master.run``).
     stop_time : float, optional
         Shortens or lengthens the scenario (default: its own stop time).
+    manipulations : list of (tick, input, value), optional
+        Set-point changes during the run (``Master.run``); a run's own are
+        ``result.manipulations``, so a run steered live replays to the same bits.
+    live : dict, optional
+        Serve the run in the browser while it goes (:func:`cosim.live.attach`): keys
+        ``host``, ``port``, ``on_url`` (called with the page's address). The page's stop
+        ends the run normally (``status "stopped"``).
 
     Returns
     -------
@@ -128,27 +136,49 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
                         mapping=mapping)
     master.coupling = coupling
+    session = None
+    if live is not None:
+        from cosim.live import attach
+        half = _edges(scn, settings)
+        session = attach(master, dict(zip(rec.names, rec.signals)),
+                         reference=master.components.get("reference"),
+                         host=live.get("host", "127.0.0.1"), port=live.get("port", 0),
+                         # a plate without edges is drawn 0.25 m about its centre
+                         meta={"half_u": half[0] if math.isfinite(half[0]) else 0.25,
+                               "half_v": half[1] if math.isfinite(half[1]) else 0.25,
+                               "title": f"{scn.name} on {plant or scn.default_plant}"})
+        if live.get("on_url") is not None:
+            live["on_url"](session.url)
     error = None
     try:
         run = master.run(scn.stop_time if stop_time is None else stop_time, record=False,
-                         progress=progress, real_time=real_time)
+                         progress=progress, real_time=real_time,
+                         manipulations=manipulations)
     except CosimError as exc:
         error, run = exc, exc.result
+    finally:
+        if session is not None:
+            if live.get("keep") is not None:
+                live["keep"](session)  # the caller closes it (a test reads it first)
+            else:
+                session.close()
     result = rec.result(run.status, error, run.wall_s)
     result.h, result._t_end, result.events = master.h, run.t_end, run.events
+    result.manipulations = list(getattr(run, "manipulations", []))
     pace = run.metrics.get("real_time")
     if len(result):
         mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
         result.metrics = scenario_metrics(scn, result.as_dict(), mu)
-        if run.status == "ended":  # a component ended the run itself: when, and why
+        if run.status in ("ended", "stopped"):  # the run ended itself: when, and why
             result.metrics.update({k: run.metrics[k] for k in
                                    ("status_at_s", "ended_by", "end_message")})
             result.metrics["ended_at_s"] = run.metrics["status_at_s"]
         if pace is not None:
             result.metrics["real_time"] = pace
         broke = assumption_break(result.metrics)
-        if broke is not None and (error is None or error.time is None
-                                  or broke[1] < error.time):
+        # a run the user stopped says so (its slip or lift-off stays in the metrics)
+        if broke is not None and run.status != "stopped" and (
+                error is None or error.time is None or broke[1] < error.time):
             # the first thing that happened: the run went on in the model's fiction (and
             # may have failed later, in the error), say where its assumption stopped
             result.status = broke[0]
@@ -163,7 +193,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
 def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
               servo: bool = True, settings: dict | None = None, plot: bool = True,
               animate: bool = False, coupling: str = "feedthrough",
-              real_time: float | None = None, stop_time: float | None = None) -> dict:
+              real_time: float | None = None, stop_time: float | None = None,
+              manipulations=None, live: dict | None = None) -> dict:
     """``run NAME``: run the scenario, write trajectory.csv, summary.json, run.png and
     (``animate``) animation.gif."""
     bar = TickProgress(name)
@@ -171,7 +202,7 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     try:
         result = run_scenario(name, plant, seed=seed, servo=servo, settings=settings,
                               progress=bar, coupling=coupling, real_time=real_time,
-                              stop_time=stop_time)
+                              stop_time=stop_time, manipulations=manipulations, live=live)
     except CosimError as exc:
         if exc.result is None or isinstance(exc, ConfigurationError) and not len(exc.result):
             raise  # refused before the first tick: nothing to write
@@ -182,6 +213,7 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     summary = {"scenario": name, "description": scn.description,
                "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
                "coupling": coupling,
+               "manipulations": [list(m) for m in result.manipulations],
                "status": result.status, "error": None if error is None else str(error),
                **result.metrics, "paper_claim": scn.paper_claim}
     os.makedirs(out_dir, exist_ok=True)

@@ -299,8 +299,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
         for k in list(settings) if k in SERVO_KEYS}})
     ball = Ball.from_settings(settings, RENTSCH_BALL)
     m = Master(h=h, seed=seed)
-    u_ref, v_ref = references.make(scn.reference)
-    m.add(Signal("reference", {"u_ref": u_ref, "v_ref": v_ref}), period=scn.controller_period)
+    m.add(references.Reference("reference", scn.reference), period=scn.controller_period)
     start = (float(settings.get("u0", 0.0)), float(settings.get("v0", 0.0)))
     factory = controller if controller is not None else controller_factory(scn, start)
     measured = ("u", "v", "u_ref", "v_ref") if scn.sensor is not None else ROBOT_MEASURED

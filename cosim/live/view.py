@@ -1,0 +1,159 @@
+"""The live view's side of the run: an observer that pushes frames and a manipulator
+that turns clicks into set-point changes.
+
+:class:`LiveView` is added to a master with ``master.observe(view)`` and
+``master.manipulate(view)``. In the master's thread, at every tick, it
+
+- takes the commands the pages sent (``pause``, ``resume``, ``stop``, ``click``) from a
+  thread-safe queue: a pause blocks the run (sleeping, the paused time excluded from the
+  real-time pacing), a stop ends it normally (:class:`~cosim.core.errors.Stopped`, the
+  rows kept), a click becomes the manipulations that put the reference at the clicked
+  point, applied at the start of the next tick and recorded by the master, so the run
+  replays to the bit;
+- pushes a frame (time, ball, reference, plate angles, normal force, flight, the achieved
+  real-time factor) to the server at ``fps`` frames per second of wall time, at most one
+  per tick, so a fast run is sampled and a paced one is seen whole.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import threading
+import time
+
+from cosim.core.errors import Stopped
+
+__all__ = ["LiveView"]
+
+#: what a frame carries, by name -> the record's signal (present ones only)
+FRAME_SIGNALS = ("u", "v", "u_ref", "v_ref", "alpha", "beta", "F_n", "gap")
+
+
+class LiveView:
+    """Frames out, commands in (see the module's docstring).
+
+    Parameters
+    ----------
+    sources : dict
+        ``{frame name: "component.port"}`` for the signals of :data:`FRAME_SIGNALS`.
+    publish : callable
+        ``publish(frame: dict)``, called from the master's thread (the server makes it
+        thread-safe).
+    reference : object, optional
+        The reference component (``set_point(u, v)`` -> manipulations); None: clicks are
+        ignored.
+    fps : float
+        Frames per second of wall time.
+    """
+
+    def __init__(self, sources: dict, publish, reference=None, fps: float = 25.0,
+                 meta: dict | None = None):
+        self.sources = dict(sources)
+        self.publish = publish
+        self.reference = reference
+        self.period = 1.0 / float(fps)
+        self.meta = dict(meta or {})
+        self.commands: collections.deque = collections.deque()
+        self._wake = threading.Event()
+        self._pending: list = []
+        self.paused = False
+        self.frames = 0
+
+    # --- from the pages (any thread) --------------------------------------------------
+    def command(self, cmd: dict) -> None:
+        self.commands.append(dict(cmd))
+        self._wake.set()
+
+    # --- the observer -----------------------------------------------------------------
+    def start(self, master, n_end: int) -> None:
+        self.master = master
+        self.n_end = n_end
+        self._idx = {}
+        for name, sig in self.sources.items():
+            comp, _, port = sig.partition(".")
+            c = master.components[comp]
+            side = "out" if port in c.outputs else "in"
+            self._idx[name] = (side, comp, (c.outputs if side == "out" else c.inputs)
+                               .index(port))
+        self._wall0 = time.perf_counter()
+        self._paused_s = 0.0
+        self._last = -math.inf
+        self.status = "running"
+        self._push(0, force=True)
+
+    def _value(self, name):
+        side, comp, i = self._idx[name]
+        vals = (self.master.output_values if side == "out" else self.master.input_values)
+        return float(vals[comp][i])
+
+    def frame(self, tick: int) -> dict:
+        h, t0 = self.master.h, self.master.t0
+        wall = time.perf_counter() - self._wall0 - self._paused_s
+        f = {"tick": tick, "t": t0 + tick * h, "paused": self.paused,
+             "status": self.status, "rt": (tick * h / wall) if wall > 0 else None}
+        for name in self._idx:
+            f[name] = self._value(name)
+        f.update(self.meta)
+        return f
+
+    def _push(self, tick: int, force: bool = False) -> None:
+        now = time.perf_counter()
+        if force or now - self._last >= self.period:
+            self._last = now
+            self.frames += 1
+            self.publish(self.frame(tick))
+
+    def observe(self, tick: int) -> None:
+        while self.commands:
+            self._handle(self.commands.popleft(), tick)
+        if self.paused:
+            self._pause(tick)
+        self._push(tick)
+
+    def _handle(self, cmd: dict, tick: int) -> None:
+        what = cmd.get("cmd")
+        if what == "pause":
+            self.paused = True
+        elif what == "resume":
+            self.paused = False
+        elif what == "stop":
+            self.status = "stopped"
+            self._push(tick, force=True)
+            raise Stopped("live view", "stopped by the user",
+                          time=self.master.t0 + tick * self.master.h)
+        elif what == "click" and self.reference is not None:
+            try:
+                u, v = float(cmd["u"]), float(cmd["v"])
+            except (KeyError, TypeError, ValueError):
+                return  # a malformed message from a page changes nothing
+            if math.isfinite(u) and math.isfinite(v):
+                self._pending += self.reference.set_point(u, v)
+
+    def _pause(self, tick: int) -> None:
+        """Block while paused (sleeping on an event, pushing a frame now and then)."""
+        t = time.perf_counter()
+        self.status = "paused"
+        self._push(tick, force=True)
+        while self.paused:
+            self._wake.wait(0.1)
+            self._wake.clear()
+            while self.commands:
+                self._handle(self.commands.popleft(), tick)
+        d = time.perf_counter() - t
+        self._paused_s += d
+        pacer = getattr(self.master, "pacer", None)
+        if pacer is not None:
+            pacer.shift(d)
+        self.status = "running"
+        self._push(tick, force=True)
+
+    def finish(self, tick: int) -> None:
+        if self.status == "running":
+            self.status = "ended"
+        self._push(tick, force=True)
+
+    # --- the manipulator --------------------------------------------------------------
+    def due(self, tick: int):
+        out, self._pending = self._pending, []
+        return out
