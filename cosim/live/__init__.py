@@ -53,6 +53,8 @@ def attach(master, sources: dict, reference=None, host: str = "127.0.0.1", port:
     """
     from cosim.live.server import LiveServer
     picked = {k: v for k, v in sources.items() if k in FRAME_SIGNALS}
+    if not hasattr(reference, "set_point"):  # a reference a click cannot move (Ker's)
+        reference = None
     server = LiveServer(lambda cmd: view.command(cmd), host, port)
     view = LiveView(picked, server.publish, reference, fps=fps, meta=meta)
     server.start()

@@ -79,6 +79,7 @@ class LiveView:
         self._wall0 = time.perf_counter()
         self._paused_s = 0.0
         self._last = -math.inf
+        self._n = 0
         self.status = "running"
         self._push(0, force=True)
 
@@ -104,12 +105,20 @@ class LiveView:
             self.frames += 1
             self.publish(self.frame(tick))
 
+    #: ticks between looks at the wall clock (a frame is due every 40 ms; reading the
+    #: clock at every tick of an unpaced run would cost the loop more than the frames)
+    CLOCK_EVERY = 8
+
     def observe(self, tick: int) -> None:
-        while self.commands:
-            self._handle(self.commands.popleft(), tick)
-        if self.paused:
-            self._pause(tick)
-        self._push(tick)
+        if self.commands:
+            while self.commands:
+                self._handle(self.commands.popleft(), tick)
+            if self.paused:
+                self._pause(tick)
+        self._n -= 1
+        if self._n <= 0:
+            self._n = self.CLOCK_EVERY
+            self._push(tick)
 
     def _handle(self, cmd: dict, tick: int) -> None:
         what = cmd.get("cmd")
@@ -155,5 +164,7 @@ class LiveView:
 
     # --- the manipulator --------------------------------------------------------------
     def due(self, tick: int):
+        if not self._pending:
+            return ()
         out, self._pending = self._pending, []
         return out
