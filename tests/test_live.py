@@ -128,3 +128,20 @@ def test_the_cli_serves_prints_the_address_and_writes_the_manipulations(tmp_path
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "q" / "trajectory.csv").read_text() == \
         (tmp_path / "r" / "trajectory.csv").read_text()
+
+
+def test_a_click_moves_a_circles_centre_and_a_sines_offset():
+    from cosim.studies.references import Reference
+    c = Reference("reference", {"kind": "circle", "radius": 0.1, "period": 4.0})
+    assert c.set_point(0.05, -0.02) == [("reference.u_c", 0.05), ("reference.v_c", -0.02)]
+    for name, value in c.set_point(0.05, -0.02):
+        c.set_parameter(name.split(".")[1], value)
+    c.t0, c.h = 0.0, 1e-3
+    c.do_step(1000, 10)  # t = 1 s: a quarter turn
+    assert c.get_outputs() == pytest.approx([0.05, -0.02 + 0.1], abs=1e-15)
+    s = Reference("reference", {"kind": "sine", "amplitude": 0.1, "freq_hz": 0.5,
+                                "axis": "v"})
+    assert s.set_point(0.3, 0.04) == [("reference.offset", 0.04)]
+    with pytest.raises(cosim.ConfigurationError, match=r"no parameter 'axis' of the sine "
+                       r"reference \(expected one of: amplitude, freq_hz, offset\)"):
+        s.set_parameter("axis", 1.0)

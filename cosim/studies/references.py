@@ -55,11 +55,13 @@ class Reference(Signal):
         super().setup(h)
 
     def set_parameter(self, name: str, value) -> None:
-        if name == "kind" or name not in self.spec:
+        import inspect
+        builder = {"step": step, "sine": sine, "circle": circle}[self.spec["kind"]]
+        numeric = [p for p in inspect.signature(builder).parameters if p != "axis"]
+        if name not in numeric:
             raise ConfigurationError(self.name, f"no parameter '{name}' of the "
                                      f"{self.spec['kind']} reference", variable=name,
-                                     expected="one of: " + ", ".join(
-                                         k for k in self.spec if k != "kind"))
+                                     expected="one of: " + ", ".join(numeric))
         self.spec[name] = float(value)
         self._f = list(make(self.spec))
 
