@@ -556,13 +556,25 @@ class Master:
         for ob in observers:
             ob.start(self, n_end)
 
+        # per component: its plain connections (no delay, no modifier) as index triples,
+        # copied without a call, and the others, which go through Connection.value_at
+        plain = {c.name: [(conn.dst_port, conn.src.name, conn.src_port)
+                          for conn in conns_in[c.name]
+                          if not conn.delay and not conn.modifiers] for c in comps}
+        other = {c.name: [conn for conn in conns_in[c.name] if conn.delay or conn.modifiers]
+                 for c in comps}
+
         def deliver(c, k):
-            buf = inb[c.name]
-            for conn in conns_in[c.name]:
+            name = c.name
+            buf = inb[name]
+            for dp, sn, sp in plain[name]:
+                buf[dp] = out[sn][sp]
+            for conn in other[name]:
                 buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
             c.set_inputs(buf)
 
         stop = [n_end if n_end is not None else math.inf]
+        isfinite = math.isfinite
 
         def step(c, k, n):
             try:
@@ -582,11 +594,11 @@ class Master:
                                       time=self.t0 + k * h) from exc
             y = c.get_outputs()
             valid = k if c.feedthrough else k + n
-            for i, v in enumerate(y):
-                if not math.isfinite(v):
-                    raise SimulationError(c.name, "output is not finite",
-                                          variable=c.outputs[i], time=self.t0 + valid * h,
-                                          expected="a finite value")
+            if not all(map(isfinite, y)):
+                i = next(i for i, v in enumerate(y) if not isfinite(v))
+                raise SimulationError(c.name, "output is not finite",
+                                      variable=c.outputs[i], time=self.t0 + valid * h,
+                                      expected="a finite value")
             for conn in conns_out[c.name]:
                 conn.publish(valid, y[conn.src_port])
             return list(y)
