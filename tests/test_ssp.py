@@ -643,3 +643,19 @@ def test_simulate_replays_an_input_file_into_an_ssp_plant(plant_ssp, tmp_path):
         assert r.returncode == 0, r.stderr
         outs[name] = (tmp_path / name / "trajectory.csv").read_text()
     assert outs["ssp"] == outs["fmu"]
+
+
+def test_compare_models_and_run_take_the_coupling():
+    kw = dict(jobs=1, physical=False, plot=False)
+    a = cosim.compare_models(["lqr-step"], ["full", "linear"], "full", **kw)
+    b = cosim.compare_models(["lqr-step"], ["full", "linear"], "full", coupling="jacobi",
+                             **kw)
+    da = a.scenarios["lqr-step"]["models"]["linear"]["max_dev_m"]
+    db = b.scenarios["lqr-step"]["models"]["linear"]["max_dev_m"]
+    assert da != db  # every run took the other coupling, the reference's too
+    r = cosim.run_scenario("lqr-step", plant="linear", coupling="jacobi")
+    f = cosim.run_scenario("lqr-step", plant="full", coupling="jacobi")
+    want = float(np.hypot(r["u"] - f["u"], r["v"] - f["v"]).max())
+    assert db == pytest.approx(want, rel=1e-12)
+    with pytest.raises(cosim.ConfigurationError, match=r"coupling 'gauss' is unknown"):
+        cosim.compare_models(["lqr-step"], ["full"], coupling="gauss", **kw)

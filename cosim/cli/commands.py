@@ -38,7 +38,7 @@ def _cmd_compare(args) -> int:
                                 seed=args.seed, progress=not args.no_progress,
                                 mapping=_mapping(args.map), tol=args.tol,
                                 scheduler=args.scheduler, physical=not args.no_physical,
-                                out_dir=args.out)
+                                out_dir=args.out, coupling=args.coupling)
     for s in args.animate or ():
         comparison.animate(s, f"{args.out}/animation-{s}.gif")
     summary = comparison.summary()
@@ -316,6 +316,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="plant setting applied to every model, one per flag")
     c.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument("--coupling", choices=("feedthrough", "jacobi"), default=None,
+                   help="every run's coupling (default feedthrough, as the scenarios are "
+                        "designed; jacobi: libcosim's fixed-step algorithm)")
     c.set_defaults(func=_cmd_compare)
 
     sc = sub.add_parser("scenarios", help="list the named scenarios",
@@ -341,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "derivatives, i.e. linear-di)")
     r.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="plant setting, one per flag")
-    r.add_argument("--coupling", choices=("feedthrough", "jacobi"), default="feedthrough",
+    r.add_argument("--coupling", choices=("feedthrough", "jacobi"), default=None,
                    help="feedthrough (default): reference, sensor, controller and servo "
                         "pass their values on within the tick (docs/semantics.md); jacobi: "
                         "libcosim's fixed-step algorithm, each component on the values of "

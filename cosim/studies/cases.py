@@ -101,7 +101,7 @@ def replay_case(scenario, model: str, motion: dict, settings=None,
     from cosim.studies.scenarios import _settings
     t0 = time.perf_counter()
     scn = _scenario(scenario, None)
-    m = Master()
+    m = Master(coupling=scn.coupling)
     p = m.add(registry.plant(model, _settings(scn, model, settings), mapping=mapping))
     missing = [s for s in p.inputs if s not in motion]
     if missing:

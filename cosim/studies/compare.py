@@ -16,6 +16,8 @@ loop's own figures. :func:`compare_models` returns them as a :class:`Comparison`
 
 from __future__ import annotations
 
+import dataclasses
+
 import os
 import time
 
@@ -250,7 +252,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                    jobs: int = 1, *, settings=None, seed: int = 0, progress: bool = False,
                    mapping: dict | None = None, tol: float = 1e-3,
                    scheduler: str | None = None, physical: bool = True,
-                   out_dir: str | None = None, plot: bool = True) -> Comparison:
+                   out_dir: str | None = None, plot: bool = True,
+                   coupling: str | None = None) -> Comparison:
     """Run scenarios on several models and measure each against a reference model and
     against the physical ball.
 
@@ -290,6 +293,9 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         of runs goes on.
     plot : bool
         With ``out_dir``: draw the figures (default True).
+    coupling : {"feedthrough", "jacobi"}, optional
+        Every run's coupling (docs/semantics.md, "Couplings"; default the scenarios'
+        own, ``feedthrough``).
 
     Returns
     -------
@@ -325,9 +331,16 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             raise ConfigurationError("compare-models", f"unknown model '{m}'",
                                      variable="models", expected="a path to an FMU or one "
                                      "of: " + ", ".join(REGISTRY))
+    from cosim.core.master import COUPLINGS
+    if coupling is not None and coupling not in COUPLINGS:
+        raise ConfigurationError("compare-models", f"coupling {coupling!r} is unknown",
+                                 variable="coupling", expected=" or ".join(COUPLINGS))
+    # the scenarios as these runs run them (the coupling asked for)
+    scns = {s: SCENARIOS[s] if coupling is None else dataclasses.replace(
+        SCENARIOS[s], coupling=coupling) for s in scenarios}
     plan = {}
     for s in scenarios:
-        scn = SCENARIOS[s]
+        scn = scns[s]
         ms = list(models) if models is not None else list(scn.models)
         ref = reference_for(scn, ms, reference)
         if ref not in ms:
@@ -344,7 +357,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     runs_a = {}  # (scenario, model) -> task: the closed loops and the physical balls
     for s, (ref, ms, phys) in plan.items():
         for m in ms + ([phys] if phys is not None and phys not in ms else []):
-            runs_a[(s, m)] = ("run", (s, m, settings, seed, fmu_map(m)))
+            runs_a[(s, m)] = ("run", (scns[s], m, settings, seed, fmu_map(m)))
     t_start = time.perf_counter()
     workers = resolve_jobs(jobs)
     out_a, out_b = {}, {}
@@ -361,7 +374,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         if waiting[s]:
             return []
         ref, ms, phys = plan[s]
-        return list(second_round(SCENARIOS[s], ref, ms, phys, out_a, settings, seed,
+        return list(second_round(scns[s], ref, ms, phys, out_a, settings, seed,
                                  fmu_map, files=out_dir and (out_dir, plot)).items())
 
     # the engine's jobs are (key, task); the keys of runs_a are the first round's
@@ -373,7 +386,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     wall = time.perf_counter() - t_start
     report, closed = {}, {}
     for s, (ref, ms, phys) in plan.items():
-        report[s], closed[s] = scenario_block(SCENARIOS[s], ref, ms, phys, out_a, out_b)
+        report[s], closed[s] = scenario_block(scns[s], ref, ms, phys, out_a, out_b)
     claims = []
     ok_runs = {s: r for s, r in closed.items() if report[s]["status"] == "ok"}
     if all(f"beam-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):

@@ -59,7 +59,7 @@ def scenario_metrics(scn, d: dict, mu: float = MU_DEFAULT) -> dict:
 def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = True,
                  controller=None, settings: dict | None = None, progress=False,
                  raise_on_failure: bool = True, mapping: dict | None = None,
-                 coupling: str = "feedthrough", real_time: float | None = None,
+                 coupling: str | None = None, real_time: float | None = None,
                  stop_time: float | None = None, manipulations=None,
                  live: dict | None = None) -> Result:
     """Run the named scenario and return its record with the figures of merit.
@@ -90,9 +90,10 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     raise_on_failure : bool
         True (default) raises a failed run's error (with ``exc.result``); False returns
         the result with ``status`` and ``error`` set.
-    coupling : {"feedthrough", "jacobi"}
-        The master's coupling (docs/semantics.md, "Couplings"); the seeds' loops are
-        designed for ``feedthrough``, under ``jacobi`` every component adds a step.
+    coupling : {"feedthrough", "jacobi"}, optional
+        The master's coupling (docs/semantics.md, "Couplings"; default the scenario's
+        own, ``feedthrough``); the seeds' loops are designed for ``feedthrough``, under
+        ``jacobi`` every component adds a step.
     real_time : float, optional
         Pace the run to the wall clock at this factor (``Master.run``).
     stop_time : float, optional
@@ -135,7 +136,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                                  expected="one of: " + ", ".join(SCENARIOS))
     master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
                         mapping=mapping)
-    master.coupling = coupling
+    if coupling is not None:
+        master.coupling = coupling
     session = None
     if live is not None:
         from cosim.live import attach
@@ -192,7 +194,7 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
 
 def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
               servo: bool = True, settings: dict | None = None, plot: bool = True,
-              animate: bool = False, coupling: str = "feedthrough",
+              animate: bool = False, coupling: str | None = None,
               real_time: float | None = None, stop_time: float | None = None,
               manipulations=None, live: dict | None = None) -> dict:
     """``run NAME``: run the scenario, write trajectory.csv, summary.json, run.png and
@@ -212,7 +214,7 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     scn = SCENARIOS[name]
     summary = {"scenario": name, "description": scn.description,
                "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
-               "coupling": coupling,
+               "coupling": coupling or scn.coupling,
                "manipulations": [list(m) for m in result.manipulations],
                "status": result.status, "error": None if error is None else str(error),
                **result.metrics, "paper_claim": scn.paper_claim}

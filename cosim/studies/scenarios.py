@@ -68,6 +68,9 @@ class Scenario:
     # reference run's recorded plate motion (a quantising camera makes closed loops part
     # at the first differing reading, which is not the models' difference)
     headline: str = "closed loop"
+    # the master's coupling (docs/semantics.md, "Couplings"): the seeds' loops are
+    # designed for "feedthrough"; "jacobi" steps them as libcosim would
+    coupling: str = "feedthrough"
 
 
 SCENARIOS: dict[str, Scenario] = {}
@@ -298,7 +301,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
         SERVO_KEYS[k]: parse_float(k, settings.pop(k), "servo", finite=k != "servo.accel_limit")
         for k in list(settings) if k in SERVO_KEYS}})
     ball = Ball.from_settings(settings, RENTSCH_BALL)
-    m = Master(h=h, seed=seed)
+    m = Master(h=h, seed=seed, coupling=scn.coupling)
     m.add(references.Reference("reference", scn.reference), period=scn.controller_period)
     start = (float(settings.get("u0", 0.0)), float(settings.get("v0", 0.0)))
     factory = controller if controller is not None else controller_factory(scn, start)
@@ -359,7 +362,7 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     # the rate exact in the mean (a sampled acceleration would lag the motion by h/2).
     angle, rate, acc = tick_motion(lambda t: sign * f(t)[0], lambda t: sign * f(t)[1], h)
     signals = {"angle": angle, "rate": rate, "acc": acc}
-    m = Master(h=h, seed=seed)
+    m = Master(h=h, seed=seed, coupling=scn.coupling)
     m.add(Signal("plate", signals))
     m.add(Constant("level", {"zero": 0.0}))
     settings = _settings(scn, plant, settings)
@@ -464,7 +467,7 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
     settings = _settings(scn, plant, settings)
     ball = Ball.from_settings(settings, KER_BALL)
     ref = _ker_reference(scn.reference)
-    m = Master(h=h, seed=seed)
+    m = Master(h=h, seed=seed, coupling=scn.coupling)
     T = scn.controller_period
     m.add(Signal("reference", {"u_ref": lambda t: ref(t)[0][0],
                                "v_ref": lambda t: ref(t)[1][0]}), period=T)
