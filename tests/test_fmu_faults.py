@@ -14,6 +14,7 @@ import logging
 import multiprocessing
 import os
 
+import numpy as np
 import pytest
 
 from cosim import cli
@@ -515,3 +516,47 @@ def test_no_isolate_runs_the_fmu_in_the_masters_process(make, tmp_path):
     assert r.returncode == -signal.SIGSEGV
     r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 1 and "SIGSEGV" in r.stderr
+
+
+# --- several isolated FMUs in one child process (an SSP system's) -------------------------
+
+def _group_run(paths, T=1.0, coupling="jacobi"):
+    from cosim.fmi.isolated import ChildGroup
+    g = ChildGroup()
+    m = Master(h=H, coupling=coupling)
+    m.add(Signal("input", {"x": lambda t: X, "n": lambda t: N, "on": lambda t: ON}))
+    for i, p in enumerate(paths):
+        c = m.add(fmu(p, name=f"probe{i}", isolate=True, group=g))
+        g.set_period(c.name, 1)
+        for s in ("x", "n", "on"):
+            m.connect(f"input.{s}", f"probe{i}.{s}")
+    return m, g
+
+
+def test_fmus_in_one_process_run_as_each_in_its_own(make):
+    paths = [make(), make()]
+    m, g = _group_run(paths)
+    r = m.run(0.5)
+    alone = Master(h=H, coupling="jacobi")
+    alone.add(Signal("input", {"x": lambda t: X, "n": lambda t: N, "on": lambda t: ON}))
+    for i, p in enumerate(paths):
+        alone.add(fmu(p, name=f"probe{i}", isolate=True))
+        for s in ("x", "n", "on"):
+            alone.connect(f"input.{s}", f"probe{i}.{s}")
+    q = alone.run(0.5)
+    for s in q.signals:
+        assert np.array_equal(r[s], q[s]), s
+    assert g.owner is not None and g.owner._proc is None  # the one process ended
+    again = m.run(0.5)  # a second run: a fresh process, the same bits
+    for s in q.signals:
+        assert np.array_equal(again[s], q[s]), s
+
+
+def test_a_crash_of_one_fmu_in_a_shared_process_is_one_line(make):
+    m, g = _group_run([make(), make("segv_step 0.5")])
+    with pytest.raises(SimulationError, match=r"component 'probe0', t=0\.500 s: the FMU "
+                       r"process died with signal SIGSEGV during fmi2DoStep at t = 0\.5 s "
+                       r"\(.*\); the process stepped probe0, probe1 \(expected an FMU that "
+                       r"does not crash\)") as info:
+        m.run(1.0)
+    assert round(info.value.result.t_end / H) == 500

@@ -19,7 +19,7 @@ __all__ = ["fmu"]
 
 def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None = None,
         isolate: bool | None = None, step_timeout: float = 10.0, kind: str | None = None,
-        feedthrough: bool | dict | None = None, input_motion=None):
+        feedthrough: bool | dict | None = None, input_motion=None, group=None):
     """An FMU as a component: a plant, a controller, a sensor, anything with ports.
 
     Parameters
@@ -51,6 +51,10 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
         ``False`` (no output depends on an input of the same instant), ``True``, or
         ``{"y": ["u"]}`` per output by our port names (the outputs not named keep the
         declaration). Default: the declaration, by the rule of docs/semantics.md.
+    group : ChildGroup, optional
+        Isolated FMUs: share this group's child process with its other FMUs (one
+        round trip a tick for those due together; :class:`cosim.fmi.isolated.ChildGroup`,
+        what an SSP system's FMUs use).
     input_motion : object, optional
         Model Exchange: how the inputs move inside a communication step
         (``input_motion.bind(inputs)`` returns ``motion(w, tau)``; picklable, for the
@@ -110,4 +114,4 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     local = cls(f, name, **kw)
     if isolate is None:
         isolate = not is_built(f.path)
-    return IsolatedFMU(local, kw, step_timeout) if isolate else local
+    return IsolatedFMU(local, kw, step_timeout, group=group) if isolate else local

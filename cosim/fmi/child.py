@@ -32,6 +32,11 @@ def serve(rfd: int, wfd: int) -> None:
     out_len = 0
     step_len = -1
     read = os.read
+    # a child may run several FMUs of one system (cosim.fmi.isolated.ChildGroup): each
+    # in a slot; ``C`` chooses the slot the next message is for, ``G`` steps a batch
+    slots: dict[int, tuple] = {}   # slot -> (component, inputs struct)
+    batch = struct.Struct("<qI")
+    member = struct.Struct("<Iq")
     while True:
         try:
             data = read(rfd, 1 << 16)
@@ -56,6 +61,32 @@ def serve(rfd: int, wfd: int) -> None:
                     raise SimulationError(comp.name, f"step failed: {exc}",
                                           time=comp.t0 + tick * comp.h) from exc
                 wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
+            elif op == b"G":
+                tick, count = batch.unpack_from(data, 5)
+                at, ys = 5 + batch.size, []
+                for _ in range(count):
+                    slot, n = member.unpack_from(data, at)
+                    c, ins = slots[slot]
+                    at += member.size
+                    c.set_inputs(list(ins.unpack_from(data, at)))
+                    at += ins.size
+                    try:
+                        c.do_step(tick, n)
+                    except FMUEnded as exc:
+                        ys += list(c.get_outputs())
+                        reply(b"Y", pickle.dumps((slot, exc.time, exc.message, ys)))
+                        break
+                    except CosimError:
+                        raise
+                    except Exception as exc:  # as the master would name it
+                        raise SimulationError(c.name, f"step failed: {exc}",
+                                              time=c.t0 + tick * c.h) from exc
+                    ys += c.get_outputs()
+                else:
+                    wire.send(wfd, struct.pack(f"<Ic{len(ys)}d", 1 + 8 * len(ys), b"O", *ys))
+            elif op == b"C":
+                comp = slots[struct.unpack_from("<I", data, 5)[0]][0]
+                reply(b"V", pickle.dumps(None))
             elif op == b"S":
                 body = data[5:]
                 cfg = pickle.loads(body)
@@ -64,6 +95,7 @@ def serve(rfd: int, wfd: int) -> None:
                 comp.on_setup = lambda h: extra
                 comp.t0 = cfg.get("t0", 0.0)
                 comp.setup(cfg["h"])
+                slots[cfg.get("slot", 0)] = (comp, struct.Struct(f"<{len(comp.inputs)}d"))
                 step = struct.Struct(f"<qq{len(comp.inputs)}d")
                 step_len = 5 + step.size
                 out = struct.Struct(f"<Ic{len(comp.outputs)}d")
@@ -84,8 +116,13 @@ def serve(rfd: int, wfd: int) -> None:
             elif op == b"T":
                 if comp is not None:
                     comp.terminate()
+                for slot, (c, _) in list(slots.items()):
+                    if c is comp:
+                        del slots[slot]
                 reply(b"V", pickle.dumps(None))
-                break
+                if not slots:  # the last FMU of the process
+                    break
+                comp = None
         except CosimError as exc:
             reply(b"E", wire.error_fields(exc))
         except Exception as exc:  # a read of a variable that is not there, ...

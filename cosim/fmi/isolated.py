@@ -42,7 +42,7 @@ from cosim.core.errors import SimulationError
 from cosim.fmi import wire
 from cosim.fmi.instance import end_of_simulation
 
-__all__ = ["IsolatedFMU"]
+__all__ = ["IsolatedFMU", "ChildGroup"]
 
 #: seconds allowed for the child's interpreter to start and import fmpy (not step time)
 START_TIMEOUT = 60.0
@@ -129,7 +129,10 @@ class IsolatedFMU(Component):
         Seconds of wall time a call may take before the child is killed.
     """
 
-    def __init__(self, local, kw: dict, step_timeout: float = 10.0):
+    def __init__(self, local, kw: dict, step_timeout: float = 10.0, group=None):
+        self.group = group
+        self.slot = group.join(self) if group is not None else 0
+        self._ended_at = None  # a grouped FMU's end, found in another's batch
         self.local = local
         self.name, self.path, self.file = local.name, local.path, local.file
         self.kind = local.kind
@@ -249,13 +252,21 @@ class IsolatedFMU(Component):
         self.events = []
         self.h = h
         self.w = list(self.local.w)
-        self._start_child()
-        op, body = self._call(b"", "the start of the FMU process", 0.0, START_TIMEOUT)
+        host = self.group.host() if self.group is not None else None
+        if host is None:
+            self._start_child()
+            op, body = self._call(b"", "the start of the FMU process", 0.0, START_TIMEOUT)
+            if self.group is not None:
+                self.group.hosted_by(self)
+        else:  # the process of the system's other FMUs
+            self._share(host)
         extra = dict(self.on_setup(h)) if self.on_setup is not None else {}
         # the flag as the master has set it for this run (the jacobi coupling clears it)
         kw = {**self._kw, "feedthrough": self.feedthrough}
         cfg = {"cls": type(self.local), "path": self.path, "name": self.name, "kw": kw,
-               "h": h, "extra": extra, "t0": self.t0}
+               "h": h, "extra": extra, "t0": self.t0, "slot": self.slot}
+        if self.group is not None:
+            self.group._joined(self)
         init = "fmi3Instantiate" if self.file.fmi3 else "fmi2Instantiate"
         op, body = self._call(wire.pack(b"S", pickle.dumps(cfg)),
                               f"set-up ({init}, initialisation)", 0.0)
@@ -274,7 +285,24 @@ class IsolatedFMU(Component):
     def set_inputs(self, values) -> None:
         self.w = values
 
+    def _share(self, host: "IsolatedFMU") -> None:
+        """Use ``host``'s child process (one process for the FMUs of a group)."""
+        self._proc, self._rfd, self._wfd, self._poll = (host._proc, host._rfd, host._wfd,
+                                                        host._poll)
+        self._pinned = False
+        self._finalizer = host._finalizer
+
+    def _choose(self) -> None:
+        """A message for a grouped FMU's slot follows (not for the step: it names it)."""
+        if self.group is not None:
+            op, body = self._call(wire.pack(b"C", struct.pack("<I", self.slot)),
+                                  "a choice of FMU", 0.0)
+            self._answer(op, body, 0.0)
+
     def do_step(self, tick: int, n: int) -> None:
+        if self.group is not None:
+            self.group.step(self, tick, n)
+            return
         # the hot path, inlined: one write, one poll (the timeout), one read
         msg = self._head.pack(self._len, b"D", tick, n, *self.w)
         try:
@@ -303,16 +331,19 @@ class IsolatedFMU(Component):
 
     def settle(self) -> None:
         """The child's outputs for the inputs just set, at the start time."""
+        self._choose()
         op, body = self._call(wire.pack(b"P", pickle.dumps(list(self.w))),
                               "the start values", self.t0)
         self._y = pickle.loads(self._answer(op, body, self.t0))
 
     def read(self, names) -> list[float]:
         """Values of FMU variables by name, read in the child."""
+        self._choose()
         op, body = self._call(wire.pack(b"R", pickle.dumps(list(names))), "a read", 0.0)
         return pickle.loads(self._answer(op, body, 0.0))
 
     def set_value(self, name: str, value) -> None:
+        self._choose()
         op, body = self._call(wire.pack(b"W", pickle.dumps((name, value))), "a set", 0.0)
         self._answer(op, body, 0.0)
 
@@ -320,6 +351,7 @@ class IsolatedFMU(Component):
         if self._proc is None:
             return
         try:
+            self._choose()
             # the events the FMU had (a Model Exchange FMU's), before the child ends
             op, body = self._call(wire.pack(b"L"), "the list of events", 0.0)
             self.events = pickle.loads(self._answer(op, body, 0.0))
@@ -329,10 +361,132 @@ class IsolatedFMU(Component):
             op, body = self._call(wire.pack(b"T"), "fmiTerminate", 0.0)
         except SimulationError:
             pass  # killed or died: nothing left to end
-        finally:
-            if self._proc is not None:
-                try:
-                    self._proc.wait(timeout=self.step_timeout)
-                except subprocess.TimeoutExpired:
-                    self._kill()
-            self._close()
+        if self.group is not None:
+            if not self.group.release(self):
+                self._proc = None  # the group's other FMUs still run in the process
+                return
+            # the last one closes the process (its reaper and pin are the host's)
+            host = self.group.owner
+            self._finalizer, self._pinned = host._finalizer, host._pinned
+            host._pinned = False
+        if self._proc is not None:
+            try:
+                self._proc.wait(timeout=self.step_timeout)
+            except subprocess.TimeoutExpired:
+                self._kill()
+        self._close()
+
+
+class ChildGroup:
+    """One child process for several isolated FMUs (the FMUs of an SSP system), and one
+    round trip a tick for those due together.
+
+    Every component without feedthrough that is due at a tick has its inputs delivered
+    before the first of them steps (docs/semantics.md; under the jacobi coupling that is
+    every component), so the first one's step sends a batch (``G``) with all of them and
+    the others find their outputs there: one wake-up of the child instead of one per FMU.
+    A component with feedthrough steps alone. A crash or a hang of any FMU of the group
+    ends the run as for one FMU, named by the component whose step saw it.
+
+    Parameters
+    ----------
+    periods : dict, optional
+        ``{component: period in ticks}``; set later with :meth:`set_period` (default 1).
+    """
+
+    def __init__(self):
+        self.members: list = []
+        self.period: dict[str, int] = {}
+        self.owner = None
+        self._live: set = set()
+        self._done_tick = None
+        self._done: set = set()
+        self._structs: dict = {}
+
+    def join(self, member) -> int:
+        self.members.append(member)
+        return len(self.members) - 1
+
+    def set_period(self, name: str, ticks: int) -> None:
+        self.period[name] = int(ticks)
+
+    def host(self):
+        """The member whose child process the group uses, or None (start one)."""
+        owner = self.owner
+        if owner is not None and owner._proc is not None and owner._proc.poll() is None:
+            return owner
+        return None
+
+    def hosted_by(self, member) -> None:
+        self.owner = member
+        self._live = set()
+
+    def release(self, member) -> bool:
+        """``member`` has ended its FMU; True if it was the last in the process."""
+        self._live.discard(member.slot)
+        return not self._live
+
+    def _joined(self, member) -> None:
+        self._live.add(member.slot)
+
+    def step(self, member, tick: int, n: int) -> None:
+        if self._done_tick == tick and member.slot in self._done:
+            self._done.discard(member.slot)
+            if member._ended_at is not None:
+                t, message, member._ended_at = *member._ended_at, None
+                end_of_simulation(member, t, message)
+            return
+        due = [m for m in self.members if m._proc is not None and not m.feedthrough
+               and tick % self.period.get(m.name, 1) == 0] if not member.feedthrough \
+            else [member]
+        if member not in due:
+            due = [member]
+        key = tuple(m.slot for m in due)
+        fmt = self._structs.get(key)
+        if fmt is None:
+            fmt = self._structs[key] = struct.Struct(
+                "<Icq I" + "".join(f"Iq{len(m.inputs)}d" for m in due))
+        args = []
+        for m in due:
+            args += [m.slot, self.period.get(m.name, 1) if m is not member else n, *m.w]
+        msg = fmt.pack(fmt.size - 4, b"G", tick, len(due), *args)
+        t = member.t0 + tick * member.h
+        names = ", ".join(m.name for m in due)
+        try:
+            try:
+                os.write(member._wfd, msg)
+            except (BrokenPipeError, ConnectionResetError):
+                raise member._died(member._step_fn, t) from None
+            wait = member._wait(member.step_timeout, member._step_fn, t)
+            wait()
+            try:
+                data = wire.recv_exactly(member._rfd, os.read(member._rfd, 1 << 16), wait)
+            except (EOFError, BrokenPipeError, ConnectionResetError):
+                raise member._died(member._step_fn, t) from None
+        except SimulationError as exc:  # the process of several FMUs: say which stepped
+            if len(due) == 1:
+                raise
+            raise SimulationError(member.name, f"{exc.detail}; the process stepped {names}",
+                                  time=exc.time, expected=exc.expected) from None
+        op, body = data[4:5], data[5:]
+        if op == b"Y":  # an FMU of the batch ended the simulation
+            slot, t_end, message, ys = pickle.loads(body)
+        elif op == b"O":
+            slot, ys = None, struct.unpack_from(f"<{(len(data) - 5) // 8}d", data, 5)
+        else:
+            member._answer(op, body, t)  # raises the child's error
+        at = 0
+        self._done_tick, self._done = tick, set()
+        for m in due:
+            k = len(m.outputs)
+            if at + k <= len(ys):
+                m._y = list(ys[at:at + k])
+            at += k
+            if m is not member:
+                self._done.add(m.slot)
+            if slot is not None and m.slot == slot:
+                m._ended_at = (t_end, message)
+                break
+        if member._ended_at is not None:
+            t_e, message, member._ended_at = *member._ended_at, None
+            end_of_simulation(member, t_e, message)

@@ -131,7 +131,9 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
     """
     from cosim.fmi import fmu
     from cosim.fmi.archive import FMUFile
+    from cosim.fmi.isolated import ChildGroup
     system = read_ssp(path)
+    group = ChildGroup()  # the system's isolated FMUs share one child process
     chosen = choose_coupling(system, coupling)
     _apply_settings(system, dict(settings or {}))
     for name, value in system.top_values.items():
@@ -163,8 +165,9 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
                                expected="a parameter of the FMU")
         try:
             c = fmu(comp.source, name=comp.name, settings=comp.parameters, isolate=isolate,
-                    kind=comp.kind, step_timeout=step_timeout)
+                    kind=comp.kind, step_timeout=step_timeout, group=group)
             master.add(c, period=comp.step_hint)
+            group.set_period(comp.name, master.period[comp.name])
         except ConfigurationError as exc:
             what = f"{element}, variable '{exc.variable}'" if exc.variable else element
             raise SSPError(system.file, what, exc.detail, expected=exc.expected) from None
