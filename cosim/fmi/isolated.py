@@ -455,14 +455,20 @@ class ChildGroup:
         try:
             try:
                 os.write(member._wfd, msg)
+                ready = member._poll.poll(member._timeout_ms)
+                data = os.read(member._rfd, 1 << 16) if ready else b""
             except (BrokenPipeError, ConnectionResetError):
                 raise member._died(member._step_fn, t) from None
-            wait = member._wait(member.step_timeout, member._step_fn, t)
-            wait()
-            try:
-                data = wire.recv_exactly(member._rfd, os.read(member._rfd, 1 << 16), wait)
-            except (EOFError, BrokenPipeError, ConnectionResetError):
-                raise member._died(member._step_fn, t) from None
+            if not ready:
+                member._wait(member.step_timeout, member._step_fn, t)()  # raises
+            if not data:
+                raise member._died(member._step_fn, t)
+            if len(data) < 5 or len(data) < 4 + wire.HEAD.unpack_from(data)[0]:
+                wait = member._wait(member.step_timeout, member._step_fn, t)
+                try:  # a long reply, in parts
+                    data = wire.recv_exactly(member._rfd, data, wait)
+                except (EOFError, BrokenPipeError, ConnectionResetError):
+                    raise member._died(member._step_fn, t) from None
         except SimulationError as exc:  # the process of several FMUs: say which stepped
             if len(due) == 1:
                 raise
