@@ -33,9 +33,10 @@ def test_frames_follow_simulated_time_and_models_overlay(tmp_path):
 
 
 def test_run_animate_writes_the_gif(tmp_path):
+    # 1.2 s of the scenario (its step at 0.5 s included): the GIF's frames cost the time
     r = subprocess.run([sys.executable, "-m", "cosim", "run", "lqr-step", "--plant", "linear",
-                        "--animate", "--out", "o"], cwd=tmp_path, capture_output=True,
-                       text=True, timeout=300)
+                        "--animate", "--stop-time", "1.2", "--out", "o"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     im = Image.open(tmp_path / "o" / "animation.gif")
-    assert im.n_frames == 76             # 5 s at 15 frames a second, t = 0 included
+    assert im.n_frames == 19             # 1.2 s at 15 frames a second, t = 0 included
