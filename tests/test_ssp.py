@@ -659,3 +659,13 @@ def test_compare_models_and_run_take_the_coupling():
     assert db == pytest.approx(want, rel=1e-12)
     with pytest.raises(cosim.ConfigurationError, match=r"coupling 'gauss' is unknown"):
         cosim.compare_models(["lqr-step"], ["full"], coupling="gauss", **kw)
+
+
+def test_a_second_run_with_an_ssp_plant_starts_afresh_and_gives_the_same_bits(plant_ssp):
+    from cosim.studies.scenarios import SCENARIOS, build
+    m, _ = build(SCENARIOS["lqr-step"], plant_ssp)
+    a = m.run(1.0, record=["plant.u", "plant.F_n"])
+    b = m.run(1.0, record=["plant.u", "plant.F_n"])
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s]), s
+    assert a["plant.F_n"][0] == b["plant.F_n"][0]  # the same initial inputs

@@ -28,7 +28,7 @@ from typing import Callable
 
 from cosim import models as M
 from cosim.core.errors import ConfigurationError
-from cosim.core.settings import check_keys, parse_float, parse_int
+from cosim.core.settings import check_keys, parse_bool, parse_float, parse_int
 from cosim.models.ball import BALL_KEYS
 from cosim.plants.analytic import ModelPlant
 
@@ -179,10 +179,12 @@ def _ssp_plant(path: str, settings: dict, name: str, mapping, initial_inputs):
         raise ConfigurationError(name, f"plant '{path}' takes no variable mapping",
                                  variable="mapping", expected="top-level connectors named "
                                  "as the plant's signals")
-    iso = settings.pop(ISOLATE, None)
-    settings.pop(STEP_TIMEOUT, None)
-    isolate = None if iso is None else str(iso).lower() in ("1", "true", "yes")
-    return SystemComponent(path, name, settings, initial_inputs, isolate=isolate)
+    isolate = settings.pop(ISOLATE, None)
+    if isolate is not None:
+        isolate = parse_bool(ISOLATE, isolate, name)
+    timeout = parse_float(STEP_TIMEOUT, settings.pop(STEP_TIMEOUT, 10.0), name)
+    return SystemComponent(path, name, settings, initial_inputs, isolate=isolate,
+                           step_timeout=timeout)
 
 
 def _analytic(cls, ic_keys: tuple[str, ...], kind: str, default_ball=M.Ball()):

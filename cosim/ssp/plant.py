@@ -16,6 +16,7 @@ Settings are the top-level parameter connectors by name (``ball.m``, ``u0``, ...
 from __future__ import annotations
 
 from cosim.core.component import Component
+from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.ssp.reader import SSPError, read_ssp
 
@@ -40,7 +41,7 @@ class SystemComponent(Component):
         Top-level parameter connectors (or ``component.parameter``) by name.
     initial_inputs : dict, optional
         The inputs at t = 0, by connector name.
-    coupling, isolate
+    coupling, isolate, step_timeout
         As :func:`cosim.ssp.load_ssp` (the coupling inside the system).
     """
 
@@ -48,9 +49,10 @@ class SystemComponent(Component):
 
     def __init__(self, path, name: str = "plant", settings: dict | None = None,
                  initial_inputs: dict | None = None, coupling: str | None = None,
-                 isolate: bool | None = None):
+                 isolate: bool | None = None, step_timeout: float = 10.0):
         self.name, self.path = name, str(path)
         self._settings, self._coupling, self._isolate = dict(settings or {}), coupling, isolate
+        self._step_timeout = step_timeout
         system = read_ssp(self.path)  # checked now, before any FMU is loaded
         self._external = [(link.src, link.dst, link.modifiers) for link in system.links
                           if link.external]
@@ -71,38 +73,44 @@ class SystemComponent(Component):
             if n not in self.inputs:
                 raise ConfigurationError(name, f"no input '{n}'", variable=n,
                                          expected="one of: " + ", ".join(self.inputs))
-        self.w = [float(start.get(n, 0.0)) for n in self.inputs]
+        self._w0 = [float(start.get(n, 0.0)) for n in self.inputs]
+        self.w = list(self._w0)
         self._y = [0.0] * len(self.outputs)
         self._steps = None
         self.master = None
         self._build(h=None)  # refuses bad settings now, not at the first run
 
     def _build(self, h):
+        """The system's master at the base step ``h`` (None: the SSD's), its FMUs'
+        inputs starting from the initial inputs (an FMU's outputs at t0, a contact
+        force, may depend on them)."""
         from cosim.ssp.system import load_ssp
-        # the inputs at t0 are start values of the inputs they feed (an FMU's outputs at
-        # t0, a contact force, may depend on them)
-        value = dict(zip(self.inputs, self.w))
-        starts = {}
-        for src, dst, mods in self._external:
-            v = float(value[src])
-            for mod in mods:
-                v = mod.apply(v)
-            starts[dst] = v
+        value = dict(zip(self.inputs, self._w0))
+        starts = {dst: apply_chain(mods, value[src]) for src, dst, mods in self._external}
         m = load_ssp(self.path, coupling=self._coupling, h=h,
-                     settings={**starts, **self._settings}, isolate=self._isolate)
+                     settings={**starts, **self._settings}, isolate=self._isolate,
+                     step_timeout=self._step_timeout)
         system = m.ssp
-        self._in = [[(link.dst.split(".", 1), link.modifiers) for link in system.links
+
+        def port(signal, side):
+            comp, name = signal.split(".", 1)
+            c = m.components[comp]
+            return comp, (c.input_index(name) if side == "in" else c.output_index(name))
+        # per input the inner inputs it feeds, per output its source: (component, index,
+        # modifiers), looked up once, not every tick
+        self._in = [[(*port(link.dst, "in"), link.modifiers) for link in system.links
                      if link.external and link.src == n] for n in self.inputs]
-        self._out = [(system.outputs[n][0].split(".", 1), system.outputs[n][1])
+        self._out = [(*port(system.outputs[n][0], "out"), system.outputs[n][1])
                      for n in self.outputs]
         self.master = m
-        return m
 
     def setup(self, h: float) -> None:
         self.terminate()
         self.h = h
-        m = self._build(h)
-        self._steps = m.steps(self.t0)
+        self.w = list(self._w0)  # every run from the initial inputs
+        if self.master.h != h:
+            self._build(h)
+        self._steps = self.master.steps(self.t0)
         next(self._steps)  # set up, outputs of t0 published
         self._push(self.w)
         self._pull()
@@ -110,21 +118,12 @@ class SystemComponent(Component):
     def _push(self, values) -> None:
         inb = self.master.input_values
         for value, targets in zip(values, self._in):
-            for (comp, port), mods in targets:
-                v = float(value)
-                for mod in mods:
-                    v = mod.apply(v)
-                inb[comp][self.master.components[comp].input_index(port)] = v
+            for comp, i, mods in targets:
+                inb[comp][i] = apply_chain(mods, float(value))
 
     def _pull(self) -> None:
         out = self.master.output_values
-        y = []
-        for (comp, port), mods in self._out:
-            v = out[comp][self.master.components[comp].output_index(port)]
-            for mod in mods:
-                v = mod.apply(v)
-            y.append(v)
-        self._y = y
+        self._y = [apply_chain(mods, out[comp][i]) for comp, i, mods in self._out]
 
     def set_inputs(self, values) -> None:
         self.w = list(values)
