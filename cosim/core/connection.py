@@ -18,7 +18,14 @@ import numpy as np
 from cosim.core.errors import ConfigurationError
 
 __all__ = ["Modifier", "GaussianNoise", "Quantize", "Saturate", "Linear", "Mapping",
-           "Connection"]
+           "Connection", "apply_chain"]
+
+
+def apply_chain(modifiers, value):
+    """``value`` through ``modifiers`` in order (a connection's chain, an SSP path's)."""
+    for m in modifiers:
+        value = m.apply(value)
+    return value
 
 
 class Modifier:
@@ -137,6 +144,4 @@ class Connection:
             value = hist[0][1] if hist and hist[0][0] <= due else self._initial
         else:
             value = current
-        for m in self.modifiers:
-            value = m.apply(value)
-        return value
+        return apply_chain(self.modifiers, value)

@@ -32,7 +32,7 @@ import time as _time
 import numpy as np
 
 from cosim.core.component import Component
-from cosim.core.connection import Connection
+from cosim.core.connection import Connection, apply_chain
 from cosim.core.errors import (ConfigurationError, CosimError, Interrupted, RunEnded,
                                SimulationError)
 from cosim.core.manipulation import Schedule
@@ -356,13 +356,9 @@ class Master:
         # process's start, is not stepping); a run that fails in set-up has none
         self._t_loop = None
         self._ended = None  # the RunEnded of a component that ended the run itself
-        # under the jacobi coupling every component is stepped as one without
-        # feedthrough for this run (an FMU then reads its outputs after its step)
-        declared = {c.name: c.feedthrough for c in comps}
+        self.applied = []   # the manipulations this run applied
+        declared = self._uncouple(comps)
         try:
-            if self.coupling == "jacobi":
-                for c in comps:
-                    c.feedthrough = False
             try:
                 t0 = float(start_time)
             except (TypeError, ValueError):
@@ -392,7 +388,7 @@ class Master:
             self.pacer = pacer
             manips = ([Schedule(manipulations, self)] if manipulations else []) \
                 + list(self.manipulators)
-            applied = self.applied = []
+            applied = self.applied
             if progress is True:
                 from cosim.core.progress import TickProgress
                 bar = progress = TickProgress("run")
@@ -430,8 +426,7 @@ class Master:
                     pass
             if bar is not None:
                 bar.close()
-            for c in comps:
-                c.feedthrough = declared[c.name]
+            self._restore(declared)
         wall = 0.0 if self._t_loop is None else _time.perf_counter() - self._t_loop
         status = "ok" if error is None else getattr(error, "status", "failed")
         if error is None and self._ended is not None:
@@ -450,7 +445,7 @@ class Master:
                                key=lambda e: e[1])
         if pacer is not None:
             result.metrics["real_time"] = pacer.report()
-        result.manipulations = list(getattr(self, "applied", []))
+        result.manipulations = list(self.applied)
         self.pacer = None
         if error is None and self._ended is not None:  # a normal end, told once
             e = self._ended
@@ -488,12 +483,9 @@ class Master:
         observers, no stop: the holder decides when to stop.
         """
         comps = list(self.components.values())
-        declared = {c.name: c.feedthrough for c in comps}
         self._ended = None
+        declared = self._uncouple(comps)
         try:
-            if self.coupling == "jacobi":
-                for c in comps:
-                    c.feedthrough = False
             self.t0 = float(start_time)
             ft = self._prepare(comps)
             yield from self._ticks(comps, ft, None, [], None)
@@ -503,7 +495,23 @@ class Master:
                     c.terminate()
                 except Exception:  # terminate must not hide the holder's own error
                     pass
-                c.feedthrough = declared[c.name]
+            self._restore(declared)
+
+    def _uncouple(self, comps) -> list:
+        """Set the components' feedthrough flags as the coupling steps them for one run
+        and return the declared ones (for :meth:`_restore`): under jacobi every component
+        is stepped as one without feedthrough (an FMU then reads its outputs after its
+        step)."""
+        declared = [(c, c.feedthrough) for c in comps]
+        if self.coupling == "jacobi":
+            for c in comps:
+                c.feedthrough = False
+        return declared
+
+    @staticmethod
+    def _restore(declared) -> None:
+        for c, flag in declared:
+            c.feedthrough = flag
 
     def _settle(self, comps, conns_in, out, inb) -> None:
         """The start values along the connections, as libcosim's initialisation: as many
@@ -516,10 +524,8 @@ class Master:
             for c in settling:
                 buf = inb[c.name]
                 for conn in conns_in[c.name]:
-                    value = now[conn.src.name][conn.src_port]
-                    for m in conn.modifiers:
-                        value = m.apply(value)
-                    buf[conn.dst_port] = value
+                    buf[conn.dst_port] = apply_chain(conn.modifiers,
+                                                     now[conn.src.name][conn.src_port])
                 c.set_inputs(buf)
                 try:
                     c.settle()

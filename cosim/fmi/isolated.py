@@ -451,7 +451,6 @@ class ChildGroup:
             args += [m.slot, self.period.get(m.name, 1) if m is not member else n, *m.w]
         msg = fmt.pack(fmt.size - 4, b"G", tick, len(due), *args)
         t = member.t0 + tick * member.h
-        names = ", ".join(m.name for m in due)
         try:
             try:
                 os.write(member._wfd, msg)
@@ -472,6 +471,7 @@ class ChildGroup:
         except SimulationError as exc:  # the process of several FMUs: say which stepped
             if len(due) == 1:
                 raise
+            names = ", ".join(m.name for m in due)
             raise SimulationError(member.name, f"{exc.detail}; the process stepped {names}",
                                   time=exc.time, expected=exc.expected) from None
         op, body = data[4:5], data[5:]

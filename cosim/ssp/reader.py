@@ -23,6 +23,7 @@ import re
 import zipfile
 from dataclasses import dataclass, field
 
+from cosim.core.connection import Linear, Mapping, apply_chain
 from cosim.core.errors import ConfigurationError
 
 __all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "ssp_kind", "OSP_TYPE",
@@ -228,7 +229,6 @@ def _units(root, file) -> dict:
 def _unit_conversion(file, element: str, units: dict, a: str | None, b: str | None):
     """The Linear modifier that converts a value in unit ``a`` to unit ``b`` (None if none
     is needed)."""
-    from cosim.core.connection import Linear
     if not a or not b or a == b:
         return None
     for u in (a, b):
@@ -307,7 +307,6 @@ def _parameter_set(ps, file) -> dict:
 
 def _mapping(root, file, units) -> dict:
     """``{source name: (target name, modifiers)}`` of an ssm:ParameterMapping."""
-    from cosim.core.connection import Linear
     out = {}
     for m in _kids(root, "MappingEntry"):
         src, dst = m.get("source"), m.get("target")
@@ -376,7 +375,6 @@ def _step_hint(el, file, where) -> float | None:
 
 
 def _transformation(c, file, element):
-    from cosim.core.connection import Linear, Mapping
     mods = []
     for t in _kids(c):
         tag = _local(t)
@@ -523,7 +521,7 @@ class _Reader:
                            f"'{b.name}'{_where(c)}", expected="an output (or a system's "
                            "input) to an input or parameter")
         mods = _transformation(c, file, element)
-        mapped = any(type(m).__name__ == "Mapping" for m in mods)
+        mapped = any(isinstance(m, Mapping) for m in mods)
         if a.type and b.type and a.type != b.type and not mapped:
             raise SSPError(file, element, f"connects a {a.type} to a {b.type}{_where(c)}",
                            expected="connectors of one type")
@@ -659,8 +657,7 @@ def _assign(system: System, r: _Reader, scope, name, value, unit, mods, path) ->
         conv = _unit_conversion(file, f"parameter '{name}'", r.units, unit, conn.unit)
         mods = list(mods) + ([conv] if conv is not None else [])
     if isinstance(value, float):
-        for m in mods:
-            value = m.apply(value)
+        value = apply_chain(mods, value)
     if scope[0] == "comp":
         system.components[scope[1]].parameters[name] = value
     elif scope == ("sys", ""):

@@ -18,6 +18,7 @@ import json
 import os
 from dataclasses import dataclass
 
+from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.core.master import COUPLINGS, Master
 from cosim.ssp.reader import SSPError, System, read_ssp, ssp_kind
@@ -138,12 +139,9 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
     _apply_settings(system, dict(settings or {}))
     for name, value in system.top_values.items():
         for comp, conn, mods in system.top_parameters.get(name, ()):
-            v = value
-            if isinstance(v, (int, float)) and not isinstance(v, bool) and mods:
-                v = float(v)
-                for m in mods:
-                    v = m.apply(v)
-            system.components[comp].parameters[conn] = v
+            if isinstance(value, (int, float)) and not isinstance(value, bool) and mods:
+                value = apply_chain(mods, float(value))
+            system.components[comp].parameters[conn] = value
     step = h if h is not None else (system.base_step or 1e-3)
     try:
         master = Master(h=step, seed=seed, coupling=chosen)

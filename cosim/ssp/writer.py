@@ -24,7 +24,7 @@ from cosim.core.connection import Linear, Mapping
 from cosim.core.errors import ConfigurationError
 from cosim.ssp.reader import OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME, ssp_kind
 
-__all__ = ["to_ssp", "SSD_NS", "SSC_NS", "SSV_NS"]
+__all__ = ["to_ssp", "fmu_of", "SSD_NS", "SSC_NS", "SSV_NS"]
 
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -35,7 +35,7 @@ def _ssp_type(var) -> str:
     return ssp_kind(var.type)
 
 
-def _fmu_of(c):
+def fmu_of(c):
     """The in-process FMU component behind ``c`` (an isolated one's local twin), or None."""
     local = getattr(c, "local", c)
     return local if hasattr(local, "file") and hasattr(local, "ports") else None
@@ -120,7 +120,7 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
     sources: dict[str, str] = {}   # FMU path -> its name in the archive
     var_of = {}                    # (component, port) -> FMU variable
     for cname, c in master.components.items():
-        f = _fmu_of(c)
+        f = fmu_of(c)
         if f is None:
             raise ConfigurationError(cname, f"is a {type(c).__name__}, not an FMU: an SSP "
                                      "holds FMUs only", variable="component",

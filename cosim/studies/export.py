@@ -17,7 +17,7 @@ from cosim.blocks.sources import Signal
 from cosim.controllers.state_feedback import StateFeedback
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
-from cosim.ssp.writer import to_ssp
+from cosim.ssp.writer import fmu_of, to_ssp
 from cosim.studies import scenarios
 
 __all__ = ["export_scenario", "fmu_loop"]
@@ -38,7 +38,7 @@ def _twin(c, scn, h: float, version: str):
     an FMU already)."""
     from cosim.fmi import fmu
     from cosim.fmi.build import build
-    if hasattr(getattr(c, "local", c), "file"):
+    if fmu_of(c) is not None:
         return c
     if isinstance(c, Signal) and c.name == "reference":
         spec = getattr(c, "spec", scn.reference)
