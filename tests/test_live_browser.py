@@ -50,12 +50,12 @@ def _wait(cond, timeout=15.0, step=0.05):
 def test_the_page_shows_the_run_pauses_steers_and_stops(browser):
     from selenium.webdriver.common.action_chains import ActionChains
     from selenium.webdriver.common.by import By
-    urls, box, sessions = [], {}, []
+    urls, box = [], {}
 
     def run():
         box["r"] = cosim.run_scenario("lqr-step", plant="linear", real_time=1.0,
                                       stop_time=30.0,
-                                      live={"on_url": urls.append, "keep": sessions.append})
+                                      live={"on_url": urls.append})
     th = threading.Thread(target=run)
     th.start()
     try:
@@ -88,12 +88,12 @@ def test_the_page_shows_the_run_pauses_steers_and_stops(browser):
         browser.find_element(By.ID, "stop").click()
         th.join(30)
     finally:
-        if th.is_alive():
-            for s in sessions:
-                s.view.command({"cmd": "stop"})
-            th.join(30)
-        for s in sessions:
-            s.close()
+        if th.is_alive():  # a failed check: stop the run from the page (else it ends at 30 s)
+            try:
+                browser.execute_script("window.sendCommand({cmd: 'stop'})")
+            except Exception:
+                pass
+            th.join(40)
     r = box["r"]
     assert r.status == "stopped"
     for d in drawn:

@@ -59,6 +59,11 @@ class Result:
         a Model Exchange FMU's ``state``, ``time``, ``step`` and ``input`` events, a
         contact plant's phase changes (``roll -> fly``, ...).
 
+    Attributes
+    ----------
+    manipulations : list of (tick, input, value)
+        The manipulations the run applied (``Master.run``), in order; empty by default.
+
     Examples
     --------
     >>> import numpy as np
@@ -75,6 +80,7 @@ class Result:
         self.h = float(h)
         self.t0 = float(t0)
         self.events = list(events or [])
+        self.manipulations: list = []
         self.ticks = np.asarray(ticks, dtype=np.int64)
         self._columns = dict(columns)
         self.status = status

@@ -303,28 +303,33 @@ class IsolatedFMU(Component):
         if self.group is not None:
             self.group.step(self, tick, n)
             return
-        # the hot path, inlined: one write, one poll (the timeout), one read
-        msg = self._head.pack(self._len, b"D", tick, n, *self.w)
+        data = self._exchange(self._head.pack(self._len, b"D", tick, n, *self.w), tick)
+        if len(data) == self._reply_len and data[4] == 79:  # b"O": the outputs
+            self._y = list(self._out.unpack_from(data, 5))
+            return
+        self._answer(data[4:5], data[5:], self.t0 + tick * self.h)
+
+    def _exchange(self, msg: bytes, tick: int) -> bytes:
+        """A step's round trip, the hot path: one write, one poll (the timeout), one
+        read; the whole reply (a long one read on in parts)."""
         try:
             os.write(self._wfd, msg)
             ready = self._poll.poll(self._timeout_ms)
             data = os.read(self._rfd, 1 << 16) if ready else b""
         except (BrokenPipeError, ConnectionResetError):
             raise self._died(self._step_fn, self.t0 + tick * self.h) from None
-        if len(data) == self._reply_len and data[4] == 79:  # b"O": the outputs
-            self._y = list(self._out.unpack_from(data, 5))
-            return
+        if len(data) >= 5 and len(data) >= 4 + wire.HEAD.unpack_from(data)[0]:
+            return data
         t = self.t0 + tick * self.h
         if not ready:
             self._wait(self.step_timeout, self._step_fn, t)()  # raises: no answer
         if not data:
             raise self._died(self._step_fn, t)
         try:
-            data = wire.recv_exactly(self._rfd, data, self._wait(self.step_timeout,
+            return wire.recv_exactly(self._rfd, data, self._wait(self.step_timeout,
                                                                  self._step_fn, t))
         except (EOFError, BrokenPipeError, ConnectionResetError):
             raise self._died(self._step_fn, t) from None
-        self._answer(data[4:5], data[5:], t)
 
     def get_outputs(self):
         return self._y
@@ -386,12 +391,8 @@ class ChildGroup:
     every component), so the first one's step sends a batch (``G``) with all of them and
     the others find their outputs there: one wake-up of the child instead of one per FMU.
     A component with feedthrough steps alone. A crash or a hang of any FMU of the group
-    ends the run as for one FMU, named by the component whose step saw it.
-
-    Parameters
-    ----------
-    periods : dict, optional
-        ``{component: period in ticks}``; set later with :meth:`set_period` (default 1).
+    ends the run as for one FMU, named by the component whose step saw it. Each
+    member's period in ticks is told with :meth:`set_period` (default 1).
     """
 
     def __init__(self):
@@ -432,9 +433,7 @@ class ChildGroup:
     def step(self, member, tick: int, n: int) -> None:
         if self._done_tick == tick and member.slot in self._done:
             self._done.discard(member.slot)
-            if member._ended_at is not None:
-                t, message, member._ended_at = *member._ended_at, None
-                end_of_simulation(member, t, message)
+            self._end_if_ended(member)
             return
         due = [m for m in self.members if m._proc is not None and not m.feedthrough
                and tick % self.period.get(m.name, 1) == 0] if not member.feedthrough \
@@ -452,22 +451,7 @@ class ChildGroup:
         msg = fmt.pack(fmt.size - 4, b"G", tick, len(due), *args)
         t = member.t0 + tick * member.h
         try:
-            try:
-                os.write(member._wfd, msg)
-                ready = member._poll.poll(member._timeout_ms)
-                data = os.read(member._rfd, 1 << 16) if ready else b""
-            except (BrokenPipeError, ConnectionResetError):
-                raise member._died(member._step_fn, t) from None
-            if not ready:
-                member._wait(member.step_timeout, member._step_fn, t)()  # raises
-            if not data:
-                raise member._died(member._step_fn, t)
-            if len(data) < 5 or len(data) < 4 + wire.HEAD.unpack_from(data)[0]:
-                wait = member._wait(member.step_timeout, member._step_fn, t)
-                try:  # a long reply, in parts
-                    data = wire.recv_exactly(member._rfd, data, wait)
-                except (EOFError, BrokenPipeError, ConnectionResetError):
-                    raise member._died(member._step_fn, t) from None
+            data = member._exchange(msg, tick)
         except SimulationError as exc:  # the process of several FMUs: say which stepped
             if len(due) == 1:
                 raise
@@ -493,6 +477,11 @@ class ChildGroup:
             if slot is not None and m.slot == slot:
                 m._ended_at = (t_end, message)
                 break
+        self._end_if_ended(member)
+
+    @staticmethod
+    def _end_if_ended(member) -> None:
+        """The end of ``member``'s FMU that a batch found, raised from its own step."""
         if member._ended_at is not None:
-            t_e, message, member._ended_at = *member._ended_at, None
-            end_of_simulation(member, t_e, message)
+            t, message, member._ended_at = *member._ended_at, None
+            end_of_simulation(member, t, message)

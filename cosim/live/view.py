@@ -58,7 +58,6 @@ class LiveView:
         self._wake = threading.Event()
         self._pending: list = []
         self.paused = False
-        self.frames = 0
 
     # --- from the pages (any thread) --------------------------------------------------
     def command(self, cmd: dict) -> None:
@@ -68,7 +67,6 @@ class LiveView:
     # --- the observer -----------------------------------------------------------------
     def start(self, master, n_end: int) -> None:
         self.master = master
-        self.n_end = n_end
         self._idx = {}
         for name, sig in self.sources.items():
             comp, _, port = sig.partition(".")
@@ -102,7 +100,6 @@ class LiveView:
         now = time.perf_counter()
         if force or now - self._last >= self.period:
             self._last = now
-            self.frames += 1
             self.publish(self.frame(tick))
 
     #: ticks between looks at the wall clock (a frame is due every 40 ms; reading the
@@ -151,9 +148,8 @@ class LiveView:
                 self._handle(self.commands.popleft(), tick)
         d = time.perf_counter() - t
         self._paused_s += d
-        pacer = getattr(self.master, "pacer", None)
-        if pacer is not None:
-            pacer.shift(d)
+        if self.master.pacer is not None:
+            self.master.pacer.shift(d)
         self.status = "running"
         self._push(tick, force=True)
 

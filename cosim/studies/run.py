@@ -160,13 +160,10 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
         error, run = exc, exc.result
     finally:
         if session is not None:
-            if live.get("keep") is not None:
-                live["keep"](session)  # the caller closes it (a test reads it first)
-            else:
-                session.close()
+            session.close()
     result = rec.result(run.status, error, run.wall_s)
     result.h, result._t_end, result.events = master.h, run.t_end, run.events
-    result.manipulations = list(getattr(run, "manipulations", []))
+    result.manipulations = list(run.manipulations)
     pace = run.metrics.get("real_time")
     if len(result):
         mu = float((settings or {}).get("contact.mu", MU_DEFAULT))
