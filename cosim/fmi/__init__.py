@@ -24,8 +24,9 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
 
     Parameters
     ----------
-    path : str or path-like
-        The ``.fmu`` file (FMI 2.0 or 3.0).
+    path : str, path-like or FMUFile
+        The ``.fmu`` file (FMI 2.0 or 3.0), or the :class:`~cosim.fmi.archive.FMUFile`
+        already opened on it.
     name : str
         The component's name in the master.
     mapping : dict, optional
@@ -101,7 +102,7 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
         raise ConfigurationError(name, f"step timeout {step_timeout!r} s is refused",
                                  variable="step_timeout", expected="a positive number of "
                                  "seconds")
-    f = FMUFile(path, name)
+    f = path if isinstance(path, FMUFile) else FMUFile(path, name)
     kind = kind or f.default_kind()
     cls = {CS: CoSimulationFMU, ME: ModelExchangeFMU}.get(kind)
     if cls is None:

@@ -18,6 +18,7 @@ and what was expected.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import zipfile
@@ -113,7 +114,8 @@ class System:
     top_values: dict = field(default_factory=dict)  # top-level parameter connector -> value
     # top-level parameter connector -> [(component, connector, modifiers)] it feeds
     top_parameters: dict = field(default_factory=dict)
-    outputs: dict = field(default_factory=dict)  # top-level output -> Link-like (src, mods)
+    # top-level output connector -> ("component.connector" feeding it, modifiers)
+    outputs: dict = field(default_factory=dict)
 
 
 # --- XML helpers ---------------------------------------------------------------------------
@@ -140,8 +142,7 @@ class _Source:
     """The SSD's folder or archive: where relative file names are looked up."""
 
     def __init__(self, path: str):
-        self.path = path
-        self.archive = None
+        self.file = path  # as the caller named it, in every message
         self.tmp = None
         if os.path.isdir(path):
             path = os.path.join(path, SSD_NAME)
@@ -154,9 +155,8 @@ class _Source:
                     raise SSPError(path, SSD_NAME, "the archive has no SystemStructure.ssd",
                                    expected="an SSP archive with SystemStructure.ssd at "
                                    "its root")
-            import tempfile
-            self.tmp = tempfile.TemporaryDirectory(prefix="cosim-ssp-")
-            with zipfile.ZipFile(path) as zf:
+                import tempfile
+                self.tmp = tempfile.TemporaryDirectory(prefix="cosim-ssp-")
                 zf.extractall(self.tmp.name)
             self.root, self.ssd = self.tmp.name, os.path.join(self.tmp.name, SSD_NAME)
         elif path.endswith(".ssp"):
@@ -164,16 +164,17 @@ class _Source:
                            "(a zip with SystemStructure.ssd)")
         else:
             self.root, self.ssd = os.path.dirname(os.path.abspath(path)), path
-        self.file = self.path
 
-    def resolve(self, uri: str, base: str | None = None) -> str:
+    def resolve(self, uri: str) -> str:
+        """A file the SSD names: relative to the SSD (the archive's root), absolute, or a
+        ``file:`` URI."""
         if uri.startswith("file:"):
             uri = uri[5:]
             while uri.startswith("//"):
                 uri = uri[1:]
         if os.path.isabs(uri):
             return uri
-        return os.path.normpath(os.path.join(base or self.root, uri))
+        return os.path.normpath(os.path.join(self.root, uri))
 
     def parse(self, path: str, element: str):
         from lxml import etree
@@ -198,7 +199,6 @@ def _ssp_kind(el, file: str, want: str) -> None:
 
 
 def _float(file, element: str, text, what: str) -> float:
-    import math
     try:
         v = float(text)
     except (TypeError, ValueError):
@@ -305,7 +305,7 @@ def _parameter_set(ps, file) -> dict:
     return out
 
 
-def _mapping(root, file, units) -> dict:
+def _mapping(root, file) -> dict:
     """``{source name: (target name, modifiers)}`` of an ssm:ParameterMapping."""
     out = {}
     for m in _kids(root, "MappingEntry"):
@@ -322,7 +322,7 @@ def _mapping(root, file, units) -> dict:
     return out
 
 
-def _bindings(el, src: _Source, units, where: str) -> dict:
+def _bindings(el, src: _Source, where: str) -> dict:
     """Every value the element's ParameterBindings give: ``{name: (value, unit,
     modifiers)}`` by the name inside the element (prefix removed, mapping applied)."""
     file = src.file
@@ -348,7 +348,7 @@ def _bindings(el, src: _Source, units, where: str) -> dict:
                 _ssp_kind(root, file, "ParameterMapping")
             else:
                 root = _kid(m, "ParameterMapping")
-            mapping = _mapping(root, file, units) if root is not None else {}
+            mapping = _mapping(root, file) if root is not None else {}
         prefix = b.get("prefix") or ""
         for values in sets:
             for name, (value, unit) in values.items():
@@ -444,8 +444,7 @@ class _Reader:
     def _bound(self, el, path, scope, depth):
         """The element's bindings, each a value for one of its connectors or, at a system,
         for ``element.connector`` inside it."""
-        for name, (value, unit, mods) in _bindings(el, self.src, self.units,
-                                                  path or "system").items():
+        for name, (value, unit, mods) in _bindings(el, self.src, path or "system").items():
             self.values.append((scope, name, value, unit, mods, depth, path))
 
     def component(self, el, path: str, depth: int) -> None:

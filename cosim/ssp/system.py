@@ -13,7 +13,6 @@ libcosim (it carries the OSP ``FixedStepAlgorithm``); else ``feedthrough``.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 from dataclasses import dataclass
@@ -162,7 +161,7 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
                                f"{os.path.basename(comp.source)} has no such variable",
                                expected="a parameter of the FMU")
         try:
-            c = fmu(comp.source, name=comp.name, settings=comp.parameters, isolate=isolate,
+            c = fmu(f, name=comp.name, settings=comp.parameters, isolate=isolate,
                     kind=comp.kind, step_timeout=step_timeout, group=group)
             master.add(c, period=comp.step_hint)
             group.set_period(comp.name, master.period[comp.name])
@@ -195,11 +194,8 @@ def output_signals(master: Master) -> list[str]:
 
 def fmu_hashes(master: Master) -> dict[str, str]:
     """``{component: sha256 of its FMU file}``."""
-    out = {}
-    for comp in master.ssp.components.values():
-        with open(comp.source, "rb") as fh:
-            out[comp.name] = hashlib.sha256(fh.read()).hexdigest()
-    return out
+    from cosim.fmi.archive import file_sha256
+    return {comp.name: file_sha256(comp.source) for comp in master.ssp.components.values()}
 
 
 def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = None,

@@ -15,7 +15,6 @@ saturation), an array port of an FMI 3.0 FMU.
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import zipfile
@@ -234,9 +233,3 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
             zf.writestr(info, files[n])
     os.replace(tmp, path)
     return path
-
-
-def digest(path) -> str:
-    """sha256 of a file (an exported archive's identity)."""
-    with open(path, "rb") as fh:
-        return hashlib.sha256(fh.read()).hexdigest()

@@ -40,7 +40,6 @@ from __future__ import annotations
 import copy
 import csv
 import dataclasses
-import hashlib
 import itertools
 import json
 import math
@@ -631,6 +630,7 @@ def _commit() -> dict:
 
 def _fmu_hashes(models) -> dict:
     """SHA-256 of the FMU file each FMU model runs (built here for ``fmu:NAME``)."""
+    from cosim.fmi.archive import file_sha256
     from cosim.plants.fmu_plants import BUILT, PREFIXES, is_fmu_plant
     out = {}
     for m in models:
@@ -643,11 +643,7 @@ def _fmu_hashes(models) -> dict:
         else:
             from cosim.fmi.build import build
             path = build(BUILT[target][0], PREFIXES[prefix][0]).path
-        h = hashlib.sha256()
-        with open(path, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                h.update(block)
-        out[m] = {"path": str(path), "sha256": h.hexdigest()}
+        out[m] = {"path": str(path), "sha256": file_sha256(path)}
     return out
 
 
