@@ -20,9 +20,9 @@ def _cmd_run(args) -> int:
                 coupling=args.coupling, record_every=args.record_every,
                 settings=_settings(args.set), isolate=args.isolate,
                 progress=not args.no_progress, real_time=args.real_time)
-    rate = s["t_end_s"] - s["start_time_s"]
+    simulated = s["t_end_s"] - s["start_time_s"]
     print(f"{s['file']}: {len(s['components'])} FMUs, coupling {s['coupling']}, "
-          f"h = {s['h_s']:g} s, {rate:.3f} s simulated in {s['wall_s']:.2f} s; wrote "
+          f"h = {s['h_s']:g} s, {simulated:.3f} s simulated in {s['wall_s']:.2f} s; wrote "
           f"{args.out}/trajectory.csv, {args.out}/summary.json")
     return 0
 

@@ -47,8 +47,10 @@ class Pacer:
             self._wall0 += seconds
 
     def start(self, master, n_end: int) -> None:
+        self._h = master.h
         self._dt = master.h / self.factor  # wall seconds per tick
         self.late_ticks, self.max_lateness_s, self._tick, self.paused_s = 0, 0.0, 0, 0.0
+        self._wall_end = None
         self._wall0 = time.perf_counter()
 
     def observe(self, tick: int) -> None:
@@ -66,10 +68,12 @@ class Pacer:
         self._tick = tick
 
     def report(self) -> dict:
+        if self._wall0 is None:  # the run never started
+            return {"factor": self.factor, "achieved_factor": None, "late_ticks": 0,
+                    "max_lateness_s": 0.0, "paused_s": 0.0}
         # _wall0 moved on by every pause: this is the wall time the run was not paused
-        wall = (self._wall_end if hasattr(self, "_wall_end") else time.perf_counter()) \
-            - (self._wall0 or 0.0)
-        sim = self._tick * self._dt * self.factor if self._wall0 is not None else 0.0
+        end = self._wall_end if self._wall_end is not None else time.perf_counter()
+        wall, sim = end - self._wall0, self._tick * self._h
         return {"factor": self.factor,
                 "achieved_factor": sim / wall if wall > 0 else None,
                 "late_ticks": self.late_ticks, "max_lateness_s": self.max_lateness_s,

@@ -21,6 +21,7 @@ import zipfile
 
 from cosim.core.connection import Linear, Mapping
 from cosim.core.errors import ConfigurationError
+from cosim.core.settings import parse_bool
 from cosim.ssp.reader import OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME, ssp_kind
 
 __all__ = ["to_ssp", "fmu_of", "SSD_NS", "SSC_NS", "SSV_NS"]
@@ -28,6 +29,7 @@ __all__ = ["to_ssp", "fmu_of", "SSD_NS", "SSC_NS", "SSV_NS"]
 SSD_NS = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC_NS = "http://ssp-standard.org/SSP1/SystemStructureCommon"
 SSV_NS = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+
 
 def _ssp_type(var) -> str:
     """The SSP 1.0 type of an FMU variable's connector and parameter value."""
@@ -42,7 +44,7 @@ def fmu_of(c):
 
 def _text(value, typ: str) -> str:
     if typ == "Boolean":
-        return "true" if bool(value) and value not in ("false", "0") else "false"
+        return "true" if parse_bool("value", value) else "false"
     if typ == "Real":
         v = float(value)
         if v in (math.inf, -math.inf):  # xs:double spells them INF and -INF
@@ -62,16 +64,15 @@ def _is_start(var, value) -> bool:
         return False
     try:
         if _ssp_type(var) == "Boolean":
-            return (str(start).lower() in ("true", "1")) == (
-                value not in (False, 0, "false", "0"))
+            return parse_bool(var.name, start) == parse_bool(var.name, value)
         if _ssp_type(var) == "Real":
             return float(start) == float(value)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError):  # parse_bool's ConfigurationError is a ValueError
         return False
     return False
 
 
-def _modifiers(conn, name: str, typ: str):
+def _modifiers(conn, name: str):
     """The SSP transformation of a connection's modifiers (one element or None)."""
     factor, offset, table = 1.0, 0.0, None
     for m in conn.modifiers:
@@ -197,7 +198,7 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
                                      f"{conn.delay * h:g} s, which SSP cannot hold",
                                      variable=label, expected="connections without delay")
         sv, dv = var_of[s, sp], var_of[d, dp]
-        factor, offset, table = _modifiers(conn, label, _ssp_type(dv))
+        factor, offset, table = _modifiers(conn, label)
         el = etree.SubElement(connections, ssd + "Connection", startElement=s,
                               startConnector=sv.name, endElement=d, endConnector=dv.name)
         if factor != 1.0 or offset != 0.0:
