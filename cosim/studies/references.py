@@ -31,8 +31,11 @@ def make(spec: dict):
     """Build a reference pair from a plain dict: {"kind": "step"|"sine"|"circle", ...}."""
     kind = spec["kind"]
     args = {k: v for k, v in spec.items() if k != "kind"}
-    return {"step": step, "sine": sine, "circle": circle}[kind](**args)
+    return BUILDERS[kind](**args)
 
+
+#: the reference of each kind
+BUILDERS = {"step": step, "sine": sine, "circle": circle}
 
 #: per kind, the parameters that place the reference on the plate: what a click on the
 #: live view's plate sets (u, v) -- a step's target, a circle's centre, a sine's offset
@@ -56,7 +59,7 @@ class Reference(Signal):
 
     def set_parameter(self, name: str, value) -> None:
         import inspect
-        builder = {"step": step, "sine": sine, "circle": circle}[self.spec["kind"]]
+        builder = BUILDERS[self.spec["kind"]]
         numeric = [p for p in inspect.signature(builder).parameters if p != "axis"]
         if name not in numeric:
             raise ConfigurationError(self.name, f"no parameter '{name}' of the "
