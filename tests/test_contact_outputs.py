@@ -225,7 +225,9 @@ def _ker_force_loop(kind, n, hold):
         y = list(p.get_outputs())
         rows.append(y)
         forces.append(list(F))
-        states.append(list(getattr(p, "x", ())))        # an analytic plant's state
+        # an analytic plant's state, the Python form's from an FMU, none of a multibody
+        states.append(list(p.x) if hasattr(p, "x") else
+                      _python_state(kind, p, y) if ":" in kind else [])
     p.terminate()
     return p, rows, forces, states
 
@@ -250,12 +252,18 @@ def test_force_driven_models_against_the_derivation(kind, hold):
     assert max(abs(y[i_n] - rows[0][i_n]) for y in rows) > 1e-4 * b.m * G
 
 
-def _python_state(kind, y):
-    """The Python model's state from an FMU's outputs (its states are outputs)."""
-    if kind.endswith(":ker"):
-        u, v, ud, vd, tx, ty, txd, tyd = y[:8]
-        return [u, ud, tx, txd, v, vd, ty, tyd]
-    return list(y[:4])
+def _python_state(kind, p, y):
+    """The Python model's state from an FMU's outputs (its states are outputs; ker-full's
+    spin is a local variable, read from the FMU)."""
+    o = dict(zip(p.outputs, y))
+    model = kind.split(":")[1]
+    if is_force(kind):
+        x = [o[n] for n in ("u", "u_dot", "theta_x", "theta_x_dot", "v", "v_dot", "theta_y",
+                            "theta_y_dot")]
+        return x + (list(p.read(["omega_w"])) if model == "ker-full" else [])
+    if model in BEAM:
+        return [o["u"], o["u_dot"]]
+    return [o["u"], o["v"], o["u_dot"], o["v_dot"]] + ([o["omega_w"]] if model == "full" else [])
 
 
 @pytest.mark.parametrize("motion", ["smooth", "servo"])
@@ -269,23 +277,28 @@ def test_fmu_forms_equal_the_python_forms(kind, motion):
     mg = ball_of(kind).m * G
     n = 500
     if is_force(kind):
-        p, rows, forces, _ = _ker_force_loop(kind, n, 1 if motion == "smooth" else 10)
+        p, rows, forces, states = _ker_force_loop(kind, n, 1 if motion == "smooth" else 10)
         ends = forces
     else:
         W = MOTIONS[motion](n)
-        p = make(kind, {"u0": 0.03, "v0": -0.04}, initial_inputs=dict(zip(py.inputs, W[0])))
+        beam = model_name in BEAM
+        if beam:
+            W = [w[:3] for w in W]
+        p = make(kind, {"u0": 0.03} if beam else {"u0": 0.03, "v0": -0.04},
+                 initial_inputs=dict(zip(py.inputs, W[0])))
         p.setup(H)
-        rows = []
+        rows, states = [], []
         for k in range(n):
             p.set_inputs(W[k])
             p.do_step(k, 1)
             rows.append(list(p.get_outputs()))
+            states.append(_python_state(kind, p, rows[-1]))
         p.terminate()
-        ends = [extrapolate(w, _TRIPLES, H) for w in W]
+        ends = [extrapolate(w, _TRIPLES[:1] if beam else _TRIPLES, H) for w in W]
     i_n, i_t = idx(p)
     worst = 0.0
-    for y, w in zip(rows, ends):
-        ref = py.output(_python_state(kind, y), list(w))
+    for y, x, w in zip(rows, states, ends):
+        ref = py.output(x, list(w))
         worst = max(worst, abs(y[i_n] - ref[-2]), abs(y[i_t] - ref[-1]))
     assert worst <= 1e-12 * mg, worst
     assert max(abs(y[i_n] - rows[0][i_n]) for y in rows) > 1e-4 * mg

@@ -137,7 +137,8 @@ def pos_err(a, b):
 
 @pytest.fixture(scope="session")
 def fmus():
-    """All six FMUs (built on the first session, then from the cache)."""
+    """Every FMU of models/fmu, FMI 2.0 and 3.0 (built on the first session, then from
+    the cache)."""
     return {(f.name, f.fmi_version): f.path for f in fmu_build.build_all()}
 
 
@@ -236,7 +237,8 @@ def test_fmu_list_json_and_build_print_the_fmus(capsys):
     rows = json.loads(capsys.readouterr().out)
     blocks = ("servo", "state_feedback", "ref_step", "ref_sine", "ref_circle")
     assert sorted((r["name"], r["fmi_version"]) for r in rows) == sorted(
-        (m, v) for m in ("reduced", "linear", "ker") + blocks for v in ("2.0", "3.0"))
+        (m, v) for m in ("reduced", "linear", "ker", "full", "beam", "ker_full") + blocks
+        for v in ("2.0", "3.0"))
     for r in rows:
         kinds = ["CoSimulation"] if r["name"] in blocks else ["CoSimulation", "ModelExchange"]
         assert r["kinds"] == kinds and r["path"].endswith(".fmu")

@@ -142,7 +142,10 @@ def test_ctrl_c_ends_the_run_like_a_failure_with_the_rows_kept(tmp_path):
     p = subprocess.Popen([sys.executable, "-m", "cosim", "simulate", "--plant", "full",
                           "--input", "in.csv", "--stop-time", "1000", "--out", "o"],
                          cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         text=True)
+                         text=True,
+                         # Ctrl-C as in a shell: a test worker may have SIGINT ignored,
+                         # and a child inherits that (the run then went on to its end)
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     time.sleep(5.0)                    # start-up, then part of the run (about 20 s)
     p.send_signal(signal.SIGINT)
     out, err = p.communicate(timeout=60)

@@ -36,7 +36,8 @@ from xml.sax.saxutils import quoteattr
 
 from cosim.core.errors import ConfigurationError
 
-MODELS = ("reduced", "linear", "ker")
+#: the analytic plants (cosim/models) in C: each the twin of its Python form
+MODELS = ("reduced", "linear", "ker", "full", "beam", "ker_full")
 #: the seeds' discrete blocks (servo, references, state feedback) as Co-Simulation FMUs,
 #: built by the same core: their loops can leave as SSP (cosim.ssp)
 BLOCKS = ("servo", "state_feedback", "ref_step", "ref_sine", "ref_circle")
@@ -121,7 +122,7 @@ def load_spec(model: str, src: Path | None = None) -> dict:
 
 def variables(spec: dict) -> list[dict]:
     """All variables in value-reference order: time, the listed ones, der(state) for each
-    state, and the two event indicators. Adds vr, index (1-based), c_name, initial."""
+    state, and an event indicator per plate axis. Adds vr, index (1-based), c_name, initial."""
     out = [{"name": "time", "causality": "independent", "variability": "continuous",
             "unit": "s", "description": "simulation time"}]
     out += [dict(v) for v in spec["variables"]]
@@ -193,7 +194,9 @@ def gen_header(spec: dict, token: str) -> str:
         f"#define N_INPUTS {sum(v['causality'] == 'input' for v in vs)}",
         f"#define KINEMATIC_INPUTS {1 if spec.get('kinematic_inputs') else 0}",
         f"#define DISCRETE_MODEL {1 if spec.get('discrete') else 0}",
-        f"#define HAS_PLATE {1 if 'plate' in spec else 0}", "",
+        f"#define HAS_PLATE {1 if 'plate' in spec else 0}",
+        f"#define N_POSITIONS {len(spec['plate']['position']) if 'plate' in spec else 0}",
+        f"#define MODEL_INITIALIZE {1 if spec.get('initialize') else 0}", "",
         "enum {",
     ]
     lines += [f"    VR_{v['c_name']} = {v['vr']}," for v in vs]
@@ -235,9 +238,10 @@ def gen_tables(spec: dict) -> str:
         lines += [f"const unsigned DERIV_VR[N_STATES + 1] = "
                   f"{{{refs(f'der({s})' for s in states)}}};"]
     if "plate" in spec:
-        lines += [f"const unsigned POSITION_VR[2] = {{{refs(spec['plate']['position'])}}};",
-                  f"const unsigned HALF_VR[2] = {{{refs(spec['plate']['half'])}}};",
-                  f"const unsigned INDICATOR_VR[2] = "
+        lines += [f"const unsigned POSITION_VR[N_POSITIONS] = "
+                  f"{{{refs(spec['plate']['position'])}}};",
+                  f"const unsigned HALF_VR[N_POSITIONS] = {{{refs(spec['plate']['half'])}}};",
+                  f"const unsigned INDICATOR_VR[N_POSITIONS] = "
                   f"{{{refs(f'plate.margin_{p}' for p in spec['plate']['position'])}}};"]
     lines.append("")
     return "\n".join(lines)
@@ -360,7 +364,11 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
     outputs = [v for v in vs if v["causality"] == "output"]
     ders = [by[f"der({s})"] for s, _ in spec["states"] if not spec.get("discrete")]
     inputs = [v for v in vs if v["causality"] == "input"]
-    initial = sorted([v for v in vs if v["causality"] in ("output", "calculatedParameter")]
+    # a state that is not an output (ker_full's spin) is an initial unknown all the same
+    state_names = {s for s, _ in spec["states"]}
+    initial = sorted([v for v in vs if v["causality"] in ("output", "calculatedParameter")
+                      or (v["causality"] == "local" and v["name"] in state_names
+                          and not spec.get("discrete"))]
                      + ders, key=lambda v: v["vr"])
     inds = [v for v in vs if v.get("indicator")]
     body.append("  <ModelStructure>")

@@ -1,8 +1,9 @@
 """The ball-on-plate plants as FMUs: the glue between the plant registry and :mod:`cosim.fmi`.
 
 Plant names: ``fmu:NAME`` (FMI 2.0 Co-Simulation), ``fmu3:NAME`` (FMI 3.0), ``fmu-me:NAME``
-and ``fmu3-me:NAME`` (Model Exchange) for NAME in reduced, linear, linear-di, ker (built
-from ``models/fmu`` by :mod:`cosim.fmi.build`), and ``path/to/any.fmu`` (or ``fmu:path``,
+and ``fmu3-me:NAME`` (Model Exchange) for NAME in :data:`BUILT` -- every analytic plant:
+full, reduced, linear, linear-di, beam, beam-linear, ker, ker-decoupled, ker-full (built
+from ``models/fmu`` by :mod:`cosim.fmi.build`, each the C twin of its Python form), and ``path/to/any.fmu`` (or ``fmu:path``,
 ``fmu-me:path``, ...) for a user's own. What only a ball-on-plate plant means is added
 here: the units of our signals checked against the FMU's declared units, ``substeps`` (the
 RK4 sub-steps of the project's FMUs), and a ball off the plate named as
@@ -46,8 +47,11 @@ SIGNAL_UNITS["F1"] = SIGNAL_UNITS["F2"] = ("N", {"kg": 1, "m": 1, "s": -2})
 SIGNAL_UNITS["F_n"] = SIGNAL_UNITS["F_t"] = SIGNAL_UNITS["F1"]   # the contact force
 
 #: plant name -> (FMU model, settings it implies)
-BUILT = {"reduced": ("reduced", {}), "linear": ("linear", {"r_term": "true"}),
-         "linear-di": ("linear", {"r_term": "false"}), "ker": ("ker", {})}
+BUILT = {"full": ("full", {}), "reduced": ("reduced", {}),
+         "linear": ("linear", {"r_term": "true"}), "linear-di": ("linear", {"r_term": "false"}),
+         "beam": ("beam", {"linear": "false"}), "beam-linear": ("beam", {"linear": "true"}),
+         "ker": ("ker", {"coupled": "true"}), "ker-decoupled": ("ker", {"coupled": "false"}),
+         "ker-full": ("ker_full", {})}
 #: prefix -> (FMI version, kind)
 PREFIXES = {"fmu": ("2.0", CS), "fmu3": ("3.0", CS), "fmu-me": ("2.0", ME),
             "fmu3-me": ("3.0", ME)}

@@ -272,7 +272,7 @@ from cosim.plants.fmu_plants import fmu_factory as _fmu_factory  # noqa: E402
 
 for _pre, (_ver, _kind) in _FMU_PREFIXES.items():
     for _m in _FMU_BUILT:
+        _twin = REGISTRY[_m]  # the Python form the FMU is the C twin of
         register(PlantEntry(f"{_pre}:{_m}", f"'{_m}' as an FMU (FMI {_ver} {_kind}), built "
                             "from models/fmu", _fmu_factory(f"{_pre}:{_m}"),
-                            "force" if _m == "ker" else "kinematic",
-                            _m != "linear-di"))
+                            _twin.input_kind, _twin.needs_angle_derivatives))

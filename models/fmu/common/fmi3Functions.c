@@ -509,7 +509,7 @@ fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 
 
 fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventIndicators) {
     BEGIN("fmi3GetNumberOfEventIndicators", M_ANY & ~M_FATAL)
-    *nEventIndicators = 2 * HAS_PLATE;
+    *nEventIndicators = N_POSITIONS;
     return fmi3OK;
 }
 

@@ -116,6 +116,9 @@ void core_free(Instance *c) {
 
 static void init_states(Instance *c) {
     for (int i = 0; i < N_STATES; i++) c->s.v[STATE_VR[i]] = c->s.v[STATE_START_VR[i]];
+#if MODEL_INITIALIZE
+    model_initialize(c->s.v);
+#endif
 }
 
 static void gather(const Instance *c, double *x, double *w) {
@@ -142,7 +145,7 @@ static void refresh(Instance *c) {
     /* the contact force belongs to the plate's motion at this instant: after a CS step
      * that is the step's Taylor polynomial at its end, as the Python plant adapter's */
     model_outputs(c->s.v, x, c->s.inputs_at_end ? c->s.w_end : w);
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < N_POSITIONS; i++)
         c->s.v[INDICATOR_VR[i]] = 1.0 - fabs(c->s.v[POSITION_VR[i]]) / c->s.v[HALF_VR[i]];
     c->dirty = 0;
 }
@@ -151,7 +154,7 @@ static void refresh(Instance *c) {
 #if HAS_PLATE
 /* index of the position that is off the plate (|pos| > half (1 - margin), or NaN), or -1 */
 static int off_plate_axis(const Instance *c, double margin) {
-    for (int i = 0; i < 2; i++) {
+    for (int i = 0; i < N_POSITIONS; i++) {
         double pos = c->s.v[POSITION_VR[i]], half = c->s.v[HALF_VR[i]];
         if (!(fabs(pos) <= half * (1.0 - margin))) return i;
     }
@@ -195,7 +198,7 @@ int core_check_parameters(Instance *c, const char *fn) {
                          VARS[VR_SUBSTEP].name, hmax);
 #endif
 #if HAS_PLATE
-    for (int i = 0; i < 2; i++)
+    for (int i = 0; i < N_POSITIONS; i++)
         if (!(c->s.v[HALF_VR[i]] > 0.0))
             return core_fail(c, fn, "%s = %g m is refused (expected a positive half-size)",
                              VARS[HALF_VR[i]].name, c->s.v[HALF_VR[i]]);
@@ -425,11 +428,11 @@ int core_get_derivatives(Instance *c, double *dx, size_t n) {
 
 int core_get_indicators(Instance *c, double *z, size_t n) {
     int st;
-    if ((st = check_n(c, "getEventIndicators", n, 2 * HAS_PLATE, "event indicators"))
+    if ((st = check_n(c, "getEventIndicators", n, N_POSITIONS, "event indicators"))
         != S_OK) return st;
     if (c->dirty || c->mode == M_INIT) refresh(c);
 #if HAS_PLATE
-    for (int i = 0; i < 2; i++) z[i] = c->s.v[INDICATOR_VR[i]];
+    for (int i = 0; i < N_POSITIONS; i++) z[i] = c->s.v[INDICATOR_VR[i]];
 #else
     (void)z;
 #endif

@@ -40,9 +40,10 @@ extern const unsigned INPUT_VR[N_INPUTS + 1];        /* real inputs, in input or
 extern const unsigned DERIV_VR[N_STATES + 1];        /* der(state) variables */
 #endif
 #if HAS_PLATE
-extern const unsigned POSITION_VR[2];            /* ball position on the plate */
-extern const unsigned HALF_VR[2];                /* plate half-sizes along them */
-extern const unsigned INDICATOR_VR[2];           /* event indicators 1 - |pos|/half */
+/* N_POSITIONS of them: two on the plate, one on the beam */
+extern const unsigned POSITION_VR[N_POSITIONS];  /* ball position on the plate */
+extern const unsigned HALF_VR[N_POSITIONS];      /* plate half-sizes along them */
+extern const unsigned INDICATOR_VR[N_POSITIONS]; /* event indicators 1 - |pos|/half */
 #endif
 
 /* ---- the model callbacks ------------------------------------------------------ */
@@ -52,6 +53,13 @@ const char *model_check(const double *v);
 
 /* Set the calculated parameters in v from the parameters. */
 void model_calculated(double *v);
+
+#if MODEL_INITIALIZE
+/* A state whose initial value is not one parameter's (model.json "initialize": the spin,
+ * which starts relative to the plate's own rate): adjust the states in v, each already
+ * set from its start parameter, from the parameters and the inputs at the start. */
+void model_initialize(double *v);
+#endif
 
 #if DISCRETE_MODEL
 /* A discrete block (Co-Simulation only): advance the states x over a communication step

@@ -5,7 +5,10 @@
  *   M(x, y) (th_x'', th_y'') = (Q_x, Q_y),  M = [[Jx + m x^2, m x y], [m x y, Jy + m y^2]]
  *   Q_x = (F1 a1 + F2 a2 - m g x) cos th_x - m (2 x x' th_x' + x y' th_y' + y x' th_y')
  *   Q_y = (F1 b1 + F2 b2 - m g y) cos th_y - m (2 y y' th_y' + y x' th_x' + x y' th_x')
- * with Jx = J_px + J_b, Jy = J_py + J_b and A = m / (m + J_b/R^2). */
+ * with Jx = J_px + J_b, Jy = J_py + J_b and A = m / (m + J_b/R^2). With coupled = false
+ * the decoupled plant of eq 10-11 (KerDecoupled), two independent ball-and-beam systems:
+ *   x'' = A (x th_x'^2 - g sin th_x)
+ *   th_x'' = [(F1 a1 + F2 a2 - m g x) cos th_x - 2 m x x' th_x'] / (Jx + m x^2)  (and y) */
 
 #include <math.h>
 
@@ -32,6 +35,17 @@ void model_derivatives(const double *p, const double *X, const double *w, double
     const double a1 = p[VR_actuator_a1], b1 = p[VR_actuator_b1];
     const double a2 = p[VR_actuator_a2], b2 = p[VR_actuator_b2];
     const double ctx = cos(tx), cty = cos(ty);
+    dx[0] = xd;
+    dx[2] = txd;
+    dx[4] = yd;
+    dx[6] = tyd;
+    if (p[VR_coupled] == 0.0) {
+        dx[1] = A * (x * txd * txd - g * sin(tx));
+        dx[5] = A * (y * tyd * tyd - g * sin(ty));
+        dx[3] = ((F1 * a1 + F2 * a2 - m * g * x) * ctx - 2 * m * x * xd * txd) / (Jx + m * x * x);
+        dx[7] = ((F1 * b1 + F2 * b2 - m * g * y) * cty - 2 * m * y * yd * tyd) / (Jy + m * y * y);
+        return;
+    }
     const double s = x * txd + y * tyd;
     const double xdd = A * (s * txd - g * sin(tx));
     const double ydd = A * (s * tyd - g * sin(ty));
@@ -41,13 +55,9 @@ void model_derivatives(const double *p, const double *X, const double *w, double
                       - m * (2 * y * yd * tyd + y * xd * txd + x * yd * txd);
     const double Mxx = Jx + m * x * x, Mxy = m * x * y, Myy = Jy + m * y * y;
     const double det = Mxx * Myy - Mxy * Mxy;
-    dx[0] = xd;
     dx[1] = xdd;
-    dx[2] = txd;
     dx[3] = (Myy * Qx - Mxy * Qy) / det;
-    dx[4] = yd;
     dx[5] = ydd;
-    dx[6] = tyd;
     dx[7] = (Mxx * Qy - Mxy * Qx) / det;
 }
 
