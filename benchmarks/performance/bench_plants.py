@@ -64,7 +64,7 @@ def component_in_master(plant, kind, seconds):
     for n in p.inputs:
         m.connect(f"input.{n}", f"plant.{n}")
     m.observe(Recorder([f"plant.{o}" for o in p.outputs]))
-    return m.run(seconds).wall_s
+    return m.run(seconds, record=False).wall_s
 
 
 def in_master(plant_name, seconds):
@@ -76,7 +76,7 @@ def in_master(plant_name, seconds):
 
 def closed_loop(plant_name, seconds):
     master, _ = build(SCENARIOS["lqr-step"], plant_name)
-    return master.run(seconds).wall_s
+    return master.run(seconds, record=False).wall_s
 
 
 def main(argv=None):

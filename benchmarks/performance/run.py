@@ -1,13 +1,16 @@
 """Performance suite: every figure is a ratio against a baseline measured in the same run.
 
 1. Closed loop: the lqr-step scenario (reference and LQR controller at 10 ms, servo and a
-   built FMU plant at 1 ms, every signal recorded each tick) in the master, against a
-   bare fmpy loop on the same FMU (set inputs, doStep, get outputs, nothing else).
-   Target: <= 2x the bare loop's time per step.
+   built FMU plant at 1 ms, its 16 signals recorded each tick, as ``run_scenario`` runs
+   it) in the master, against a bare fmpy loop on the same FMU (set inputs, doStep, get
+   outputs, nothing else); each the fastest of ``--repeat`` runs, taken in turn (the
+   2-core machine's noise is one-sided: a run is slowed, never sped up).
+   Target: <= 1.3x the bare loop's time per step.
 2. The same closed loop with libcosim (libcosimpy, where installed) stepping the FMU and
    the same Python controller and servo between its steps. Target: master at least as
    fast.
-3. Real-time factor of each plant at 1 ms in the master (open loop, recorded).
+3. Real-time factor of each plant at 1 ms in the master (open loop, its outputs
+   recorded). Targets: every analytic plant's FMU >= 50x, ``full`` >= 40x.
 4. Wall time of the default compare-models suite (the physical ball included) and of
    validity-map at its default size, serial and with 2 jobs; beside compare-models' the
    sum of its runs' own times (``runs_s``: what the suite costs with no overhead) and
@@ -38,8 +41,10 @@ H = 1e-3
 
 
 def closed_loop_master(plant: str, seconds: float) -> float:
+    """Wall seconds of lqr-step on ``plant``, recorded as ``run_scenario`` records it
+    (the scenario's recorder; ``record=False``: no second record of every output)."""
     m, _ = build(SCENARIOS["lqr-step"], plant)
-    return m.run(seconds).wall_s
+    return m.run(seconds, record=False).wall_s
 
 
 def closed_loop_libcosim(path: str, seconds: float):
@@ -114,7 +119,7 @@ def profile_closed_loop(plant: str, seconds: float, top: int = 12) -> str:
     m, _ = build(SCENARIOS["lqr-step"], plant)
     pr = cProfile.Profile()
     pr.enable()
-    m.run(seconds)
+    m.run(seconds, record=False)
     pr.disable()
     s = io.StringIO()
     pstats.Stats(pr, stream=s).sort_stats("tottime").print_stats(top)
@@ -124,6 +129,8 @@ def profile_closed_loop(plant: str, seconds: float, top: int = 12) -> str:
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
+    ap.add_argument("--repeat", type=int, default=5,
+                    help="runs of each closed loop, the fastest counts (default 5)")
     ap.add_argument("--quick", action="store_true",
                     help="skip the compare-models / validity-map wall times")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
@@ -134,12 +141,18 @@ def main(argv=None):
     from cosim.plants.fmu_plants import make_fmu_plant
     fmu = make_fmu_plant("fmu:reduced", {})
     path = str(fmu.path)
-    t_bare = bare_fmpy(path, "kinematic", T)
-    t_master = closed_loop_master("fmu:reduced", T)
+    bare_runs, master_runs = [], []
+    for _ in range(max(1, args.repeat)):  # in turn, so that both see the same machine
+        bare_runs.append(bare_fmpy(path, "kinematic", T))
+        master_runs.append(closed_loop_master("fmu:reduced", T))
+    t_bare, t_master = min(bare_runs), min(master_runs)
     t_lc, why = closed_loop_libcosim(path, T)
     res["closed_loop"] = {"bare_fmpy_us_per_step": 1e6 * t_bare / n,
                           "master_us_per_step": 1e6 * t_master / n,
                           "master_over_bare": t_master / t_bare,
+                          "runs": args.repeat,
+                          "bare_fmpy_us_per_step_all": [1e6 * t / n for t in bare_runs],
+                          "master_us_per_step_all": [1e6 * t / n for t in master_runs],
                           "libcosim_us_per_step": None if t_lc is None else 1e6 * t_lc / n,
                           "master_over_libcosim": None if t_lc is None else t_master / t_lc,
                           "libcosim_note": why}
@@ -147,7 +160,7 @@ def main(argv=None):
     c = res["closed_loop"]
     print(f"   bare fmpy loop {c['bare_fmpy_us_per_step']:.1f} us/step, master "
           f"{c['master_us_per_step']:.1f} us/step: ratio {c['master_over_bare']:.2f} "
-          f"(target <= 2)")
+          f"(target <= 1.3; fastest of {args.repeat})")
     if t_lc is not None:
         print(f"2. libcosim with the same Python controller and servo "
               f"{c['libcosim_us_per_step']:.1f} us/step: master/libcosim "
@@ -157,7 +170,7 @@ def main(argv=None):
 
     rtf = {}
     for name, entry in REGISTRY.items():
-        if entry.input_kind == "beam" or "-me:" in name:
+        if "-me:" in name:
             continue
         try:
             wall = plant_in_master(name, T)

@@ -105,6 +105,20 @@ class PlateServo(Component):
     def do_step(self, tick, n):
         h = self.h
         a, ad, b, bd = self.state
+        if n == 1 and self.p.accel_max == math.inf:
+            # the step of every tick, _accel inlined for both axes (the same operations
+            # in the same order, so the same bits): the servo runs at every base step
+            p = self.p
+            wn2, damp, amax, rmax = p.wn * p.wn, 2.0 * p.zeta * p.wn, p.angle_max, p.rate_max
+            ca, cb = self.cmd
+            acc = wn2 * (min(amax, max(-amax, ca)) - a) - damp * ad
+            add = min((rmax - ad) / h, max((-rmax - ad) / h, acc))
+            acc = wn2 * (min(amax, max(-amax, cb)) - b) - damp * bd
+            bdd = min((rmax - bd) / h, max((-rmax - bd) / h, acc))
+            self._y = [a, ad, add, b, bd, bdd]
+            self.state = [a + ad * h + 0.5 * add * h * h, ad + add * h,
+                          b + bd * h + 0.5 * bdd * h * h, bd + bdd * h]
+            return
         for i in range(n):
             add = self._accel(a, ad, self.cmd[0])
             bdd = self._accel(b, bd, self.cmd[1])

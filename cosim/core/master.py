@@ -570,19 +570,17 @@ class Master:
         other = {c.name: [conn for conn in conns_in[c.name] if conn.delay or conn.modifiers]
                  for c in comps}
 
-        def deliver(c, k):
-            name = c.name
-            buf = inb[name]
-            for dp, sn, sp in plain[name]:
+        def deliver(c, buf, plain_c, other_c, k):
+            for dp, sn, sp in plain_c:
                 buf[dp] = out[sn][sp]
-            for conn in other[name]:
+            for conn in other_c:
                 buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
             c.set_inputs(buf)
 
         stop = [n_end if n_end is not None else math.inf]
         isfinite = math.isfinite
 
-        def step(c, k, n):
+        def step(c, k, n, publish):
             try:
                 c.do_step(k, n)
             except RunEnded as exc:
@@ -599,41 +597,52 @@ class Master:
                 raise SimulationError(c.name, f"step failed: {exc}",
                                       time=self.t0 + k * h) from exc
             y = c.get_outputs()
-            valid = k if c.feedthrough else k + n
-            if not all(map(isfinite, y)):
+            # a sum is finite when every term is (a NaN or an inf makes it NaN or inf):
+            # the element-wise search only for a sum that is not (or that overflowed)
+            total = sum(y)
+            if total - total != 0.0 and not all(map(isfinite, y)):
                 i = next(i for i, v in enumerate(y) if not isfinite(v))
+                valid = k if c.feedthrough else k + n
                 raise SimulationError(c.name, "output is not finite",
                                       variable=c.outputs[i], time=self.t0 + valid * h,
                                       expected="a finite value")
-            for conn in conns_out[c.name]:
-                conn.publish(valid, y[conn.src_port])
+            if publish:
+                valid = k if c.feedthrough else k + n
+                for conn in publish:
+                    conn.publish(valid, y[conn.src_port])
             return list(y)
 
-        ft_sched = [(c, self.period[c.name]) for c in ft]
-        pl_sched = [(c, self.period[c.name]) for c in plants]
+        # per component, what its tick needs, looked up once: period, input buffer,
+        # connections in and the delayed connections it publishes to
+        def sched(cs):
+            return [(c, self.period[c.name], c.name, inb[c.name], plain[c.name],
+                     other[c.name], conns_out[c.name]) for c in cs]
+
+        ft_sched, pl_sched = sched(ft), sched(plants)
         # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
         # and published at tick k + p, so a zero-delay reader never sees them early.
         pending: dict[str, list] = {}
         k = 0
         while True:
-            for c, p in pl_sched:
-                if k % p == 0 and c.name in pending:
-                    out[c.name] = pending.pop(c.name)
+            if pending:
+                for c, p, name, _, _, _, _ in pl_sched:
+                    if k % p == 0 and name in pending:
+                        out[name] = pending.pop(name)
             yield k
-            for c, p in ft_sched:
+            for c, p, name, buf, pl, ot, pub in ft_sched:
                 if k % p == 0:
-                    deliver(c, k)
-                    out[c.name] = step(c, k, p)
-            for c, p in pl_sched:
+                    deliver(c, buf, pl, ot, k)
+                    out[name] = step(c, k, p, pub)
+            for c, p, name, buf, pl, ot, pub in pl_sched:
                 if k % p == 0:
-                    deliver(c, k)
+                    deliver(c, buf, pl, ot, k)
             for ob in observers:
                 ob.observe(k)
             if k >= stop[0]:
                 break
-            for c, p in pl_sched:
+            for c, p, name, buf, pl, ot, pub in pl_sched:
                 if k % p == 0:
-                    pending[c.name] = step(c, k, p)
+                    pending[name] = step(c, k, p, pub)
             k += 1
             self._tick = k
             if progress is not None and k % 100 == 0:

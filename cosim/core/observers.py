@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from array import array
 
 import numpy as np
 
@@ -63,6 +64,8 @@ class Recorder:
         self._ticks = np.zeros(0, dtype=np.int64)
         self._data = np.zeros((0, len(self.signals)))
         self._file = None
+        self._get, self._groups, self._keep = [], [], []
+        self._base, self._pending_ticks = 0, []
 
     def start(self, master, n_end: int) -> None:
         self.h = master.h
@@ -80,52 +83,91 @@ class Recorder:
             if port in comp.outputs:
                 getters.append((master.output_values, comp_name, comp.outputs.index(port)))
             elif port in comp.inputs:
-                getters.append((master.input_values, comp_name, comp.inputs.index(port)))
+                j = comp.inputs.index(port)
+                src = self._plain_source(master, comp, j)
+                getters.append((master.output_values, src[0], src[1]) if src is not None
+                               else (master.input_values, comp_name, j))
             else:
                 raise ConfigurationError(comp_name, "no such signal", variable=port,
                                          expected="one of: " + ", ".join(comp.outputs + comp.inputs))
         self._get = getters
+        # a tick's record is one C-level copy per component (array.fromlist of the list
+        # the master publishes, not a Python call per value: the observer runs every
+        # tick), turned into columns a chunk at a time
+        groups: dict = {}
+        for col, (table, name, i) in enumerate(getters):
+            g = groups.setdefault((id(table), name), [table, name, [], []])
+            g[2].append(col)
+            g[3].append(i)
+        self._groups = []
+        for table, name, cols, idx in groups.values():
+            comp = master.components[name]
+            width = len(comp.outputs if table is master.output_values else comp.inputs)
+            self._groups.append((table, name, array("d"), width, cols, idx))
+        self._keep = [(table, name, buf.fromlist) for table, name, buf, _, _, _ in self._groups]
         n_rows = n_end // self.decimation + 1
         self._close()
         spool = self.spool
         if spool is None:
             spool = n_rows * (len(getters) + 1) * 8 > self.SPOOL_BYTES
         self.rows = 0
-        self._base = 0          # rows already written to the file
+        self._base = 0          # rows already in the array or the file
+        self._pending_ticks = []  # the ticks of the rows since
         if spool:
             fd, self._path = tempfile.mkstemp(prefix="cosim-record-", suffix=".f64")
             self._file = os.fdopen(fd, "wb")
             # the signals only: the recorded ticks are 0, d, 2d, ... (every d-th tick)
-            self._buf = np.empty((self.CHUNK, len(getters)))
             self._ticks = self._data = None
         else:
             self._file = None
             self._ticks = np.zeros(n_rows, dtype=np.int64)
             self._data = np.full((n_rows, len(getters)), np.nan)
 
+    @staticmethod
+    def _plain_source(master, comp, j):
+        """(component, output index) whose value input ``j`` of ``comp`` holds at every
+        tick: the source of a plain connection (no delay, no modifier) into a component
+        that takes its inputs at every tick; None for any other input."""
+        if getattr(master, "period", {}).get(comp.name) != 1:
+            return None
+        for conn in getattr(master, "connections", ()):
+            if conn.dst is comp and conn.dst_port == j:
+                if conn.delay or conn.modifiers:
+                    return None
+                return conn.src.name, conn.src_port
+        return None
+
     def observe(self, tick: int) -> None:
         if tick % self.decimation:
             return
-        if self._file is None:
-            self._data[self.rows] = [table[name][idx] for table, name, idx in self._get]
-            self._ticks[self.rows] = tick
-        else:
-            i = self.rows - self._base
-            if i == self.CHUNK:
-                self._flush()
-                i = 0
-            self._buf[i] = [table[name][idx] for table, name, idx in self._get]
+        for table, name, keep in self._keep:
+            keep(table[name])
+        self._pending_ticks.append(tick)
         self.rows += 1
+        if len(self._pending_ticks) == self.CHUNK:
+            self._flush()
 
     def _flush(self) -> None:
-        n = self.rows - self._base
-        if n:
-            self._file.write(self._buf[:n].tobytes())
-            self._base = self.rows
-        self._ticks = self._data = None  # mapped anew on the next read
+        n = len(self._pending_ticks)
+        if not n:
+            return
+        block = np.empty((n, len(self._get)))
+        for _, _, buf, width, cols, idx in self._groups:
+            block[:, cols] = np.frombuffer(buf, dtype=np.float64).reshape(n, width)[:, idx]
+            del buf[:]  # (the view above is gone: the buffer may shrink)
+        if self._file is not None:
+            self._file.write(block.tobytes())
+            self._ticks = self._data = None  # mapped anew on the next read
+        else:
+            self._data[self._base:self._base + n] = block
+            self._ticks[self._base:self._base + n] = self._pending_ticks
+        self._base += n
+        self._pending_ticks = []
 
     def finish(self, tick: int) -> None:
-        if self._file is not None:
+        if self._file is None:
+            self._flush()
+        else:
             self._flush()
             self._file.flush()
             self._map()
@@ -155,12 +197,16 @@ class Recorder:
     @property
     def data(self) -> np.ndarray:
         """The recorded values, one row per recorded tick (memory-mapped when spooled)."""
+        if self._file is None:
+            self._flush()
         if self._data is None:
             self._map()
         return self._data
 
     @property
     def ticks(self) -> np.ndarray:
+        if self._file is None:
+            self._flush()
         if self._ticks is None:
             self._map()
         return self._ticks

@@ -33,6 +33,10 @@ class CoSimulationFMU(FMUInstance):
 
     def _start(self) -> None:
         from fmpy import fmi3
+        from fmpy.fmi1 import FMICallException
+        # looked up here, not in every step (an except clause is evaluated only when
+        # something is raised)
+        self._call_error = FMICallException
         fmu = self._fmu
         if self.file.fmi3:
             self._flags = [fmi3.fmi3Boolean() for _ in range(3)]
@@ -53,7 +57,6 @@ class CoSimulationFMU(FMUInstance):
         self._pull_outputs()
 
     def do_step(self, tick: int, n: int) -> None:
-        from fmpy.fmi1 import FMICallException
         h, t0 = self.h, self.t0
         comp = self._fmu.component
         if self.feedthrough:
@@ -68,7 +71,7 @@ class CoSimulationFMU(FMUInstance):
                     self._ended(t0 + (tick + n) * h)
             else:
                 self._do_step_c(comp, t, dt, 1)
-        except FMICallException as exc:
+        except self._call_error as exc:
             self._refused(exc, tick, n)
         if not self.feedthrough:
             self._pull_outputs()
