@@ -28,7 +28,8 @@ Outputs: u, v (m), u_dot, v_dot (m/s), omega_u, omega_v, omega_w (rad/s, absolut
 angular velocity of the ball in plate coordinates), F_n (N, normal force of the plate on
 the ball, positive pressing) and F_t (N, magnitude of the tangential force): the reaction
 R of Newton's law above, R = m (rho'' + A) - m g_p (eq 3.31 solved for R), with this
-model's own u'', v'' -- an expression of state and input (models/contact.py,
+model's own u'', v'' -- an expression of state and input, computed in the same pass as the
+derivatives (``rhs(x, w, forces=True)``, term for term models/contact.py's
 ``contact_forces_kinematic``; derived in models/derivations.py, ``full_contact_forces``).
 Initial state: u0, v0, u_dot0, v_dot0 relative to the plate (default 0) and
 omega_w0, the spin relative to the plate's own normal rate (default 0): by default the
@@ -41,7 +42,6 @@ import math
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
-from .contact import contact_forces_given_accel, normal_and_tangential
 
 
 def plate_rates(a, ad, add, b, bd, bdd):
@@ -69,7 +69,9 @@ class RentschFull(PlantModel):
         (Wu, Wv, Ww), _ = plate_rates(*w0)
         return [ic["u0"], ic["v0"], ic["u_dot0"], ic["v_dot0"], Ww + ic["omega_w0"]]
 
-    def rhs(self, x, w):
+    def rhs(self, x, w, forces: bool = False):
+        """dx/dt; with ``forces``, also (omega_u, omega_v) and the reaction (F_n, F_u,
+        F_v) from the same terms (what :meth:`output` reports, without a second pass)."""
         u, v, ud, vd, ow = x
         a, ad, add, b, bd, bdd = w
         r, g, c = self.ball.r, self.g, self._c
@@ -87,15 +89,18 @@ class RentschFull(PlantModel):
         ov = Wv + ud / r
         Wxo_u = Wv * ow - Ww * ov
         Wxo_v = Ww * ou - Wu * ow
-        udd = c * (g * ca * sb - Au) - (1.0 - c) * r * (Wdv + Wxo_v)
-        vdd = c * (-g * sa - Av) + (1.0 - c) * r * (Wdu + Wxo_u)
-        return [ud, vd, udd, vdd, Wv * ou - Wu * ov]
+        gu, gv = g * ca * sb, -g * sa        # g_p = T^-1 (0, 0, -g)
+        udd = c * (gu - Au) - (1.0 - c) * r * (Wdv + Wxo_v)
+        vdd = c * (gv - Av) + (1.0 - c) * r * (Wdu + Wxo_u)
+        dx = [ud, vd, udd, vdd, Wv * ou - Wu * ov]
+        if not forces:
+            return dx
+        # the reaction R = m (rho'' + A) - m g_p (eq 3.31): models/contact.py's
+        # contact_forces_given_accel term for term, on the terms above (the same bits)
+        Aw = (Wdu * py - Wdv * u) + (Wu * c2 - Wv * c1) + 2.0 * (Wu * vd - Wv * ud)
+        gw, m = -g * ca * cb, self.ball.m
+        return dx, ou, ov, (m * (Aw - gw), m * (udd + Au - gu), m * (vdd + Av - gv))
 
     def output(self, x, w):
-        u, v, ud, vd, ow = x
-        a, ad, add, b, bd, bdd = w
-        r = self.ball.r
-        _, _, udd, vdd, _ = self.rhs(x, w)
-        F_n, F_t = normal_and_tangential(
-            contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd))
-        return [u, v, ud, vd, ad * math.cos(b) - vd / r, bd + ud / r, ow, F_n, F_t]
+        _, ou, ov, (F_n, F_u, F_v) = self.rhs(x, w, forces=True)
+        return [x[0], x[1], x[2], x[3], ou, ov, x[4], F_n, math.hypot(F_u, F_v)]

@@ -3,8 +3,10 @@
 1. Closed loop: the lqr-step scenario (reference and LQR controller at 10 ms, servo and a
    built FMU plant at 1 ms, its 16 signals recorded each tick, as ``run_scenario`` runs
    it) in the master, against a bare fmpy loop on the same FMU (set inputs, doStep, get
-   outputs, nothing else); each the fastest of ``--repeat`` runs, taken in turn (the
-   2-core machine's noise is one-sided: a run is slowed, never sped up).
+   outputs, nothing else); ``--repeat`` pairs of runs, the two of a pair one after the
+   other, and the ratio is the median of the pairs' ratios (the 2-core machine's speed
+   drifts by up to 1.6x within a minute: a pair sees one speed, the minima of the two
+   columns may not).
    Target: <= 1.3x the bare loop's time per step.
 2. The same closed loop with libcosim (libcosimpy, where installed) stepping the FMU and
    the same Python controller and servo between its steps. Target: master at least as
@@ -29,6 +31,7 @@ import io
 import json
 import os
 import pstats
+import statistics
 import tempfile
 import time
 
@@ -145,11 +148,13 @@ def main(argv=None):
     for _ in range(max(1, args.repeat)):  # in turn, so that both see the same machine
         bare_runs.append(bare_fmpy(path, "kinematic", T))
         master_runs.append(closed_loop_master("fmu:reduced", T))
+    ratio = statistics.median(m / b for m, b in zip(master_runs, bare_runs))
     t_bare, t_master = min(bare_runs), min(master_runs)
     t_lc, why = closed_loop_libcosim(path, T)
     res["closed_loop"] = {"bare_fmpy_us_per_step": 1e6 * t_bare / n,
                           "master_us_per_step": 1e6 * t_master / n,
-                          "master_over_bare": t_master / t_bare,
+                          "master_over_bare": ratio,
+                          "master_over_bare_of_minima": t_master / t_bare,
                           "runs": args.repeat,
                           "bare_fmpy_us_per_step_all": [1e6 * t / n for t in bare_runs],
                           "master_us_per_step_all": [1e6 * t / n for t in master_runs],
@@ -158,9 +163,9 @@ def main(argv=None):
                           "libcosim_note": why}
     print(f"1. closed loop lqr-step on fmu:reduced, {T:g} s at 1 ms")
     c = res["closed_loop"]
-    print(f"   bare fmpy loop {c['bare_fmpy_us_per_step']:.1f} us/step, master "
-          f"{c['master_us_per_step']:.1f} us/step: ratio {c['master_over_bare']:.2f} "
-          f"(target <= 1.3; fastest of {args.repeat})")
+    print(f"   master/bare {c['master_over_bare']:.2f} (median of {args.repeat} pairs of runs; "
+          f"target <= 1.3); fastest runs: bare fmpy loop {c['bare_fmpy_us_per_step']:.1f} "
+          f"us/step, master {c['master_us_per_step']:.1f} us/step")
     if t_lc is not None:
         print(f"2. libcosim with the same Python controller and servo "
               f"{c['libcosim_us_per_step']:.1f} us/step: master/libcosim "

@@ -91,8 +91,10 @@ class ModelPlant(Component):
     def do_step(self, tick: int, n: int) -> None:
         f = self.model.rhs
         s = self.h / self.substeps
+        # (0.5 * s) * k and (s / 6) * (...) are how Python groups the classic form's
+        # products, so hoisting them changes no bit
+        hs, s6 = 0.5 * s, s / 6.0
         x = self.x
-        nx = len(x)
         steps = n * self.substeps
         w, tr = self.w, self._triples
         for j in range(steps):
@@ -101,18 +103,19 @@ class ModelPlant(Component):
             wm = extrapolate(w, tr, t0 + 0.5 * s)
             w1 = extrapolate(w, tr, t0 + s)
             k1 = f(x, w0)
-            k2 = f([x[i] + 0.5 * s * k1[i] for i in range(nx)], wm)
-            k3 = f([x[i] + 0.5 * s * k2[i] for i in range(nx)], wm)
-            k4 = f([x[i] + s * k3[i] for i in range(nx)], w1)
-            x = [x[i] + s / 6.0 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]) for i in range(nx)]
+            k2 = f([a + hs * b for a, b in zip(x, k1)], wm)
+            k3 = f([a + hs * b for a, b in zip(x, k2)], wm)
+            k4 = f([a + s * b for a, b in zip(x, k3)], w1)
+            x = [a + s6 * (p + 2.0 * (q + r) + t) for a, p, q, r, t in zip(x, k1, k2, k3, k4)]
         self.x = x
         self._y = y = self.model.output(x, extrapolate(w, tr, n * self.h))
         t_end = (tick + n) * self.h
-        if not all(math.isfinite(v) for v in y):
+        total = sum(y)  # finite when every output is: the search only when it is not
+        if total - total != 0.0 and not all(math.isfinite(v) for v in y):
             bad = next(nm for nm, v in zip(self.outputs, y) if not math.isfinite(v))
             raise SimulationError(self.name, "output is not finite", variable=bad, time=t_end,
                                   expected="a finite value")
-        if self._half:
+        if self._half and not all(abs(y[i]) <= hh for i, hh in zip(self._pos, self._half)):
             ensure_on_plate(self.name, [(self.outputs[i], y[i]) for i in self._pos],
                             self._half, t_end)
 
