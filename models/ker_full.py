@@ -81,49 +81,64 @@ class KerFull(PlantModel):
                 ic["v0"], ic["v_dot0"], ic["theta_y0"], ic["theta_y_dot0"],
                 Ww + ic["omega_w0"]]
 
-    def _residual(self, X, F, add, bdd):
-        """Plate residuals (alpha, beta) and the ball's x'', y'' for given plate
-        accelerations alpha'' = add, beta'' = bdd (all affine in them)."""
+    def _terms(self, X, F):
+        """What the plate residual below needs and does not depend on the plate's
+        angular accelerations: computed once per rhs for its three evaluations."""
         x, xd, tx, txd, y, yd, ty, tyd, ow = X
         F1, F2 = F
         m, r, c, g, p = self.ball.m, self.ball.r, self._c, self.g, self.plate
         a, ad, b, bd = ty, tyd, -tx, -txd            # Rentsch's gimbal angles
         sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
         Wu, Wv, Ww = ad * cb, bd, ad * sb                                  # eq 3.25
-        Wdu, Wdv, Wdw = add * cb - ad * bd * sb, bdd, add * sb + ad * bd * cb
         # centre acceleration terms: Omega' x rho + Omega x (Omega x rho) + 2 Omega x rho'
         c1 = Wv * r - Ww * y
         c2 = Ww * x - Wu * r
         c3 = Wu * y - Wv * x
-        Au = (Wdv * r - Wdw * y) + (Wv * c3 - Ww * c2) - 2.0 * Ww * yd
-        Av = (Wdw * x - Wdu * r) + (Ww * c1 - Wu * c3) + 2.0 * Ww * xd
-        Aw = (Wdu * y - Wdv * x) + (Wu * c2 - Wv * c1) + 2.0 * (Wu * yd - Wv * xd)
         gu, gv, gw = g * ca * sb, -g * sa, -g * ca * cb                    # T^-1 (0, 0, -g)
         ou, ov = Wu - yd / r, Wv + xd / r                                  # rolling, eq 3.40
-        Wxo_u = Wv * ow - Ww * ov
-        Wxo_v = Ww * ou - Wu * ow
-        xdd = c * (gu - Au) - (1.0 - c) * r * (Wdv + Wxo_v)
-        ydd = c * (gv - Av) + (1.0 - c) * r * (Wdu + Wxo_u)
-        # force of the plate on the ball (Newton), plate coordinates
-        Ru, Rv, Rw = m * (xdd + Au - gu), m * (ydd + Av - gv), m * (Aw - gw)
         # torque on the plate about the pivot: -R at (x, y, 0), F_i e_z at (a_i, b_i, 0);
         # e_z in plate coordinates is the third row of T
         ez = (-ca * sb, sa, ca * cb)
         fx, fy = F1 * p.a1 + F2 * p.a2, F1 * p.b1 + F2 * p.b2   # sum F_i (a_i, b_i)
-        Mu = -(y * Rw) + fy * ez[2]
-        Mv = x * Rw - fx * ez[2]
-        Mw = -(x * Rv - y * Ru) + fx * ez[1] - fy * ez[0]
         Ju, Jv, Jw = p.J_py, p.J_px, self.J_pz
-        Eu = Ju * Wdu + (Jw - Jv) * Wv * Ww - Mu
-        Ev = Jv * Wdv + (Ju - Jw) * Ww * Wu - Mv
-        Ew = Jw * Wdw + (Jv - Ju) * Wu * Wv - Mw
+        return (x, y, m, r, c, sb, cb, ad * bd * sb, ad * bd * cb,
+                Wv * c3 - Ww * c2, 2.0 * Ww * yd, Ww * c1 - Wu * c3, 2.0 * Ww * xd,
+                Wu * c2 - Wv * c1, 2.0 * (Wu * yd - Wv * xd), gu, gv, gw,
+                Wv * ow - Ww * ov, Ww * ou - Wu * ow, Wv * ou - Wu * ov,
+                fy * ez[2], fx * ez[2], fx * ez[1], fy * ez[0], Ju, Jv, Jw,
+                (Jw - Jv) * Wv * Ww, (Ju - Jw) * Ww * Wu, (Jv - Ju) * Wu * Wv)
+
+    @staticmethod
+    def _residual(T, add, bdd):
+        """Plate residuals (alpha, beta) and the ball's x'', y'' for given plate
+        accelerations alpha'' = add, beta'' = bdd (all affine in them), from the terms
+        of :meth:`_terms`; the products grouped as Python groups them in the written-out
+        form, so the split changes no bit."""
+        (x, y, m, r, c, sb, cb, adbd_sb, adbd_cb, Au_rot, Au_cor, Av_rot, Av_cor,
+         Aw_rot, Aw_cor, gu, gv, gw, Wxo_u, Wxo_v, _, fy_ez2, fx_ez2, fx_ez1, fy_ez0,
+         Ju, Jv, Jw, Gu, Gv, Gw) = T
+        Wdu, Wdv, Wdw = add * cb - adbd_sb, bdd, add * sb + adbd_cb
+        Au = (Wdv * r - Wdw * y) + Au_rot - Au_cor
+        Av = (Wdw * x - Wdu * r) + Av_rot + Av_cor
+        Aw = (Wdu * y - Wdv * x) + Aw_rot + Aw_cor
+        xdd = c * (gu - Au) - (1.0 - c) * r * (Wdv + Wxo_v)
+        ydd = c * (gv - Av) + (1.0 - c) * r * (Wdu + Wxo_u)
+        # force of the plate on the ball (Newton), plate coordinates
+        Ru, Rv, Rw = m * (xdd + Au - gu), m * (ydd + Av - gv), m * (Aw - gw)
+        Mu = -(y * Rw) + fy_ez2
+        Mv = x * Rw - fx_ez2
+        Mw = -(x * Rv - y * Ru) + fx_ez1 - fy_ez0
+        Eu = Ju * Wdu + Gu - Mu
+        Ev = Jv * Wdv + Gv - Mv
+        Ew = Jw * Wdw + Gw - Mw
         # dOmega/dalpha' = (cos b, 0, sin b), dOmega/dbeta' = (0, 1, 0)
-        return Eu * cb + Ew * sb, Ev, xdd, ydd, Wv * ou - Wu * ov
+        return Eu * cb + Ew * sb, Ev, xdd, ydd
 
     def rhs(self, X, w):
-        r0 = self._residual(X, w, 0.0, 0.0)
-        r1 = self._residual(X, w, 1.0, 0.0)
-        r2 = self._residual(X, w, 0.0, 1.0)
+        T = self._terms(X, w)
+        r0 = self._residual(T, 0.0, 0.0)
+        r1 = self._residual(T, 1.0, 0.0)
+        r2 = self._residual(T, 0.0, 1.0)
         # the plate residual is affine in (alpha'', beta''): solve the 2x2 system
         m11, m21 = r1[0] - r0[0], r1[1] - r0[1]
         m12, m22 = r2[0] - r0[0], r2[1] - r0[1]
@@ -132,9 +147,8 @@ class KerFull(PlantModel):
         bdd = (-r0[1] * m11 + r0[0] * m21) / det
         xdd = r0[2] + add * (r1[2] - r0[2]) + bdd * (r2[2] - r0[2])
         ydd = r0[3] + add * (r1[3] - r0[3]) + bdd * (r2[3] - r0[3])
-        # omega_w' (eq 3.35) holds no accelerations: any of the three residuals gives it
-        # theta_x = -beta, theta_y = alpha
-        return [X[1], xdd, X[3], -bdd, X[5], ydd, X[7], add, r0[4]]
+        # omega_w' (eq 3.35) holds no accelerations; theta_x = -beta, theta_y = alpha
+        return [X[1], xdd, X[3], -bdd, X[5], ydd, X[7], add, T[20]]
 
     def output(self, X, w):
         x, xd, tx, txd, y, yd, ty, tyd, _ = X

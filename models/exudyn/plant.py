@@ -282,7 +282,8 @@ class ExudynBallPlate(Component):
         s.solver.InitializeSolverInitialConditions(s.mbs, s.settings)
         it.currentTime, it.currentStepSize = t, hs   # it also sets the clock back to 0
         self.force_jumps += 1
-        self._read_state()
+        # positions and velocities are the ones just set: only the accelerations are new
+        s.a = sd.GetODE2Coordinates_tt().tolist()
 
     def _read_state(self) -> None:
         s = self._sys
