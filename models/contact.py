@@ -150,8 +150,9 @@ def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0,
     w = inputs
     if len(w) != 6:
         raise ValueError(f"inputs: expected the 6 kinematic inputs, got {len(w)}")
-    _, _, udd, vdd, _ = _full(ball, float(d), float(g)).rhs(x, w)
-    return contact_forces_given_accel(ball, g, d, x, w, udd, vdd)
+    # the model's derivatives and its reaction in one pass: contact_forces_given_accel on
+    # its own u'', v'', term for term (RentschFull.rhs)
+    return _full(ball, float(d), float(g)).rhs(x, w, forces=True)[3]
 
 
 @lru_cache(maxsize=64)
