@@ -133,7 +133,8 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=5,
-                    help="runs of each closed loop, the fastest counts (default 5)")
+                    help="pairs of closed-loop runs (bare fmpy, master), one after the other; "
+                    "the median of the pairs' ratios counts (default 5)")
     ap.add_argument("--quick", action="store_true",
                     help="skip the compare-models / validity-map wall times")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")

@@ -165,10 +165,8 @@ class Recorder:
         self._pending_ticks = []
 
     def finish(self, tick: int) -> None:
-        if self._file is None:
-            self._flush()
-        else:
-            self._flush()
+        self._flush()
+        if self._file is not None:
             self._file.flush()
             self._map()
             # the mapping keeps the bytes; the name goes, so nothing is left behind
