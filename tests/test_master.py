@@ -370,3 +370,56 @@ def test_a_run_from_a_start_time_counts_its_ticks_from_there(tmp_path):
     with pytest.raises(ConfigurationError, match=r"variable 'stop time': stop time 'abc' "
                        r"is not a number \(expected seconds\)"):
         m.run("abc")
+
+
+def test_the_record_is_what_the_tables_hold_at_every_tick():
+    """The recorder copies each component's published list once a tick and reads an
+    input fed by a plain connection from its source: every recorded value is the one the
+    master's tables hold at that tick, read value by value (outputs; inputs through a
+    plain, a delayed and a modified connection; a component sampled every 10 ticks),
+    over several chunks and a partial one."""
+    from cosim.blocks.sources import Signal
+
+    class Tables:
+        """An observer that reads the recorded signals one by one, every tick."""
+
+        def __init__(self, signals):
+            self.signals, self.rows = signals, []
+
+        def start(self, master, n_end):
+            self.get = []
+            for sig in self.signals:
+                c, _, p = sig.partition(".")
+                comp = master.components[c]
+                self.get.append((master.output_values, c, comp.outputs.index(p))
+                                if p in comp.outputs else
+                                (master.input_values, c, comp.inputs.index(p)))
+
+        def observe(self, tick):
+            self.rows.append([t[c][i] for t, c, i in self.get])
+
+        def finish(self, tick):
+            pass
+
+    m = Master(h=1e-3)
+    m.add(Signal("s", {"y": lambda t: math.sin(3.0 * t), "z": lambda t: t * t}))
+    m.add(Signal("slow", {"y": lambda t: math.cos(t)}), period=10)
+    m.add(ModelPlant(RentschFull(Ball()), name="plant", initial={"u0": 0.01}))
+    m.connect("s.y", "plant.alpha")                          # plain
+    m.connect("s.z", "plant.beta", delay=3e-3)               # delayed by 3 ticks
+    m.connect("slow.y", "plant.alpha_ddot", modifiers=[Quantize(0.01)])
+    signals = ["plant.u", "plant.F_n", "s.y", "slow.y", "plant.alpha", "plant.beta",
+               "plant.alpha_ddot", "plant.v_dot", "s.z"]
+    rec, ref = Recorder(signals), Tables(signals)
+    rec.CHUNK = 700
+    m.observe(rec)
+    m.observe(ref)
+    m.run(2.345, record=False)
+    expected = np.array(ref.rows)
+    assert rec.rows == len(expected) == 2346
+    assert rec.data[: rec.rows].tobytes() == expected.tobytes()
+    # the inputs are the ones delivered: the delayed beta lags z, alpha_ddot is quantised
+    z, beta = rec.column("s.z"), rec.column("plant.beta")
+    assert np.array_equal(beta[10:], z[7:-3])
+    assert np.allclose(rec.column("plant.alpha_ddot") / 0.01,
+                       np.round(rec.column("plant.alpha_ddot") / 0.01))
