@@ -778,3 +778,81 @@ def test_setup_failures_of_an_isolated_fmu_are_configuration_errors(fmus, tmp_pa
     with pytest.raises(ConfigurationError, match="the ball starts off the plate: u = 0.5 m"):
         c.setup(H)
     assert c._proc is None  # the child is gone with its refusal
+
+
+# --- declared dependencies ---------------------------------------------------------------
+
+@pytest.mark.parametrize("ver", ["2.0", "3.0"])
+def test_the_plant_fmus_declare_what_their_outputs_depend_on(fmus, ver):
+    """True dependencies (ModelStructure): a state depends on no input of the same
+    instant; the contact force F_n, F_t on every input (the plate's acceleration, or
+    Ker's forces); full's rolling rates omega_u = alpha' cos(beta) - v'/r on alpha',
+    beta and omega_v = beta' + u'/r on beta'."""
+    from fmpy import read_model_description
+    for model in fmu_build.MODELS:
+        md = read_model_description(str(fmus[model, ver]))
+        inputs = sorted(v.name for v in md.modelVariables if v.causality == "input")
+        deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
+        for name, d in deps.items():
+            want = {"F_n": inputs, "F_t": inputs, "omega_u": ["alpha_dot", "beta"],
+                    "omega_v": ["beta_dot"]}.get(name, [])
+            assert d == want, (model, ver, name)
+
+
+class _PD(Component):
+    """Plate angles from the ball's position, with feedthrough (a controller of the
+    instant); ``force=True`` also takes the contact force, closing a loop through it."""
+
+    feedthrough = True
+    outputs = KIN
+
+    def __init__(self, force=False):
+        self.name = "ctrl"
+        self.inputs = ("u", "v") + (("F_n",) if force else ())
+        self.w = [0.0] * len(self.inputs)
+
+    def setup(self, h):
+        self.h = h
+
+    def set_inputs(self, values):
+        self.w = list(values)
+
+    def do_step(self, tick, n):
+        pass
+
+    def get_outputs(self):
+        u, v = self.w[:2]
+        return [-0.5 * v, 0.0, 0.0, 0.5 * u, 0.0, 0.0]
+
+
+def _pd_loop(plant, force=False):
+    m = Master(h=H)
+    m.add(plant)
+    m.add(_PD(force))
+    for s in KIN:
+        m.connect(f"ctrl.{s}", f"plant.{s}")
+    for s in ("u", "v") + (("F_n",) if force else ()):
+        m.connect(f"plant.{s}", f"ctrl.{s}")
+    return m
+
+
+def test_a_loop_closes_through_a_plant_fmu_whose_force_depends_on_its_inputs(fmus):
+    """The plant FMU is feedthrough by its declaration (its F_n depends on the plate's
+    acceleration of the instant), its position is not: a loop through its position runs
+    -- the master steps it as one without feedthrough for the run -- and gives the bits of
+    the plate plant (which always steps it so); a loop through F_n is refused, naming
+    the connections."""
+    from cosim.fmi import fmu
+    generic = fmu(fmus["reduced", "2.0"], name="plant", settings={"u0": 0.05})
+    assert generic.feedthrough and generic.feedthrough_outputs == {"F_n", "F_t"}
+    plate = make_fmu_plant("fmu:reduced", {"u0": "0.05"})
+    assert not plate.feedthrough and plate.feedthrough_outputs == {"F_n", "F_t"}
+    a = _pd_loop(generic).run(2.0)
+    assert generic.feedthrough  # its declared flag is back after the run
+    b = _pd_loop(plate).run(2.0)
+    assert np.abs(a["plant.u"]).max() > 0.01
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s]), s
+    with pytest.raises(ConfigurationError, match=r"algebraic loop through feedthrough "
+                       r"components ctrl, plant: .*plant\.F_n -> ctrl\.F_n"):
+        _pd_loop(fmu(fmus["reduced", "2.0"], name="plant"), force=True).run(0.1)

@@ -250,7 +250,9 @@ class Master:
         return self._in
 
     # --- running ---------------------------------------------------------------------
-    def _order(self) -> list[Component]:
+    def _ft_order(self):
+        """(order, None): the feedthrough components in the order their zero-delay
+        connections need; (None, names): the components left in an algebraic loop."""
         ft = [c for c in self.components.values() if c.feedthrough]
         deps = {c.name: set() for c in ft}
         for conn in self.connections:
@@ -260,20 +262,35 @@ class Master:
         while len(order) < len(ft):
             ready = [c for c in ft if c.name not in done and deps[c.name] <= done]
             if not ready:
-                loop = sorted(n for n in deps if n not in done)
-                links = sorted(f"{c.src.name}.{c.src.outputs[c.src_port]} -> "
-                         f"{c.dst.name}.{c.dst.inputs[c.dst_port]}"
-                         for c in self.connections if c.delay == 0
-                         and c.src.name in loop and c.dst.name in loop)
-                raise ConfigurationError(loop[0], "algebraic loop through feedthrough "
-                                         "components " + ", ".join(loop) + ": "
-                                         + ", ".join(links),
-                                         expected="a delay or a component without "
-                                         "feedthrough in every loop, or the jacobi coupling")
+                return None, sorted(n for n in deps if n not in done)
             for c in ready:
                 order.append(c)
                 done.add(c.name)
+        return order, None
+
+    def _order(self) -> list[Component]:
+        order, loop = self._ft_order()
+        if loop is not None:
+            links = sorted(f"{c.src.name}.{c.src.outputs[c.src_port]} -> "
+                           f"{c.dst.name}.{c.dst.inputs[c.dst_port]}"
+                           for c in self.connections if c.delay == 0
+                           and c.src.name in loop and c.dst.name in loop)
+            raise ConfigurationError(loop[0], "algebraic loop through feedthrough "
+                                     "components " + ", ".join(loop) + ": "
+                                     + ", ".join(links),
+                                     expected="a delay or a component without "
+                                     "feedthrough in every loop, or the jacobi coupling")
         return order
+
+    def _breaks_loop(self, c, loop) -> bool:
+        """Whether ``c``'s outputs in ``loop`` do not depend on its inputs: it names
+        its ``feedthrough_outputs`` (an FMU, by its ModelStructure), some outputs are
+        not among them, and none of those that are feeds a component of the loop."""
+        fo = getattr(c, "feedthrough_outputs", None)
+        if fo is None or len(fo) >= len(c.outputs):
+            return False
+        return not any(conn.src is c and conn.delay == 0 and conn.dst.name in loop
+                       and c.outputs[conn.src_port] in fo for conn in self.connections)
 
     def _recorder(self, record, every: int) -> Recorder | None:
         if record is False:
@@ -499,14 +516,27 @@ class Master:
 
     def _uncouple(self, comps) -> list:
         """Set the components' feedthrough flags as the coupling steps them for one run
-        and return the declared ones (for :meth:`_restore`): under jacobi every component
-        is stepped as one without feedthrough (an FMU then reads its outputs after its
-        step)."""
+        and return the declared ones (for :meth:`_restore`). Under jacobi every
+        component is stepped as one without feedthrough (an FMU then reads its outputs
+        after its step). Under feedthrough, where the declared flags close an algebraic
+        loop, a component of the loop whose outputs in the loop do not depend on its
+        inputs (:meth:`_breaks_loop`: a plant FMU whose contact force depends on the
+        plate's acceleration of the instant, its position not) is stepped as one
+        without feedthrough, which the loop then goes through; a loop that no such
+        component breaks is refused by :meth:`_order` (docs/semantics.md, "FMUs")."""
         declared = [(c, c.feedthrough) for c in comps]
         if self.coupling == "jacobi":
             for c in comps:
                 c.feedthrough = False
-        return declared
+            return declared
+        while True:
+            _, loop = self._ft_order()
+            breaker = None if loop is None else next(
+                (c for c in comps if c.feedthrough and c.name in loop
+                 and self._breaks_loop(c, loop)), None)
+            if breaker is None:
+                return declared
+            breaker.feedthrough = False
 
     @staticmethod
     def _restore(declared) -> None:

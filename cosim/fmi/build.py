@@ -372,25 +372,33 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
                      + ders, key=lambda v: v["vr"])
     inds = [v for v in vs if v.get("indicator")]
     body.append("  <ModelStructure>")
-    # the plants' outputs are states: an explicit empty dependency list says they depend
-    # on no input (without it the standard's default is "on all inputs": direct
-    # feedthrough); a block with "feedthrough" (servo, state feedback) lists its inputs
     key = "index" if version == "2.0" else "vr"
-    deps = " ".join(str(v[key]) for v in inputs) if spec.get("feedthrough") else ""
+
+    def deps(v) -> str:
+        """The inputs an output depends on at the same instant: model.json's "depends"
+        of the output ("inputs": all of them; a list: those), all of a block with
+        "feedthrough"; an explicit empty list otherwise (a state depends on no input;
+        without a list the standard's default would be "on all inputs")."""
+        d = v.get("depends", "inputs" if spec.get("feedthrough") else [])
+        names = [i["name"] for i in inputs] if d == "inputs" else d
+        return " ".join(str(by[n][key]) for n in names)
+
     if version == "2.0":
         for group, items in (("Outputs", outputs), ("Derivatives", ders),
                              ("InitialUnknowns", initial)):
             if not items:
                 continue
             body.append(f"    <{group}>")
-            dep = f' dependencies="{deps}"' if group == "Outputs" else ""
-            body += [f'      <Unknown index="{v["index"]}"{dep}/>' for v in items]
+            for v in items:
+                dep = f' dependencies="{deps(v)}"' if group == "Outputs" else ""
+                body.append(f'      <Unknown index="{v["index"]}"{dep}/>')
             body.append(f"    </{group}>")
     else:
         for tag, items in (("Output", outputs), ("ContinuousStateDerivative", ders),
                            ("InitialUnknown", initial), ("EventIndicator", inds)):
-            dep = f' dependencies="{deps}"' if tag == "Output" else ""
-            body += [f'    <{tag} valueReference="{v["vr"]}"{dep}/>' for v in items]
+            for v in items:
+                dep = f' dependencies="{deps(v)}"' if tag == "Output" else ""
+                body.append(f'    <{tag} valueReference="{v["vr"]}"{dep}/>')
     body.append("  </ModelStructure>")
     body.append("</fmiModelDescription>")
     return "\n".join(head + body) + "\n"

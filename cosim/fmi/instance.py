@@ -25,9 +25,9 @@ from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
 from cosim.fmi.naming import (INT_RANGE, REAL_TYPES, Ports, int_range, port_type,
                               resolve_settings, structural_values)
-from cosim.fmi.naming import feedthrough as declared_feedthrough
+from cosim.fmi.naming import feedthrough_outputs as declared_feedthrough
 
-__all__ = ["FMUInstance", "FMUEnded", "end_of_simulation"]
+__all__ = ["FMUInstance", "FMUEnded", "end_of_simulation", "step_as_plant"]
 
 log = logging.getLogger("cosim.fmi")
 
@@ -49,6 +49,18 @@ def end_of_simulation(component, t: float, message: str):
     if hook is not None:
         hook(component, t, message)
     raise FMUEnded(component.name, message, time=t, path=component.path)
+
+
+def step_as_plant(component) -> None:
+    """Step an FMU ``component`` (in-process or isolated) as a plant: where some of its
+    outputs do not depend on its inputs (its state) and others do (a contact force on
+    the plate's acceleration), as one without feedthrough, whatever master steps it --
+    the outputs that depend on the inputs are then read at the step's end, with the
+    inputs the step integrated (docs/semantics.md, "FMUs"). An FMU whose every output
+    depends on its inputs keeps its feedthrough."""
+    fo = getattr(component, "feedthrough_outputs", None)
+    if component.feedthrough and fo is not None and len(fo) < len(component.outputs):
+        component.feedthrough = False
 
 
 def _status_label(status: int) -> str:
@@ -104,29 +116,36 @@ class FMUInstance(Component):
 
     def _feedthrough(self, override) -> bool:
         """Whether an output depends on an input of the same instant: the FMU's
-        declaration, or the caller's ``override``."""
+        declaration, or the caller's ``override``. Sets :attr:`feedthrough_outputs`,
+        the names of those outputs."""
         p = self.ports
         if override is None:
-            return declared_feedthrough(self.file, self.kind, p.in_vars, p.out_vars)
-        if isinstance(override, bool):
+            flags = declared_feedthrough(self.file, self.kind, p.in_vars, p.out_vars)
+        elif isinstance(override, bool):
+            self.feedthrough_outputs = frozenset(self.outputs if override else ())
             return override
-        if not isinstance(override, dict):
+        elif not isinstance(override, dict):
             raise ConfigurationError(self.name, f"feedthrough={override!r}",
                                      variable="feedthrough", expected="True, False or "
                                      "{output: [inputs it depends on]}")
-        for out, ins in override.items():
-            if out not in self.outputs:
-                raise ConfigurationError(self.name, f"{self.path}: feedthrough names no "
-                                         f"output '{out}'", variable=out,
-                                         expected="one of: " + ", ".join(self.outputs))
-            for i in ins:
-                if i not in self.inputs:
-                    raise ConfigurationError(self.name, f"{self.path}: feedthrough of "
-                                             f"'{out}' names no input '{i}'", variable=i,
-                                             expected="one of: " + ", ".join(self.inputs))
-        rest = [v for o, v in zip(self.outputs, p.out_vars) if o not in override]
-        return any(override.values()) or declared_feedthrough(self.file, self.kind,
-                                                              p.in_vars, rest)
+        else:
+            for out, ins in override.items():
+                if out not in self.outputs:
+                    raise ConfigurationError(self.name, f"{self.path}: feedthrough names no "
+                                             f"output '{out}'", variable=out,
+                                             expected="one of: " + ", ".join(self.outputs))
+                for i in ins:
+                    if i not in self.inputs:
+                        raise ConfigurationError(self.name, f"{self.path}: feedthrough of "
+                                                 f"'{out}' names no input '{i}'", variable=i,
+                                                 expected="one of: "
+                                                 + ", ".join(self.inputs))
+            declared = declared_feedthrough(self.file, self.kind, p.in_vars, p.out_vars)
+            flags = [bool(override[o]) if o in override else d
+                     for o, d in zip(self.outputs, declared)]
+        #: the outputs that depend on an input of the same instant (docs/semantics.md)
+        self.feedthrough_outputs = frozenset(o for o, f in zip(self.outputs, flags) if f)
+        return bool(self.feedthrough_outputs)
 
     # --- the FMU's log -----------------------------------------------------------------
     def on_log(self, status: int, category, message) -> None:

@@ -138,6 +138,7 @@ class IsolatedFMU(Component):
         self.kind = local.kind
         self.inputs, self.outputs = local.inputs, local.outputs
         self.feedthrough = local.feedthrough
+        self.feedthrough_outputs = local.feedthrough_outputs
         self.ports = local.ports
         self.w = list(local.w)
         self._y = list(local.get_outputs())

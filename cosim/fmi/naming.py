@@ -23,8 +23,8 @@ from cosim.core.errors import ConfigurationError
 from cosim.core.settings import parse_bool
 
 __all__ = ["Ports", "Element", "array_shape", "element_names", "port_type", "parse_value",
-           "resolve_settings", "feedthrough", "parse_maps", "split_settings", "MAP_PREFIX",
-           "int_range", "check_integer"]
+           "resolve_settings", "feedthrough", "feedthrough_outputs", "parse_maps",
+           "split_settings", "MAP_PREFIX", "int_range", "check_integer"]
 
 _FMI3_PORT = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
               "Int64", "UInt64", "Boolean")
@@ -282,7 +282,14 @@ def structural_values(settings: list) -> dict:
 
 
 def feedthrough(file, kind: str, in_vars, out_vars) -> bool:
-    """Whether an output depends on an input of the same instant, by the FMU's ModelStructure.
+    """Whether an output depends on an input of the same instant, by the FMU's
+    ModelStructure (:func:`feedthrough_outputs` of any of ``out_vars``)."""
+    return any(feedthrough_outputs(file, kind, in_vars, out_vars))
+
+
+def feedthrough_outputs(file, kind: str, in_vars, out_vars) -> list[bool]:
+    """For each of ``out_vars``, whether it depends on an input of the same instant, by
+    the FMU's ModelStructure.
 
     An output that lists its dependencies depends on the inputs it lists. One that lists
     none depends, by the standard's default, on all inputs; we take that default for
@@ -290,19 +297,17 @@ def feedthrough(file, kind: str, in_vars, out_vars) -> bool:
     ordinary plant FMU that leaves the list out does not close an algebraic loop.
     """
     if not in_vars:
-        return False
+        return [False] * len(out_vars)
     inputs = {id(getattr(v, "var", v)) for v in in_vars}
-    outs = {id(getattr(v, "var", v)) for v in out_vars}
-    for u in file.md.outputs:
-        if id(u.variable) not in outs:
-            continue
-        if u.dependencies is None:
-            if kind == "ModelExchange":
-                return True
-            continue
-        if any(id(d) in inputs for d in u.dependencies):
-            return True
-    return False
+    declared = {id(u.variable): u.dependencies for u in file.md.outputs}
+    out = []
+    for v in out_vars:
+        deps = declared.get(id(getattr(v, "var", v)), [])
+        if deps is None:
+            out.append(kind == "ModelExchange")
+        else:
+            out.append(any(id(d) in inputs for d in deps))
+    return out
 
 
 def split_settings(settings: dict) -> tuple[dict, dict]:

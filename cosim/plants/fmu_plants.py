@@ -25,6 +25,7 @@ from cosim.core.settings import parse_bool, parse_float, parse_int
 from cosim.core.motion import extrapolate, kinematic_triples
 from cosim.fmi import fmu
 from cosim.fmi.archive import CS, ME, FMUFile
+from cosim.fmi.instance import step_as_plant
 from cosim.fmi.naming import split_settings
 from cosim.models.contact import MU_DEFAULT, MU_KEY, parse_contact_mu
 
@@ -161,6 +162,10 @@ def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant"
     comp = fmu(path, name=name, mapping=mapping, settings=starts, isolate=isolate,
                step_timeout=timeout, kind=kind, input_motion=PlateMotion())
     check_units(comp)
+    # the contact force F_n, F_t depends on the plate's acceleration of the instant, the
+    # ball's state not: read at the step's end, with the plate motion the step
+    # integrated, as ModelPlant reads it
+    step_as_plant(comp)
     if substeps is not None:
         comp.on_setup = lambda h: {_SUBSTEP: h / substeps}
     comp.on_terminate = _off_plate

@@ -18,6 +18,7 @@ from __future__ import annotations
 from cosim.core.component import Component
 from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.fmi.instance import step_as_plant
 from cosim.ssp.reader import SSPError, read_ssp
 
 __all__ = ["SystemComponent", "is_ssp"]
@@ -91,6 +92,8 @@ class SystemComponent(Component):
                      settings={**starts, **self._settings}, isolate=self._isolate,
                      step_timeout=self._step_timeout)
         system = m.ssp
+        for c in m.components.values():  # the system is a plant: so are its FMUs
+            step_as_plant(c)
 
         def port(signal, side):
             comp, name = signal.split(".", 1)
