@@ -4,8 +4,11 @@ The C sources are in the repository folder ``models/fmu/`` (installed as the pac
 ``cosim/models/fmu``): a shared FMI wrapper in ``common/`` and one folder per model with
 ``model.json`` (its variables: the one description both ``modelDescription.xml`` files and
 the generated C tables ``variables.h`` / ``variables.c`` are made from) and ``model.c``
-(the model callbacks). Each FMU is built with the system C compiler (``$CC``, else ``cc``
-or ``gcc``) on first use, into a cache folder (``build/fmu/`` of the checkout, else
+(the model callbacks); what the FMUs share beyond that -- their log categories, the event
+indicator of each plate axis a model.json's ``"plate"`` names -- is in
+``common/plate.json``, so this generator holds no knowledge of the plate. Each FMU is
+built with the system C compiler (``$CC``, else ``cc`` or ``gcc``) on first use, into a
+cache folder (``build/fmu/`` of the checkout, else
 ``~/.cache/ballplate-cosim/fmu``; ``$COSIM_FMU_DIR`` overrides), and rebuilt when the
 hash of its sources, this generator, the FMI headers or the compiler changes.
 An archive holds ``modelDescription.xml``, ``binaries/<platform>/<id>.so`` and
@@ -53,14 +56,6 @@ _UNITS = {  # name -> base-unit exponents
 }
 _DISPLAY = {"rad": [("deg", 57.29577951308232)], "rad/s": [("deg/s", 57.29577951308232)]}
 _DER_UNIT = {"m": "m/s", "m/s": "m/s2", "rad": "rad/s", "rad/s": "rad/s2"}
-_LOG_CATEGORIES = (
-    ("logEvents", "the ball reaching the plate's edge, and other events"),
-    ("logStatusWarning", "messages of calls that return a warning"),
-    ("logStatusDiscard", "messages of calls that return discard (the ball left the plate)"),
-    ("logStatusError", "messages of calls that fail"),
-    ("logStatusFatal", "messages of fatal failures"),
-    ("logAll", "all messages"),
-)
 SUBSTEP = "rk4.h_max"
 
 
@@ -117,7 +112,22 @@ def load_spec(model: str, src: Path | None = None) -> dict:
         raise ConfigurationError("fmu-build", f"unknown FMU model '{model}'", variable="model",
                                  expected="one of: " + ", ".join(MODELS + BLOCKS))
     with open(path) as fh:
+        spec = json.load(fh)
+    spec["_shared"] = _shared(str(src))
+    return spec
+
+
+@functools.lru_cache(maxsize=None)
+def _shared(src: str) -> dict:
+    """``common/plate.json`` of the sources: the log categories, the plate axes'
+    event indicators."""
+    with open(Path(src) / "common" / "plate.json") as fh:
         return json.load(fh)
+
+
+def indicator_name(spec: dict, position: str) -> str:
+    """The event indicator of the plate axis ``position`` (common/plate.json)."""
+    return spec["_shared"]["indicator"]["name"].format(position=position)
 
 
 def variables(spec: dict) -> list[dict]:
@@ -137,11 +147,11 @@ def variables(spec: dict) -> list[dict]:
                     "description": f"time derivative of {state}"})
     pos, half = (spec["plate"]["position"], spec["plate"]["half"]) if "plate" in spec \
         else ((), ())
+    ind = spec["_shared"]["indicator"]
     for p, hname in zip(pos, half):
-        out.append({"name": f"plate.margin_{p}", "causality": "local",
+        out.append({"name": indicator_name(spec, p), "causality": "local",
                     "variability": "continuous", "indicator": True,
-                    "description": f"event indicator 1 - |{p}|/{hname}: zero where the ball "
-                                   "reaches the plate's edge"})
+                    "description": ind["description"].format(position=p, half=hname)})
     seen = set()
     for i, v in enumerate(out):
         v.setdefault("type", "Real")
@@ -242,7 +252,7 @@ def gen_tables(spec: dict) -> str:
                   f"{{{refs(spec['plate']['position'])}}};",
                   f"const unsigned HALF_VR[N_POSITIONS] = {{{refs(spec['plate']['half'])}}};",
                   f"const unsigned INDICATOR_VR[N_POSITIONS] = "
-                  f"{{{refs(f'plate.margin_{p}' for p in spec['plate']['position'])}}};"]
+                  f"{{{refs(indicator_name(spec, p) for p in spec['plate']['position'])}}};"]
     lines.append("")
     return "\n".join(lines)
 
@@ -274,9 +284,9 @@ def _units_xml(vs, indent="  ") -> list[str]:
     return out
 
 
-def _log_xml(version: str) -> list[str]:
+def _log_xml(spec: dict) -> list[str]:
     out = ["  <LogCategories>"]
-    for name, desc in _LOG_CATEGORIES:
+    for name, desc in spec["_shared"]["log_categories"]:
         tag = "Category"
         out.append(f'    <{tag} name="{name}" description={quoteattr(desc)}/>')
     out.append("  </LogCategories>")
@@ -334,7 +344,7 @@ def model_description(spec: dict, version: str, token: str, c_files: list[str]) 
                     'providesIntermediateUpdate="false" mightReturnEarlyFromDoStep="false" '
                     'canReturnEarlyAfterIntermediateUpdate="false" hasEventMode="false" '
                     'providesEvaluateDiscreteStates="false"/>')
-    body = _units_xml(vs) + _log_xml(version)
+    body = _units_xml(vs) + _log_xml(spec)
     body.append('  <DefaultExperiment startTime="0" stopTime="10" stepSize="0.001"/>')
     body.append("  <ModelVariables>")
     for v in vs:
