@@ -267,3 +267,22 @@ def test_a_start_value_the_fmu_takes_as_given_is_a_setting(version):
     assert r["m.h"][0] == 2.0
     first = next(t for _, t, k in r.events if k == "state")
     assert first == pytest.approx(math.sqrt(2 * 2.0 / 9.81), abs=1e-9)
+
+
+def test_simulate_of_a_bare_fmu_starts_at_its_default_experiment(tmp_path):
+    """``simulate`` takes a user's FMU's DefaultExperiment startTime (Roberts: 1e-5 s):
+    the record starts there, and is the master's run from that start time to the bit."""
+    from cosim.studies.simulate import simulate
+    path = _path("3", "Roberts")
+    (tmp_path / "in.csv").write_text("time\n0\n2\n")   # Roberts has no inputs
+    t0, stop = 1e-5, 1e-5 + 1.0
+    summary = simulate(path, str(tmp_path / "in.csv"), stop, str(tmp_path / "o"),
+                       {"fmu:isolate": "false"}, h=H)
+    assert summary["start_time_s"] == t0 and summary["status"] == "ok"
+    rows = np.loadtxt(tmp_path / "o" / "trajectory.csv", delimiter=",", skiprows=1)
+    m = cosim.Master(h=H)
+    m.add(cosim.plant(path, {"fmu:isolate": "false"}, name="m"))  # the plant simulate makes
+    r = m.run(stop, start_time=t0)
+    assert rows[0, 0] == pytest.approx(t0, abs=1e-12) and len(rows) == len(r) == 101
+    for j, name in enumerate(("y1", "y2", "y3"), start=1):  # CSV: repr, round trip exact
+        assert np.array_equal(rows[:, j], r[f"m.{name}"]), name

@@ -158,3 +158,33 @@ def test_ctrl_c_ends_the_run_like_a_failure_with_the_rows_kept(tmp_path):
     # (when the interruption came before the observers of that tick)
     stopped = round(float(err.split("t=")[1].split(" s")[0]) / 1e-3)
     assert stopped - round(last_t / 1e-3) in (0, 1)
+
+
+def test_a_start_time_reads_the_input_file_from_there(tmp_path):
+    """From start_time t0, tick k is the file's time t0 + k h: the run equals the run
+    from 0 on the same file moved t0 earlier (to its rounding), and a file that starts
+    after t0 is refused in one line naming the time."""
+    from cosim.core.errors import ConfigurationError
+    from cosim.studies.simulate import simulate
+    t = np.arange(0.0, 3.0001, 0.05)
+    beta = 0.02 * np.sin(2.0 * t)
+    t0 = 0.75
+    for name, shift in (("late", 0.0), ("early", t0)):
+        (tmp_path / f"{name}.csv").write_text("time,alpha,beta\n" + "".join(
+            f"{float(ti - shift)!r},0.0,{float(b)!r}\n" for ti, b in zip(t, beta)))
+    a = simulate("full", str(tmp_path / "late.csv"), 2.0, str(tmp_path / "a"),
+                 start_time=t0)
+    b = simulate("full", str(tmp_path / "early.csv"), 2.0 - t0, str(tmp_path / "b"))
+    assert a["start_time_s"] == t0 and b["start_time_s"] == 0.0
+    ra = np.loadtxt(tmp_path / "a" / "trajectory.csv", delimiter=",", skiprows=1)
+    rb = np.loadtxt(tmp_path / "b" / "trajectory.csv", delimiter=",", skiprows=1)
+    assert ra.shape == rb.shape == (1251, rb.shape[1])
+    assert ra[0, 0] == t0 and np.allclose(ra[:, 0] - t0, rb[:, 0], atol=1e-9)
+    assert np.abs(rb[:, 1]).max() > 1e-3                       # the ball moved
+    assert np.abs(ra[:, 1:] - rb[:, 1:]).max() <= 1e-12 * max(1.0, np.abs(rb[:, 1:]).max())
+    (tmp_path / "later.csv").write_text("time,alpha,beta\n0.5,0,0\n3,0,0\n")
+    with pytest.raises(ConfigurationError, match=r"later\.csv line 2 \(time 0\.5 s\): the "
+                       r"first row is at 0\.5 s \(expected a first row at the start time "
+                       r"0\.25 s \(or before\)\)"):
+        simulate("full", str(tmp_path / "later.csv"), 2.0, str(tmp_path / "c"),
+                 start_time=0.25)

@@ -18,7 +18,7 @@ def _cmd_simulate(args) -> int:
                 **isolation_settings(args.isolate, args.step_timeout)}
     summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
                        seed=args.seed, record_every=args.record_every,
-                       real_time=args.real_time)
+                       real_time=args.real_time, start_time=args.start_time)
     if summary["status"] == "ended":  # the FMU's own end of the run, said once
         print(summary["end_message"])
     if summary.get("real_time"):
@@ -248,7 +248,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="record every N-th tick (default 1; long records stream to disk, "
                         "memory stays bounded)")
     s.add_argument("--stop-time", required=True, type=float, metavar="T",
-                   help="end time in s (a multiple of the base step)")
+                   help="end time in s (the run's length a multiple of the base step)")
+    s.add_argument("--start-time", type=float, default=None, metavar="T0",
+                   help="start time in s (default: a user's FMU's DefaultExperiment "
+                        "startTime, else 0); the input file starts at T0 or before")
     s.add_argument("--out", default="results/simulate", metavar="DIR",
                    help="output folder (default results/simulate)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",

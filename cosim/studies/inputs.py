@@ -333,19 +333,22 @@ class _Reader:
         if self.prev_t is not None and t[0] == self.prev_t:
             jumps = np.concatenate([[0], jumps])
         v = arr[:, self.tab._src]
+        tau = t - self.tab.start_time if self.tab.start_time else t  # the run's own clock
         for j in jumps:
-            self._take(t[start:j], v[start:j])
-            self._end_segment(t[j])
+            self._take(tau[start:j], v[start:j])
+            self._end_segment(tau[j])
             start = j
-        self._take(t[start:], v[start:])
+        self._take(tau[start:], v[start:])
         self.prev_t, self.prev_line = float(t[-1]), int(linenos[-1])
 
     def _check_times(self, t, linenos):
         if self.prev_t is None:
-            if t[0] > 1e-12:
+            start = self.tab.start_time
+            if t[0] > start + 1e-12:
                 t0 = float(t[0])
                 self.refuse(linenos[0], "time", f"the first row is at {t0!r} s", t0,
-                            expected="a first row at time 0 (or before)")
+                            expected=f"a first row at the start time {start:g} s (or before)"
+                            if start else "a first row at time 0 (or before)")
             d = np.diff(t)
             rep_before = False
         else:
@@ -396,10 +399,11 @@ class _Reader:
         if self.rows == 0:
             raise ConfigurationError(self.name, f"{self.path} has no data rows",
                                      variable="file", expected="a header and rows of numbers")
-        N = self.tab.n_ticks
-        if self.prev_t < N * self.h - 1e-9:
+        N, t0 = self.tab.n_ticks, self.tab.start_time
+        if self.prev_t < t0 + N * self.h - 1e-9:
             self.refuse(self.prev_line, "time", f"the last row is at {self.prev_t!r} s",
-                        self.prev_t, expected=f"rows up to the stop time {N * self.h:g} s")
+                        self.prev_t, expected=f"rows up to the stop time "
+                        f"{t0 + N * self.h:g} s")
         self._evaluate(self.n_last + 1)
         return self.pieces
 
@@ -434,7 +438,7 @@ class InputTable(Component):
     needed : tuple of str
         The plant's inputs, in its order; a kinematic plant's ``X, X_dot, X_ddot``.
     stop_time : float
-        End of the run in s; the file must cover 0..stop_time.
+        End of the run in s; the file must cover start_time..stop_time.
     name : str, optional
         Component name (default ``"input"``), named in every error.
     h : float, optional
@@ -447,6 +451,9 @@ class InputTable(Component):
     chunk_ticks : int, optional
         Ticks of the table evaluated at a time (default ``CHUNK_TICKS``); the numbers do
         not depend on it, the memory held does.
+    start_time : float, optional
+        The run's start time t0 in s (default 0; ``Master.run(start_time=...)``): tick k
+        is the file's time t0 + k h, and the file must start at t0 or before.
 
     Attributes
     ----------
@@ -458,7 +465,7 @@ class InputTable(Component):
     ------
     ConfigurationError
         A file that cannot be read, lacks a needed column, has an unknown column, a bad
-        cell, time that goes back or does not cover 0..stop_time; one line naming the
+        cell, time that goes back or does not cover start_time..stop_time; one line naming the
         file, the column, the line number and the row's time.
     """
 
@@ -466,8 +473,10 @@ class InputTable(Component):
 
     def __init__(self, path: str, needed: tuple[str, ...], stop_time: float,
                  name: str = "input", h: float = 1e-3, chunk_rows: int = CHUNK_ROWS,
-                 chunk_bytes: int = CHUNK_BYTES, chunk_ticks: int = CHUNK_TICKS):
+                 chunk_bytes: int = CHUNK_BYTES, chunk_ticks: int = CHUNK_TICKS,
+                 start_time: float = 0.0):
         self.name = name
+        self.start_time = float(start_time)
         self.path = str(path)
         self.outputs = tuple(needed)
         self.inputs = ()
@@ -550,7 +559,7 @@ class InputTable(Component):
 
     def _read(self, h: float) -> None:
         self.h = h
-        self.n_ticks = round(self.stop_time / h)
+        self.n_ticks = round((self.stop_time - self.start_time) / h)
         with self._open() as fh:
             line, header = 0, None
             try:
@@ -711,7 +720,8 @@ class InputTable(Component):
         if not 0 <= i < len(rows):
             if not 0 <= tick <= self.n_ticks:
                 raise SimulationError(self.name, f"{self.path} was evaluated up to "
-                                      f"{self.n_ticks * self.h:g} s", time=tick * self.h,
+                                      f"{self.stop_time:g} s",
+                                      time=self.start_time + tick * self.h,
                                       expected="a run no longer than the table's stop time")
             j = tick - self._c0
             if not 0 <= j < len(self._chunk):

@@ -20,7 +20,7 @@ from cosim.core.observers import Recorder
 from cosim.core.progress import TickProgress
 from cosim.plants import registry
 
-__all__ = ["simulate", "write_outputs"]
+__all__ = ["simulate", "write_outputs", "default_start"]
 
 
 class _Replay(Component):
@@ -42,6 +42,7 @@ class _Replay(Component):
 
     def setup(self, h: float) -> None:
         self.table.setup(h)
+        self.plant.t0 = self.t0  # the master sets the start time of the components it has
         self.plant.setup(h)
         # bound once: these run every tick
         self._row, self._set, self._step = self.table.row, self.plant.set_inputs, \
@@ -64,8 +65,10 @@ class _Replay(Component):
 
 def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
              settings: dict | None = None, h: float = 1e-3, seed: int = 0,
-             record_every: int = 1, real_time: float | None = None) -> dict:
-    """Replay ``input_path`` into ``plant`` from 0 to ``stop_time``; write ``out_dir``.
+             record_every: int = 1, real_time: float | None = None,
+             start_time: float | None = None) -> dict:
+    """Replay ``input_path`` into ``plant`` from ``start_time`` to ``stop_time``; write
+    ``out_dir``.
 
     Parameters
     ----------
@@ -88,6 +91,11 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
         so memory stays bounded either way.
     real_time : float, optional
         Pace the run to the wall clock at this factor (``Master.run``).
+    start_time : float, optional
+        The run's start time in s (``Master.run(start_time=...)``); default: a user's
+        FMU's ``DefaultExperiment`` startTime, else 0. The ticks count from it, the
+        input file must start there or before, ``stop_time - start_time`` is a multiple
+        of ``h``.
 
     Returns
     -------
@@ -102,24 +110,30 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
         A failure during the run, after the record so far is written.
     """
     settings = dict(settings or {})
-    to_ticks("master", "stop time", stop_time, h, allow_zero=False)
     entry = registry.entry_for(plant)
     # a registered plant's inputs are known without building it; a user's FMU names its
     # own, read from its model description (the component reads it, nothing is loaded)
-    inputs = entry.inputs if entry is not None else registry.plant(plant, settings).inputs
-    table = InputTable(input_path, inputs, stop_time, h=h)
+    probe = registry.plant(plant, settings) if entry is None else None
+    inputs = entry.inputs if entry is not None else probe.inputs
+    t0 = float(start_time) if start_time is not None else default_start(probe)
+    if t0:
+        to_ticks("master", "run length", float(stop_time) - t0, h, allow_zero=False)
+    else:
+        to_ticks("master", "stop time", stop_time, h, allow_zero=False)
+    table = InputTable(input_path, inputs, stop_time, h=h, start_time=t0)
     plant_c = registry.plant(plant, settings, initial_inputs=table.values_at_zero)
     master = Master(h=h, seed=seed)
     master.add(_Replay(plant_c, table))
     rec = Recorder([f"{plant_c.name}.{o}" for o in plant_c.outputs],
                    names=list(plant_c.outputs), decimation=record_every)
     master.observe(rec)
-    summary = {"plant": plant, "input": os.path.basename(input_path), "stop_time_s": stop_time,
-               "h_s": h, "seed": seed, "settings": settings}
+    summary = {"plant": plant, "input": os.path.basename(input_path), "start_time_s": t0,
+               "stop_time_s": stop_time, "h_s": h, "seed": seed, "settings": settings}
     error = None
     bar = TickProgress(f"simulate {plant}")
     try:
-        result = master.run(stop_time, record=False, progress=bar, real_time=real_time)
+        result = master.run(stop_time, record=False, progress=bar, real_time=real_time,
+                            start_time=t0)
     except CosimError as exc:
         error = exc
         result = exc.result
@@ -132,6 +146,14 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     if error is not None:
         raise error
     return summary
+
+
+def default_start(component) -> float:
+    """The start time of a user's FMU's ``DefaultExperiment`` (0 where it states none,
+    or for any other component)."""
+    md = getattr(getattr(component, "file", None), "md", None)
+    start = getattr(getattr(md, "defaultExperiment", None), "startTime", None)
+    return float(start) if start not in (None, "") else 0.0
 
 
 def _summary_of(rec: Recorder, result, error) -> dict:
