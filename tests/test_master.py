@@ -423,3 +423,22 @@ def test_the_record_is_what_the_tables_hold_at_every_tick():
     assert np.array_equal(beta[10:], z[7:-3])
     assert np.allclose(rec.column("plant.alpha_ddot") / 0.01,
                        np.round(rec.column("plant.alpha_ddot") / 0.01))
+
+
+def test_a_plant_names_the_run_s_time_from_a_start_time():
+    """From start_time t0 a ball that leaves the plate is named at t0 + k h, the time on
+    the run's clock, as the record's rows are (the plants reckon from 0 themselves)."""
+    from cosim.core.errors import BallOffPlate
+    res = {}
+    for t0 in (0.0, 2.0):
+        m = Master(h=1e-3)
+        m.add(Constant("tilt", {"beta": 0.1}))
+        m.add(ModelPlant(RentschFull(Ball(), half_sizes=(0.05, 0.05)), name="plant"))
+        m.connect("tilt.beta", "plant.beta")
+        with pytest.raises(BallOffPlate) as info:
+            m.run(t0 + 2.0, start_time=t0)
+        res[t0] = info.value
+        assert res[t0].result.time[0] == t0
+    assert res[2.0].variable == res[0.0].variable == "u"
+    assert res[2.0].time == pytest.approx(2.0 + res[0.0].time, abs=1e-12)
+    assert 0.1 < res[0.0].time < 1.0

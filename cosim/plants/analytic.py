@@ -109,7 +109,7 @@ class ModelPlant(Component):
             x = [a + s6 * (p + 2.0 * (q + r) + t) for a, p, q, r, t in zip(x, k1, k2, k3, k4)]
         self.x = x
         self._y = y = self.model.output(x, extrapolate(w, tr, n * self.h))
-        t_end = (tick + n) * self.h
+        t_end = self.t0 + (tick + n) * self.h
         total = sum(y)  # finite when every output is: the search only when it is not
         if total - total != 0.0 and not all(math.isfinite(v) for v in y):
             bad = next(nm for nm, v in zip(self.outputs, y) if not math.isfinite(v))

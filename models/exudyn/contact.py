@@ -201,7 +201,7 @@ class ExudynContactPlate(Component):
         self._y = y = self._compute_outputs(n * self.h)
         hu, hv = self.spec.half_sizes
         if not (math.isfinite(sum(y)) and abs(y[0]) <= hu and abs(y[1]) <= hv):
-            self._refuse(y, (tick + n) * self.h)
+            self._refuse(y, self.t0 + (tick + n) * self.h)
 
     def _refuse(self, y, t_end):
         for nm, val in zip(self.outputs, y):
@@ -452,7 +452,7 @@ class ExudynContactPlate(Component):
         s = self._sys
         exu, mbs, sd = s.exu, s.mbs, s.mbs.systemData
         if phase != self.phase:
-            self.events.append((self._t0 + tau, self.phase, phase))
+            self.events.append((self.t0 + self._t0 + tau, self.phase, phase))
         self.phase = phase
         self._F_end = None
         if phase != SLIDE:
@@ -475,7 +475,8 @@ class ExudynContactPlate(Component):
         ti.endTime = self._t0 + tau + s.hs
         if not s.solver.InitializeSolver(mbs, s.settings):
             raise SimulationError(self.name, "Exudyn solver did not initialise: "
-                                  + s.solver.GetErrorString().strip(), time=self._t0 + tau)
+                                  + s.solver.GetErrorString().strip(),
+                                  time=self.t0 + self._t0 + tau)
         s.initialised = True
         self.reinits += 1
         self._read_state()
@@ -568,10 +569,11 @@ class ExudynContactPlate(Component):
                 ok = s.solver.SolveSteps(s.mbs, s.settings)
             except Exception as exc:
                 raise SimulationError(self.name, f"Exudyn step failed: {exc}",
-                                      time=self._t0 + tau1) from exc
+                                      time=self.t0 + self._t0 + tau1) from exc
             if not ok:
                 raise SimulationError(self.name, "Exudyn step failed: "
-                                      + s.solver.GetErrorString().strip(), time=self._t0 + tau1)
+                                      + s.solver.GetErrorString().strip(),
+                                      time=self.t0 + self._t0 + tau1)
             self._read_state()
             ev = self._event(ta, q0, v0, a0, tau1)
             if ev is None:
@@ -581,7 +583,7 @@ class ExudynContactPlate(Component):
             self._restart(q, v, te, phase)
             ta = self._tau = te
         raise SimulationError(self.name, f"more than {MAX_EVENTS} contact events in one "
-                              "solver step", time=self._t0 + tau1,
+                              "solver step", time=self.t0 + self._t0 + tau1,
                               expected="a finite number of impacts (check contact.restitution)")
 
     def _event(self, ta, q0, v0, a0, tb):
@@ -724,7 +726,7 @@ class ExudynContactPlate(Component):
         Pn = -(1.0 + self.e) * self._normal_mass(q, tau, A) * vn
         v, stuck = self._apply_impulse(q, v, tau, A, (dv[0], dv[1]), Pn, full_stick=False)
         rebound = -self.e * vn
-        self.events.append((self._t0 + tau, FLY, "impact"))
+        self.events.append((self.t0 + self._t0 + tau, FLY, "impact"))
         if rebound > self.spec.g * self._sys.hs:
             return q, v, FLY
         # too slow to leave again: stays in contact with zero normal rate, on the surface

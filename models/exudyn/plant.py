@@ -195,10 +195,10 @@ class ExudynBallPlate(Component):
                 ok = solver.SolveSteps(mbs, settings)
             except Exception as exc:  # Exudyn raises on singular systems and the like
                 raise SimulationError(self.name, f"Exudyn step failed: {exc}",
-                                      time=t_end) from exc
+                                      time=self.t0 + t_end) from exc
             if not ok:
                 raise SimulationError(self.name, "Exudyn step failed: "
-                                      + solver.GetErrorString().strip(), time=t_end)
+                                      + solver.GetErrorString().strip(), time=self.t0 + t_end)
             if it.currentStepSize < 0.999 * hs:
                 # Newton failed and the solver halved the step: the part-steps used the
                 # contact coefficients of the full step's end. Counted, and the step size
@@ -210,7 +210,7 @@ class ExudynBallPlate(Component):
         self._y = y = self._compute_outputs()
         hu, hv = self.spec.half_sizes
         if not (math.isfinite(sum(y)) and abs(y[0]) <= hu and abs(y[1]) <= hv):
-            self._refuse(y, (tick + n) * self.h)
+            self._refuse(y, self.t0 + (tick + n) * self.h)
 
     def _refuse(self, y, t_end):
         for nm, val in zip(self.outputs, y):
