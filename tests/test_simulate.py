@@ -182,6 +182,13 @@ def test_a_start_time_reads_the_input_file_from_there(tmp_path):
     assert ra[0, 0] == t0 and np.allclose(ra[:, 0] - t0, rb[:, 0], atol=1e-9)
     assert np.abs(rb[:, 1]).max() > 1e-3                       # the ball moved
     assert np.abs(ra[:, 1:] - rb[:, 1:]).max() <= 1e-12 * max(1.0, np.abs(rb[:, 1:]).max())
+    # the table as a component of a master run from t0 reads the file from there too
+    from cosim.core.master import Master
+    m = Master(h=1e-3)
+    m.add(InputTable(str(tmp_path / "late.csv"), ("alpha", "beta"), 2.0))
+    r = m.run(2.0, start_time=t0)
+    assert r.time[0] == t0 and r["input.beta"][0] == pytest.approx(0.02 * math.sin(1.5),
+                                                                      abs=1e-12)
     (tmp_path / "later.csv").write_text("time,alpha,beta\n0.5,0,0\n3,0,0\n")
     with pytest.raises(ConfigurationError, match=r"later\.csv line 2 \(time 0\.5 s\): the "
                        r"first row is at 0\.5 s \(expected a first row at the start time "

@@ -452,8 +452,9 @@ class InputTable(Component):
         Ticks of the table evaluated at a time (default ``CHUNK_TICKS``); the numbers do
         not depend on it, the memory held does.
     start_time : float, optional
-        The run's start time t0 in s (default 0; ``Master.run(start_time=...)``): tick k
-        is the file's time t0 + k h, and the file must start at t0 or before.
+        The run's start time t0 in s (default 0): tick k is the file's time t0 + k h, and
+        the file must start at t0 or before. A master that runs it from another start
+        time (``Master.run(start_time=...)``) makes :meth:`setup` read the file again.
 
     Attributes
     ----------
@@ -476,7 +477,7 @@ class InputTable(Component):
                  chunk_bytes: int = CHUNK_BYTES, chunk_ticks: int = CHUNK_TICKS,
                  start_time: float = 0.0):
         self.name = name
-        self.start_time = float(start_time)
+        self.start_time = self.t0 = float(start_time)
         self.path = str(path)
         self.outputs = tuple(needed)
         self.inputs = ()
@@ -702,7 +703,10 @@ class InputTable(Component):
 
     # --- the step protocol -------------------------------------------------------------
     def setup(self, h: float) -> None:
-        if h != self.h:  # the pieces are cut on the tick grid: split the file again
+        if h != self.h or self.t0 != self.start_time:
+            # the pieces are cut on the tick grid: another base step, or a run from
+            # another start time (the master's t0), splits the file again
+            self.start_time = float(self.t0)
             self._read(h)
         self._rows, self._b0 = [], 0
         self._y = self.row(0)

@@ -41,8 +41,9 @@ class _Replay(Component):
         self.outputs = tuple(plant.outputs)
 
     def setup(self, h: float) -> None:
+        # the master sets the start time of the components it has: this one's two too
+        self.table.t0 = self.plant.t0 = self.t0
         self.table.setup(h)
-        self.plant.t0 = self.t0  # the master sets the start time of the components it has
         self.plant.setup(h)
         # bound once: these run every tick
         self._row, self._set, self._step = self.table.row, self.plant.set_inputs, \
