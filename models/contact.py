@@ -134,9 +134,15 @@ def contact_forces_given_accel(ball: Ball, g: float, d: float, state, inputs: Se
     ``height``: of the centre above the plate surface (default r; 0 for models that put
     the centre in the plate plane, as Ker's eq 5)."""
     u, v, ud, vd, _ = _state(state)
-    Au, Av, Aw = _frame_terms(u, v, ud, vd, inputs, ball.r if height is None else height, d)
-    gu, gv, gw = gravity_plate(g, inputs)
-    m = ball.m
+    A = _frame_terms(u, v, ud, vd, inputs, ball.r if height is None else height, d)
+    return reaction(ball.m, A, gravity_plate(g, inputs), u_ddot, v_ddot)
+
+
+def reaction(m: float, A, g_p, u_ddot: float, v_ddot: float):
+    """(F_n, F_u, F_v) = m (rho'' + A) - m g_p (Rentsch eq 3.31 solved for the reaction)
+    from the frame terms ``A`` = (A_u, A_v, A_w) and gravity ``g_p`` in plate axes."""
+    Au, Av, Aw = A
+    gu, gv, gw = g_p
     return m * (Aw - gw), m * (u_ddot + Au - gu), m * (v_ddot + Av - gv)
 
 
@@ -222,6 +228,6 @@ def rolling_limit_tan(ball: Ball, mu: float) -> float:
 
 __all__ = ["contact_forces_kinematic", "contact_forces_given_accel", "normal_force",
            "contact_forces_ker", "contact_forces_ker_full", "ker_plate_inputs",
-           "normal_and_tangential",
+           "normal_and_tangential", "reaction",
            "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",
            "MU_DEFAULT", "MU_KEY", "parse_contact_mu", "RESTITUTION_DEFAULT", "STATE_KEYS"]

@@ -42,6 +42,7 @@ import math
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
+from .contact import reaction
 
 
 def plate_rates(a, ad, add, b, bd, bdd):
@@ -95,11 +96,11 @@ class RentschFull(PlantModel):
         dx = [ud, vd, udd, vdd, Wv * ou - Wu * ov]
         if not forces:
             return dx
-        # the reaction R = m (rho'' + A) - m g_p (eq 3.31): models/contact.py's
-        # contact_forces_given_accel term for term, on the terms above (the same bits)
+        # the reaction (models/contact.py's contact_forces_given_accel) on the terms
+        # above: A_w and g_w as _frame_terms and gravity_plate write them, the same bits
         Aw = (Wdu * py - Wdv * u) + (Wu * c2 - Wv * c1) + 2.0 * (Wu * vd - Wv * ud)
-        gw, m = -g * ca * cb, self.ball.m
-        return dx, ou, ov, (m * (Aw - gw), m * (udd + Au - gu), m * (vdd + Av - gv))
+        return dx, ou, ov, reaction(self.ball.m, (Au, Av, Aw), (gu, gv, -g * ca * cb),
+                                    udd, vdd)
 
     def output(self, x, w):
         _, ou, ov, (F_n, F_u, F_v) = self.rhs(x, w, forces=True)

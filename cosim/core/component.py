@@ -18,6 +18,10 @@ they are the values at t_{k+n}.
 Time is ``t0 + tick * h``: ``t0`` is the run's start time (0 unless the run says
 otherwise), set by the master on every component before ``setup``; a component whose
 behaviour depends on the time (an FMU, a source, a function block) reads it.
+
+A component may name ``feedthrough_outputs``, the outputs that depend on its inputs of the
+same instant (an FMU, by its ModelStructure); one that is feedthrough in part
+(:func:`partly_feedthrough`) can be stepped as one without (docs/semantics.md, "FMUs").
 """
 
 from __future__ import annotations
@@ -25,6 +29,15 @@ from __future__ import annotations
 from typing import Sequence
 
 from cosim.core.errors import ConfigurationError
+
+__all__ = ["Component", "partly_feedthrough"]
+
+
+def partly_feedthrough(component) -> bool:
+    """Whether ``component`` names its ``feedthrough_outputs`` and some outputs are not
+    among them (they depend on its state only)."""
+    fo = getattr(component, "feedthrough_outputs", None)
+    return fo is not None and len(fo) < len(component.outputs)
 
 
 class Component:

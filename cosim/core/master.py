@@ -31,7 +31,7 @@ import math
 import time as _time
 import numpy as np
 
-from cosim.core.component import Component
+from cosim.core.component import Component, partly_feedthrough
 from cosim.core.connection import Connection, apply_chain
 from cosim.core.errors import (ConfigurationError, CosimError, Interrupted, RunEnded,
                                SimulationError)
@@ -39,7 +39,7 @@ from cosim.core.manipulation import Schedule
 from cosim.core.observers import Recorder
 from cosim.core.result import Result
 
-__all__ = ["Master", "to_ticks", "COUPLINGS"]
+__all__ = ["Master", "to_ticks", "run_ticks", "COUPLINGS"]
 
 #: the couplings a master steps by (see the module's docstring and docs/semantics.md)
 COUPLINGS = ("feedthrough", "jacobi")
@@ -67,6 +67,27 @@ def to_ticks(component: str, variable: str, seconds: float, h: float, *,
                                  variable=variable,
                                  expected=f"{what} integer multiple of {h:g} s")
     return n
+
+
+def run_ticks(stop_time: float, start_time: float, h: float, *,
+              allow_zero: bool = True) -> tuple[float, int]:
+    """(t0, ticks) of a run from ``start_time`` to ``stop_time``, or refuse with one
+    line: a start time that is not a non-negative number, a stop time (from 0) or a
+    run length (from another start) that is not a multiple of ``h``."""
+    try:
+        t0 = float(start_time)
+    except (TypeError, ValueError):
+        t0 = math.nan
+    if not (math.isfinite(t0) and t0 >= 0):
+        raise ConfigurationError("master", f"start time {start_time!r} is refused",
+                                 variable="start_time", expected="a non-negative time in s")
+    if t0 == 0.0:
+        return t0, to_ticks("master", "stop time", stop_time, h, allow_zero=allow_zero)
+    try:  # the ticks count the run's length from its start
+        length = float(stop_time) - t0
+    except (TypeError, ValueError):
+        length = stop_time  # refused by to_ticks as not a number
+    return t0, to_ticks("master", "run length", length, h, allow_zero=allow_zero)
 
 
 class Master:
@@ -286,9 +307,9 @@ class Master:
         """Whether ``c``'s outputs in ``loop`` do not depend on its inputs: it names
         its ``feedthrough_outputs`` (an FMU, by its ModelStructure), some outputs are
         not among them, and none of those that are feeds a component of the loop."""
-        fo = getattr(c, "feedthrough_outputs", None)
-        if fo is None or len(fo) >= len(c.outputs):
+        if not partly_feedthrough(c):
             return False
+        fo = c.feedthrough_outputs
         return not any(conn.src is c and conn.delay == 0 and conn.dst.name in loop
                        and c.outputs[conn.src_port] in fo for conn in self.connections)
 
@@ -376,23 +397,7 @@ class Master:
         self.applied = []   # the manipulations this run applied
         declared = self._uncouple(comps)
         try:
-            try:
-                t0 = float(start_time)
-            except (TypeError, ValueError):
-                t0 = math.nan
-            if not (math.isfinite(t0) and t0 >= 0):
-                raise ConfigurationError("master", f"start time {start_time!r} is refused",
-                                         variable="start_time",
-                                         expected="a non-negative time in s")
-            self.t0 = t0
-            if t0 == 0.0:
-                n_end = to_ticks("master", "stop time", stop_time, h, allow_zero=True)
-            else:  # the ticks count the run's length from its start
-                try:
-                    length = float(stop_time) - t0
-                except (TypeError, ValueError):
-                    length = stop_time  # refused by to_ticks as not a number
-                n_end = to_ticks("master", "run length", length, h, allow_zero=True)
+            self.t0, n_end = run_ticks(stop_time, start_time, h)
             if int(every) != every or every < 1:
                 raise ConfigurationError("master", f"every={every!r}", variable="every",
                                          expected="a positive integer")

@@ -19,7 +19,7 @@ import logging
 import shutil
 from ctypes import byref
 
-from cosim.core.component import Component
+from cosim.core.component import Component, partly_feedthrough
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
                                unregister_log_target)
@@ -58,8 +58,7 @@ def step_as_plant(component) -> None:
     the outputs that depend on the inputs are then read at the step's end, with the
     inputs the step integrated (docs/semantics.md, "FMUs"). An FMU whose every output
     depends on its inputs keeps its feedthrough."""
-    fo = getattr(component, "feedthrough_outputs", None)
-    if component.feedthrough and fo is not None and len(fo) < len(component.outputs):
+    if component.feedthrough and partly_feedthrough(component):
         component.feedthrough = False
 
 

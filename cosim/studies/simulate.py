@@ -15,7 +15,7 @@ import os
 from cosim.core.component import Component
 from cosim.core.errors import CosimError
 from cosim.studies.inputs import InputTable
-from cosim.core.master import Master, to_ticks
+from cosim.core.master import Master, run_ticks
 from cosim.core.observers import Recorder
 from cosim.core.progress import TickProgress
 from cosim.plants import registry
@@ -116,11 +116,9 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     # own, read from its model description (the component reads it, nothing is loaded)
     probe = registry.plant(plant, settings) if entry is None else None
     inputs = entry.inputs if entry is not None else probe.inputs
-    t0 = float(start_time) if start_time is not None else default_start(probe)
-    if t0:
-        to_ticks("master", "run length", float(stop_time) - t0, h, allow_zero=False)
-    else:
-        to_ticks("master", "stop time", stop_time, h, allow_zero=False)
+    # refused here, before anything is written, as Master.run would refuse it
+    t0, _ = run_ticks(stop_time, start_time if start_time is not None
+                      else default_start(probe), h, allow_zero=False)
     table = InputTable(input_path, inputs, stop_time, h=h, start_time=t0)
     plant_c = registry.plant(plant, settings, initial_inputs=table.values_at_zero)
     master = Master(h=h, seed=seed)
