@@ -37,9 +37,12 @@ solver step runs in C++ (generalized-alpha, modified Newton).
 
 from __future__ import annotations
 
+from operator import mul
+
 import numpy as np
 
-from .kinematics import mat_vec, omega_local, rot_xyz
+from .kinematics import (ball_rows, coupled_rows, mat_vec, omega_local,
+                         plate_velocity_terms, rot_xyz)
 
 
 class System:
@@ -89,6 +92,47 @@ def finalize(s) -> None:
         except Exception:
             pass
         s.initialised = False
+
+
+def predicted(q, v, a, dt: float) -> list:
+    """q + dt q' + dt^2 / 2 q'': the configuration predicted for a solver step's end,
+    where the contact rows are evaluated (their residual is then O(dt^3))."""
+    hh = 0.5 * dt * dt
+    return [x + dt * y + hh * z for x, y, z in zip(q, v, a)]
+
+
+# The contact rows change between solver steps; they go to Exudyn as tuples (it takes
+# them as they are; a numpy array per row costs more than the rest of the step's Python).
+
+def set_plate_rows(s, A, W, c, r: float, slip: bool = True) -> None:
+    """The contact rows of a prescribed plate at pose ``A`` with rate ``W`` (plate
+    coordinates) for a ball centre ``c`` (the kinematic plants): the normal row and
+    (``slip``) the no-slip rows with the plate's velocity at the contact point as their
+    offset."""
+    rows, nrow = ball_rows(A, r)
+    mbs = s.mbs
+    mbs.SetObjectParameter(s.normal, "scalingMarker1", (nrow,))
+    if slip:
+        off, _ = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r)
+        mbs.SetObjectParameter(s.slip, "scalingMarker1", rows)
+        mbs.SetObjectParameter(s.slip, "offset", off)
+
+
+def set_body_rows(s, qs, r: float, slip: bool = True) -> None:
+    """The contact rows of a plate that is a body (the force-driven plants) at the
+    configuration ``qs`` (plate node, then ball): the normal row linearised there,
+    grad g . q = grad g . qs - g, and (``slip``) the no-slip rows."""
+    sp, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], r)
+    # ObjectConnectorCoordinateVector: X1 q1 - X0 q0 - offset = 0
+    off = sum(map(mul, npl + nb, qs)) - g
+    mbs = s.mbs
+    mbs.SetObjectParameter(s.normal, "scalingMarker0", ([-x for x in npl],))
+    mbs.SetObjectParameter(s.normal, "scalingMarker1", (nb,))
+    mbs.SetObjectParameter(s.normal, "offset", (off,))
+    if slip:
+        mbs.SetObjectParameter(s.slip, "scalingMarker0", ([-x for x in sp[0]],
+                                                          [-x for x in sp[1]]))
+        mbs.SetObjectParameter(s.slip, "scalingMarker1", sb)
 
 
 def build_system(spec, w0, h, name):

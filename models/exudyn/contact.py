@@ -61,9 +61,8 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_force
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .builder import finalize, simulation_settings
-from .kinematics import (ball_rows, carry_with_plate, cross, mat_t_vec, mat_vec,
-                         omega_local, plate_velocity_terms, rot_xyz)
+from .builder import finalize, set_plate_rows, simulation_settings
+from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
 # the outputs of ``exudyn`` before F_t was added, then gap and slip_speed, then F_t: the
@@ -505,12 +504,8 @@ class ExudynContactPlate(Component):
         hh = 0.5 * dt * dt
         c = (q[0] + dt * v[0] + hh * a[0], q[1] + dt * v[1] + hh * a[1],
              q[2] + dt * v[2] + hh * a[2])
-        slip, nrow = ball_rows(A, r)
-        mbs.SetObjectParameter(s.normal, "scalingMarker1", np.array((nrow,)))
+        set_plate_rows(s, A, W, c, r, slip=phase == ROLL)
         if phase == ROLL:
-            off, _ = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r)
-            mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(slip))
-            mbs.SetObjectParameter(s.slip, "offset", np.array(off))
             return
         # slide: Coulomb friction at the state predicted for the step's end (the
         # generalized-alpha solver satisfies the equations of motion at the step's end)

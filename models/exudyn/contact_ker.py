@@ -45,9 +45,9 @@ from cosim.models.ker import KER_BALL, KerParams
 from cosim.core.settings import check_keys, parse_float
 
 from . import KER_KEYS, _common, _half_sizes
-from .builder import simulation_settings
+from .builder import predicted, set_body_rows, simulation_settings
 from .contact import FLY, ROLL, SLIDE, SLIP_EPS, ExudynContactPlate
-from .kinematics import coupled_rows, cross, mat_vec, omega_local, rot_xyz
+from .kinematics import cross, mat_vec, omega_local, rot_xyz
 from .plant import KER_OUTPUTS, PlantSpec
 
 # as CONTACT_OUTPUTS: F_t after gap and slip_speed, so the older columns keep their index
@@ -181,18 +181,11 @@ class ExudynContactKerPlate(ExudynContactPlate):
         if self.phase == FLY:
             return
         q, v, a = s.q, s.v, s.a
-        hh = 0.5 * dt * dt
-        qs = [q[i] + dt * v[i] + hh * a[i] for i in range(12)]
-        sp_, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], self.spec.ball.r)
-        off = sum(x * y for x, y in zip(npl + nb, qs)) - g
-        mbs = s.mbs
-        mbs.SetObjectParameter(s.normal, "scalingMarker0", -np.array((npl,)))
-        mbs.SetObjectParameter(s.normal, "scalingMarker1", np.array((nb,)))
-        mbs.SetObjectParameter(s.normal, "offset", np.array((off,)))
+        qs = predicted(q, v, a, dt)
+        set_body_rows(s, qs, self.spec.ball.r, slip=self.phase == ROLL)
         if self.phase == ROLL:
-            mbs.SetObjectParameter(s.slip, "scalingMarker0", -np.array(sp_))
-            mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(sb))
             return
+        mbs = s.mbs
         vs = [v[i] + dt * a[i] for i in range(12)]
         s_now = self._relative(q, v, tau - dt)[5] if dt > 0.0 else None
         f_loc = self._friction(qs, vs, tau, s_now)

@@ -27,8 +27,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-
 from cosim.core.component import Component
 from cosim.core.motion import extrapolate
 from cosim.core.errors import ConfigurationError, SimulationError
@@ -39,9 +37,8 @@ from cosim.models.contact import (MU_DEFAULT, contact_forces_ker_full,
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
-from .builder import finalize
-from .kinematics import (ball_rows, carry_with_plate, coupled_rows, cross, mat_t_vec, mat_vec, omega_local,
-                         plate_velocity_terms, rot_xyz)
+from .builder import finalize, predicted, set_body_rows, set_plate_rows
+from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 
 #: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
 _TRIPLES = ((0, 1, 2), (3, 4, 5))
@@ -343,34 +340,13 @@ class ExudynBallPlate(Component):
                  q[2] + dt * v[2] + hh * a[2])
         else:
             c = (q[0], q[1], q[2])
-        r = self.spec.ball.r
-        slip, nrow = ball_rows(A, r)
-        off, _ = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r)
-        mbs = s.mbs
-        mbs.SetObjectParameter(s.normal, "scalingMarker1", np.array((nrow,)))
-        mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(slip))
-        mbs.SetObjectParameter(s.slip, "offset", np.array(off))
+        set_plate_rows(s, A, W, c, self.spec.ball.r)
 
     def _set_coupled(self, predict: bool = True) -> None:
         """Contact rows of the force-driven case at the predicted configuration."""
         s = self._sys
-        q, v, a = s.q, s.v, s.a
-        if predict:
-            dt = s.hs
-            hh = 0.5 * dt * dt
-            qs = [q[i] + dt * v[i] + hh * a[i] for i in range(12)]
-        else:
-            qs = q
-        sp, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], self.spec.ball.r)
-        # ObjectConnectorCoordinateVector: X1 q1 - X0 q0 - offset = 0 (velocity level for
-        # the slip rows); the normal row is g linearised at qs: grad g . q = grad g . qs - g
-        off = sum(x * y for x, y in zip(npl + nb, qs)) - g
-        mbs = s.mbs
-        mbs.SetObjectParameter(s.normal, "scalingMarker0", -np.array((npl,)))
-        mbs.SetObjectParameter(s.normal, "scalingMarker1", np.array((nb,)))
-        mbs.SetObjectParameter(s.normal, "offset", np.array((off,)))
-        mbs.SetObjectParameter(s.slip, "scalingMarker0", -np.array(sp))
-        mbs.SetObjectParameter(s.slip, "scalingMarker1", np.array(sb))
+        set_body_rows(s, predicted(s.q, s.v, s.a, s.hs) if predict else s.q,
+                      self.spec.ball.r)
 
     # --- outputs -----------------------------------------------------------------------
     def plate_state(self):
