@@ -84,8 +84,14 @@ def parse_contact_mu(value, component: str = "plant") -> float:
 
 
 def _state(state):
-    if type(state) in (list, tuple) and len(state) == 5:
-        return state                   # the fast path: the plant calls this every step
+    # the fast paths: a plant calls this every step, with its own state (the models of
+    # four states have no spin)
+    if type(state) in (list, tuple):
+        n = len(state)
+        if n == 5:
+            return state
+        if n == 4:
+            return float(state[0]), float(state[1]), float(state[2]), float(state[3]), 0.0
     if isinstance(state, Mapping):
         return tuple(float(state.get(k, 0.0)) for k in STATE_KEYS)
     s = tuple(float(x) for x in state)

@@ -108,7 +108,10 @@ class ModelPlant(Component):
             k4 = f([a + s * b for a, b in zip(x, k3)], w1)
             x = [a + s6 * (p + 2.0 * (q + r) + t) for a, p, q, r, t in zip(x, k1, k2, k3, k4)]
         self.x = x
-        self._y = y = self.model.output(x, extrapolate(w, tr, n * self.h))
+        # one RK4 step a tick (the default) ends at t0 + s = 0.0 + h = n h exactly: its
+        # last stage's inputs are the step end's
+        we = w1 if steps == 1 else extrapolate(w, tr, n * self.h)
+        self._y = y = self.model.output(x, we)
         t_end = self.t0 + (tick + n) * self.h
         total = sum(y)  # finite when every output is: the search only when it is not
         if total - total != 0.0 and not all(math.isfinite(v) for v in y):

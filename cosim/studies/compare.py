@@ -377,28 +377,32 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         return list(second_round(scns[s], ref, ms, phys, out_a, settings, seed,
                                  fmu_map, files=out_dir and (out_dir, plot)).items())
 
-    # the engine's jobs are (key, task); the keys of runs_a are the first round's
-    with Engine(scheduler, min(workers, len(runs_a))) as engine:
+    # the engine's jobs are (key, task); the keys of runs_a are the first round's; the
+    # local workers stop while the rows and files are made
+    with Engine(scheduler, min(workers, len(runs_a)), close_later=True) as engine:
         for (key, _), value in engine.stream(_keyed_job, list(runs_a.items()), more,
                                              cost=lambda job: _cost(job[1]),
                                              desc="compare-models", progress=progress):
             (out_a if key in runs_a else out_b)[key] = value
     wall = time.perf_counter() - t_start
-    report, closed = {}, {}
-    for s, (ref, ms, phys) in plan.items():
-        report[s], closed[s] = scenario_block(scns[s], ref, ms, phys, out_a, out_b)
-    claims = []
-    ok_runs = {s: r for s, r in closed.items() if report[s]["status"] == "ok"}
-    if all(f"beam-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
-        claims += rentsch_41(ok_runs, "beam", "beam", "beam-linear")
-    if all(f"plate-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
-        claims += rentsch_41(ok_runs, "plate", "full", "linear")
-        claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
-    c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0, tol,
-                   run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
-                              for k, o in (*out_a.items(), *out_b.items())})
-    if out_dir is not None:
-        c.write(out_dir, plot=plot, scenario_files=False)
+    try:  # the workers' close (close_later) ends before this returns
+        report, closed = {}, {}
+        for s, (ref, ms, phys) in plan.items():
+            report[s], closed[s] = scenario_block(scns[s], ref, ms, phys, out_a, out_b)
+        claims = []
+        ok_runs = {s: r for s, r in closed.items() if report[s]["status"] == "ok"}
+        if all(f"beam-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
+            claims += rentsch_41(ok_runs, "beam", "beam", "beam-linear")
+        if all(f"plate-{k}" in ok_runs for k in ("step", "step-u0.0", "wave")):
+            claims += rentsch_41(ok_runs, "plate", "full", "linear")
+            claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
+        c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0,
+                       tol, run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
+                                       for k, o in (*out_a.items(), *out_b.items())})
+        if out_dir is not None:
+            c.write(out_dir, plot=plot, scenario_files=False)
+    finally:
+        engine.join()
     return c
 
 

@@ -137,6 +137,10 @@ class Engine:
     jobs : int
         Local worker processes when ``scheduler`` is None: 1 runs the jobs in this
         process (default), 0 uses every core.
+    close_later : bool
+        Leaving the ``with`` block without an error starts :meth:`close` in a thread
+        and returns at once: local workers take most of a second to stop, which the
+        study's last work (its files) can overlap. :meth:`join` waits for it.
 
     Examples
     --------
@@ -150,12 +154,15 @@ class Engine:
     calls a study with ``jobs > 1`` needs the usual ``if __name__ == "__main__":`` guard.
     """
 
-    def __init__(self, scheduler: str | None = None, jobs: int = 1):
+    def __init__(self, scheduler: str | None = None, jobs: int = 1, *,
+                 close_later: bool = False):
         self.scheduler = scheduler or None
         self.jobs = resolve_jobs(jobs)
         self.client = None
         self.cluster = None
         self._info: dict[str, Any] = {}
+        self._close_later = close_later
+        self._closing: threading.Thread | None = None
 
     @property
     def kind(self) -> str:
@@ -168,8 +175,20 @@ class Engine:
         self.start()
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.close()
+    def __exit__(self, exc_type, *exc) -> None:
+        if exc_type is None and self._close_later and self.client is not None:
+            self._closing = threading.Thread(target=self.close, name="engine-close",
+                                             daemon=True)
+            self._closing.start()
+        else:
+            self.close()
+
+    def join(self) -> None:
+        """Wait until a close begun on leaving the ``with`` block (``close_later``) is
+        done: the local workers have stopped."""
+        if self._closing is not None:
+            self._closing.join()
+            self._closing = None
 
     def start(self) -> None:
         """Start the local workers or connect to the scheduler (nothing for serial).
