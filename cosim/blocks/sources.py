@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, SimulationError
 
@@ -195,7 +197,11 @@ class Replay(Component):
     def __init__(self, name: str, columns: dict, every: int = 1):
         self.name = name
         self.outputs = tuple(columns)
-        self._rows = [list(map(float, r)) for r in zip(*columns.values())]
+        # rows of Python floats, cut to the shortest column (numpy does the transposing:
+        # a record's columns are arrays, whose items are slow to take one at a time)
+        cols = [np.asarray(c, dtype=float) for c in columns.values()]
+        n = min((len(c) for c in cols), default=0)
+        self._rows = np.column_stack([c[:n] for c in cols]).tolist() if n else []
         if not self._rows:
             raise ConfigurationError(name, "no recorded rows", variable="columns",
                                      expected="at least one row per column")
