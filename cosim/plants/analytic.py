@@ -72,6 +72,7 @@ class ModelPlant(Component):
                          else [])
         self._half = model.half_sizes
         self._pos = [self.outputs.index(n) for n in model.position] if self._half else []
+        self._edges = tuple(zip(self._pos, self._half)) if self._half else ()
         self._x0 = [float(v) for v in model.initial_state(self.initial, w0)]
         self.reset()
 
@@ -112,15 +113,16 @@ class ModelPlant(Component):
         # last stage's inputs are the step end's
         we = w1 if steps == 1 else extrapolate(w, tr, n * self.h)
         self._y = y = self.model.output(x, we)
-        t_end = self.t0 + (tick + n) * self.h
         total = sum(y)  # finite when every output is: the search only when it is not
         if total - total != 0.0 and not all(math.isfinite(v) for v in y):
             bad = next(nm for nm, v in zip(self.outputs, y) if not math.isfinite(v))
-            raise SimulationError(self.name, "output is not finite", variable=bad, time=t_end,
+            raise SimulationError(self.name, "output is not finite", variable=bad,
+                                  time=self.t0 + (tick + n) * self.h,
                                   expected="a finite value")
-        if self._half and not all(abs(y[i]) <= hh for i, hh in zip(self._pos, self._half)):
-            ensure_on_plate(self.name, [(self.outputs[i], y[i]) for i in self._pos],
-                            self._half, t_end)
+        for i, hh in self._edges:
+            if not abs(y[i]) <= hh:
+                ensure_on_plate(self.name, [(self.outputs[i], y[i]) for i in self._pos],
+                                self._half, self.t0 + (tick + n) * self.h)
 
     def get_outputs(self):
         return self._y
