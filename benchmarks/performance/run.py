@@ -19,6 +19,10 @@
    the wall time of the runs alone (``runs_wall_s``). Target: <= 30 s with 2 jobs.
 5. A profile of the closed loop: where the time goes.
 
+Beside each part, ``gauge_s``: the best of three runs of one fixed pure-Python workload
+(:func:`gauge`), taken before and after it. On a machine whose speed drifts it tells
+the phase a figure was measured in: two figures are comparable where their gauges are.
+
 Run:  .venv/bin/python -m benchmarks.performance.run [--seconds 10] [--quick]
 Writes results/benchmarks/performance.json and prints the tables.
 """
@@ -109,6 +113,19 @@ def closed_loop_libcosim(path: str, seconds: float):
     return wall, ""
 
 
+def gauge() -> float:
+    """Seconds of a fixed pure-Python workload (2e6 float additions in a loop), the best
+    of three: a reading of the machine's speed at this moment."""
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        acc = 0.0
+        for i in range(2_000_000):
+            acc += i * 0.5
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def timed_cli(args: list[str]) -> float:
     import subprocess
     import sys
@@ -140,7 +157,8 @@ def main(argv=None):
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)
     T, n = args.seconds, round(args.seconds / H)
-    res = {"seconds": T}
+    res = {"seconds": T, "gauge_s": {"start": gauge()}}
+    print(f"machine gauge {res['gauge_s']['start']:.3f} s (see gauge(); lower is faster)")
 
     from cosim.plants.fmu_plants import make_fmu_plant
     fmu = make_fmu_plant("fmu:reduced", {})
@@ -185,6 +203,7 @@ def main(argv=None):
             continue
         rtf[name] = {"wall_s": wall, "real_time_factor": T / wall}
     res["real_time_factor"] = rtf
+    res["gauge_s"]["after_real_time_factors"] = gauge()
     print(f"3. real-time factor at 1 ms (open loop in the master, recorded), {T:g} s")
     for name, r in rtf.items():
         print(f"   {name:<16}" + (f"{r['real_time_factor']:8.1f}x" if "wall_s" in r
@@ -195,6 +214,7 @@ def main(argv=None):
             w = {}
             for jobs in (1, 2):
                 out = os.path.join(tmp, f"cm{jobs}")
+                w[f"compare_models_jobs{jobs}_gauge_s"] = gauge()
                 w[f"compare_models_jobs{jobs}_s"] = timed_cli(
                     ["compare-models", "--no-progress", "--jobs", str(jobs), "--out", out])
                 # beside it, what its runs cost by themselves (the physical ball included)
@@ -206,9 +226,10 @@ def main(argv=None):
                     ["validity-map", "--no-progress", "--jobs", str(jobs), "--out",
                      os.path.join(tmp, f"vm{jobs}")])
         res["wall_times"] = w
+        res["gauge_s"]["after_wall_times"] = gauge()
         print("4. wall time (whole command, process start included)")
         for k, v in w.items():
-            print(f"   {k:<26}{v:8.1f} s")
+            print(f"   {k:<34}" + (f"{v:8.3f} s" if k.endswith("gauge_s") else f"{v:8.1f} s"))
 
     prof = profile_closed_loop("fmu:reduced", min(T, 5.0))
     res["profile"] = prof

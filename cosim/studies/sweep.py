@@ -780,8 +780,10 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
     fmus = _fmu_hashes(spec.models)
     by_point = dict(done)
     # the engine first: a scheduler that does not answer leaves earlier results alone
-    # no more local workers than points: each one costs its start and imports
-    with Engine(scheduler, min(resolve_jobs(jobs), max(1, len(tasks)))) as engine:
+    # no more local workers than points: each one costs its start and imports; they
+    # stop while the summary and the files are made (close_later)
+    with Engine(scheduler, min(resolve_jobs(jobs), max(1, len(tasks))),
+                close_later=True) as engine:
         writer = fh = None
         if out_dir is not None:
             os.makedirs(out_dir, exist_ok=True)
@@ -807,25 +809,29 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
             if fh is not None:
                 fh.close()
         info = engine.info()
-    rows = [r for i in sorted(by_point) for r in by_point[i]]
-    failed = [r for r in rows if r["error"] is not None]  # a slip or a lift-off is no failure
-    summary = {
-        "spec": spec.source, "scenario": spec.scenario, "models": list(spec.models),
-        "reference": spec.reference, "seed": spec.seed, "samples": spec.samples,
-        "stop_time_s": spec.stop_time, "keys": _key_kinds(spec),
-        "noise_seed": "the point's seed (swept, else the SPEC's) plus its sample index",
-        "points": len(points), "rows": len(rows), "resumed_points": len(done),
-        "status": {"ok": len(rows) - len(failed), "failed": len(failed)},
-        "first_errors": [{"model": r["model"], "sample": r["sample"], "error": r["error"],
-                          **{k: r[k] for k in spec.keys}} for r in failed[:5]],
-        "tolerance_m": tol, "per_model": _statistics(spec, rows, tol),
-        "engine": info, "versions": _versions(), **_commit(), "fmus": fmus,
-        "wall_s": time.perf_counter() - t_start, "columns": list(columns),
-        "column_types": _column_types(spec),
-    }
-    result = SweepResult(rows, columns, summary)
-    if out_dir is not None:
-        result.write(out_dir, plot=plot)
+    try:  # the workers' close (close_later) ends before this returns
+        rows = [r for i in sorted(by_point) for r in by_point[i]]
+        # a slip or a lift-off is no failure
+        failed = [r for r in rows if r["error"] is not None]
+        summary = {
+            "spec": spec.source, "scenario": spec.scenario, "models": list(spec.models),
+            "reference": spec.reference, "seed": spec.seed, "samples": spec.samples,
+            "stop_time_s": spec.stop_time, "keys": _key_kinds(spec),
+            "noise_seed": "the point's seed (swept, else the SPEC's) plus its sample index",
+            "points": len(points), "rows": len(rows), "resumed_points": len(done),
+            "status": {"ok": len(rows) - len(failed), "failed": len(failed)},
+            "first_errors": [{"model": r["model"], "sample": r["sample"], "error": r["error"],
+                              **{k: r[k] for k in spec.keys}} for r in failed[:5]],
+            "tolerance_m": tol, "per_model": _statistics(spec, rows, tol),
+            "engine": info, "versions": _versions(), **_commit(), "fmus": fmus,
+            "wall_s": time.perf_counter() - t_start, "columns": list(columns),
+            "column_types": _column_types(spec),
+        }
+        result = SweepResult(rows, columns, summary)
+        if out_dir is not None:
+            result.write(out_dir, plot=plot)
+    finally:
+        engine.join()
     return result
 
 
