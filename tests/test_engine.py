@@ -59,6 +59,23 @@ def test_local_workers_give_the_serial_results_and_the_errors_as_they_were():
     assert str(err) == "component 'job', variable 'x': three is refused (expected not 3)"
 
 
+def test_close_later_stops_the_workers_behind_the_caller_and_join_waits_for_it():
+    import psutil
+    with Engine(jobs=2, close_later=True) as e:
+        pids = list(e.client.run(os.getpid).values())
+        assert e.map(abs, [-1, 2], progress=False) == [1, 2]
+    # the block is left at once; the close runs on and join() ends it
+    assert e._closing is not None
+    e.join()
+    assert e.client is None and e.cluster is None
+    assert len(pids) == 2 and not any(psutil.pid_exists(p) for p in pids)
+    # an error in the block closes before it propagates, as without close_later
+    with pytest.raises(ValueError, match="inside"):
+        with Engine(jobs=2, close_later=True) as e2:
+            raise ValueError("inside the block")
+    assert e2.client is None and e2._closing is None
+
+
 def _counting(path, crash_times):
     """Append a line to ``path``; kill this process on the first ``crash_times`` calls."""
     with open(path, "a") as fh:
