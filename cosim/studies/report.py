@@ -320,14 +320,20 @@ def format_report(summary: dict, plots: bool = True, plotted=None) -> str:
 
 def write_trajectories(path, runs):
     """DIR/trajectories/NAME.csv: time, the set-point and every model's u, v."""
+    import numpy as np
     names = list(runs)
     first = runs[names[0]]
+    n = len(first["time"])
+    # by columns of Python floats (a numpy item taken one at a time costs more than its
+    # formatting); a run that ended early leaves its cells empty
+    cols = [[f"{t:.6f}" for t in np.asarray(first["time"]).tolist()],
+            np.asarray(first["u_ref"]).tolist(), np.asarray(first["v_ref"]).tolist()]
+    for m in names:
+        r = runs[m]
+        k = min(len(r["time"]), n)
+        for c in ("u", "v"):
+            cols.append(np.asarray(r[c][:k]).tolist() + [""] * (n - k))
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time", "u_ref", "v_ref"] + [f"{m}.{c}" for m in names for c in ("u", "v")])
-        for i in range(len(first["time"])):
-            row = [f"{first['time'][i]:.6f}", first["u_ref"][i], first["v_ref"][i]]
-            for m in names:
-                r = runs[m]
-                row += [r["u"][i], r["v"][i]] if i < len(r["time"]) else ["", ""]
-            w.writerow(row)
+        w.writerows(zip(*cols))
