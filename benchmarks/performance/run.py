@@ -19,9 +19,10 @@
    the wall time of the runs alone (``runs_wall_s``). Target: <= 30 s with 2 jobs.
 5. A profile of the closed loop: where the time goes.
 
-Beside each part, ``gauge_s``: the best of three runs of one fixed pure-Python workload
-(:func:`gauge`), taken before and after it. On a machine whose speed drifts it tells
-the phase a figure was measured in: two figures are comparable where their gauges are.
+Beside each part, ``gauge_s``: one fixed pure-Python workload run on both cores at once
+(:func:`gauge`, a time per core), taken before and after it. On a machine whose speed
+drifts it tells the phase a figure was measured in: two figures are comparable where
+their gauges are.
 
 Run:  .venv/bin/python -m benchmarks.performance.run [--seconds 10] [--quick]
 Writes results/benchmarks/performance.json and prints the tables.
@@ -113,9 +114,7 @@ def closed_loop_libcosim(path: str, seconds: float):
     return wall, ""
 
 
-def gauge() -> float:
-    """Seconds of a fixed pure-Python workload (2e6 float additions in a loop), the best
-    of three: a reading of the machine's speed at this moment."""
+def _gauge_one(_=None) -> float:
     best = float("inf")
     for _ in range(3):
         t0 = time.perf_counter()
@@ -124,6 +123,17 @@ def gauge() -> float:
             acc += i * 0.5
         best = min(best, time.perf_counter() - t0)
     return best
+
+
+def gauge(processes: int = 2) -> list[float]:
+    """Seconds of a fixed pure-Python workload (2e6 float additions in a loop, the best
+    of three) in ``processes`` processes at once, sorted: a reading of the machine's
+    speed at this moment. One process is not enough: the two cores of this machine do
+    not always run at one speed (measured: 0.11 s on one beside 0.24 s on the other),
+    and a study on two workers needs both."""
+    import multiprocessing
+    with multiprocessing.get_context("spawn").Pool(processes) as pool:
+        return sorted(pool.map(_gauge_one, range(processes)))
 
 
 def timed_cli(args: list[str]) -> float:
@@ -158,7 +168,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     T, n = args.seconds, round(args.seconds / H)
     res = {"seconds": T, "gauge_s": {"start": gauge()}}
-    print(f"machine gauge {res['gauge_s']['start']:.3f} s (see gauge(); lower is faster)")
+    print("machine gauge " + ", ".join(f"{g:.3f}" for g in res["gauge_s"]["start"])
+          + " s (one a core, see gauge(); lower is faster)")
 
     from cosim.plants.fmu_plants import make_fmu_plant
     fmu = make_fmu_plant("fmu:reduced", {})
@@ -229,7 +240,8 @@ def main(argv=None):
         res["gauge_s"]["after_wall_times"] = gauge()
         print("4. wall time (whole command, process start included)")
         for k, v in w.items():
-            print(f"   {k:<34}" + (f"{v:8.3f} s" if k.endswith("gauge_s") else f"{v:8.1f} s"))
+            print(f"   {k:<34}" + (", ".join(f"{g:.3f}" for g in v) + " s"
+                                      if k.endswith("gauge_s") else f"{v:8.1f} s"))
 
     prof = profile_closed_loop("fmu:reduced", min(T, 5.0))
     res["profile"] = prof
