@@ -47,6 +47,10 @@ def test_compare_models_report(default_suite):
     assert set(on_disk["models"]) == {"exudyn", "full", "reduced", "linear", "linear-di"}
     assert on_disk["scenarios"]["lqr-step"]["models"] == on_disk["models"]
     assert (tmp_path / "lqr-step.png").stat().st_size > 10_000
+    # the workers' time beside the runs': the per-scenario files (a CSV and a PNG each),
+    # none of it counted as a run
+    assert 0.0 < on_disk["files_s"] < on_disk["sim_s"]
+    assert not any("/files" in k for k in s.run_walls)
     report = (tmp_path / "report.md").read_text()
     assert "## lqr-step" in report and "| linear-di |" in report
     m = s["models"]
@@ -280,3 +284,4 @@ def test_no_physical_leaves_the_physical_ball_out():
     b = c.scenarios["plate-step"]
     assert b["physical"] is None and "physical_max_dev_m" not in b["models"]["full"]
     assert not any("contact" in k for k in c.run_walls)
+    assert c["files_s"] == 0.0      # no out_dir: no files made

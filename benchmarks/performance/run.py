@@ -15,8 +15,9 @@
    recorded). Targets: every analytic plant's FMU >= 50x, ``full`` >= 40x.
 4. Wall time of the default compare-models suite (the physical ball included) and of
    validity-map at its default size, serial and with 2 jobs; beside compare-models' the
-   sum of its runs' own times (``runs_s``: what the suite costs with no overhead) and
-   the wall time of the runs alone (``runs_wall_s``). Target: <= 30 s with 2 jobs.
+   sum of its runs' own times (``runs_s``: what the suite costs with no overhead),
+   that of its per-scenario files (``files_s``: a CSV and a PNG each) and the wall time
+   of the runs alone (``runs_wall_s``). Target: <= 30 s with 2 jobs.
 5. A profile of the closed loop: where the time goes.
 
 Beside each part, ``gauge_s``: one fixed pure-Python workload run on both cores at once
@@ -232,6 +233,7 @@ def main(argv=None):
                 with open(os.path.join(out, "summary.json")) as fh:
                     cm = json.load(fh)
                 w[f"compare_models_jobs{jobs}_runs_s"] = cm["sim_s"]
+                w[f"compare_models_jobs{jobs}_files_s"] = cm["files_s"]
                 w[f"compare_models_jobs{jobs}_runs_wall_s"] = cm["wall_s"]
                 w[f"validity_map_jobs{jobs}_s"] = timed_cli(
                     ["validity-map", "--no-progress", "--jobs", str(jobs), "--out",

@@ -116,15 +116,18 @@ class Comparison:
         The comparison's wall time (the runs, on ``jobs`` workers).
     sim_s : float
         The runs' own wall times, summed: the cost with no overhead.
+    files_s : float
+        The per-scenario files' own wall times (a CSV and a PNG each, made by the
+        workers with ``out_dir``), summed.
     jobs : int
     tol : float
         The tolerance (m) of the verdicts and of the figure.
     """
 
     def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int,
-                 tol: float = 1e-3, run_walls: dict | None = None):
+                 tol: float = 1e-3, run_walls: dict | None = None, files_s: float = 0.0):
         self.scenarios, self.claims, self.runs = scenarios, claims, runs
-        self.wall_s, self.jobs, self.tol = wall_s, jobs, tol
+        self.wall_s, self.jobs, self.tol, self.files_s = wall_s, jobs, tol, files_s
         # "scenario/model" (and "scenario/fine/model", ...) -> that run's own wall time
         self.run_walls = dict(run_walls or {})
 
@@ -150,7 +153,8 @@ class Comparison:
         block = self.scenarios[first]
         return {"scenario": first, "reference": block["reference"], "models": block["models"],
                 "scenarios": self.scenarios, "claims": self.claims, "wall_s": self.wall_s,
-                "sim_s": self.sim_s, "jobs": self.jobs, "tol_m": self.tol,
+                "sim_s": self.sim_s, "files_s": self.files_s, "jobs": self.jobs,
+                "tol_m": self.tol,
                 "verdicts": self.verdicts()}
 
     def __getitem__(self, key):
@@ -398,7 +402,10 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
         c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0,
                        tol, run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
-                                       for k, o in (*out_a.items(), *out_b.items())})
+                                       for k, o in (*out_a.items(), *out_b.items())
+                                       if k[1:2] != ("files",)},
+                       files_s=sum(o.get("files_s", 0.0) for k, o in out_b.items()
+                                   if k[1:2] == ("files",)))
         if out_dir is not None:
             c.write(out_dir, plot=plot, scenario_files=False)
     finally:
