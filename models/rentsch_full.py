@@ -42,7 +42,7 @@ import math
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
-from .contact import reaction
+from .contact import normal_and_tangential, reaction
 
 
 def plate_rates(a, ad, add, b, bd, bdd):
@@ -103,5 +103,6 @@ class RentschFull(PlantModel):
                                     udd, vdd)
 
     def output(self, x, w):
-        _, ou, ov, (F_n, F_u, F_v) = self.rhs(x, w, forces=True)
-        return [x[0], x[1], x[2], x[3], ou, ov, x[4], F_n, math.hypot(F_u, F_v)]
+        _, ou, ov, F = self.rhs(x, w, forces=True)
+        F_n, F_t = normal_and_tangential(F)
+        return [x[0], x[1], x[2], x[3], ou, ov, x[4], F_n, F_t]

@@ -126,6 +126,12 @@ class Connection:
         self._hist: deque = deque()
         self._initial = 0.0
 
+    @property
+    def plain(self) -> bool:
+        """No delay and no modifier: the input holds the source's output of the tick
+        (the master copies it without a call; the recorder reads it at the source)."""
+        return not self.delay and not self.modifiers
+
     def start(self, initial: float) -> None:
         self._initial = initial
         self._hist.clear()

@@ -601,8 +601,8 @@ class Master:
         # copied without a call, and the others, which go through Connection.value_at
         plain = {c.name: [(conn.dst_port, conn.src.name, conn.src_port)
                           for conn in conns_in[c.name]
-                          if not conn.delay and not conn.modifiers] for c in comps}
-        other = {c.name: [conn for conn in conns_in[c.name] if conn.delay or conn.modifiers]
+                          if conn.plain] for c in comps}
+        other = {c.name: [conn for conn in conns_in[c.name] if not conn.plain]
                  for c in comps}
 
         def deliver(c, buf, plain_c, other_c, k):

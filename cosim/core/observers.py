@@ -132,7 +132,7 @@ class Recorder:
             return None
         for conn in getattr(master, "connections", ()):
             if conn.dst is comp and conn.dst_port == j:
-                if conn.delay or conn.modifiers:
+                if not conn.plain:
                     return None
                 return conn.src.name, conn.src_port
         return None

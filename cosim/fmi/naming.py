@@ -23,7 +23,7 @@ from cosim.core.errors import ConfigurationError
 from cosim.core.settings import parse_bool
 
 __all__ = ["Ports", "Element", "array_shape", "element_names", "port_type", "parse_value",
-           "resolve_settings", "feedthrough", "feedthrough_outputs", "parse_maps",
+           "resolve_settings", "feedthrough_outputs", "parse_maps",
            "split_settings", "MAP_PREFIX", "int_range", "check_integer"]
 
 _FMI3_PORT = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
@@ -279,12 +279,6 @@ def resolve_settings(file, settings: dict | None, component: str) -> list[tuple]
 def structural_values(settings: list) -> dict:
     """name -> value of the structural parameters among resolved ``settings``."""
     return {var.name: val for var, val in settings if var.causality == "structuralParameter"}
-
-
-def feedthrough(file, kind: str, in_vars, out_vars) -> bool:
-    """Whether an output depends on an input of the same instant, by the FMU's
-    ModelStructure (:func:`feedthrough_outputs` of any of ``out_vars``)."""
-    return any(feedthrough_outputs(file, kind, in_vars, out_vars))
 
 
 def feedthrough_outputs(file, kind: str, in_vars, out_vars) -> list[bool]:

@@ -3,8 +3,8 @@
 Plant names: ``fmu:NAME`` (FMI 2.0 Co-Simulation), ``fmu3:NAME`` (FMI 3.0), ``fmu-me:NAME``
 and ``fmu3-me:NAME`` (Model Exchange) for NAME in :data:`BUILT` -- every analytic plant:
 full, reduced, linear, linear-di, beam, beam-linear, ker, ker-decoupled, ker-full (built
-from ``models/fmu`` by :mod:`cosim.fmi.build`, each the C twin of its Python form), and ``path/to/any.fmu`` (or ``fmu:path``,
-``fmu-me:path``, ...) for a user's own. What only a ball-on-plate plant means is added
+from ``models/fmu`` by :mod:`cosim.fmi.build`, each the C twin of its Python form), and
+``path/to/any.fmu`` (or ``fmu:path``, ``fmu-me:path``, ...) for a user's own. What only a ball-on-plate plant means is added
 here: the units of our signals checked against the FMU's declared units, ``substeps`` (the
 RK4 sub-steps of the project's FMUs), and a ball off the plate named as
 :class:`~cosim.core.errors.BallOffPlate` from the FMU's ``plate.half_u``/``plate.half_v``.
