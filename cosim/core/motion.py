@@ -60,9 +60,14 @@ def tick_triple(a0, a1, r0, r1, h: float):
 def tick_motion(angle, rate, h: float):
     """Three functions of the tick's start time t -- the angle, rate and acceleration to
     hold over [t, t + h] (:func:`tick_triple`) -- for a source that knows the motion's
-    angle(t) and rate(t)."""
+    angle(t) and rate(t). The rate and acceleration of one t share one triple (the
+    angle and rate at both ends are evaluated once)."""
+
+    last = [None, None]  # a source asks for all three at one t: the triple is made once
 
     def triple(t):
-        return tick_triple(angle(t), angle(t + h), rate(t), rate(t + h), h)
+        if last[0] != t:
+            last[0], last[1] = t, tick_triple(angle(t), angle(t + h), rate(t), rate(t + h), h)
+        return last[1]
 
     return (angle, lambda t: triple(t)[1], lambda t: triple(t)[2])

@@ -13,6 +13,7 @@ axes at t = 0.5 s; 5 s; hollow ball m = 0.01 kg, r = 0.02 m (Rentsch §4.1).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -360,6 +361,9 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     # Per tick the quadratic through the excitation's angles at both tick ends with the
     # tick-mean acceleration (cosim.core.motion.tick_triple): the angle is continuous and
     # the rate exact in the mean (a sampled acceleration would lag the motion by h/2).
+    # the excitation at t and t + h serves the angle and the rate (and t + h is often
+    # the next tick's t)
+    f = functools.lru_cache(maxsize=4)(f)
     angle, rate, acc = tick_motion(lambda t: sign * f(t)[0], lambda t: sign * f(t)[1], h)
     signals = {"angle": angle, "rate": rate, "acc": acc}
     m = Master(h=h, seed=seed, coupling=scn.coupling)
