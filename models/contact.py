@@ -29,6 +29,7 @@ omega_w, or a sequence in that order; ``inputs`` are the six kinematic inputs al
 alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot):
 
 * :func:`contact_forces_kinematic` -- Rentsch's full model (rolling, spin included);
+  :func:`kinematic_reaction` binds it to one ball for a plant's step loop;
 * :func:`contact_forces_given_accel` -- the same Newton law with u'', v'' supplied, for a
   simpler model to evaluate on its own state and accelerations (the reduced and beam
   models: pass their u'', v''; the ball is then still assumed at height r, as in the full
@@ -167,6 +168,15 @@ def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0,
     return _full(ball, float(d), float(g)).rhs(x, w, forces=True)[3]
 
 
+def kinematic_reaction(ball: Ball, g: float = G, d: float = 0.0):
+    """:func:`contact_forces_kinematic` for one ball, g and d, bound once: a function
+    (state, inputs) -> (F_n, F_u, F_v) for a plant that calls it every step, with
+    ``state`` a tuple (u, v, u_dot, v_dot, omega_w) of floats and the 6 ``inputs`` (not
+    checked). The same bits as contact_forces_kinematic."""
+    rhs = _full(ball, float(d), float(g)).rhs
+    return lambda state, inputs: rhs(state, inputs, True)[3]
+
+
 @lru_cache(maxsize=64)
 def _full(ball, d, g):
     # the model object is a few attributes; cached because the plant calls this per step
@@ -232,7 +242,7 @@ def rolling_limit_tan(ball: Ball, mu: float) -> float:
     return mu * (1.0 + ball.m * ball.r ** 2 / ball.J)
 
 
-__all__ = ["contact_forces_kinematic", "contact_forces_given_accel", "normal_force",
+__all__ = ["contact_forces_kinematic", "kinematic_reaction", "contact_forces_given_accel", "normal_force",
            "contact_forces_ker", "contact_forces_ker_full", "ker_plate_inputs",
            "normal_and_tangential", "reaction",
            "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",

@@ -51,6 +51,7 @@ from cosim.core.master import Master
 from cosim.models import Ball, KerCoupled, RentschFull
 from cosim.models.ball import G
 from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant
+from cosim.models.exudyn.builder import read_state
 from cosim.models.ker import KerParams
 from cosim.core.observers import Recorder
 
@@ -294,7 +295,7 @@ def solver_timers(seconds):
     s = plant._sys
     s.settings.show.computationTime = True      # switches the solver's timers on
     s.solver.InitializeSolver(s.mbs, s.settings)
-    plant._read_state()
+    read_state(s)
     f = list(excitation().values())
     n = round(seconds / H)
     for k in range(n):

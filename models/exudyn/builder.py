@@ -49,6 +49,23 @@ class System:
     """What the component keeps of a built system (a plain namespace)."""
 
 
+def keep_handles(s) -> None:
+    """Keep the system's data and the solver's iteration record on ``s`` (``s.sd``,
+    ``s.it``): each attribute read of ``mbs.systemData`` or ``solver.it`` makes a new
+    Python wrapper, which the step loop would otherwise pay several times a step."""
+    s.sd = s.mbs.systemData
+    s.it = s.solver.it
+
+
+def read_state(s) -> None:
+    """The solver's current coordinates, velocities and accelerations into ``s.q``,
+    ``s.v``, ``s.a`` (lists of floats: the step loop's arithmetic is on Python floats)."""
+    sd = s.sd
+    s.q = sd.GetODE2Coordinates().tolist()
+    s.v = sd.GetODE2Coordinates_t().tolist()
+    s.a = sd.GetODE2Coordinates_tt().tolist()
+
+
 def plate_pose_ker(ic):
     """Gimbal angles (p0, p1) and their rates for Ker's theta_x, theta_y."""
     return ic["theta_y0"], -ic["theta_x0"], ic["theta_y_dot0"], -ic["theta_x_dot0"]
@@ -222,4 +239,5 @@ def build_system(spec, w0, h, name):
 
     s.settings = simulation_settings(exu, opts, s.hs)
     s.solver = exu.MainSolverImplicitSecondOrder()
+    keep_handles(s)
     return s

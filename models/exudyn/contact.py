@@ -55,13 +55,14 @@ import numpy as np
 from cosim.core.component import Component
 from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
 from cosim.models.base import KINEMATIC_INPUTS
-from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_forces_kinematic,
+from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, kinematic_reaction,
                                   normal_force, parse_contact_mu)
 
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .builder import finalize, set_plate_rows, simulation_settings
+from .builder import (finalize, keep_handles, read_state, set_plate_rows,
+                      simulation_settings)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
@@ -149,6 +150,8 @@ class ExudynContactPlate(Component):
             raise ConfigurationError(name, f"mode {spec.mode!r}", variable="mode",
                                      expected=self._mode)
         self.mu, self.e, self.gap0 = float(mu), float(restitution), float(gap0)
+        # what rolling needs: Rentsch's full model's contact force at the ball's state
+        self._reaction = kinematic_reaction(spec.ball, spec.g, spec.d)
         w0 = [0.0] * len(self.inputs)
         for k, val in (initial_inputs or {}).items():
             w0[self.input_index(k)] = float(val)
@@ -265,7 +268,7 @@ class ExudynContactPlate(Component):
         qb, vb = carry_with_plate(A0, W0, A1, W1, s.q[i:i + 6], s.v[i:i + 6])
         s.q = s.q[:i] + qb + s.q[i + 6:]
         s.v = s.v[:i] + vb + s.v[i + 6:]
-        sd = s.mbs.systemData
+        sd = s.sd
         sd.SetODE2Coordinates(s.q)
         sd.SetODE2Coordinates_t(s.v)
 
@@ -310,9 +313,7 @@ class ExudynContactPlate(Component):
     def _roll_forces(self, q, v, tau):
         """(F_n, F_u, F_v) that rolling needs at (q, v, tau): the full model's own force."""
         A, W, rho, rd, wl, dv = self._relative(q, v, tau)
-        sp = self.spec
-        return contact_forces_kinematic(sp.ball, sp.g, sp.d, self._minimal(rho, rd, wl),
-                                        self._inputs_at(tau))
+        return self._reaction(self._minimal(rho, rd, wl), self._inputs_at(tau))
 
     def _slide_normal(self, q, v, tau):
         """F_n of a sliding ball at (q, v, tau) (no u'', v'' in it)."""
@@ -401,6 +402,7 @@ class ExudynContactPlate(Component):
 
         s.settings = simulation_settings(exu, opts, s.hs)
         s.solver = exu.MainSolverImplicitSecondOrder()
+        keep_handles(s)
 
         q = list(c0) + [0.0] * 3
         v = list(vc0) + list(wg0)
@@ -449,7 +451,7 @@ class ExudynContactPlate(Component):
     def _restart(self, q, v, tau, phase):
         """Set the state (q, v) at tau in the phase and initialise the solver there."""
         s = self._sys
-        exu, mbs, sd = s.exu, s.mbs, s.mbs.systemData
+        exu, mbs, sd = s.exu, s.mbs, s.sd
         if phase != self.phase:
             self.events.append((self.t0 + self._t0 + tau, self.phase, phase))
         self.phase = phase
@@ -478,14 +480,7 @@ class ExudynContactPlate(Component):
                                   time=self.t0 + self._t0 + tau)
         s.initialised = True
         self.reinits += 1
-        self._read_state()
-
-    def _read_state(self):
-        s = self._sys
-        sd = s.mbs.systemData
-        s.q = sd.GetODE2Coordinates().tolist()
-        s.v = sd.GetODE2Coordinates_t().tolist()
-        s.a = sd.GetODE2Coordinates_tt().tolist()
+        read_state(s)
 
     def _set_phase_terms(self, tau, dt):
         """Before a solver step from tau - dt to tau (dt = 0: at the restart instant):
@@ -557,7 +552,7 @@ class ExudynContactPlate(Component):
             q0, v0, a0 = s.q, s.v, s.a
             self._F_end = None
             self._set_phase_terms(tau1, dt)
-            it = s.solver.it
+            it = s.it
             it.currentStepSize = dt
             it.endTime = self._t0 + tau1
             try:
@@ -569,7 +564,7 @@ class ExudynContactPlate(Component):
                 raise SimulationError(self.name, "Exudyn step failed: "
                                       + s.solver.GetErrorString().strip(),
                                       time=self.t0 + self._t0 + tau1)
-            self._read_state()
+            read_state(s)
             ev = self._event(ta, q0, v0, a0, tau1)
             if ev is None:
                 self._tau = tau1
@@ -755,8 +750,7 @@ class ExudynContactPlate(Component):
         if self.phase == ROLL:
             F = self._F_end
             # the event check of the last solver step computed them at this very state
-            F_n, F_u, F_v = F if F is not None else contact_forces_kinematic(
-                sp.ball, sp.g, sp.d, mn, w)
+            F_n, F_u, F_v = F if F is not None else self._reaction(mn, w)
             gap = 0.0
         elif self.phase == SLIDE:
             F_n = normal_force(sp.ball, sp.g, sp.d, mn, w)

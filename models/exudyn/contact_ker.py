@@ -38,14 +38,14 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError
 from cosim.models.base import FORCE_INPUTS
-from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, contact_forces_kinematic,
+from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, kinematic_reaction,
                                   parse_contact_mu)
 from cosim.models.ker import KER_BALL, KerParams
 
 from cosim.core.settings import check_keys, parse_float
 
 from . import KER_KEYS, _common, _half_sizes
-from .builder import predicted, set_body_rows, simulation_settings
+from .builder import keep_handles, predicted, set_body_rows, simulation_settings
 from .contact import FLY, ROLL, SLIDE, SLIP_EPS, ExudynContactPlate
 from .kinematics import cross, mat_vec, omega_local, rot_xyz
 from .plant import KER_OUTPUTS, PlantSpec
@@ -79,6 +79,9 @@ class ExudynContactKerPlate(ExudynContactPlate):
                  restitution: float = RESTITUTION_DEFAULT, gap0: float = 0.0,
                  name: str = "plant", initial_inputs: dict | None = None):
         super().__init__(spec, mu, restitution, gap0, name, initial_inputs)
+        # the ball's part of the coupled force: the full model on the plate's motion,
+        # the pivot under the plate's centre
+        self._reaction = kinematic_reaction(spec.ball, spec.g, 0.0)
         k = spec.ker
         self._I = (k.J_py, k.J_px, k.J_py if spec.J_pz is None else spec.J_pz)
 
@@ -132,8 +135,7 @@ class ExudynContactKerPlate(ExudynContactPlate):
         A, rho, mn, _ = self._ball_state(q, v)
         M, hvec, Q, G = self._plate_terms(q, v, A)
         p0, p1, p0d, p1d = q[3], q[4], v[3], v[4]
-        f = lambda a0, a1: contact_forces_kinematic(  # noqa: E731
-            sp.ball, sp.g, 0.0, mn, (p0, p0d, a0, p1, p1d, a1))
+        f = lambda a0, a1: self._reaction(mn, (p0, p0d, a0, p1, p1d, a1))  # noqa: E731
         F0, Fa, Fb = f(0.0, 0.0), f(1.0, 0.0), f(0.0, 1.0)
         P = (rho[0], rho[1], rho[2] - sp.ball.r)
         # forces (F_n, F_u, F_v) -> plate-axes vector (F_u, F_v, F_n); the plate gets -F
@@ -164,8 +166,7 @@ class ExudynContactKerPlate(ExudynContactPlate):
         mu = self.mu if math.isfinite(self.mu) else 0.0
         M, hvec, Q, G = self._plate_terms(q, v, A)
         p0, p1, p0d, p1d = q[3], q[4], v[3], v[4]
-        f = lambda a0, a1: contact_forces_kinematic(  # noqa: E731
-            sp.ball, sp.g, 0.0, mn, (p0, p0d, a0, p1, p1d, a1))[0]
+        f = lambda a0, a1: self._reaction(mn, (p0, p0d, a0, p1, p1d, a1))[0]  # noqa: E731
         n0 = f(0.0, 0.0)
         na, nb = f(1.0, 0.0) - n0, f(0.0, 1.0) - n0
         P = (rho[0], rho[1], rho[2] - sp.ball.r)
@@ -339,6 +340,7 @@ class ExudynContactKerPlate(ExudynContactPlate):
             raise RuntimeError("unexpected coordinate order in the Exudyn system")
         s.settings = simulation_settings(exu, opts, s.hs)
         s.solver = exu.MainSolverImplicitSecondOrder()
+        keep_handles(s)
         q = [0.0, 0.0, 0.0, p0, p1, 0.0] + list(c0) + [0.0] * 3
         v = [0.0, 0.0, 0.0, p0t, p1t, 0.0] + list(vc0) + list(wg0)
         s.q, s.v, s.a = q, v, [0.0] * 12

@@ -32,12 +32,11 @@ from cosim.core.motion import extrapolate
 from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS, ensure_on_plate
-from cosim.models.contact import (MU_DEFAULT, contact_forces_ker_full,
-                                  contact_forces_kinematic)
+from cosim.models.contact import MU_DEFAULT, contact_forces_ker_full, kinematic_reaction
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
-from .builder import finalize, predicted, set_body_rows, set_plate_rows
+from .builder import finalize, predicted, read_state, set_body_rows, set_plate_rows
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 
 #: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
@@ -109,7 +108,7 @@ class ExudynBallPlate(Component):
     state and input (no Lagrange multiplier): Newton's law for the ball centre
     (Rentsch eq 3.31) with the accelerations of the same physics at the state --
     kinematic, Rentsch's full model at (u, v, u', v', omega_w) and the plate motion of
-    the tick's end (``models.contact.contact_forces_kinematic``); ker, the coupled ball
+    the tick's end (``models.contact.kinematic_reaction``); ker, the coupled ball
     and plate of ``models.ker_full.KerFull`` at the ball's and plate's state under the
     held forces (``contact_forces_ker_full``). The constraint multipliers, which ring
     from tick to tick after an acceleration jump of the inputs (generalized-alpha's
@@ -142,6 +141,8 @@ class ExudynBallPlate(Component):
         # the force-driven plant's contact force: the same physics as an analytic model
         self._ker_model = None if self._kin else KerFull(
             ball=spec.ball, plate=spec.ker, g=spec.g, half_sizes=None, J_pz=spec.J_pz)
+        # the kinematic plant's contact force: Rentsch's full model at its state
+        self._reaction = kinematic_reaction(spec.ball, spec.g, spec.d) if self._kin else None
         self._sys = None
         self._built_with = None
         self._y = None
@@ -177,7 +178,7 @@ class ExudynBallPlate(Component):
         sub = self.spec.solver.substeps
         hs = s.hs
         base = tick * sub
-        solver, mbs, settings, it = s.solver, s.mbs, s.settings, s.solver.it
+        solver, mbs, settings, it = s.solver, s.mbs, s.settings, s.it
         last = n * sub
         for j in range(1, last + 1):
             t_end = (base + j) * hs
@@ -202,7 +203,7 @@ class ExudynBallPlate(Component):
                 # is set back so that the next step is whole again.
                 self.cut_steps += 1
                 it.currentStepSize = hs
-            self._read_state()
+            read_state(s)
         self.steps += n * sub
         self._y = y = self._compute_outputs()
         hu, hv = self.spec.half_sizes
@@ -232,7 +233,7 @@ class ExudynBallPlate(Component):
         self._built_with = list(w0)
         # constraint rows at the initial configuration, then the solver's initialisation
         # (initial accelerations); the state it leaves is t = 0
-        sd = s.mbs.systemData
+        sd = s.sd
         s.q = sd.GetODE2Coordinates().tolist()
         s.v = sd.GetODE2Coordinates_t().tolist()
         s.a = [0.0] * s.nq
@@ -245,7 +246,7 @@ class ExudynBallPlate(Component):
                                   + s.solver.GetErrorString().strip(), time=0.0)
         s.initialised = True
         s.loads_applied = [0.0, 0.0]   # the loads the system was built and initialised with
-        self._read_state()
+        read_state(s)
         if self._kin:
             self._set_kinematic(0.0, predict=False)   # pose at t = 0 for the outputs
         self._y = self._compute_outputs()
@@ -271,22 +272,15 @@ class ExudynBallPlate(Component):
         s.loads_applied = list(self.w)
         # Exudyn's initial-acceleration step starts from the system's initial state: make
         # the current state the initial one first
-        sd, initial = s.mbs.systemData, s.exu.ConfigurationType.Initial
+        sd, initial = s.sd, s.exu.ConfigurationType.Initial
         sd.SetODE2Coordinates(s.q, configuration=initial)
         sd.SetODE2Coordinates_t(s.v, configuration=initial)
-        it = s.solver.it
+        it = s.it
         t, hs = it.currentTime, it.currentStepSize
         s.solver.InitializeSolverInitialConditions(s.mbs, s.settings)
         it.currentTime, it.currentStepSize = t, hs   # it also sets the clock back to 0
         self.force_jumps += 1
         # positions and velocities are the ones just set: only the accelerations are new
-        s.a = sd.GetODE2Coordinates_tt().tolist()
-
-    def _read_state(self) -> None:
-        s = self._sys
-        sd = s.mbs.systemData
-        s.q = sd.GetODE2Coordinates().tolist()
-        s.v = sd.GetODE2Coordinates_t().tolist()
         s.a = sd.GetODE2Coordinates_tt().tolist()
 
     def _carry_over_jump(self) -> None:
@@ -320,7 +314,7 @@ class ExudynBallPlate(Component):
         A1 = rot_xyz(a0, b0, 0.0)
         W1 = omega_local(a0, b0, 0.0, a1, b1, 0.0)
         s.q, s.v = carry_with_plate(A0, W0, A1, W1, s.q, s.v)
-        sd = s.mbs.systemData
+        sd = s.sd
         sd.SetODE2Coordinates(s.q)
         sd.SetODE2Coordinates_t(s.v)
         s.pose = (a0, b0, a1, b1, A1, W1)
@@ -375,8 +369,7 @@ class ExudynBallPlate(Component):
         if self._kin:
             # the plate's accelerations over the tick are the held inputs'
             w = (p0, p0d, self.w[2], p1, p1d, self.w[5])
-            F_n, F_u, F_v = contact_forces_kinematic(sp.ball, sp.g, sp.d,
-                                                     (u, vv, ud, vd, wb[2]), w)
+            F_n, F_u, F_v = self._reaction((u, vv, ud, vd, wb[2]), w)
             return [u, vv, ud, vd, wb[0], wb[1], wb[2], F_n, F_u, F_v, p0, p1, p0d, p1d,
                     math.hypot(F_u, F_v)]
         # ker: theta_y = p0 (about x), theta_x = -p1 (about the turned y axis)
