@@ -1,5 +1,5 @@
 """Real-time factor of the unilateral-contact multibody plant ``exudyn-contact`` against
-the glued ``exudyn`` plant, in the same run, on three motions at 1 ms:
+the glued ``exudyn`` plant, in the same run, on three motions at 1 ms.
 
 * ``rolling``: the smooth two-axis excitation of bench_exudyn.py (sines of 0.05 rad at
   0.5 and 0.65 Hz, the ball near the middle): the contact holds throughout, so this is
@@ -101,7 +101,7 @@ def run_ker(make, n, A=0.02, fx=0.5, fy=0.35, wn=60.0, zeta=0.7):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)

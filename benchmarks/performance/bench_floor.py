@@ -141,7 +141,7 @@ def c_loop(exe: str, plant: str, seconds: float) -> float:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each, the median counts")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")

@@ -88,7 +88,7 @@ def component_alone(plant, kind, seconds):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)

@@ -301,7 +301,7 @@ def memory(tmp, mb):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--repeat", type=int, default=3, help="runs per timing (minimum kept)")
     ap.add_argument("--plants", default="fmu:reduced,fmu3:reduced",
                     help="FMU plants for the speed figure")

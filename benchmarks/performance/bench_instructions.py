@@ -102,7 +102,7 @@ def count(tree: str, plant: str, seconds: float) -> int:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--plants", nargs="+", default=list(DEFAULT_PLANTS),
                     help="registered plants (default: %(default)s)")
     ap.add_argument("--seconds", type=float, default=0.5,

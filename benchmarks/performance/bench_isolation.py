@@ -57,7 +57,7 @@ def pipe_echo(n: int) -> float:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each, best kept")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")

@@ -55,7 +55,7 @@ def _peak_rss_mb(cmd: list[str]) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--plant", default="fmu:reduced")
     ap.add_argument("--minutes", default="10,60")
     args = ap.parse_args(argv)

@@ -118,7 +118,7 @@ def estimate(costs: list[dict], overhead_s: float, points: int = 10_000) -> dict
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--scenario", default="rentsch-lqr-sine", help="scenario (default "
                     "rentsch-lqr-sine, 10 s)")
     ap.add_argument("--points", type=int, default=40, help="points of the scaling sweep")

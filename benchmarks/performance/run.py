@@ -158,7 +158,7 @@ def profile_closed_loop(plant: str, seconds: float, top: int = 12) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=5,
                     help="pairs of closed-loop runs (bare fmpy, master), one after the other; "
