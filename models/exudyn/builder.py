@@ -118,6 +118,14 @@ def predicted(q, v, a, dt: float) -> list:
     return [x + dt * y + hh * z for x, y, z in zip(q, v, a)]
 
 
+def predicted_centre(q, v, a, dt: float) -> tuple:
+    """The ball centre of :func:`predicted` (the system's first three coordinates), the
+    same bits, without the rest: the kinematic plants' contact rows need only it."""
+    hh = 0.5 * dt * dt
+    return (q[0] + dt * v[0] + hh * a[0], q[1] + dt * v[1] + hh * a[1],
+            q[2] + dt * v[2] + hh * a[2])
+
+
 # The contact rows change between solver steps; they go to Exudyn as tuples (it takes
 # them as they are; a numpy array per row costs more than the rest of the step's Python).
 

@@ -61,8 +61,8 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, kinematic_rea
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .builder import (finalize, keep_handles, read_state, set_plate_rows,
-                      simulation_settings)
+from .builder import (finalize, keep_handles, predicted, predicted_centre, read_state,
+                      set_plate_rows, simulation_settings)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
@@ -496,16 +496,13 @@ class ExudynContactPlate(Component):
             return
         _, A, W = self._pose(tau)
         r = self.spec.ball.r
-        hh = 0.5 * dt * dt
-        c = (q[0] + dt * v[0] + hh * a[0], q[1] + dt * v[1] + hh * a[1],
-             q[2] + dt * v[2] + hh * a[2])
-        set_plate_rows(s, A, W, c, r, slip=phase == ROLL)
+        set_plate_rows(s, A, W, predicted_centre(q, v, a, dt), r, slip=phase == ROLL)
         if phase == ROLL:
             return
         # slide: Coulomb friction at the state predicted for the step's end (the
         # generalized-alpha solver satisfies the equations of motion at the step's end)
         tm, hm = tau, dt
-        qm = [q[i] + hm * v[i] + 0.5 * hm * hm * a[i] for i in range(len(q))]
+        qm = predicted(q, v, a, hm)
         vm = [v[i] + hm * a[i] for i in range(len(q))]
         s_now = self._relative(q, v, tau - dt)[5] if dt > 0.0 else None
         f_loc = self._friction(qm, vm, tm, s_now)

@@ -36,7 +36,8 @@ from cosim.models.contact import MU_DEFAULT, contact_forces_ker_full, kinematic_
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
-from .builder import finalize, predicted, read_state, set_body_rows, set_plate_rows
+from .builder import (finalize, predicted, predicted_centre, read_state, set_body_rows,
+                      set_plate_rows)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 
 #: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
@@ -327,13 +328,7 @@ class ExudynBallPlate(Component):
         W = omega_local(al, be, 0.0, ald, bed, 0.0)
         s.pose = (al, be, ald, bed, A, W)
         q, v, a = s.q, s.v, s.a
-        if predict:
-            dt = s.hs
-            hh = 0.5 * dt * dt
-            c = (q[0] + dt * v[0] + hh * a[0], q[1] + dt * v[1] + hh * a[1],
-                 q[2] + dt * v[2] + hh * a[2])
-        else:
-            c = (q[0], q[1], q[2])
+        c = predicted_centre(q, v, a, s.hs) if predict else (q[0], q[1], q[2])
         set_plate_rows(s, A, W, c, self.spec.ball.r)
 
     def _set_coupled(self, predict: bool = True) -> None:
