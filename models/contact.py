@@ -242,8 +242,8 @@ def rolling_limit_tan(ball: Ball, mu: float) -> float:
     return mu * (1.0 + ball.m * ball.r ** 2 / ball.J)
 
 
-__all__ = ["contact_forces_kinematic", "kinematic_reaction", "contact_forces_given_accel", "normal_force",
-           "contact_forces_ker", "contact_forces_ker_full", "ker_plate_inputs",
+__all__ = ["contact_forces_kinematic", "kinematic_reaction", "contact_forces_given_accel",
+           "normal_force", "contact_forces_ker", "contact_forces_ker_full", "ker_plate_inputs",
            "normal_and_tangential", "reaction",
            "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",
            "MU_DEFAULT", "MU_KEY", "parse_contact_mu", "RESTITUTION_DEFAULT", "STATE_KEYS"]
