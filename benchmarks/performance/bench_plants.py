@@ -55,11 +55,12 @@ def bare(plant_name, seconds):
     return time.perf_counter() - t0
 
 
-def component_in_master(plant, kind, seconds):
+def component_in_master(plant, kind, seconds, input_period=None):
     """Wall seconds of ``plant`` (named "plant") in the master, driven by the sines of
-    ``kind`` and recorded every tick."""
+    ``kind`` and recorded every tick. ``input_period``: the sines sampled at that
+    period and held (as a controller's outputs), instead of new inputs every tick."""
     m = Master()
-    m.add(Signal("input", _inputs(kind)))
+    m.add(Signal("input", _inputs(kind)), period=input_period)
     p = m.add(plant)
     for n in p.inputs:
         m.connect(f"input.{n}", f"plant.{n}")
@@ -67,11 +68,12 @@ def component_in_master(plant, kind, seconds):
     return m.run(seconds, record=False).wall_s
 
 
-def in_master(plant_name, seconds):
+def in_master(plant_name, seconds, input_period=None):
     entry = REGISTRY[plant_name]
     settings = {"plate.half_u": "inf"} if entry.input_kind == "beam" else \
         {"plate.half_u": "inf", "plate.half_v": "inf"}
-    return component_in_master(registry.plant(plant_name, settings), entry.input_kind, seconds)
+    return component_in_master(registry.plant(plant_name, settings), entry.input_kind, seconds,
+                               input_period)
 
 
 def closed_loop(plant_name, seconds):

@@ -12,7 +12,11 @@
    the same Python controller and servo between its steps. Target: master at least as
    fast.
 3. Real-time factor of each plant at 1 ms in the master (open loop, its outputs
-   recorded). Targets: every analytic plant's FMU >= 50x, ``full`` >= 40x.
+   recorded). Targets: every analytic plant's FMU >= 50x, ``full`` >= 40x,
+   ``exudyn-ker`` >= 10x. The sines change every tick; a force-driven multibody plant
+   pays Exudyn's initial-acceleration solve at each new force, so ``exudyn-ker`` and
+   ``exudyn-contact-ker`` also run with their forces held 10 ms (``HELD_FORCES``), as
+   Ker's controller holds them.
 4. Wall time of the default compare-models suite (the physical ball included) and of
    validity-map at its default size, serial and with 2 jobs; beside compare-models' the
    sum of its runs' own times (``runs_s``: what the suite costs with no overhead),
@@ -47,6 +51,10 @@ from cosim.plants.registry import REGISTRY
 from cosim.studies.scenarios import SCENARIOS, build
 
 H = 1e-3
+#: Ker's controller period, at which the force-driven plants' inputs change in his loops
+KER_PERIOD = 0.01
+#: the plants also run with their forces held KER_PERIOD (their cost is per new force)
+HELD_FORCES = ("exudyn-ker", "exudyn-contact-ker")
 
 
 def closed_loop_master(plant: str, seconds: float) -> float:
@@ -215,11 +223,23 @@ def main(argv=None):
             continue
         rtf[name] = {"wall_s": wall, "real_time_factor": T / wall}
     res["real_time_factor"] = rtf
+    # the force-driven multibody plants recompute their accelerations at each new force
+    # (plant.py, _apply_forces): above, new forces every tick, their worst case; in Ker's
+    # loops the controller holds them 10 ms
+    held = {}
+    for name in HELD_FORCES:
+        if "wall_s" in rtf.get(name, {}):
+            wall = plant_in_master(name, T, input_period=KER_PERIOD)
+            held[name] = {"wall_s": wall, "real_time_factor": T / wall}
+    res["real_time_factor_forces_held_10ms"] = held
     res["gauge_s"]["after_real_time_factors"] = gauge()
     print(f"3. real-time factor at 1 ms (open loop in the master, recorded), {T:g} s")
     for name, r in rtf.items():
         print(f"   {name:<16}" + (f"{r['real_time_factor']:8.1f}x" if "wall_s" in r
                                   else f"  error: {r['error']}"))
+    for name, r in held.items():
+        print(f"   {name:<16}{r['real_time_factor']:8.1f}x with the forces held "
+              f"{KER_PERIOD * 1e3:g} ms (Ker's controller period; above: new every tick)")
 
     if not args.quick:
         with tempfile.TemporaryDirectory() as tmp:
