@@ -3,8 +3,9 @@ move with the machine's phase.
 
 Wall times on the 2-core machine drift by 3x between its fast and slow phases, and a
 change of a few per cent cannot be seen in them. ``valgrind --tool=callgrind`` counts
-the instructions a run executes, whatever else the machine does: the same count (to
-about 0.3 %) for the same code and inputs. Each plant runs in a child process under
+the instructions a run executes, whatever else the machine does: the same count for
+the same code and inputs (to the instruction for the same command, within about 0.03 %
+between environments). Each plant runs in a child process under
 callgrind; the child warms up, switches the instrumentation on, and runs the measured
 part inside a call of libc's ``qsort_r`` (through ctypes), which callgrind is told to
 count (``--toggle-collect=qsort_r``): imports and set-up are outside the count.
