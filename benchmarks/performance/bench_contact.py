@@ -34,6 +34,7 @@ from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant
 from cosim.models.exudyn.contact import make_exudyn_contact_plant
 from cosim.models.exudyn.contact_ker import make_exudyn_contact_ker_plant
 from cosim.models.ker import KER_BALL, KerParams
+from benchmarks.performance import description
 
 H = 1e-3
 NAMES = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
@@ -101,7 +102,7 @@ def run_ker(make, n, A=0.02, fx=0.5, fy=0.35, wn=60.0, zeta=0.7):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args(argv)

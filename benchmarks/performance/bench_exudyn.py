@@ -54,6 +54,7 @@ from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant
 from cosim.models.exudyn.builder import read_state
 from cosim.models.ker import KerParams
 from cosim.core.observers import Recorder
+from benchmarks.performance import description
 
 H = 1e-3
 A, FA, FB = 0.05, 0.5, 0.65
@@ -312,7 +313,7 @@ def solver_timers(seconds):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     ap.add_argument("--repeat", type=int, default=5,

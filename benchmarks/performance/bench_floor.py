@@ -30,6 +30,7 @@ from benchmarks.performance.bench_fmu import bare_fmpy
 from benchmarks.performance.bench_plants import component_in_master, in_master
 from cosim.plants import registry
 from cosim.plants.fmu_plants import make_fmu_plant
+from benchmarks.performance import description
 
 H = 1e-3
 PLANTS = ("full", "reduced", "linear", "beam", "ker", "ker-full")
@@ -141,7 +142,7 @@ def c_loop(exe: str, plant: str, seconds: float) -> float:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each, the median counts")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")

@@ -25,6 +25,7 @@ from benchmarks.performance.bench_plants import _inputs
 from benchmarks.performance.bench_plants import component_in_master as in_master
 from cosim.plants import registry
 from cosim.plants.fmu_plants import make_fmu_plant
+from benchmarks.performance import description
 
 H = 1e-3
 UNBOUNDED = {"plate.half_u": "inf", "plate.half_v": "inf"}
@@ -88,7 +89,7 @@ def component_alone(plant, kind, seconds):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)

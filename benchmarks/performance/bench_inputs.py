@@ -37,6 +37,8 @@ import time
 
 import numpy as np
 
+from benchmarks.performance import description
+
 H = 1e-3
 KIN = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
 # sums of sines of a few hundredths of a radian at 0.3-1 Hz: (amplitude, Hz, phase)
@@ -301,7 +303,7 @@ def memory(tmp, mb):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--repeat", type=int, default=3, help="runs per timing (minimum kept)")
     ap.add_argument("--plants", default="fmu:reduced,fmu3:reduced",
                     help="FMU plants for the speed figure")

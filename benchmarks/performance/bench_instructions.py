@@ -32,6 +32,8 @@ import shutil
 import subprocess
 import sys
 
+from benchmarks.performance import description
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DEFAULT_PLANTS = ("full", "reduced", "ker-full", "fmu:reduced", "exudyn", "exudyn-ker")
 
@@ -103,7 +105,7 @@ def count(tree: str, plant: str, seconds: float) -> int:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--plants", nargs="+", default=list(DEFAULT_PLANTS),
                     help="registered plants (default: %(default)s)")
     ap.add_argument("--seconds", type=float, default=0.5,

@@ -24,6 +24,7 @@ import time
 from benchmarks.performance.bench_fmu import component_alone as alone
 from benchmarks.performance.bench_plants import component_in_master as in_master
 from cosim.plants.fmu_plants import ISOLATE, make_fmu_plant
+from benchmarks.performance import description
 
 H = 1e-3
 UNBOUNDED = {"plate.half_u": "inf", "plate.half_v": "inf"}
@@ -57,7 +58,7 @@ def pipe_echo(n: int) -> float:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each, best kept")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")

@@ -21,6 +21,7 @@ import json
 import os
 import threading
 import time
+from benchmarks.performance import description
 
 
 def _client(url, stop: threading.Event, count: list):
@@ -60,7 +61,7 @@ def _run(plant: str, stop_time: float, real_time=None, live=False):
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default="results/benchmarks/live.json")

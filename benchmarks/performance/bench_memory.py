@@ -27,6 +27,7 @@ import tempfile
 import time
 
 import numpy as np
+from benchmarks.performance import description
 
 
 def _input(path: str, seconds: float) -> None:
@@ -55,7 +56,7 @@ def _peak_rss_mb(cmd: list[str]) -> tuple[float, float]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--plant", default="fmu:reduced")
     ap.add_argument("--minutes", default="10,60")
     args = ap.parse_args(argv)

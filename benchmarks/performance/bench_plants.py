@@ -22,6 +22,7 @@ from cosim.core.observers import Recorder
 from cosim.plants import registry
 from cosim.plants.registry import REGISTRY
 from cosim.studies.scenarios import SCENARIOS, build
+from benchmarks.performance import description
 
 A, W = 0.05, 2 * math.pi * 0.5
 
@@ -82,7 +83,7 @@ def closed_loop(plant_name, seconds):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)

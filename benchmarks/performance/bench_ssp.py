@@ -23,6 +23,7 @@ import os
 import shutil
 import tempfile
 import time
+from benchmarks.performance import description
 
 H = 1e-3
 OUTS = ("u", "v", "u_dot", "v_dot")
@@ -111,7 +112,7 @@ def ours(folder: str, seconds: float, isolate: bool):
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--out", default="results/benchmarks/ssp.json")

@@ -31,6 +31,7 @@ import time
 from cosim.studies.engine import Isolator
 from cosim.studies.scenarios import SCENARIOS
 from cosim.studies.sweep import _run_model, sweep
+from benchmarks.performance import description
 
 PLANTS = ("full", "reduced", "linear", "linear-di", "exudyn", "fmu:reduced", "fmu:linear")
 STUDY_MODELS = ("exudyn", "full", "reduced", "linear", "linear-di")   # compare-models' list
@@ -118,7 +119,7 @@ def estimate(costs: list[dict], overhead_s: float, points: int = 10_000) -> dict
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--scenario", default="rentsch-lqr-sine", help="scenario (default "
                     "rentsch-lqr-sine, 10 s)")
     ap.add_argument("--points", type=int, default=40, help="points of the scaling sweep")

@@ -49,6 +49,7 @@ from benchmarks.performance.bench_fmu import bare_fmpy
 from benchmarks.performance.bench_plants import in_master as plant_in_master
 from cosim.plants.registry import REGISTRY
 from cosim.studies.scenarios import SCENARIOS, build
+from benchmarks.performance import description
 
 H = 1e-3
 #: Ker's controller period, at which the force-driven plants' inputs change in his loops
@@ -166,7 +167,7 @@ def profile_closed_loop(plant: str, seconds: float, top: int = 12) -> str:
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
+    ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=10.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=5,
                     help="pairs of closed-loop runs (bare fmpy, master), one after the other; "
