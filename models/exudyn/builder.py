@@ -49,10 +49,14 @@ class System:
     """What the component keeps of a built system (a plain namespace)."""
 
 
-def keep_handles(s) -> None:
-    """Keep the system's data and the solver's iteration record on ``s`` (``s.sd``,
-    ``s.it``): each attribute read of ``mbs.systemData`` or ``solver.it`` makes a new
-    Python wrapper, which the step loop would otherwise pay several times a step."""
+def attach_solver(s, exu, opts) -> None:
+    """The solver of a built system ``s`` (``s.mbs``, ``s.hs``): its settings
+    (:func:`simulation_settings`), the solver, and the system's data and the solver's
+    iteration record kept as ``s.sd``, ``s.it`` (each attribute read of
+    ``mbs.systemData`` or ``solver.it`` makes a new Python wrapper, which the step loop
+    would otherwise pay several times a step)."""
+    s.settings = simulation_settings(exu, opts, s.hs)
+    s.solver = exu.MainSolverImplicitSecondOrder()
     s.sd = s.mbs.systemData
     s.it = s.solver.it
 
@@ -245,7 +249,5 @@ def build_system(spec, w0, h, name):
             or (not kin and mbs.GetNodeODE2Index(s.plate_node) != 0)):
         raise RuntimeError("unexpected coordinate order in the Exudyn system")
 
-    s.settings = simulation_settings(exu, opts, s.hs)
-    s.solver = exu.MainSolverImplicitSecondOrder()
-    keep_handles(s)
+    attach_solver(s, exu, opts)
     return s

@@ -61,8 +61,8 @@ from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, kinematic_rea
 from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
-from .builder import (finalize, keep_handles, predicted, predicted_centre, read_state,
-                      set_plate_rows, simulation_settings)
+from .builder import (attach_solver, finalize, predicted, predicted_centre, read_state,
+                      set_plate_rows)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
@@ -400,9 +400,7 @@ class ExudynContactPlate(Component):
         if mbs.GetNodeODE2Index(nc) != 0:
             raise RuntimeError("unexpected coordinate order in the Exudyn system")
 
-        s.settings = simulation_settings(exu, opts, s.hs)
-        s.solver = exu.MainSolverImplicitSecondOrder()
-        keep_handles(s)
+        attach_solver(s, exu, opts)
 
         q = list(c0) + [0.0] * 3
         v = list(vc0) + list(wg0)

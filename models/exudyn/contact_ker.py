@@ -45,7 +45,7 @@ from cosim.models.ker import KER_BALL, KerParams
 from cosim.core.settings import check_keys, parse_float
 
 from . import KER_KEYS, _common, _half_sizes
-from .builder import keep_handles, predicted, set_body_rows, simulation_settings
+from .builder import attach_solver, predicted, set_body_rows
 from .contact import FLY, ROLL, SLIDE, SLIP_EPS, ExudynContactPlate
 from .kinematics import cross, mat_vec, omega_local, rot_xyz
 from .plant import KER_OUTPUTS, PlantSpec
@@ -338,9 +338,7 @@ class ExudynContactKerPlate(ExudynContactPlate):
         mbs.Assemble()
         if mbs.GetNodeODE2Index(nc) != 6 or mbs.GetNodeODE2Index(npl) != 0:
             raise RuntimeError("unexpected coordinate order in the Exudyn system")
-        s.settings = simulation_settings(exu, opts, s.hs)
-        s.solver = exu.MainSolverImplicitSecondOrder()
-        keep_handles(s)
+        attach_solver(s, exu, opts)
         q = [0.0, 0.0, 0.0, p0, p1, 0.0] + list(c0) + [0.0] * 3
         v = [0.0, 0.0, 0.0, p0t, p1t, 0.0] + list(vc0) + list(wg0)
         s.q, s.v, s.a = q, v, [0.0] * 12
