@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+import re
 import shutil
 import threading
 import time
@@ -45,11 +46,18 @@ def _live_run(script, scenario="lqr-step", plant="linear", real_time=1.0, stop_t
     return box["r"], out["script"]
 
 
+def ws_url(url):
+    """The WebSocket of the page at ``url`` (the printed URL, token included)."""
+    from urllib.parse import urlsplit
+    parts = urlsplit(url)
+    return f"ws://{parts.netloc}/ws?{parts.query}"
+
+
 async def _ws_session(url, steps):
     import aiohttp
     frames = []
     async with aiohttp.ClientSession() as s:
-        async with s.ws_connect(url.replace("http", "ws") + "ws") as ws:
+        async with s.ws_connect(ws_url(url)) as ws:
             async def reader():
                 async for msg in ws:
                     frames.append(json.loads(msg.data))
@@ -114,7 +122,7 @@ def test_the_cli_serves_prints_the_address_and_writes_the_manipulations(tmp_path
                           "linear", "--real-time", "--live", "--stop-time", "30", "--out",
                           str(tmp_path / "r")], stdout=subprocess.PIPE, text=True)
     line = p.stdout.readline()
-    assert line.startswith("live view: http://127.0.0.1:")
+    assert re.fullmatch(r"live view: http://127\.0\.0\.1:\d+/\?token=[\w-]{32}\n", line)
     url = line.split()[-1]
     asyncio.run(_ws_session(url, [(0.4, {"cmd": "click", "u": 0.02, "v": -0.02}),
                                   (0.4, {"cmd": "stop"})]))

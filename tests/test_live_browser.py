@@ -60,10 +60,17 @@ def test_the_page_shows_the_run_pauses_steers_and_stops(browser):
     th.start()
     try:
         _wait(lambda: urls)
+        # the printed URL without its token, or with another, shows no page
+        bare = urls[0].split("?")[0]
+        for url in (bare, bare + "?token=" + "z" * 32):
+            browser.get(url)
+            assert "forbidden" in browser.find_element(By.TAG_NAME, "body").text
         browser.get(urls[0])
         js = browser.execute_script
         _wait(lambda: (js("return window.frameCount") or 0) > 10)
-        errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+        # no console errors on the page (its Content-Security-Policy admits all it loads)
+        errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"
+                  and "403" not in e["message"]]
         assert errors == []
         # the ball is drawn where the record will say, at the frame's tick
         drawn = [js("return window.drawn") for _ in range(3) if time.sleep(0.2) is None]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 
 from cosim.core.errors import ConfigurationError, CosimError
 
@@ -80,17 +81,25 @@ def _manipulations(path: str | None):
 
 
 def _cmd_run(args) -> int:
+    from cosim.live import LiveViewWarning
+    from cosim.live.server import is_loopback
     from cosim.studies.run import run_named
     args.out = args.out or f"results/run/{args.name}"
     live = None
     if args.live:
         live = {"host": args.host, "port": args.port,
                 "on_url": lambda url: print(f"live view: {url}", flush=True)}
-    s = run_named(args.name, args.out, plant=args.plant, seed=args.seed, animate=args.animate,
-                  servo=not args.no_servo, settings=_settings(args.set),
-                  coupling=args.coupling, real_time=args.real_time,
-                  stop_time=args.stop_time, manipulations=_manipulations(args.manipulations),
-                  live=live)
+    with warnings.catch_warnings():
+        if args.live and not is_loopback(args.host):  # said once, in one line
+            warnings.simplefilter("ignore", LiveViewWarning)
+            print(f"warning: the live view listens on {args.host}: anyone who can reach it "
+                  "and has the printed URL can watch and steer the run", file=sys.stderr,
+                  flush=True)
+        s = run_named(args.name, args.out, plant=args.plant, seed=args.seed,
+                      animate=args.animate, servo=not args.no_servo,
+                      settings=_settings(args.set), coupling=args.coupling,
+                      real_time=args.real_time, stop_time=args.stop_time,
+                      manipulations=_manipulations(args.manipulations), live=live)
     if s["status"] == "stopped":
         print(f"stopped at t = {s.get('status_at_s', 0.0) or 0.0:.3f} s")
     keys = ("settling_time_s", "max_error_after_2s_m", "rms_error_m", "max_abs_angle_rad",
@@ -360,10 +369,13 @@ def build_parser() -> argparse.ArgumentParser:
                    help="serve the run in the browser while it goes and print the page's "
                         "address: the plate from above, strip charts, pause/resume/stop; "
                         "a click on the plate moves the set-point (recorded in "
-                        "summary.json as manipulations). Best with --real-time")
+                        "summary.json as manipulations). The printed URL carries the "
+                        "run's token; only that page may connect. Best with --real-time")
     r.add_argument("--port", type=int, default=0, help="--live: port (default 0: a free one)")
     r.add_argument("--host", default="127.0.0.1",
-                   help="--live: address to listen on (default 127.0.0.1)")
+                   help="--live: address to listen on (default 127.0.0.1, this machine "
+                        "only; another one warns: anyone with the printed URL, which "
+                        "carries the run's token, can then steer the run)")
     r.add_argument("--manipulations", default=None, metavar="FILE",
                    help="replay set-point changes: a JSON list of [tick, input, value] or a "
                         "live run's summary.json; the run gives the same bits")

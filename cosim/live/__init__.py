@@ -8,9 +8,15 @@ uses it.
 
 from __future__ import annotations
 
+import warnings
+
 from cosim.live.view import FRAME_SIGNALS, LiveView
 
-__all__ = ["attach", "LiveSession", "LiveView", "FRAME_SIGNALS"]
+__all__ = ["attach", "LiveSession", "LiveView", "LiveViewWarning", "FRAME_SIGNALS"]
+
+
+class LiveViewWarning(UserWarning):
+    """A live view served beyond this machine (a ``host`` other than loopback)."""
 
 
 class LiveSession:
@@ -21,6 +27,7 @@ class LiveSession:
 
     @property
     def url(self) -> str:
+        """The page's address with the run's token: the one to open."""
         return self.server.url
 
     def close(self) -> None:
@@ -40,7 +47,9 @@ def attach(master, sources: dict, reference=None, host: str = "127.0.0.1", port:
     reference : component, optional
         The reference a click moves (``set_point(u, v)``).
     host, port : str, int
-        Where to listen (127.0.0.1; port 0: a free one).
+        Where to listen (127.0.0.1; port 0: a free one). Another host than loopback
+        warns once (:class:`LiveViewWarning`): the token is then all that keeps the
+        run to those who were given its URL.
     meta : dict, optional
         Sent with every frame (``half_u``, ``half_v``, ``title``).
     fps : float
@@ -49,12 +58,16 @@ def attach(master, sources: dict, reference=None, host: str = "127.0.0.1", port:
     Returns
     -------
     LiveSession
-        ``.url`` the page's address.
+        ``.url`` the page's address, with the run's token (:mod:`cosim.live.server`
+        says who is let in).
     """
-    from cosim.live.server import LiveServer
+    from cosim.live.server import LiveServer, is_loopback
     picked = {k: v for k, v in sources.items() if k in FRAME_SIGNALS}
     if not hasattr(reference, "set_point"):  # a reference a click cannot move (Ker's)
         reference = None
+    if not is_loopback(host):
+        warnings.warn(f"live view on {host}: anyone who can reach it and has the URL can "
+                      "watch and steer the run", LiveViewWarning, stacklevel=2)
     server = LiveServer(lambda cmd: view.command(cmd), host, port)
     view = LiveView(picked, server.publish, reference, fps=fps, meta=meta)
     server.start()

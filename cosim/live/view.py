@@ -60,9 +60,32 @@ class LiveView:
         self.paused = False
 
     # --- from the pages (any thread) --------------------------------------------------
-    def command(self, cmd: dict) -> None:
-        self.commands.append(dict(cmd))
+    #: the commands a page's buttons send, and the fields each carries
+    COMMANDS = {"pause": (), "resume": (), "stop": (), "click": ("u", "v")}
+
+    def accepts(self, cmd) -> bool:
+        """Whether ``cmd`` is one the page sends: a known command, and for a click two
+        finite numbers inside the plate (``half_u``, ``half_v`` of ``meta``)."""
+        if not isinstance(cmd, dict) or not isinstance(cmd.get("cmd"), str) \
+                or cmd["cmd"] not in self.COMMANDS:
+            return False
+        for key, half in zip(self.COMMANDS[cmd["cmd"]], ("half_u", "half_v")):
+            x = cmd.get(key)
+            # bool is an int to Python, not a coordinate to the page
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                return False
+            if abs(x) > self.meta.get(half, math.inf):
+                return False
+        return True
+
+    def command(self, cmd: dict) -> bool:
+        """Queue a page's command for the master's thread; False (and nothing queued)
+        for one the page does not send (:meth:`accepts`)."""
+        if not self.accepts(cmd):
+            return False
+        self.commands.append({k: cmd[k] for k in ("cmd",) + self.COMMANDS[cmd["cmd"]]})
         self._wake.set()
+        return True
 
     # --- the observer -----------------------------------------------------------------
     def start(self, master, n_end: int) -> None:
@@ -129,12 +152,8 @@ class LiveView:
             raise Stopped("live view", "stopped by the user",
                           time=self.master.t0 + tick * self.master.h)
         elif what == "click" and self.reference is not None:
-            try:
-                u, v = float(cmd["u"]), float(cmd["v"])
-            except (KeyError, TypeError, ValueError):
-                return  # a malformed message from a page changes nothing
-            if math.isfinite(u) and math.isfinite(v):
-                self._pending += self.reference.set_point(u, v)
+            # checked by accepts() in the server's thread
+            self._pending += self.reference.set_point(float(cmd["u"]), float(cmd["v"]))
 
     def _pause(self, tick: int) -> None:
         """Block while paused (sleeping on an event, pushing a frame now and then)."""

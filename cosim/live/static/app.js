@@ -109,7 +109,9 @@
     document.getElementById("status").textContent = f.status;
   }
 
-  const ws = new WebSocket("ws://" + location.host + "/ws");
+  // the run's token came in the page's URL; the WebSocket needs it too
+  const token = new URLSearchParams(location.search).get("token") || "";
+  const ws = new WebSocket("ws://" + location.host + "/ws?token=" + encodeURIComponent(token));
   ws.onmessage = (ev) => show(JSON.parse(ev.data));
   ws.onclose = () => { document.getElementById("status").textContent += " (disconnected)"; };
   const send = (cmd) => { if (ws.readyState === 1) ws.send(JSON.stringify(cmd)); };
