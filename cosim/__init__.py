@@ -39,6 +39,7 @@ from cosim.blocks.sensors import Sampler, camera, touch_panel
 from cosim.blocks.servo import PlateServo, ServoParams
 from cosim.blocks.sources import Constant, FunctionBlock, Signal
 from cosim.core.component import Component
+from cosim.core.coupling import Coupling, Feedthrough, Jacobi
 from cosim.core.connection import GaussianNoise, Modifier, Quantize, Saturate
 from cosim.core.errors import (BallOffPlate, ConfigurationError, CosimError,
                                SimulationError, SimulationFailed)
@@ -54,6 +55,7 @@ _LAZY = {
     "fmu": "cosim.fmi",
     "load_ssp": "cosim.ssp",
     "run_ssp": "cosim.ssp",
+    "to_ssp": "cosim.ssp",
     "run_scenario": "cosim.studies.run",
     "SCENARIOS": "cosim.studies.scenarios",
     "compare_models": "cosim.studies.compare",
@@ -66,14 +68,14 @@ _LAZY = {
 
 __all__ = [
     # core
-    "Master", "Result", "Component", "Modifier", "GaussianNoise", "Quantize", "Saturate",
+    "Master", "Result", "Component", "Coupling", "Feedthrough", "Jacobi", "Modifier", "GaussianNoise", "Quantize", "Saturate",
     "CosimError", "ConfigurationError", "SimulationError", "SimulationFailed",
     "BallOffPlate",
     # blocks
     "FunctionBlock", "Signal", "Constant", "PlateServo", "ServoParams", "Sampler",
     "camera", "touch_panel",
     # plants and FMUs
-    "plant", "PLANTS", "fmu", "load_ssp", "run_ssp",
+    "plant", "PLANTS", "fmu", "load_ssp", "run_ssp", "to_ssp",
     # studies
     "run_scenario", "SCENARIOS", "compare_models", "Comparison", "sweep", "SweepResult",
     # subpackages

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.ssp import SSPError, load_ssp
+from cosim.ssp import SSPError, load_ssp, to_ssp
 from tests import ssp_files as S
 
 pytestmark = pytest.mark.skipif(not S.REF.is_dir(), reason=f"no Reference-FMUs at {S.REF}")
@@ -66,10 +66,10 @@ def test_components_periods_and_experiment_as_the_ssd_says(tmp_path):
     assert list(m.components) == ["dq", "ft1", "ft2", "vdp"]
     assert m.period == {"dq": 1, "ft1": 2, "ft2": 1, "vdp": 1}
     assert m.default_experiment == cosim.ssp.Experiment(0.0, 2.0, 0.1)
-    assert m.coupling == "jacobi"  # written for libcosim: it carries the OSP algorithm
-    assert load_ssp(p, isolate=False, coupling="feedthrough").coupling == "feedthrough"
+    assert m.coupling.name == "jacobi"  # written for libcosim: it carries the OSP algorithm
+    assert load_ssp(p, isolate=False, coupling="feedthrough").coupling.name == "feedthrough"
     no_osp = S.write(tmp_path / "b", chain(base_step=None), FMUS)
-    assert load_ssp(no_osp, isolate=False).coupling == "feedthrough"
+    assert load_ssp(no_osp, isolate=False).coupling.name == "feedthrough"
     assert load_ssp(no_osp, isolate=False).h == 1e-3  # no base step: the master's default
 
 
@@ -454,10 +454,10 @@ def _validate(archive_path):
 def test_round_trip_runs_to_the_same_bits(tmp_path, coupling):
     m = _python_system(coupling)
     a = m.run(1.0)
-    path = m.to_ssp(tmp_path / "sys.ssp", stop_time=1.0)
+    path = to_ssp(m, tmp_path / "sys.ssp", stop_time=1.0)
     _validate(path)
     back = load_ssp(path, isolate=False)
-    assert back.coupling == coupling and back.period == m.period and back.h == m.h
+    assert back.coupling.name == coupling and back.period == m.period and back.h == m.h
     b = back.run(back.default_experiment.stop)
     assert a.signals == b.signals
     for s in a.signals:
@@ -474,7 +474,7 @@ def test_an_export_runs_in_libcosim_as_here_under_jacobi(tmp_path):
     if not ok:
         pytest.skip(why)
     m = _python_system("jacobi")
-    path = m.to_ssp(tmp_path / "sys.ssp", stop_time=1.0)
+    path = to_ssp(m, tmp_path / "sys.ssp", stop_time=1.0)
     folder = tmp_path / "x"
     with zipfile.ZipFile(path) as zf:
         zf.extractall(folder)
@@ -491,17 +491,17 @@ def test_what_ssp_cannot_hold_is_refused_by_name(tmp_path):
     m.add(cosim.FunctionBlock("ctrl", lambda t, x: {"y": 0.0}, [], ["y"]))
     with pytest.raises(cosim.ConfigurationError, match=r"component 'ctrl'.*is a "
                        r"FunctionBlock, not an FMU: an SSP holds FMUs only"):
-        m.to_ssp(tmp_path / "a.ssp")
+        to_ssp(m, tmp_path / "a.ssp")
     m = _python_system()
     m.connect("vdp.x0", "plant.alpha", delay=0.02)
     with pytest.raises(cosim.ConfigurationError, match=r"the connection vdp\.x0 -> "
                        r"plant\.alpha has a delay of 0\.02 s, which SSP cannot hold"):
-        m.to_ssp(tmp_path / "b.ssp")
+        to_ssp(m, tmp_path / "b.ssp")
     m = _python_system()
     m.connect("vdp.x0", "plant.alpha", modifiers=[GaussianNoise(0.1)])
     with pytest.raises(cosim.ConfigurationError, match=r"has a GaussianNoise modifier, "
                        r"which SSP cannot hold"):
-        m.to_ssp(tmp_path / "c.ssp")
+        to_ssp(m, tmp_path / "c.ssp")
     assert not list(tmp_path.iterdir())  # nothing half-written
 
 
@@ -537,7 +537,7 @@ def test_lqr_step_leaves_as_an_ssp_and_runs_here_to_the_same_trajectory(lqr_step
     _validate(lqr_step_ssp)
     r = cosim.run_scenario("lqr-step", plant="fmu:reduced")
     m = load_ssp(lqr_step_ssp)  # its FMUs are a user's now: isolated
-    assert m.coupling == "feedthrough" and m.period == {"reference": 10, "plant": 1,
+    assert m.coupling.name == "feedthrough" and m.period == {"reference": 10, "plant": 1,
                                                         "controller": 10, "servo": 1}
     q = m.run(m.default_experiment.stop)
     assert m.default_experiment.stop == 5.0

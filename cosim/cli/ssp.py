@@ -59,7 +59,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--h", type=float, default=None, metavar="H",
                    help="base step in s (default: osp:FixedStepAlgorithm baseStepSize, "
                         "else 0.001)")
-    r.add_argument("--coupling", choices=COUPLINGS, default=None,
+    r.add_argument("--coupling", choices=list(COUPLINGS), default=None,
                    help="jacobi: libcosim's fixed-step algorithm (every FMU steps on the "
                         "values of the step before; a value passes one step later per "
                         "FMU); feedthrough: this master's own (an FMU whose outputs depend "
@@ -90,7 +90,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     e.add_argument("scenario", metavar="SCENARIO", help="a named scenario")
     e.add_argument("--plant", default=None, metavar="NAME",
                    help="the plant, an FMU one (default: the scenario's own)")
-    e.add_argument("--coupling", choices=COUPLINGS, default="feedthrough",
+    e.add_argument("--coupling", choices=list(COUPLINGS), default="feedthrough",
                    help="the coupling written into the SSD (default feedthrough, the "
                         "semantics the scenario runs with here)")
     e.add_argument("--set", action="append", metavar="KEY=VALUE",

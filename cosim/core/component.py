@@ -19,9 +19,21 @@ Time is ``t0 + tick * h``: ``t0`` is the run's start time (0 unless the run says
 otherwise), set by the master on every component before ``setup``; a component whose
 behaviour depends on the time (an FMU, a source, a function block) reads it.
 
-A component may name ``feedthrough_outputs``, the outputs that depend on its inputs of the
-same instant (an FMU, by its ModelStructure); one that is feedthrough in part
-(:func:`partly_feedthrough`) can be stepped as one without (docs/semantics.md, "FMUs").
+Optional hooks, declared on :class:`Component` with defaults that do nothing:
+
+    w                        the inputs before the first ``set_inputs`` (None: zeros)
+    feedthrough_outputs      the outputs that depend on its inputs of the same instant
+                             (an FMU, by its ModelStructure; None: all of them, where
+                             ``feedthrough``); one that is feedthrough in part
+                             (:func:`partly_feedthrough`) can be stepped as one without
+                             (docs/semantics.md, "FMUs")
+    settle()                 read the outputs again after its inputs were set, before
+                             the first step (the jacobi coupling's start values)
+    set_parameter(name, v)   change a setting during a run (a manipulation)
+    events                   what happened during the run: (time, what, ...) tuples
+
+A hook is there when a subclass overrides it (:func:`overrides`); the master asks
+nothing else of a component.
 """
 
 from __future__ import annotations
@@ -30,14 +42,20 @@ from typing import Sequence
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["Component", "partly_feedthrough"]
+__all__ = ["Component", "partly_feedthrough", "overrides"]
 
 
 def partly_feedthrough(component) -> bool:
     """Whether ``component`` names its ``feedthrough_outputs`` and some outputs are not
     among them (they depend on its state only)."""
-    fo = getattr(component, "feedthrough_outputs", None)
+    fo = component.feedthrough_outputs
     return fo is not None and len(fo) < len(component.outputs)
+
+
+def overrides(component, hook: str) -> bool:
+    """Whether ``component``'s class overrides the optional ``hook`` of
+    :class:`Component` (``settle``, ``set_parameter``)."""
+    return getattr(type(component), hook) is not getattr(Component, hook)
 
 
 class Component:
@@ -49,6 +67,12 @@ class Component:
     feedthrough: bool = False
     #: the run's start time (s), set by the master before ``setup``
     t0: float = 0.0
+    #: the inputs before the first ``set_inputs``, in the order of ``inputs`` (None: 0)
+    w: list | None = None
+    #: the outputs that depend on the inputs of the same instant (None: not named)
+    feedthrough_outputs: frozenset | None = None
+    #: (time, what, ...) of what happened during the last run, in order
+    events: tuple | list = ()
 
     def setup(self, h: float) -> None:
         self.h = h
@@ -64,6 +88,15 @@ class Component:
 
     def terminate(self) -> None:
         pass
+
+    # optional hooks (see the module's docstring); a subclass overrides what it has
+    def settle(self) -> None:
+        """Read the outputs again for the inputs just set, before the first step."""
+
+    def set_parameter(self, name: str, value) -> None:
+        """Change the setting ``name`` during a run."""
+        raise ConfigurationError(self.name, f"cannot set '{name}' during a run",
+                                 variable=name, expected="a component with set_parameter")
 
     # convenience, not used in the step loop
     def get(self, name: str) -> float:

@@ -1,6 +1,7 @@
 """Observers: read-only views of a run. The step loop never records by itself.
 
-An observer has three calls: ``start(master, n_end)`` before the first tick,
+An observer (:class:`cosim.core.protocols.Observer`) has three calls: ``start(run,
+n_end)`` before the first tick (the :class:`~cosim.core.run.Run`),
 ``observe(tick)`` at every tick after the components due at that tick have sampled,
 ``finish(tick)`` once at the end (also after a failure).
 
@@ -68,8 +69,10 @@ class Recorder:
         self._base, self._pending_ticks = 0, []
 
     def start(self, master, n_end: int) -> None:
+        # ``master``: the run (or anything with its read-only view: components,
+        # connections, period, h, t0, output_values, input_values)
         self.h = master.h
-        self.t0 = getattr(master, "t0", 0.0)
+        self.t0 = master.t0
         getters = []
         for sig in self.signals:
             comp_name, _, port = sig.partition(".")
@@ -128,9 +131,9 @@ class Recorder:
         """(component, output index) whose value input ``j`` of ``comp`` holds at every
         tick: the source of a plain connection (no delay, no modifier) into a component
         that takes its inputs at every tick; None for any other input."""
-        if getattr(master, "period", {}).get(comp.name) != 1:
+        if master.period.get(comp.name) != 1:
             return None
-        for conn in getattr(master, "connections", ()):
+        for conn in master.connections:
             if conn.dst is comp and conn.dst_port == j:
                 if not conn.plain:
                     return None

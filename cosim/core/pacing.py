@@ -46,9 +46,9 @@ class Pacer:
         if self._wall0 is not None:
             self._wall0 += seconds
 
-    def start(self, master, n_end: int) -> None:
-        self._h = master.h
-        self._dt = master.h / self.factor  # wall seconds per tick
+    def start(self, run, n_end: int) -> None:
+        self._h = run.h
+        self._dt = run.h / self.factor  # wall seconds per tick
         self.late_ticks, self.max_lateness_s, self._tick, self.paused_s = 0, 0.0, 0, 0.0
         self._wall_end = None
         self._wall0 = time.perf_counter()

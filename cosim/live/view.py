@@ -88,12 +88,12 @@ class LiveView:
         return True
 
     # --- the observer -----------------------------------------------------------------
-    def start(self, master, n_end: int) -> None:
-        self.master = master
+    def start(self, run, n_end: int) -> None:
+        self.run = run
         self._idx = {}
         for name, sig in self.sources.items():
             comp, _, port = sig.partition(".")
-            c = master.components[comp]
+            c = run.components[comp]
             side = "out" if port in c.outputs else "in"
             self._idx[name] = (side, comp, (c.outputs if side == "out" else c.inputs)
                                .index(port))
@@ -106,11 +106,11 @@ class LiveView:
 
     def _value(self, name):
         side, comp, i = self._idx[name]
-        vals = (self.master.output_values if side == "out" else self.master.input_values)
+        vals = (self.run.output_values if side == "out" else self.run.input_values)
         return float(vals[comp][i])
 
     def frame(self, tick: int) -> dict:
-        h, t0 = self.master.h, self.master.t0
+        h, t0 = self.run.h, self.run.t0
         wall = time.perf_counter() - self._wall0 - self._paused_s
         f = {"tick": tick, "t": t0 + tick * h, "paused": self.paused,
              "status": self.status, "rt": (tick * h / wall) if wall > 0 else None}
@@ -150,7 +150,7 @@ class LiveView:
             self.status = "stopped"
             self._push(tick, force=True)
             raise Stopped("live view", "stopped by the user",
-                          time=self.master.t0 + tick * self.master.h)
+                          time=self.run.t0 + tick * self.run.h)
         elif what == "click" and self.reference is not None:
             # checked by accepts() in the server's thread
             self._pending += self.reference.set_point(float(cmd["u"]), float(cmd["v"]))
@@ -167,8 +167,8 @@ class LiveView:
                 self._handle(self.commands.popleft(), tick)
         d = time.perf_counter() - t
         self._paused_s += d
-        if self.master.pacer is not None:
-            self.master.pacer.shift(d)
+        if self.run.pacer is not None:
+            self.run.pacer.shift(d)
         self.status = "running"
         self._push(tick, force=True)
 

@@ -4,7 +4,7 @@ The system's top-level connectors are the component's ports: its ``input`` conne
 its inputs (``alpha``, ``alpha_dot``, ... for a plate plant), its ``output`` connectors
 its outputs (``u``, ``v``, ...), each fed through the connections inside (with their
 transformations). Inside, the system runs on its own master (:func:`load_ssp`) at the
-outer base step, tick by tick (:meth:`~cosim.core.master.Master.steps`): a step of the
+outer base step, tick by tick (:meth:`~cosim.core.master.Master.stepping`): a step of the
 component from t_k over n ticks holds its inputs and runs n inner ticks. To the outer
 master it is a component without feedthrough: its outputs after the step are the
 values at t_{k+n}, as a plant's.
@@ -113,19 +113,20 @@ class SystemComponent(Component):
         self.w = list(self._w0)  # every run from the initial inputs
         if self.master.h != h:
             self._build(h)
-        self._steps = self.master.steps(self.t0)
+        self._run = self.master.stepping(self.t0)
+        self._steps = self._run.steps()
         next(self._steps)  # set up, outputs of t0 published
         self._push(self.w)
         self._pull()
 
     def _push(self, values) -> None:
-        inb = self.master.input_values
+        inb = self._run.input_values
         for value, targets in zip(values, self._in):
             for comp, i, mods in targets:
                 inb[comp][i] = apply_chain(mods, float(value))
 
     def _pull(self) -> None:
-        out = self.master.output_values
+        out = self._run.output_values
         self._y = [apply_chain(mods, out[comp][i]) for comp, i, mods in self._out]
 
     def set_inputs(self, values) -> None:

@@ -240,7 +240,7 @@ def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = Non
                        "DefaultExperiment stopTime or a stop time")
     signals = output_signals(master)
     summary = {"file": os.path.basename(str(path)), "system": system.name,
-               "coupling": master.coupling, "start_time_s": exp.start,
+               "coupling": master.coupling.name, "start_time_s": exp.start,
                "stop_time_s": float(stop), "h_s": master.h,
                "components": {n: {"fmu": os.path.basename(c.source),
                                   "period_s": master.period[n] * master.h}

@@ -103,6 +103,11 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
     name : str
         The system's name.
 
+    Returns
+    -------
+    str
+        ``path``; ``load_ssp(path)`` runs to the same bits as ``master``.
+
     Raises
     ------
     ConfigurationError
@@ -221,7 +226,7 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
     alg = etree.SubElement(osp, f"{{{OSP_NS}}}Algorithm")
     etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(h))
     ours = etree.SubElement(anns, ssc + "Annotation", type=OUR_TYPE)
-    etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=master.coupling)
+    etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=master.coupling.name)
     files[SSD_NAME] = etree.tostring(root, xml_declaration=True, encoding="UTF-8",
                                      pretty_print=True)
     path = str(path)

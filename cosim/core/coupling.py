@@ -1,0 +1,322 @@
+"""Couplings: how a master steps its components through one tick.
+
+A coupling is libcosim's *algorithm*, kept apart from the run that executes it
+(:class:`cosim.core.run.Run`): it decides, for one run, which components are stepped
+as components with feedthrough (:meth:`Coupling.assign`), in which order
+(:meth:`Coupling.order`), how the start values settle before the first step
+(:meth:`Coupling.initialise`), and it steps the ticks (:meth:`Coupling.ticks`). A new
+coupling is a new class; ``Master(coupling=...)`` takes one of :data:`COUPLINGS` by
+name or an instance.
+
+Both couplings of today are :class:`FixedStep` couplings: at tick k, first the
+components stepped with feedthrough in the order of their zero-delay connections
+(sampling their inputs at t_k, their outputs holding from t_k), then the plants take
+their inputs of t_k, the observers read t_k, and the plants step to t_{k+period}
+(docs/semantics.md, "The tick"):
+
+- :class:`Feedthrough` steps the components as they declare themselves;
+- :class:`Jacobi` is libcosim's fixed-step algorithm: every component is stepped as one
+  without feedthrough, and the start values are propagated along the connections
+  before the first step.
+"""
+
+from __future__ import annotations
+
+import abc
+import math
+from typing import ClassVar, Iterator
+
+from cosim.core.component import Component, overrides, partly_feedthrough
+from cosim.core.connection import apply_chain
+from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
+
+__all__ = ["Coupling", "FixedStep", "Feedthrough", "Jacobi", "COUPLINGS", "coupling",
+           "feedthrough_order"]
+
+
+def feedthrough_order(components, connections):
+    """``(order, None)``: the components with feedthrough in the order their zero-delay
+    connections need; ``(None, names)``: the components left in an algebraic loop."""
+    ft = [c for c in components if c.feedthrough]
+    deps = {c.name: set() for c in ft}
+    for conn in connections:
+        if conn.delay == 0 and conn.src.feedthrough and conn.dst.feedthrough:
+            deps[conn.dst.name].add(conn.src.name)
+    order, done = [], set()
+    while len(order) < len(ft):
+        ready = [c for c in ft if c.name not in done and deps[c.name] <= done]
+        if not ready:
+            return None, sorted(n for n in deps if n not in done)
+        for c in ready:
+            order.append(c)
+            done.add(c.name)
+    return order, None
+
+
+class Coupling(abc.ABC):
+    """The protocol of a coupling; see the module's docstring.
+
+    A run calls, in this order: :meth:`assign` (before anything is set up; the run
+    restores the components' declared ``feedthrough`` flags when it ends),
+    :meth:`order` (after the noise is reseeded, before the components' set-up), then
+    iterates :meth:`ticks`, which calls :meth:`initialise` once the components' start
+    outputs are read.
+    """
+
+    #: the name the coupling is chosen by (``Master(coupling=name)``, ``--coupling``)
+    name: ClassVar[str]
+
+    @abc.abstractmethod
+    def assign(self, components: list[Component], connections) -> None:
+        """Set each component's ``feedthrough`` flag as this coupling steps it."""
+
+    @abc.abstractmethod
+    def order(self, components: list[Component], connections) -> list[Component]:
+        """The components stepped with feedthrough, in the order they are stepped at a
+        tick; refuse a system the coupling cannot step (ConfigurationError)."""
+
+    def initialise(self, run, conns_in: dict) -> None:
+        """Settle the start values before the first step (nothing by default)."""
+
+    @abc.abstractmethod
+    def ticks(self, run, order: list[Component], n_end: int | None, observers,
+              progress) -> Iterator[int]:
+        """Step the run's components tick by tick, as a generator that yields each tick
+        k once the outputs of t_k are published, before anything samples (``n_end``
+        None: no end)."""
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}()"
+
+
+class FixedStep(Coupling):
+    """The fixed-step two-phase tick of the module's docstring, on the flags that
+    :meth:`assign` set."""
+
+    def order(self, components, connections) -> list[Component]:
+        order, loop = feedthrough_order(components, connections)
+        if loop is not None:
+            links = sorted(f"{c.src.name}.{c.src.outputs[c.src_port]} -> "
+                           f"{c.dst.name}.{c.dst.inputs[c.dst_port]}"
+                           for c in connections if c.delay == 0
+                           and c.src.name in loop and c.dst.name in loop)
+            raise ConfigurationError(loop[0], "algebraic loop through feedthrough "
+                                     "components " + ", ".join(loop) + ": "
+                                     + ", ".join(links),
+                                     expected="a delay or a component without "
+                                     "feedthrough in every loop, or the jacobi coupling")
+        return order
+
+    @staticmethod
+    def wiring(run, comps):
+        """The connections per component, looked up once: into it (the plain ones, no
+        delay and no modifier, as index triples copied without a call, and the others,
+        which go through ``Connection.value_at``), all of them into it, and the delayed
+        ones it publishes to."""
+        conns_in = {c.name: [] for c in comps}
+        conns_out = {c.name: [] for c in comps}
+        for conn in run.connections:
+            conns_in[conn.dst.name].append(conn)
+            if conn.delay:
+                conns_out[conn.src.name].append(conn)
+        plain = {c.name: [(conn.dst_port, conn.src.name, conn.src_port)
+                          for conn in conns_in[c.name]
+                          if conn.plain] for c in comps}
+        other = {c.name: [conn for conn in conns_in[c.name] if not conn.plain]
+                 for c in comps}
+        return conns_in, conns_out, plain, other
+
+    def start(self, run, comps, conns_in, observers, n_end) -> None:
+        """The start outputs and inputs read, settled (:meth:`initialise`), given to
+        the connections; the observers started."""
+        out, inb = run.output_values, run.input_values
+        out.clear()
+        inb.clear()
+        for c in comps:
+            out[c.name] = list(c.get_outputs())
+            inb[c.name] = list(c.w if c.w is not None else [0.0] * len(c.inputs))
+        self.initialise(run, conns_in)
+        for conn in run.connections:
+            conn.start(out[conn.src.name][conn.src_port])
+            if not conn.src.feedthrough:
+                conn.publish(0, out[conn.src.name][conn.src_port])
+        for ob in observers:
+            ob.start(run, n_end)
+
+    def ticks(self, run, order, n_end, observers, progress):
+        h, t0 = run.h, run.t0
+        comps = list(run.components.values())
+        plants = [c for c in comps if not c.feedthrough]
+        conns_in, conns_out, plain, other = self.wiring(run, comps)
+        self.start(run, comps, conns_in, observers, n_end)
+        out, inb = run.output_values, run.input_values
+
+        def deliver(c, buf, plain_c, other_c, k):
+            for dp, sn, sp in plain_c:
+                buf[dp] = out[sn][sp]
+            for conn in other_c:
+                buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
+            c.set_inputs(buf)
+
+        stop = [n_end if n_end is not None else math.inf]
+        isfinite = math.isfinite
+
+        def step(c, k, n, publish):
+            try:
+                c.do_step(k, n)
+            except RunEnded as exc:
+                # the component ended the run: its outputs stand for its end; the run
+                # stops at the last tick it reached (the step's end where it got there)
+                if run.ended is None:
+                    run.ended = exc
+                t = (exc.time if exc.time is not None else t0 + k * h) - t0
+                at = round(t / h)
+                stop[0] = min(stop[0], max(k, at if abs(at - t / h) < 1e-9 else int(t / h)))
+            except CosimError:
+                raise
+            except Exception as exc:  # a component's own failure becomes data with a name
+                raise SimulationError(c.name, f"step failed: {exc}",
+                                      time=t0 + k * h) from exc
+            y = c.get_outputs()
+            # a sum is finite when every term is (a NaN or an inf makes it NaN or inf):
+            # the element-wise search only for a sum that is not (or that overflowed)
+            total = sum(y)
+            if total - total != 0.0 and not all(map(isfinite, y)):
+                i = next(i for i, v in enumerate(y) if not isfinite(v))
+                valid = k if c.feedthrough else k + n
+                raise SimulationError(c.name, "output is not finite",
+                                      variable=c.outputs[i], time=t0 + valid * h,
+                                      expected="a finite value")
+            if publish:
+                valid = k if c.feedthrough else k + n
+                for conn in publish:
+                    conn.publish(valid, y[conn.src_port])
+            return list(y)
+
+        # per component, what its tick needs, looked up once: period, input buffer,
+        # connections in and the delayed connections it publishes to
+        def sched(cs):
+            return [(c, run.period[c.name], c.name, inb[c.name], plain[c.name],
+                     other[c.name], conns_out[c.name]) for c in cs]
+
+        ft_sched, pl_sched = sched(order), sched(plants)
+        # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
+        # and published at tick k + p, so a zero-delay reader never sees them early.
+        pending: dict[str, list] = {}
+        k = 0
+        while True:
+            if pending:
+                for c, p, name, _, _, _, _ in pl_sched:
+                    if k % p == 0 and name in pending:
+                        out[name] = pending.pop(name)
+            yield k
+            for c, p, name, buf, pl, ot, pub in ft_sched:
+                if k % p == 0:
+                    deliver(c, buf, pl, ot, k)
+                    out[name] = step(c, k, p, pub)
+            for c, p, name, buf, pl, ot, pub in pl_sched:
+                if k % p == 0:
+                    deliver(c, buf, pl, ot, k)
+            for ob in observers:
+                ob.observe(k)
+            if k >= stop[0]:
+                break
+            for c, p, name, buf, pl, ot, pub in pl_sched:
+                if k % p == 0:
+                    pending[name] = step(c, k, p, pub)
+            k += 1
+            run.tick = k
+            if progress is not None and k % 100 == 0:
+                progress(k, n_end)
+
+
+class Feedthrough(FixedStep):
+    """The master's own coupling: the components with feedthrough are evaluated at t_k
+    in the order of their connections, so a reference reaches the plant's step from
+    t_k (docs/semantics.md, "Couplings")."""
+
+    name = "feedthrough"
+
+    def assign(self, components, connections) -> None:
+        """Keep the declared flags, except where they close an algebraic loop: a
+        component of the loop whose outputs in the loop do not depend on its inputs
+        (:meth:`breaks_loop`: a plant FMU whose force output depends on the acceleration
+        it is given at the instant, its position output not) is stepped as one without
+        feedthrough, which the loop then goes through. A loop that no such component
+        breaks is refused by :meth:`order` (docs/semantics.md, "FMUs")."""
+        while True:
+            _, loop = feedthrough_order(components, connections)
+            breaker = None if loop is None else next(
+                (c for c in components if c.feedthrough and c.name in loop
+                 and self.breaks_loop(c, loop, connections)), None)
+            if breaker is None:
+                return
+            breaker.feedthrough = False
+
+    @staticmethod
+    def breaks_loop(c, loop, connections) -> bool:
+        """Whether ``c``'s outputs in ``loop`` do not depend on its inputs: it names
+        its ``feedthrough_outputs`` (an FMU, by its ModelStructure), some outputs are
+        not among them, and none of those that are feeds a component of the loop."""
+        if not partly_feedthrough(c):
+            return False
+        fo = c.feedthrough_outputs
+        return not any(conn.src is c and conn.delay == 0 and conn.dst.name in loop
+                       and c.outputs[conn.src_port] in fo for conn in connections)
+
+
+class Jacobi(FixedStep):
+    """libcosim's fixed-step algorithm: every component is stepped as one without
+    feedthrough (from t_k on the values its inputs had at t_k, its outputs belonging
+    to t_{k+period}), so a value passes one step later per component it goes through;
+    before the first step the start values are propagated along the connections, once
+    per component, as libcosim does in its initialisation."""
+
+    name = "jacobi"
+
+    def assign(self, components, connections) -> None:
+        """Every component stepped as one without feedthrough (an FMU then reads its
+        outputs after its step)."""
+        for c in components:
+            c.feedthrough = False
+
+    def initialise(self, run, conns_in) -> None:
+        """As many rounds as components that settle, each setting every input from the
+        outputs of the round before and reading the outputs again (``settle()``), so a
+        chain of feedthrough components starts from its sources' values."""
+        comps = list(run.components.values())
+        out, inb = run.output_values, run.input_values
+        settling = [c for c in comps if overrides(c, "settle")]
+        for _ in range(len(settling)):
+            now = {c.name: list(out[c.name]) for c in comps}
+            for c in settling:
+                buf = inb[c.name]
+                for conn in conns_in[c.name]:
+                    buf[conn.dst_port] = apply_chain(conn.modifiers,
+                                                     now[conn.src.name][conn.src_port])
+                c.set_inputs(buf)
+                try:
+                    c.settle()
+                except CosimError:
+                    raise
+                except Exception as exc:
+                    raise SimulationError(c.name, f"start values failed: {exc}",
+                                          time=run.t0) from exc
+                out[c.name] = list(c.get_outputs())
+
+
+#: the couplings by name
+COUPLINGS: dict[str, type[Coupling]] = {c.name: c for c in (Feedthrough, Jacobi)}
+
+
+def coupling(value) -> Coupling:
+    """A :class:`Coupling` from a name of :data:`COUPLINGS` or a coupling itself;
+    anything else is refused with one line."""
+    if isinstance(value, Coupling):
+        return value
+    if isinstance(value, str) and value in COUPLINGS:
+        return COUPLINGS[value]()
+    raise ConfigurationError("master", f"coupling {value!r} is unknown",
+                             variable="coupling",
+                             expected=" or ".join(f"'{c}'" for c in COUPLINGS)
+                             + " or a Coupling")
