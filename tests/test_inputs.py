@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 from scipy.integrate import solve_ivp
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
-from cosim.cli import commands as cli
+from cosim import cli
 from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.models import (Ball, BeamLinear, BeamNonlinear, RentschDoubleIntegrator,
                           RentschFull, RentschLinear, RentschReduced)

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from cosim.blocks.servo import PlateServo, ServoParams
-from cosim.cli.commands import main
+from cosim.cli import main
 from cosim.core.errors import ConfigurationError
 from cosim.studies import sweep as S
 from cosim.studies.compare import compare_models

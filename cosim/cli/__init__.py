@@ -1,5 +1,5 @@
 """The command line: ``python -m cosim COMMAND ...``; parses, calls the library, writes files."""
 
-from cosim.cli.commands import main
+from cosim.cli.main import main
 
 __all__ = ["main"]

@@ -54,47 +54,8 @@ def _common() -> argparse.ArgumentParser:
     return c
 
 
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Register the ``design`` command on an argparse subparsers object."""
-    common = _common()
-    p = subparsers.add_parser(
-        "design", help="design a plate-axis controller (Rentsch §4.2-4.5) and print it",
-        description="Design a controller for one plate axis with python-control and print "
-        "its gains (K, k0, kI, kP, L where they apply), the closed-loop bandwidth "
-        "(-3 dB point of r -> y) and the closed-loop poles. Run 'design METHOD --help' "
-        "for the options of a method.", epilog=EPILOG)
-    methods = p.add_subparsers(dest="method", required=True, metavar="METHOD")
-
-    s = methods.add_parser("rise-time", parents=[common], epilog=EPILOG,
-                           help="poles from a rise time and a damping ratio (eq C.13)",
-                           description="Continuous state feedback (Rentsch §4.2): omega_n "
-                           "from the rise time T (tangent through the inflection point "
-                           "reaches the step height, Appendix C) and zeta, poles of "
-                           "s^2 + 2 zeta omega_n s + omega_n^2, gains by acker, prefilter "
-                           "k0 of eq 4.10.")
-    s.add_argument("--T", type=float, default=0.5, metavar="S",
-                   help="rise time in s (default 0.5)")
-    s.add_argument("--zeta", type=float, default=0.7,
-                   help="damping ratio, >= 0 (default 0.7)")
-    s = methods.add_parser("itae", parents=[common], epilog=EPILOG,
-                           help="ITAE prototype poles (-1 +- j) w0/sqrt 2",
-                           description="Continuous state feedback (Rentsch §4.2) with the "
-                           "second-order ITAE prototype poles (-1 +- j) w0 / sqrt(2).")
-    s.add_argument("--w0", type=float, default=4.0, metavar="RAD_S",
-                   help="cut-off frequency omega_0 in rad/s (default 4)")
-    s = methods.add_parser("bessel", parents=[common], epilog=EPILOG,
-                           help="Bessel prototype poles (-0.866 +- 0.5 j) w0",
-                           description="Continuous state feedback (Rentsch §4.2) with the "
-                           "second-order Bessel poles (-0.8660 +- 0.5000 j) w0.")
-    s.add_argument("--w0", type=float, default=4.0, metavar="RAD_S",
-                   help="cut-off frequency omega_0 in rad/s (default 4)")
-    s = methods.add_parser("lqr", parents=[common], epilog=EPILOG,
-                           help="LQR with Q = q C'C, R = r (eq 4.11)",
-                           description="Continuous LQR state feedback (Rentsch §4.2): "
-                           "minimises the integral of q y^2 + r u^2.")
-    s.add_argument("--q", type=float, default=10.0, help="output weight q (default 10)")
-    s.add_argument("--r", type=float, default=1.0, help="input weight r (default 1)")
-
+def _add_discrete(methods, common) -> None:
+    """The discrete designs of Rentsch §4.4 and §4.5."""
     s = methods.add_parser("rentsch-4.4", parents=[common], epilog=EPILOG,
                            help="discrete state feedback, integrator, full estimator",
                            description="Discrete controller of Rentsch §4.4: ZOH plant "
@@ -139,6 +100,50 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     s.add_argument("--estimator-pole", type=float, default=-6.0, metavar="RAD_S",
                    help="s-plane pole of the reduced (velocity) estimator, rad/s "
                         "(default -6)")
+
+
+def add_parser(subparsers) -> argparse.ArgumentParser:
+    """Register the ``design`` command on an argparse subparsers object."""
+    common = _common()
+    p = subparsers.add_parser(
+        "design", help="design a plate-axis controller (Rentsch §4.2-4.5) and print it",
+        description="Design a controller for one plate axis with python-control and print "
+        "its gains (K, k0, kI, kP, L where they apply), the closed-loop bandwidth "
+        "(-3 dB point of r -> y) and the closed-loop poles. Run 'design METHOD --help' "
+        "for the options of a method.", epilog=EPILOG)
+    methods = p.add_subparsers(dest="method", required=True, metavar="METHOD")
+
+    s = methods.add_parser("rise-time", parents=[common], epilog=EPILOG,
+                           help="poles from a rise time and a damping ratio (eq C.13)",
+                           description="Continuous state feedback (Rentsch §4.2): omega_n "
+                           "from the rise time T (tangent through the inflection point "
+                           "reaches the step height, Appendix C) and zeta, poles of "
+                           "s^2 + 2 zeta omega_n s + omega_n^2, gains by acker, prefilter "
+                           "k0 of eq 4.10.")
+    s.add_argument("--T", type=float, default=0.5, metavar="S",
+                   help="rise time in s (default 0.5)")
+    s.add_argument("--zeta", type=float, default=0.7,
+                   help="damping ratio, >= 0 (default 0.7)")
+    s = methods.add_parser("itae", parents=[common], epilog=EPILOG,
+                           help="ITAE prototype poles (-1 +- j) w0/sqrt 2",
+                           description="Continuous state feedback (Rentsch §4.2) with the "
+                           "second-order ITAE prototype poles (-1 +- j) w0 / sqrt(2).")
+    s.add_argument("--w0", type=float, default=4.0, metavar="RAD_S",
+                   help="cut-off frequency omega_0 in rad/s (default 4)")
+    s = methods.add_parser("bessel", parents=[common], epilog=EPILOG,
+                           help="Bessel prototype poles (-0.866 +- 0.5 j) w0",
+                           description="Continuous state feedback (Rentsch §4.2) with the "
+                           "second-order Bessel poles (-0.8660 +- 0.5000 j) w0.")
+    s.add_argument("--w0", type=float, default=4.0, metavar="RAD_S",
+                   help="cut-off frequency omega_0 in rad/s (default 4)")
+    s = methods.add_parser("lqr", parents=[common], epilog=EPILOG,
+                           help="LQR with Q = q C'C, R = r (eq 4.11)",
+                           description="Continuous LQR state feedback (Rentsch §4.2): "
+                           "minimises the integral of q y^2 + r u^2.")
+    s.add_argument("--q", type=float, default=10.0, help="output weight q (default 10)")
+    s.add_argument("--r", type=float, default=1.0, help="input weight r (default 1)")
+
+    _add_discrete(methods, common)
     for sp in methods.choices.values():
         sp.set_defaults(func=run_design)
     p.set_defaults(func=run_design)

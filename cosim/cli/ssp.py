@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import argparse
 
+from cosim.cli import options
+from cosim.core.coupling import COUPLINGS
+
 __all__ = ["add_parser"]
 
 EPILOG = ("Exit status: 0 success, 1 a simulation that failed (what was recorded is "
@@ -14,11 +17,10 @@ EPILOG = ("Exit status: 0 success, 1 a simulation that failed (what was recorded
 
 
 def _cmd_run(args) -> int:
-    from cosim.cli.commands import _settings
     from cosim.ssp import run_ssp
     s = run_ssp(args.file, args.out, stop_time=args.stop_time, h=args.h,
                 coupling=args.coupling, record_every=args.record_every,
-                settings=_settings(args.set), isolate=args.isolate,
+                settings=options.settings(args.set), isolate=args.isolate,
                 progress=not args.no_progress, real_time=args.real_time)
     simulated = s["t_end_s"] - s["start_time_s"]
     print(f"{s['file']}: {len(s['components'])} FMUs, coupling {s['coupling']}, "
@@ -28,17 +30,15 @@ def _cmd_run(args) -> int:
 
 
 def _cmd_export(args) -> int:
-    from cosim.cli.commands import _settings
     from cosim.studies.export import export_scenario
     path = export_scenario(args.scenario, args.out, plant=args.plant,
-                           settings=_settings(args.set), coupling=args.coupling)
+                           settings=options.settings(args.set), coupling=args.coupling)
     print(f"wrote {path}")
     return 0
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register the ``ssp`` command on an argparse subparsers object."""
-    from cosim.core.master import COUPLINGS
     p = subparsers.add_parser(
         "ssp", help="run an SSP system, or export a scenario as one",
         description="Systems of FMUs as SSP 1.0 (an .ssp archive holding "
@@ -46,6 +46,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="ssp_command", required=True, metavar="ACTION")
     r = sub.add_parser(
         "run", help="run an .ssp archive or an .ssd file",
+        parents=[options.progress(), options.real_time()],
         description="Run the system: components named as in the SSD (sub/comp in nested "
         "systems), connections with their transformations and unit conversions, "
         "parameters from inline bindings and .ssv files, the DefaultExperiment's start "
@@ -76,10 +77,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                         "project's own FMUs)")
     r.add_argument("--out", default="results/ssp", metavar="DIR",
                    help="output folder (default results/ssp)")
-    r.add_argument("--no-progress", action="store_true", help="no progress bar")
-    from cosim.cli.commands import REAL_TIME_HELP
-    r.add_argument("--real-time", type=float, nargs="?", const=1.0, default=None,
-                   metavar="FACTOR", help=REAL_TIME_HELP)
     r.set_defaults(func=_cmd_run)
     e = sub.add_parser(
         "export", help="write a scenario's closed loop as an .ssp archive",

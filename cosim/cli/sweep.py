@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import argparse
 
+from cosim.cli import options
+
 __all__ = ["add_parser", "run_sweep"]
 
 EPILOG = ("SPEC keys: scenario, models, reference, seed, samples, stop_time, [grid] (lists, "
@@ -27,7 +29,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "compare-models does. Writes DIR/results.csv (row by row, so that --resume picks up "
         "an interrupted sweep), DIR/results.parquet, DIR/summary.json (the SPEC, versions, "
         "commit, FMU hashes, engine) and plots of each metric against each swept key "
-        "(a map with the tolerance contour for two keys).", epilog=EPILOG)
+        "(a map with the tolerance contour for two keys).", epilog=EPILOG,
+        parents=[options.progress()])
     p.add_argument("spec", metavar="SPEC.toml", help="the sweep's SPEC (TOML)")
     p.add_argument("--out", default="results/sweep", metavar="DIR",
                    help="output folder (default ./results/sweep)")
@@ -43,7 +46,6 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="tolerance in m for the maps and the fraction within it (default "
                         "0.001)")
     p.add_argument("--no-plots", action="store_true", help="write no plots")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=run_sweep)
     return p
 
