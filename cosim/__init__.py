@@ -41,8 +41,8 @@ from cosim.blocks.sources import Constant, FunctionBlock, Signal
 from cosim.core.component import Component
 from cosim.core.coupling import Coupling, Feedthrough, Jacobi
 from cosim.core.connection import GaussianNoise, Modifier, Quantize, Saturate
-from cosim.core.errors import (BallOffPlate, ConfigurationError, CosimError,
-                               SimulationError, SimulationFailed)
+from cosim.core.errors import ConfigurationError, CosimError, SimulationError, SimulationFailed
+from cosim.models.plate import BallOffPlate
 from cosim.core.master import Master
 from cosim.core.result import Result
 

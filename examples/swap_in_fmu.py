@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 import cosim
-from cosim.fmi.build import build
+from cosim.models.fmu.build import build
 
 if __name__ == "__main__":
     user_fmu = Path(tempfile.mkdtemp()) / "their_plant.fmu"

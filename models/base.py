@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-from cosim.core.errors import BallOffPlate, ConfigurationError
+from cosim.core.errors import ConfigurationError
 
 __all__ = ["PlantModel", "KINEMATIC_INPUTS", "BEAM_INPUTS", "FORCE_INPUTS",
-           "ensure_on_plate", "finite"]
+           "finite"]
 
 KINEMATIC_INPUTS = ("alpha", "alpha_dot", "alpha_ddot", "beta", "beta_dot", "beta_ddot")
 BEAM_INPUTS = ("alpha", "alpha_dot", "alpha_ddot")
@@ -63,30 +63,6 @@ class PlantModel:
                                      variable=unknown[0],
                                      expected="one of: " + ", ".join(allowed))
         return {k: float(ic.get(k, 0.0)) for k in allowed}
-
-
-def ensure_on_plate(component: str, position, half_sizes, time: float) -> None:
-    """Raise :class:`BallOffPlate` when the ball is past a plate edge.
-
-    The one check every plant makes (analytic, multibody, FMU), so that the message,
-    the variable and the time are the same whoever detects it.
-
-    Parameters
-    ----------
-    component : str
-        The plant's name.
-    position : sequence of (name, value)
-        The ball's coordinates on the plate (m), e.g. ``(("u", u), ("v", v))``.
-    half_sizes : sequence of float
-        The plate's half-sizes along the same coordinates (m; ``inf``: unbounded).
-    time : float
-        The time of the state (s).
-    """
-    for (var, val), half in zip(position, half_sizes):
-        if not abs(val) <= half:
-            raise BallOffPlate(component, f"ball left the plate at {var}={val:.4f} m",
-                               variable=var, time=time,
-                               expected=f"|{var}| <= {half} m")
 
 
 def finite(values) -> bool:

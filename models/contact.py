@@ -28,8 +28,10 @@ Functions (plain floats; ``state`` is a dict with the keys u, v, u_dot, v_dot an
 omega_w, or a sequence in that order; ``inputs`` are the six kinematic inputs alpha,
 alpha_dot, alpha_ddot, beta, beta_dot, beta_ddot):
 
-* :func:`contact_forces_kinematic` -- Rentsch's full model (rolling, spin included);
-  :func:`kinematic_reaction` binds it to one ball for a plant's step loop;
+* :func:`cosim.models.rentsch_full.contact_forces_kinematic` -- Rentsch's full model
+  (rolling, spin included), which lives with the model it evaluates;
+  :func:`~cosim.models.rentsch_full.kinematic_reaction` binds it to one ball for a
+  plant's step loop;
 * :func:`contact_forces_given_accel` -- the same Newton law with u'', v'' supplied, for a
   simpler model to evaluate on its own state and accelerations (the reduced and beam
   models: pass their u'', v''; the ball is then still assumed at height r, as in the full
@@ -50,6 +52,9 @@ from __future__ import annotations
 import math
 from functools import lru_cache
 from typing import Mapping, Sequence
+
+from cosim.core.errors import ConfigurationError
+from cosim.core.settings import parse_float
 
 from .ball import Ball, G
 
@@ -75,8 +80,6 @@ def parse_contact_mu(value, component: str = "plant") -> float:
     ConfigurationError
         for a value that is not a number or is negative.
     """
-    from cosim.core.errors import ConfigurationError
-    from cosim.core.settings import parse_float
     mu = parse_float(MU_KEY, value, component)
     if not mu >= 0.0:
         raise ConfigurationError(component, f"{MU_KEY}={mu!r}", variable=MU_KEY,
@@ -84,7 +87,9 @@ def parse_contact_mu(value, component: str = "plant") -> float:
     return mu
 
 
-def _state(state):
+def state_tuple(state):
+    """``state`` (a dict with STATE_KEYS, or 4 or 5 numbers) as (u, v, u_dot, v_dot,
+    omega_w)."""
     # the fast paths: a plant calls this every step, with its own state (the models of
     # four states have no spin)
     if type(state) in (list, tuple):
@@ -130,7 +135,7 @@ def gravity_plate(g, w):
 def normal_force(ball: Ball, g: float, d: float, state, inputs: Sequence[float]) -> float:
     """F_n = m (a_centre - g_p)_w (N), the normal force a ball at height r needs to stay on
     the plate, rolling or sliding (it does not depend on u'', v'')."""
-    u, v, ud, vd, _ = _state(state)
+    u, v, ud, vd, _ = state_tuple(state)
     _, _, Aw = _frame_terms(u, v, ud, vd, inputs, ball.r, d)
     return ball.m * (Aw - gravity_plate(g, inputs)[2])
 
@@ -140,7 +145,7 @@ def contact_forces_given_accel(ball: Ball, g: float, d: float, state, inputs: Se
     """(F_n, F_u, F_v) = m (a_centre - g_p) in plate axes for given u'', v'' (N).
     ``height``: of the centre above the plate surface (default r; 0 for models that put
     the centre in the plate plane, as Ker's eq 5)."""
-    u, v, ud, vd, _ = _state(state)
+    u, v, ud, vd, _ = state_tuple(state)
     A = _frame_terms(u, v, ud, vd, inputs, ball.r if height is None else height, d)
     return reaction(ball.m, A, gravity_plate(g, inputs), u_ddot, v_ddot)
 
@@ -151,38 +156,6 @@ def reaction(m: float, A, g_p, u_ddot: float, v_ddot: float):
     Au, Av, Aw = A
     gu, gv, gw = g_p
     return m * (Aw - gw), m * (u_ddot + Au - gu), m * (v_ddot + Av - gv)
-
-
-def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0, 0, 0, 0, 0),
-                             inputs: Sequence[float] = (0, 0, 0, 0, 0, 0)):
-    """(F_n, F_u, F_v) (N) of Rentsch's full model: the force of the plate on the rolling
-    ball in plate axes, with u'', v'' from the model's own equations (eq 3.50/3.51 as
-    derived in models/rentsch_full.py). ``state`` = (u, v, u_dot, v_dot, omega_w),
-    omega_w the absolute spin in plate axes (as RentschFull's state)."""
-    x = _state(state)
-    w = inputs
-    if len(w) != 6:
-        raise ValueError(f"inputs: expected the 6 kinematic inputs, got {len(w)}")
-    # the model's derivatives and its reaction in one pass: contact_forces_given_accel on
-    # its own u'', v'', term for term (RentschFull.rhs)
-    return _full(ball, float(d), float(g)).rhs(x, w, forces=True)[3]
-
-
-def kinematic_reaction(ball: Ball, g: float = G, d: float = 0.0):
-    """:func:`contact_forces_kinematic` for one ball, g and d, bound once: a function
-    (state, inputs) -> (F_n, F_u, F_v) for a plant that calls it every step, with
-    ``state`` a tuple (u, v, u_dot, v_dot, omega_w) of floats and the 6 ``inputs`` (not
-    checked). The same bits as contact_forces_kinematic."""
-    rhs = _full(ball, float(d), float(g)).rhs
-    return lambda state, inputs: rhs(state, inputs, True)[3]
-
-
-@lru_cache(maxsize=64)
-def _full(ball, d, g):
-    # the model object is a few attributes; cached because the plant calls this per step
-    # (imported here: the models import this module for their own F_n, F_t outputs)
-    from .rentsch_full import RentschFull
-    return RentschFull(ball=ball, d=d, g=g)
 
 
 def ker_plate_inputs(X, accel):
@@ -242,8 +215,8 @@ def rolling_limit_tan(ball: Ball, mu: float) -> float:
     return mu * (1.0 + ball.m * ball.r ** 2 / ball.J)
 
 
-__all__ = ["contact_forces_kinematic", "kinematic_reaction", "contact_forces_given_accel",
+__all__ = ["contact_forces_given_accel",
            "normal_force", "contact_forces_ker", "contact_forces_ker_full", "ker_plate_inputs",
-           "normal_and_tangential", "reaction",
+           "normal_and_tangential", "reaction", "state_tuple",
            "gravity_plate", "friction_demand", "tangential_magnitude", "rolling_limit_tan",
            "MU_DEFAULT", "MU_KEY", "parse_contact_mu", "RESTITUTION_DEFAULT", "STATE_KEYS"]

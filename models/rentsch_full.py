@@ -39,10 +39,14 @@ ball rests on the plate and turns with it.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
+from typing import Sequence
 
 from .ball import Ball, G
 from .base import KINEMATIC_INPUTS, PlantModel
-from .contact import normal_and_tangential, reaction
+from .contact import normal_and_tangential, reaction, state_tuple
+
+__all__ = ["RentschFull", "contact_forces_kinematic", "kinematic_reaction"]
 
 
 def plate_rates(a, ad, add, b, bd, bdd):
@@ -106,3 +110,33 @@ class RentschFull(PlantModel):
         _, ou, ov, F = self.rhs(x, w, forces=True)
         F_n, F_t = normal_and_tangential(F)
         return [x[0], x[1], x[2], x[3], ou, ov, x[4], F_n, F_t]
+
+
+@lru_cache(maxsize=64)
+def _full(ball, d, g):
+    # the model object is a few attributes; cached because the plant calls this per step
+    return RentschFull(ball=ball, d=d, g=g)
+
+
+def contact_forces_kinematic(ball: Ball, g: float = G, d: float = 0.0, state=(0, 0, 0, 0, 0),
+                             inputs: Sequence[float] = (0, 0, 0, 0, 0, 0)):
+    """(F_n, F_u, F_v) (N) of Rentsch's full model: the force of the plate on the rolling
+    ball in plate axes, with u'', v'' from the model's own equations (eq 3.50/3.51 as
+    derived in models/rentsch_full.py). ``state`` = (u, v, u_dot, v_dot, omega_w),
+    omega_w the absolute spin in plate axes (as RentschFull's state)."""
+    x = state_tuple(state)
+    w = inputs
+    if len(w) != 6:
+        raise ValueError(f"inputs: expected the 6 kinematic inputs, got {len(w)}")
+    # the model's derivatives and its reaction in one pass: contact_forces_given_accel on
+    # its own u'', v'', term for term (RentschFull.rhs)
+    return _full(ball, float(d), float(g)).rhs(x, w, forces=True)[3]
+
+
+def kinematic_reaction(ball: Ball, g: float = G, d: float = 0.0):
+    """:func:`contact_forces_kinematic` for one ball, g and d, bound once: a function
+    (state, inputs) -> (F_n, F_u, F_v) for a plant that calls it every step, with
+    ``state`` a tuple (u, v, u_dot, v_dot, omega_w) of floats and the 6 ``inputs`` (not
+    checked). The same bits as contact_forces_kinematic."""
+    rhs = _full(ball, float(d), float(g)).rhs
+    return lambda state, inputs: rhs(state, inputs, True)[3]

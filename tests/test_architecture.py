@@ -46,7 +46,7 @@ def test_the_import_contracts_are_kept_in_the_checkout():
     ("cosim/models/ball.py", "import cosim.studies.compare", "Models and controllers use"),
     ("cosim/controllers/design.py", "from cosim.plants import registry",
      "Models and controllers use"),
-    ("cosim/blocks/servo.py", "import cosim.fmi.build", "Layers: cli > studies"),
+    ("cosim/blocks/servo.py", "import cosim.fmi.archive", "Layers: cli > studies"),
 ])
 def test_a_forbidden_import_breaks_a_contract(tmp_path, where, line, contract):
     tree = _stage(tmp_path)

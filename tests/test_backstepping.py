@@ -12,7 +12,8 @@ from scipy.integrate import solve_ivp
 from cosim.plants.analytic import ModelPlant
 from cosim.blocks.sources import Signal
 from cosim.controllers import backstepping as B
-from cosim.core.errors import BallOffPlate, ConfigurationError
+from cosim.core.errors import ConfigurationError
+from cosim.models.plate import BallOffPlate
 from cosim.core.master import Master
 from cosim.models import KerCoupled
 from cosim.core.observers import Recorder

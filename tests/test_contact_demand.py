@@ -22,9 +22,9 @@ import sympy as sp
 
 from cosim.models import derivations as D
 from cosim.models.ball import G, Ball
-from cosim.models.contact import (contact_forces_given_accel, contact_forces_kinematic,
-                                  friction_demand, normal_force, rolling_limit_tan)
-from cosim.models.rentsch_full import RentschFull
+from cosim.models.contact import (contact_forces_given_accel, friction_demand, normal_force,
+                                  rolling_limit_tan)
+from cosim.models.rentsch_full import RentschFull, contact_forces_kinematic
 
 BALLS = [Ball(), Ball(m=0.05, r=0.015, hollow=False), Ball(m=0.2, r=0.04, J_override=1.1e-4)]
 

@@ -29,7 +29,7 @@ import pytest
 
 from cosim.blocks.servo import PlateServo
 from cosim.core.errors import ConfigurationError
-from cosim.core.motion import extrapolate
+from cosim.models.motion import extrapolate
 from cosim.models import derivations as D
 from cosim.models.ball import G, Ball
 from cosim.models.ker import KerParams

@@ -22,7 +22,8 @@ pytest.importorskip("exudyn")
 from cosim.core.component import Component  # noqa: E402
 from cosim.plants.analytic import ModelPlant  # noqa: E402
 from cosim.blocks.sources import Signal  # noqa: E402
-from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError  # noqa: E402
+from cosim.core.errors import ConfigurationError, SimulationError  # noqa: E402
+from cosim.models.plate import BallOffPlate  # noqa: E402
 from cosim.core.master import Master  # noqa: E402
 from cosim.models import Ball, KerCoupled, RentschFull  # noqa: E402
 from cosim.models.ball import G  # noqa: E402

@@ -21,9 +21,11 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from cosim.core.errors import BallOffPlate, ConfigurationError  # noqa: E402
+from cosim.core.errors import ConfigurationError  # noqa: E402
+from cosim.models.plate import BallOffPlate  # noqa: E402
 from cosim.models.ball import G, Ball  # noqa: E402
-from cosim.models.contact import contact_forces_kinematic, rolling_limit_tan  # noqa: E402
+from cosim.models.contact import rolling_limit_tan  # noqa: E402
+from cosim.models.rentsch_full import contact_forces_kinematic  # noqa: E402
 from cosim.models.exudyn import make_exudyn_plant  # noqa: E402
 from cosim.models.exudyn.contact import (CONTACT_OUTPUTS, FLY, ROLL, SLIDE,  # noqa: E402
                                          make_exudyn_contact_plant)

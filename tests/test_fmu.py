@@ -1,4 +1,4 @@
-"""The plants as FMUs (models/fmu, cosim.fmi.build) and FMUs as components (cosim.fmi).
+"""The plants as FMUs (models/fmu, cosim.models.fmu.build) and FMUs as components (cosim.fmi).
 
 Checks: the build and its cache; fmpy's validator; fmpy's own importer in Co-Simulation
 and Model Exchange (CVode) against the Python models; the master with the FMU components
@@ -23,11 +23,12 @@ import pytest
 from scipy.linalg import solve_continuous_are
 
 from cosim import cli
-from cosim.fmi import build as fmu_build
+from cosim.models.fmu import build as fmu_build
 from cosim import models as M
 from cosim.core.component import Component
 from cosim.blocks.sources import Signal
-from cosim.core.errors import BallOffPlate, ConfigurationError, CosimError
+from cosim.core.errors import ConfigurationError, CosimError
+from cosim.models.plate import BallOffPlate
 from cosim.fmi.cosim_slave import CoSimulationFMU
 from cosim.plants.fmu_plants import make_fmu_plant
 from cosim.core.master import Master

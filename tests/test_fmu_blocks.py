@@ -11,7 +11,7 @@ import pytest
 
 import cosim
 from cosim.fmi import fmu
-from cosim.fmi.build import build
+from cosim.models.fmu.build import build
 from cosim.studies.export import fmu_loop
 
 

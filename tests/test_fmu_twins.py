@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 import cosim
-from cosim.fmi import build as fmu_build
+from cosim.models.fmu import build as fmu_build
 from cosim.plants import registry
 from cosim.plants.fmu_plants import BUILT, PREFIXES
 

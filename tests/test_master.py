@@ -428,7 +428,7 @@ def test_the_record_is_what_the_tables_hold_at_every_tick():
 def test_a_plant_names_the_run_s_time_from_a_start_time():
     """From start_time t0 a ball that leaves the plate is named at t0 + k h, the time on
     the run's clock, as the record's rows are (the plants reckon from 0 themselves)."""
-    from cosim.core.errors import BallOffPlate
+    from cosim.models.plate import BallOffPlate
     res = {}
     for t0 in (0.0, 2.0):
         m = Master(h=1e-3)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cosim.core.errors import BallOffPlate
+from cosim.models.plate import BallOffPlate
 from cosim.studies.inputs import InputTable
 from cosim.models import Ball, RentschFull, RentschReduced
 from cosim.studies.simulate import simulate

@@ -123,7 +123,7 @@ def test_jacobi_equals_libcosim_on_our_plant_fmu_with_an_ssv(tmp_path):
     ok, why = S.libcosim_usable()
     if not ok:
         pytest.skip(why)
-    from cosim.fmi.build import build
+    from cosim.models.fmu.build import build
     plant = str(build("reduced", "2.0").path)
     ins = ["alpha", "alpha_dot", "beta", "beta_dot"]
     outs = ["u", "v", "u_dot", "v_dot", "F_n"]
@@ -418,7 +418,7 @@ def _python_system(coupling="feedthrough"):
     """The chain built in Python: Dahlquist -> gain -> ft1 (every 2 steps) -> ft2, our
     reduced plant tilted by VanDerPol through a gain and an offset."""
     from cosim.core.connection import Linear
-    from cosim.fmi.build import build
+    from cosim.models.fmu.build import build
     m = cosim.Master(h=0.01, coupling=coupling)
     m.add(cosim.fmu(ref("Dahlquist"), name="dq", settings={"k": 2.0}, isolate=False))
     m.add(cosim.fmu(ref("Feedthrough"), name="ft1", isolate=False), period=0.02)
@@ -574,7 +574,7 @@ def plant_ssp(tmp_path_factory):
     """Our reduced plant FMU inside a system whose top-level connectors carry the plant's
     port names; its ball and start as top-level parameters (u0 through a gain of 1 in a
     nested system, to cross a level)."""
-    from cosim.fmi.build import build
+    from cosim.models.fmu.build import build
     folder = tmp_path_factory.mktemp("plant")
     (folder / "reduced.fmu").write_bytes(open(build("reduced", "2.0").path, "rb").read())
     params = ("ball.m", "ball.r", "ball.hollow", "u0", "v0", "plate.half_u", "plate.half_v")

@@ -1,4 +1,4 @@
-"""The one per-tick rule for sources that know the plate motion (cosim.core.motion).
+"""The one per-tick rule for sources that know the plate motion (cosim.models.motion).
 
 A kinematic plant moves the plate over a tick on the quadratic a + r tau + c tau^2 / 2 of
 the held triple. ``tick_triple`` chooses the quadratic through the motion's angles at
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from cosim.core.motion import extrapolate, tick_motion, tick_triple
+from cosim.models.motion import extrapolate, tick_motion, tick_triple
 from cosim.models import RENTSCH_BALL, RentschFull
 from cosim.plants import registry
 from cosim.studies import excitations

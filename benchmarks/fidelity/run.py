@@ -25,7 +25,7 @@ import numpy as np
 from cosim.core.component import Component
 from cosim.blocks.sources import Signal
 from cosim.core.errors import CosimError
-from cosim.core.motion import tick_motion
+from cosim.models.motion import tick_motion
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
 from cosim.plants import registry
@@ -35,7 +35,7 @@ A, FA, FB = 0.05, 0.5, 0.65
 
 
 def plate_motion(h: float = 1e-3):
-    """Two sines, held per tick by the one rule (cosim.core.motion.tick_triple)."""
+    """Two sines, held per tick by the one rule (cosim.models.motion.tick_triple)."""
     wa, wb = 2 * math.pi * FA, 2 * math.pi * FB
     a = tick_motion(lambda t: A * math.sin(wa * t), lambda t: A * wa * math.cos(wa * t), h)
     b = tick_motion(lambda t: A * math.sin(wb * t), lambda t: A * wb * math.cos(wb * t), h)

@@ -107,7 +107,7 @@ int main(int argc, char **argv) {
 
 def compile_driver(folder: str) -> str:
     """The C loop, compiled in ``folder`` against fmpy's FMI 2 headers."""
-    from cosim.fmi.build import compiler, fmi_header_dir
+    from cosim.models.fmu.build import compiler, fmi_header_dir
     src = os.path.join(folder, "floor.c")
     exe = os.path.join(folder, "floor")
     with open(src, "w") as fh:

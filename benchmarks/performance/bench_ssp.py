@@ -31,7 +31,7 @@ OUTS = ("u", "v", "u_dot", "v_dot")
 
 def write_ssd(folder: str, seconds: float) -> str:
     """The two-plant SSD in ``folder`` (the FMUs copied beside it)."""
-    from cosim.fmi.build import build
+    from cosim.models.fmu.build import build
     os.makedirs(folder, exist_ok=True)
     comps, conns = [], []
     for name in ("reduced", "linear"):

@@ -11,14 +11,14 @@ __all__ = ["add_parser"]
 
 
 def _build(args) -> int:
-    from cosim.fmi.build import build_all
+    from cosim.models.fmu.build import build_all
     for f in build_all(args.out, force=args.force):
         print(f.path)
     return 0
 
 
 def _list(args) -> int:
-    from cosim.fmi.build import build_all
+    from cosim.models.fmu.build import build_all
     fmus = build_all(args.out)
     if args.json:
         print(json.dumps([f.as_dict() for f in fmus], indent=2))

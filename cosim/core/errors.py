@@ -62,12 +62,6 @@ class Stopped(RunEnded):
     status = "stopped"
 
 
-class BallOffPlate(SimulationError):
-    """The ball left the plate's half-sizes."""
-
-    status = "off-plate"
-
-
 class Interrupted(SimulationError):
     """The user stopped the run (Ctrl-C): ended like a failure, the rows so far kept."""
 

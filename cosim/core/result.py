@@ -26,8 +26,10 @@ def _release(*arrays) -> None:
             except (AttributeError, OSError, ValueError):
                 pass  # not on this platform: the pages stay until the OS reclaims them
 
-#: what became of a run, the first that happened (one vocabulary for every summary)
-STATUSES = ("ok", "failed", "off-plate", "contact-lost", "slip")
+#: what became of a run: it reached its stop time, a component failed, a component
+#: ended it (an FMU's terminateSimulation), the user stopped it; a domain adds its own
+#: (a plant's error type carries its ``status``)
+STATUSES = ("ok", "failed", "ended", "stopped")
 
 
 class Result:
@@ -43,7 +45,8 @@ class Result:
         One array per recorded signal, named ``"comp.port"`` (or by the alias the run
         was asked to record it under), each as long as ``ticks``.
     status : str
-        ``"ok"``, or what ended the run (``"failed"``, ``"off-plate"``, ...).
+        ``"ok"``, or what ended the run (:data:`STATUSES`, or the ``status`` of
+        the error that ended it).
     error : CosimError or None
         The error that ended the run.
     wall_s : float

@@ -1,6 +1,6 @@
 """Typed settings: one parser for the numbers and flags every component accepts.
 
-Settings arrive typed from Python (``{"ball.m": 0.1, "ball.hollow": False}``) or as
+Settings arrive typed from Python (``{"mass": 0.1, "damped": False}``) or as
 strings from a file or the command line (``"0.1"``, ``"false"``); both go through these
 functions, so a component never parses a value itself.
 """

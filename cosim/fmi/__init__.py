@@ -4,7 +4,7 @@ Modules: :mod:`~cosim.fmi.archive` (the file and its checks), :mod:`~cosim.fmi.n
 (ports, mapping, settings, feedthrough), :mod:`~cosim.fmi.instance` (what both kinds
 share), :mod:`~cosim.fmi.cosim_slave` and :mod:`~cosim.fmi.model_exchange` (the two
 kinds), :mod:`~cosim.fmi.isolated`, :mod:`~cosim.fmi.child` and :mod:`~cosim.fmi.wire`
-(an FMU in a child process), :mod:`~cosim.fmi.build` (the project's own FMUs from C).
+(an FMU in a child process), :mod:`~cosim.models.fmu.build` (the project's own FMUs from C).
 fmpy is imported only inside this package.
 """
 
@@ -40,7 +40,8 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     isolate : bool, optional
         Run the FMU in a child process, so that a crash or a hang of the FMU ends the run
         with an error instead of ending this process. Default: isolated, unless the FMU
-        was built by :mod:`cosim.fmi.build` (the project's own).
+        declares itself the project's own
+        (:attr:`cosim.fmi.archive.FMUFile.in_process_by_default`).
     step_timeout : float, optional
         Isolated FMUs: seconds of wall time a step (or the set-up) may take before the
         child process is killed and the run fails (default 10).
@@ -59,7 +60,8 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     input_motion : object, optional
         Model Exchange: how the inputs move inside a communication step
         (``input_motion.bind(inputs)`` returns ``motion(w, tau)``; picklable, for the
-        child process). Default: held. The plate plants pass theirs.
+        child process). Default: held. A plant whose inputs are a motion known
+        between the ticks passes its own.
 
     Returns
     -------
@@ -87,7 +89,6 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     ...                  settings={"Kp": 2.0}), period=0.01)  # doctest: +SKIP
     """
     from cosim.fmi.archive import CS, ME, FMUFile
-    from cosim.fmi.build import is_built
     from cosim.fmi.cosim_slave import CoSimulationFMU
     from cosim.fmi.isolated import IsolatedFMU
     from cosim.fmi.model_exchange import ModelExchangeFMU
@@ -114,5 +115,5 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
         kw["input_motion"] = input_motion
     local = cls(f, name, **kw)
     if isolate is None:
-        isolate = not is_built(f.path)
+        isolate = not f.in_process_by_default
     return IsolatedFMU(local, kw, step_timeout, group=group) if isolate else local

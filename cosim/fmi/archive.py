@@ -22,6 +22,10 @@ __all__ = ["FMUFile", "CS", "ME", "fmi2_logger", "register_log_target",
 
 CS, ME = "CoSimulation", "ModelExchange"
 
+#: the generationTool (modelDescription.xml) of this project's own FMUs
+#: (``cosim.models.fmu.build``), which run in this process by default
+OWN_GENERATOR = "ballplate-cosim"
+
 
 def file_sha256(path) -> str:
     """SHA-256 of a file (an FMU's identity in a summary), read in 1 MiB blocks."""
@@ -117,6 +121,16 @@ class FMUFile:
                                          expected="unique variable names")
             self.variables[v.name] = v
         self.units = {u.name: u for u in md.unitDefinitions}
+
+    @property
+    def in_process_by_default(self) -> bool:
+        """Whether the FMU runs in this process unless told otherwise (``fmu(...,
+        isolate=None)``), as it declares itself: made by this project's generator
+        (:data:`OWN_GENERATOR` begins its ``generationTool``) and with its build's stamp
+        beside it (``FILE.fmu.sha256``). Any other FMU runs in a child process."""
+        tool = self.md.generationTool or ""
+        return (tool.startswith(OWN_GENERATOR + " ")
+                and os.path.isfile(self.path + ".sha256"))
 
     def default_kind(self) -> str:
         """Co-Simulation where the FMU has it, else Model Exchange."""

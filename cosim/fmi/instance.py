@@ -53,8 +53,8 @@ def end_of_simulation(component, t: float, message: str):
 
 def step_as_plant(component) -> None:
     """Step an FMU ``component`` (in-process or isolated) as a plant: where some of its
-    outputs do not depend on its inputs (its state) and others do (a contact force on
-    the plate's acceleration), as one without feedthrough, whatever master steps it --
+    outputs do not depend on its inputs (its state) and others do (a reaction force on
+    an input acceleration), as one without feedthrough, whatever master steps it --
     the outputs that depend on the inputs are then read at the step's end, with the
     inputs the step integrated (docs/semantics.md, "FMUs"). An FMU whose every output
     depends on its inputs keeps its feedthrough."""

@@ -21,9 +21,9 @@ into ``events`` as (time, kind), which the master returns in ``Result.events``. 
 
 Inputs are held over the step (zero-order hold), unless the component is given an
 ``input_motion``: an object whose ``bind(inputs)`` returns ``motion(w, tau)``, the inputs
-``tau`` seconds into a step from the held ``w``. The plate plants pass theirs
-(:class:`cosim.plants.fmu_plants.PlateMotion`); a user's FMU in any other role gets
-none. A component with feedthrough publishes its outputs at the step's start (with the
+``tau`` seconds into a step from the held ``w``. A plant whose inputs are a motion
+known between the ticks passes its own (the project's plants do, from
+``cosim.plants``); a user's FMU in any other role gets none. A component with feedthrough publishes its outputs at the step's start (with the
 inputs just set), one without at its end.
 """
 

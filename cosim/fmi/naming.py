@@ -256,7 +256,7 @@ def resolve_settings(file, settings: dict | None, component: str) -> list[tuple]
     """``{variable: value}`` -> ``[(fmpy variable, parsed value)]``, refusing what cannot
     be set before initialisation."""
     # parameters and inputs, and the start values of states and outputs the FMU takes
-    # as given (initial="exact", BouncingBall's h)
+    # as given (initial="exact", a height of the Reference-FMUs' bouncing example)
     settable = [v.name for v in file.md.modelVariables if v.variability != "constant" and (
         v.causality in ("parameter", "input", "structuralParameter")
         or (v.causality in ("output", "local") and v.initial == "exact"))]

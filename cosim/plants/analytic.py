@@ -6,9 +6,9 @@ import math
 
 from cosim.core.component import Component
 from cosim.core.errors import SimulationError
-from cosim.core.motion import extrapolate, kinematic_triples
+from cosim.models.motion import extrapolate, kinematic_triples
 from cosim.core.settings import parse_int
-from cosim.models.base import ensure_on_plate
+from cosim.models.plate import ensure_on_plate
 from cosim.models.contact import MU_DEFAULT, parse_contact_mu
 
 __all__ = ["ModelPlant"]
@@ -20,11 +20,11 @@ class ModelPlant(Component):
     Each communication step of n ticks is split into ``substeps`` RK4 steps per tick.
     Kinematic inputs (angle, rate, acceleration) are extrapolated inside the step by
     their Taylor polynomial from the values held at the step's start
-    (:func:`cosim.core.motion.extrapolate`), so the plate moves with constant angular
+    (:func:`cosim.models.motion.extrapolate`), so the plate moves with constant angular
     acceleration over a tick (FMI's input-derivative extrapolation); force inputs are
     held (ZOH). RK4's stages sample that motion at 0, h/2 and h with Simpson's weights,
     and the per-tick rule of sources that know the motion
-    (:func:`cosim.core.motion.tick_triple`) is exact in that sum, which puts these
+    (:func:`cosim.models.motion.tick_triple`) is exact in that sum, which puts these
     plants within a few um of the continuous-input solution even on Rentsch's 20 deg
     wave (tests/test_tick_motion.py). Every ``setup`` restarts from the initial state.
 

@@ -3,11 +3,11 @@
 Plant names: ``fmu:NAME`` (FMI 2.0 Co-Simulation), ``fmu3:NAME`` (FMI 3.0), ``fmu-me:NAME``
 and ``fmu3-me:NAME`` (Model Exchange) for NAME in :data:`BUILT` -- every analytic plant:
 full, reduced, linear, linear-di, beam, beam-linear, ker, ker-decoupled, ker-full (built
-from ``models/fmu`` by :mod:`cosim.fmi.build`, each the C twin of its Python form), and
+from ``models/fmu`` by :mod:`cosim.models.fmu.build`, each the C twin of its Python form), and
 ``path/to/any.fmu`` (or ``fmu:path``, ``fmu-me:path``, ...) for a user's own. What only a ball-on-plate plant means is added
 here: the units of our signals checked against the FMU's declared units, ``substeps`` (the
 RK4 sub-steps of the project's FMUs), and a ball off the plate named as
-:class:`~cosim.core.errors.BallOffPlate` from the FMU's ``plate.half_u``/``plate.half_v``.
+:class:`~cosim.models.plate.BallOffPlate` from the FMU's ``plate.half_u``/``plate.half_v``.
 
 Settings are ``--set`` style text: the FMU's parameters, ``map:OURS`` entries (mapping),
 ``substeps``, ``contact.mu`` (the Coulomb coefficient, default 0.4, which every plant
@@ -20,9 +20,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cosim.core.errors import BallOffPlate, ConfigurationError
+from cosim.core.errors import ConfigurationError
+from cosim.models.plate import BallOffPlate
 from cosim.core.settings import parse_bool, parse_float, parse_int
-from cosim.core.motion import extrapolate, kinematic_triples
+from cosim.models.motion import extrapolate, kinematic_triples
 from cosim.fmi import fmu
 from cosim.fmi.archive import CS, ME, FMUFile
 from cosim.fmi.instance import step_as_plant
@@ -122,7 +123,7 @@ def isolation_settings(isolate: bool | None, step_timeout: float | None) -> dict
 def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant",
                    initial_inputs: dict | None = None):
     """Build the FMU plant ``plant`` (see the module doc) from ``--set`` style settings."""
-    from cosim.fmi.build import build
+    from cosim.models.fmu.build import build
     starts, mapping = split_settings(dict(settings or {}))
     isolate = starts.pop(ISOLATE, None)
     if isolate is not None:
@@ -176,8 +177,8 @@ def make_fmu_plant(plant: str, settings: dict | None = None, name: str = "plant"
 class PlateMotion:
     """The plate's motion inside a step, for a plant integrated by the master's side (a
     Model Exchange FMU): each held (angle, rate, acceleration) triple among its inputs,
-    ``X``, ``X_dot``, ``X_ddot`` (cosim.core.motion.kinematic_triples), moves by
-    :func:`cosim.core.motion.extrapolate`, the rule every kinematic plant uses; the other
+    ``X``, ``X_dot``, ``X_ddot`` (cosim.models.motion.kinematic_triples), moves by
+    :func:`cosim.models.motion.extrapolate`, the rule every kinematic plant uses; the other
     inputs are held."""
 
     def __init__(self, triples=None):

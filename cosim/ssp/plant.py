@@ -1,15 +1,14 @@
 """An SSP system as one component: a plant (or any block) made of FMUs.
 
 The system's top-level connectors are the component's ports: its ``input`` connectors
-its inputs (``alpha``, ``alpha_dot``, ... for a plate plant), its ``output`` connectors
-its outputs (``u``, ``v``, ...), each fed through the connections inside (with their
+its inputs, its ``output`` connectors its outputs, each fed through the connections inside (with their
 transformations). Inside, the system runs on its own master (:func:`load_ssp`) at the
 outer base step, tick by tick (:meth:`~cosim.core.master.Master.stepping`): a step of the
 component from t_k over n ticks holds its inputs and runs n inner ticks. To the outer
 master it is a component without feedthrough: its outputs after the step are the
 values at t_{k+n}, as a plant's.
 
-Settings are the top-level parameter connectors by name (``ball.m``, ``u0``, ...), or
+Settings are the top-level parameter connectors by name (``mass``, ``x0``, ...), or
 ``component.parameter``; an unknown one is refused by :func:`load_ssp`.
 """
 

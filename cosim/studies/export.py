@@ -2,7 +2,7 @@
 
 The scenario's master is built as :func:`cosim.studies.scenarios.build` builds it for a
 run; then each of the seeds' Python blocks is replaced by its C twin, built as an FMU by
-:mod:`cosim.fmi.build` from ``models/fmu`` (:func:`fmu_loop`): the reference source
+:mod:`cosim.models.fmu.build` from ``models/fmu`` (:func:`fmu_loop`): the reference source
 (``ref_step``, ``ref_sine``, ``ref_circle``), the LQR state feedback
 (``state_feedback``, the design's gains as parameters) and the plate servo (``servo``).
 The plant must be an FMU already (``fmu:reduced``, a user's FMU). A component with no
@@ -37,7 +37,7 @@ def _twin(c, scn, h: float, version: str):
     """The FMU twin of one of the scenario's components (the component itself if it is
     an FMU already)."""
     from cosim.fmi import fmu
-    from cosim.fmi.build import build
+    from cosim.models.fmu.build import build
     if fmu_of(c) is not None:
         return c
     if isinstance(c, Signal) and c.name == "reference":

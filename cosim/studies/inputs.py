@@ -40,7 +40,7 @@ the tick as angle + rate tau + acceleration tau^2 / 2 (docs/semantics.md). A con
 acceleration cannot meet angle and rate at both ends of the tick; the table hands it
 the quadratic through the angles at both ends whose rate is exact in the mean over the
 tick and whose acceleration is the tick mean of the rate
-(``cosim.core.motion.tick_triple``, the rule of every source that knows the motion):
+(``cosim.models.motion.tick_triple``, the rule of every source that knows the motion):
 
     acceleration_k = (rate_{k+1} - rate_k) / h
     rate_k'        = (angle_{k+1} - angle_k) / h - (rate_{k+1} - rate_k) / 2
@@ -72,7 +72,7 @@ from scipy.interpolate import make_interp_spline
 
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError, SimulationError
-from cosim.core.motion import tick_triple
+from cosim.models.motion import tick_triple
 
 __all__ = ["InputTable", "CHUNK_ROWS", "CHUNK_BYTES", "CHUNK_TICKS", "MARGIN_ROWS"]
 

@@ -22,7 +22,7 @@ from cosim.blocks.servo import PlateServo, ServoParams
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
-from cosim.core.motion import tick_motion
+from cosim.models.motion import tick_motion
 from cosim.core.settings import parse_float
 from cosim.core.observers import Recorder
 from cosim.models import BILLIARD_BALL, KER_BALL, RENTSCH_BALL, Ball
@@ -359,7 +359,7 @@ def _build_open_loop(scn: Scenario, plant: str, settings: dict | None, h: float,
     beam = registry.input_kind(plant) == "beam"
     sign = 1.0 if beam else -1.0
     # Per tick the quadratic through the excitation's angles at both tick ends with the
-    # tick-mean acceleration (cosim.core.motion.tick_triple): the angle is continuous and
+    # tick-mean acceleration (cosim.models.motion.tick_triple): the angle is continuous and
     # the rate exact in the mean (a sampled acceleration would lag the motion by h/2).
     # the excitation at t and t + h serves the angle and the rate (and t + h is often
     # the next tick's t)

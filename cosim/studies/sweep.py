@@ -641,7 +641,7 @@ def _fmu_hashes(models) -> dict:
         if target.endswith(".fmu"):
             path = target
         else:
-            from cosim.fmi.build import build
+            from cosim.models.fmu.build import build
             path = build(BUILT[target][0], PREFIXES[prefix][0]).path
         out[m] = {"path": str(path), "sha256": file_sha256(path)}
     return out

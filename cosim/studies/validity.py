@@ -22,7 +22,7 @@ import numpy as np
 from cosim.blocks.sources import Constant, Signal
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import MU_DEFAULT, contact_metrics
-from cosim.core.motion import tick_motion
+from cosim.models.motion import tick_motion
 from cosim.core.master import Master
 from cosim.studies.engine import resolve_jobs
 from cosim.studies.parallel import run_jobs

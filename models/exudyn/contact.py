@@ -53,10 +53,12 @@ import math
 import numpy as np
 
 from cosim.core.component import Component
-from cosim.core.errors import BallOffPlate, ConfigurationError, SimulationError
+from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.models.plate import BallOffPlate
 from cosim.models.base import KINEMATIC_INPUTS
-from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, kinematic_reaction,
-                                  normal_force, parse_contact_mu)
+from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, normal_force,
+                                  parse_contact_mu)
+from cosim.models.rentsch_full import kinematic_reaction
 
 from cosim.core.settings import check_keys, parse_float
 

@@ -28,11 +28,13 @@ import math
 from dataclasses import dataclass, field
 
 from cosim.core.component import Component
-from cosim.core.motion import extrapolate
+from cosim.models.motion import extrapolate
 from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.models.ball import Ball, G
-from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS, ensure_on_plate
-from cosim.models.contact import MU_DEFAULT, contact_forces_ker_full, kinematic_reaction
+from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
+from cosim.models.plate import ensure_on_plate
+from cosim.models.contact import MU_DEFAULT, contact_forces_ker_full
+from cosim.models.rentsch_full import kinematic_reaction
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
@@ -109,7 +111,7 @@ class ExudynBallPlate(Component):
     state and input (no Lagrange multiplier): Newton's law for the ball centre
     (Rentsch eq 3.31) with the accelerations of the same physics at the state --
     kinematic, Rentsch's full model at (u, v, u', v', omega_w) and the plate motion of
-    the tick's end (``models.contact.kinematic_reaction``); ker, the coupled ball
+    the tick's end (``models.rentsch_full.kinematic_reaction``); ker, the coupled ball
     and plate of ``models.ker_full.KerFull`` at the ball's and plate's state under the
     held forces (``contact_forces_ker_full``). The constraint multipliers, which ring
     from tick to tick after an acceleration jump of the inputs (generalized-alpha's
@@ -290,7 +292,7 @@ class ExudynBallPlate(Component):
         Inside a tick the plate follows the Taylor polynomial of the inputs held at the
         tick's start. An exactly integrating source (the servo) starts the next tick
         where the last one ended; a source that knows the motion holds the quadratic
-        through its angles at both tick ends (``cosim.core.motion.tick_triple``), so the
+        through its angles at both tick ends (``cosim.models.motion.tick_triple``), so the
         angle continues and only the rate jumps, by the change of the least-squares
         line's O(h^2 a''' / 12) from tick to tick (at most 1.4e-5 rad/s on Rentsch's
         20 deg wave, at the kinks of its acceleration); other sources (a sampled

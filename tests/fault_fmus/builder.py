@@ -8,7 +8,7 @@ import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from cosim.fmi import build as fmu_build
+from cosim.models.fmu import build as fmu_build
 
 HERE = Path(__file__).resolve().parent
 

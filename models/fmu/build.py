@@ -1,7 +1,7 @@
 """Build the lightweight plants into FMUs (FMI 2.0 and 3.0, Co-Simulation and Model Exchange).
 
-The C sources are in the repository folder ``models/fmu/`` (installed as the package data
-``cosim/models/fmu``): a shared FMI wrapper in ``common/`` and one folder per model with
+The C sources are in the repository folder ``models/fmu/``, beside this module (installed
+as the package data of ``cosim.models.fmu``): a shared FMI wrapper in ``common/`` and one folder per model with
 ``model.json`` (its variables: the one description both ``modelDescription.xml`` files and
 the generated C tables ``variables.h`` / ``variables.c`` are made from) and ``model.c``
 (the model callbacks); what the FMUs share beyond that -- their log categories, the event
@@ -19,7 +19,7 @@ The FMI headers are fmpy's (``fmpy/c-code``), not copies kept in this repository
 
 from __future__ import annotations
 
-__all__ = ["BLOCKS", "build", "build_all", "is_built", "BuiltFMU", "source_dir", "default_out_dir",
+__all__ = ["BLOCKS", "build", "build_all", "BuiltFMU", "source_dir", "default_out_dir",
            "compiler", "MODELS", "VERSIONS", "KINDS"]
 
 import contextlib
@@ -46,6 +46,7 @@ MODELS = ("reduced", "linear", "ker", "full", "beam", "ker_full")
 BLOCKS = ("servo", "state_feedback", "ref_step", "ref_sine", "ref_circle")
 VERSIONS = ("2.0", "3.0")
 KINDS = ("CoSimulation", "ModelExchange")
+#: the generationTool of every FMU built here (cosim.fmi.archive.OWN_GENERATOR begins it)
 GENERATOR = "ballplate-cosim fmu_build 1"
 
 _UNITS = {  # name -> base-unit exponents
@@ -60,9 +61,8 @@ SUBSTEP = "rk4.h_max"
 
 
 def source_dir() -> Path:
-    """The folder with the C sources (``models/fmu`` of the checkout)."""
-    from cosim import models
-    return Path(models.__file__).resolve().parent / "fmu"
+    """The folder with the C sources (``models/fmu`` of the checkout): this module's."""
+    return Path(__file__).resolve().parent
 
 
 def default_out_dir() -> Path:
@@ -567,18 +567,3 @@ def build_all(out_dir: str | Path | None = None, force: bool = False) -> list[Bu
     """Every FMU of ``models/fmu``: the plants (both interfaces) and the discrete
     blocks (Co-Simulation), for FMI 2.0 and 3.0."""
     return [build(m, v, out_dir, force) for v in VERSIONS for m in MODELS + BLOCKS]
-
-
-def is_built(path) -> bool:
-    """Whether ``path`` is an FMU this module built (next to its stamp, with our
-    generator in its model description): the project's own, run in-process by default."""
-    p = Path(path)
-    stamp = p.with_name(p.name + ".sha256")
-    if not (p.is_file() and stamp.is_file()):
-        return False
-    try:
-        with zipfile.ZipFile(p) as zf:
-            head = zf.read("modelDescription.xml")[:2048].decode("utf-8", "replace")
-    except (OSError, KeyError, zipfile.BadZipFile):
-        return False
-    return f'generationTool="{GENERATOR}"' in head

@@ -1,4 +1,10 @@
-"""The plate's motion over one tick: the one rule every kinematic plant uses."""
+"""The plate's motion over one tick: the one rule every kinematic plant uses.
+
+The angles of the plate reach a plant as held (angle, rate, acceleration) triples
+(FMI's input derivatives, docs/semantics.md); :func:`extrapolate` moves them over a
+step and :func:`tick_triple` chooses the triple for a known motion (Rentsch eq 3.50's
+centripetal term makes the choice matter).
+"""
 
 from __future__ import annotations
 
