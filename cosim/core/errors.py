@@ -32,6 +32,20 @@ class CosimError(Exception):
             text += f" (expected {expected})"
         super().__init__(text)
 
+    def __reduce__(self):
+        # keyword-only arguments do not survive pickle's default for exceptions; the
+        # error crosses to and from child processes (cosim.core.pipe) as its attributes
+        # (its run's record stays behind: it belongs to the process that ran it)
+        state = {k: v for k, v in self.__dict__.items() if k != "result"}
+        return _rebuild, (type(self), self.args, state)
+
+
+def _rebuild(cls, args, state):
+    exc = cls.__new__(cls)
+    Exception.__init__(exc, *args)
+    exc.__dict__.update(state)
+    return exc
+
 
 class ConfigurationError(CosimError, ValueError):
     """A scenario, signal, period, delay or file refused at set-up."""

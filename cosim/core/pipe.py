@@ -21,7 +21,7 @@ import os
 import pickle
 import struct
 
-from cosim.core.errors import CosimError
+from cosim.core.errors import SimulationError
 
 __all__ = ["Op", "HEAD", "pack", "send", "recv_exactly", "write_message", "read_message",
            "dump_error", "load_error", "portable", "restore", "RemoteError"]
@@ -107,7 +107,7 @@ def read_message(stream) -> tuple[bytes, bytes] | None:
 
 
 # --- errors -----------------------------------------------------------------------------
-class RemoteError(CosimError):
+class RemoteError(SimulationError):
     """An exception of the other side that could not cross as itself: its type's name
     and text."""
 

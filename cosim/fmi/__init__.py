@@ -3,8 +3,9 @@
 Modules: :mod:`~cosim.fmi.archive` (the file and its checks), :mod:`~cosim.fmi.naming`
 (ports, mapping, settings, feedthrough), :mod:`~cosim.fmi.instance` (what both kinds
 share), :mod:`~cosim.fmi.cosim_slave` and :mod:`~cosim.fmi.model_exchange` (the two
-kinds), :mod:`~cosim.fmi.isolated`, :mod:`~cosim.fmi.child` and :mod:`~cosim.fmi.wire`
-(an FMU in a child process), :mod:`~cosim.models.fmu.build` (the project's own FMUs from C).
+kinds), :mod:`~cosim.fmi.isolated` and :mod:`~cosim.fmi.child` (an FMU in a child
+process, over :mod:`cosim.core.pipe`). The project's own FMUs are built from C by
+:mod:`cosim.models.fmu.build`.
 fmpy is imported only inside this package.
 """
 

@@ -1,9 +1,14 @@
-"""The child process that runs one FMU for :class:`cosim.fmi.isolated.IsolatedFMU`.
+"""The child process that runs FMUs for :class:`cosim.fmi.isolated.IsolatedFMU`.
 
-Started as ``python -m cosim.fmi.child READ_FD WRITE_FD`` (a plain subprocess, so that it
-also works under a daemonic parent such as a Dask worker). It builds the same in-process
-component the master would, and answers the messages of :mod:`cosim.fmi.wire` until it is
-told to terminate or its input pipe closes (the master's process has gone).
+Started as ``python -m cosim.fmi.child READ_FD WRITE_FD [CPU]`` (a plain subprocess, so
+that it also works under a daemonic parent such as a Dask worker). It builds the same
+in-process component the master would, and answers the messages of
+:mod:`cosim.core.pipe` (:class:`~cosim.core.pipe.Op`) until it is told to terminate its
+last FMU or its input pipe closes (the master's process has gone).
+
+A child may run several FMUs of one system (:class:`cosim.fmi.isolated.ChildGroup`),
+each in a slot: ``CHOOSE`` picks the slot the next messages are for, ``BATCH`` steps
+several slots in one round trip.
 """
 
 from __future__ import annotations
@@ -13,122 +18,160 @@ import pickle
 import struct
 import sys
 
-__all__ = ["serve"]
+import fmpy  # noqa: F401  (imported before "ready", so start-up is not step time)
+import scipy.integrate  # noqa: F401
+
+from cosim.core.errors import CosimError, SimulationError
+from cosim.core.pipe import Op, dump_error, pack, recv_exactly, send
+from cosim.fmi.instance import FMUEnded
+
+__all__ = ["serve", "Child"]
+
+_BATCH = struct.Struct("<qI")   # tick, count
+_MEMBER = struct.Struct("<Iq")  # slot, n
+
+
+def _stepped(comp, tick: int, n: int) -> None:
+    """``comp.do_step`` with a failure named as the master would name it."""
+    try:
+        comp.do_step(tick, n)
+    except CosimError:
+        raise
+    except Exception as exc:
+        raise SimulationError(comp.name, f"step failed: {exc}",
+                              time=comp.t0 + tick * comp.h) from exc
+
+
+class Child:
+    """The FMUs of one child process and the answers to the master's messages."""
+
+    def __init__(self, wfd: int):
+        self.wfd = wfd
+        self.comp = None        # the FMU the next message is for
+        self.slots: dict = {}   # slot -> (component, struct of its inputs)
+        self.step = self.out = None
+        self.out_len = 0
+        self.step_len = -1      # the length of a step message of ``comp``
+        self.handlers = {Op.BATCH: self.batch, Op.CHOOSE: self.choose,
+                         Op.SETUP: self.setup, Op.SETTLE: self.settle,
+                         Op.EVENTS: self.events, Op.READ: self.read, Op.WRITE: self.write,
+                         Op.TERMINATE: self.terminate}
+
+    def reply(self, op: bytes, payload: bytes = b"") -> None:
+        send(self.wfd, pack(op, payload))
+
+    def value(self, obj) -> None:
+        self.reply(Op.VALUE, pickle.dumps(obj))
+
+    def outputs(self) -> None:
+        send(self.wfd, self.out.pack(self.out_len, Op.OUTPUTS, *self.comp.get_outputs()))
+
+    # --- the operations (each returns True where the child is done) ------------------
+    def do_step(self, data: bytes) -> None:
+        """``STEP``: the hot path, fixed binary both ways."""
+        comp = self.comp
+        tick, n, *w = self.step.unpack_from(data, 5)
+        comp.set_inputs(w)
+        try:
+            _stepped(comp, tick, n)
+        except FMUEnded as exc:
+            self.reply(Op.ENDED, pickle.dumps((exc.time, exc.message,
+                                               list(comp.get_outputs()))))
+            return
+        self.outputs()
+
+    def batch(self, data: bytes) -> None:
+        """``BATCH``: the due FMUs of a group, each on its inputs; all outputs back."""
+        tick, count = _BATCH.unpack_from(data, 5)
+        at, ys = 5 + _BATCH.size, []
+        for _ in range(count):
+            slot, n = _MEMBER.unpack_from(data, at)
+            c, ins = self.slots[slot]
+            at += _MEMBER.size
+            c.set_inputs(list(ins.unpack_from(data, at)))
+            at += ins.size
+            try:
+                _stepped(c, tick, n)
+            except FMUEnded as exc:
+                ys += list(c.get_outputs())
+                self.reply(Op.BATCH_ENDED, pickle.dumps((slot, exc.time, exc.message, ys)))
+                return
+            ys += c.get_outputs()
+        send(self.wfd, struct.pack(f"<Ic{len(ys)}d", 1 + 8 * len(ys), Op.OUTPUTS, *ys))
+
+    def choose(self, data: bytes) -> None:
+        self.comp = self.slots[struct.unpack_from("<I", data, 5)[0]][0]
+        self.value(None)
+
+    def setup(self, data: bytes) -> None:
+        cfg = pickle.loads(data[5:])
+        comp = self.comp = cfg["cls"](cfg["path"], cfg["name"], **cfg["kw"])
+        extra = cfg["extra"]
+        comp.on_setup = lambda h: extra
+        comp.t0 = cfg.get("t0", 0.0)
+        comp.setup(cfg["h"])
+        self.slots[cfg.get("slot", 0)] = (comp, struct.Struct(f"<{len(comp.inputs)}d"))
+        self.step = struct.Struct(f"<qq{len(comp.inputs)}d")
+        self.step_len = 5 + self.step.size
+        self.out = struct.Struct(f"<Ic{len(comp.outputs)}d")
+        self.out_len = self.out.size - 4
+        self.outputs()
+
+    def settle(self, data: bytes) -> None:
+        self.comp.set_inputs(pickle.loads(data[5:]))
+        self.comp.settle()
+        self.value(list(self.comp.get_outputs()))
+
+    def events(self, data: bytes) -> None:
+        self.value(list(self.comp.events))
+
+    def read(self, data: bytes) -> None:
+        self.value(self.comp.read(pickle.loads(data[5:])))
+
+    def write(self, data: bytes) -> None:
+        name, value = pickle.loads(data[5:])
+        self.comp.set_value(name, value)
+        self.value(None)
+
+    def terminate(self, data: bytes) -> bool:
+        comp = self.comp
+        if comp is not None:
+            comp.terminate()
+        for slot, (c, _) in list(self.slots.items()):
+            if c is comp:
+                del self.slots[slot]
+        self.value(None)
+        self.comp = None
+        return not self.slots  # the last FMU of the process
+
+    def fail(self, exc: Exception) -> None:
+        """An error back to the master, named as the master would name it."""
+        if not isinstance(exc, CosimError):  # a read of a variable that is not there, ...
+            name = self.comp.name if self.comp is not None else "fmu"
+            exc = SimulationError(name, f"{type(exc).__name__}: {exc}")
+        self.reply(Op.ERROR, dump_error(exc))
 
 
 def serve(rfd: int, wfd: int) -> None:
-    from cosim.core.errors import CosimError, SimulationError
-    from cosim.fmi import wire
-    from cosim.fmi.instance import FMUEnded
-    import fmpy  # noqa: F401  (imported before "ready", so start-up is not step time)
-    import scipy.integrate  # noqa: F401
-
-    def reply(op, payload=b""):
-        wire.send(wfd, wire.pack(op, payload))
-
-    reply(b"V", pickle.dumps("ready"))
-    comp = None
-    step = out = None
-    out_len = 0
-    step_len = -1
-    read = os.read
-    # a child may run several FMUs of one system (cosim.fmi.isolated.ChildGroup): each
-    # in a slot; ``C`` chooses the slot the next message is for, ``G`` steps a batch
-    slots: dict[int, tuple] = {}   # slot -> (component, inputs struct)
-    batch = struct.Struct("<qI")
-    member = struct.Struct("<Iq")
+    """Answer the master's messages on ``rfd`` on ``wfd`` until done."""
+    child = Child(wfd)
+    child.value("ready")
+    read, handlers = os.read, child.handlers
     while True:
         try:
             data = read(rfd, 1 << 16)
-            if len(data) != step_len:  # not a whole step message: the general path
-                data = wire.recv_exactly(rfd, data)
+            if len(data) != child.step_len:  # not a whole step message: the general path
+                data = recv_exactly(rfd, data)
         except (EOFError, OSError):
             break  # the master's process is gone
         op = data[4:5]
         try:
-            if op == b"D":
-                tick, n, *w = step.unpack_from(data, 5)
-                comp.set_inputs(w)
-                try:
-                    comp.do_step(tick, n)
-                except FMUEnded as exc:
-                    reply(b"X", pickle.dumps((exc.time, exc.message,
-                                              list(comp.get_outputs()))))
-                    continue
-                except CosimError:
-                    raise
-                except Exception as exc:  # as the master would name it
-                    raise SimulationError(comp.name, f"step failed: {exc}",
-                                          time=comp.t0 + tick * comp.h) from exc
-                wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
-            elif op == b"G":
-                tick, count = batch.unpack_from(data, 5)
-                at, ys = 5 + batch.size, []
-                for _ in range(count):
-                    slot, n = member.unpack_from(data, at)
-                    c, ins = slots[slot]
-                    at += member.size
-                    c.set_inputs(list(ins.unpack_from(data, at)))
-                    at += ins.size
-                    try:
-                        c.do_step(tick, n)
-                    except FMUEnded as exc:
-                        ys += list(c.get_outputs())
-                        reply(b"Y", pickle.dumps((slot, exc.time, exc.message, ys)))
-                        break
-                    except CosimError:
-                        raise
-                    except Exception as exc:  # as the master would name it
-                        raise SimulationError(c.name, f"step failed: {exc}",
-                                              time=c.t0 + tick * c.h) from exc
-                    ys += c.get_outputs()
-                else:
-                    wire.send(wfd, struct.pack(f"<Ic{len(ys)}d", 1 + 8 * len(ys), b"O", *ys))
-            elif op == b"C":
-                comp = slots[struct.unpack_from("<I", data, 5)[0]][0]
-                reply(b"V", pickle.dumps(None))
-            elif op == b"S":
-                body = data[5:]
-                cfg = pickle.loads(body)
-                comp = cfg["cls"](cfg["path"], cfg["name"], **cfg["kw"])
-                extra = cfg["extra"]
-                comp.on_setup = lambda h: extra
-                comp.t0 = cfg.get("t0", 0.0)
-                comp.setup(cfg["h"])
-                slots[cfg.get("slot", 0)] = (comp, struct.Struct(f"<{len(comp.inputs)}d"))
-                step = struct.Struct(f"<qq{len(comp.inputs)}d")
-                step_len = 5 + step.size
-                out = struct.Struct(f"<Ic{len(comp.outputs)}d")
-                out_len = out.size - 4
-                wire.send(wfd, out.pack(out_len, b"O", *comp.get_outputs()))
-            elif op == b"P":
-                comp.set_inputs(pickle.loads(data[5:]))
-                comp.settle()
-                reply(b"V", pickle.dumps(list(comp.get_outputs())))
-            elif op == b"L":
-                reply(b"V", pickle.dumps(list(getattr(comp, "events", ()))))
-            elif op == b"R":
-                reply(b"V", pickle.dumps(comp.read(pickle.loads(data[5:]))))
-            elif op == b"W":
-                name, value = pickle.loads(data[5:])
-                comp.set_value(name, value)
-                reply(b"V", pickle.dumps(None))
-            elif op == b"T":
-                if comp is not None:
-                    comp.terminate()
-                for slot, (c, _) in list(slots.items()):
-                    if c is comp:
-                        del slots[slot]
-                reply(b"V", pickle.dumps(None))
-                if not slots:  # the last FMU of the process
-                    break
-                comp = None
-        except CosimError as exc:
-            reply(b"E", wire.error_fields(exc))
-        except Exception as exc:  # a read of a variable that is not there, ...
-            name = comp.name if comp is not None else "fmu"
-            reply(b"E", wire.error_fields(SimulationError(name, f"{type(exc).__name__}: "
-                                                                f"{exc}")))
+            if op == Op.STEP:
+                child.do_step(data)
+            elif handlers[op](data):
+                break
+        except Exception as exc:
+            child.fail(exc)
 
 
 def _die_with_parent() -> None:

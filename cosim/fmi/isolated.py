@@ -4,7 +4,7 @@ Third-party FMUs crash, hang and lie; in a child process a crash or a hang ends 
 with a SimulationError instead of ending the master's process. The master needs no
 change: :class:`IsolatedFMU` is a component whose ``do_step`` sends the inputs and the
 step to the child and waits for the outputs (one round trip per step, over two pipes,
-see :mod:`cosim.fmi.wire`; ``set_inputs`` and ``get_outputs`` stay local).
+see :mod:`cosim.core.pipe`; ``set_inputs`` and ``get_outputs`` stay local).
 
 - the child dies (a signal, abort, exit) during a call: "the FMU process died with
   signal SIGSEGV during fmi2DoStep at t = ... s (FILE)", with the time of the step that
@@ -39,10 +39,13 @@ from pathlib import Path
 
 from cosim.core.component import Component
 from cosim.core.errors import SimulationError
-from cosim.fmi import wire
+from cosim.core.pipe import HEAD, Op, load_error, pack, recv_exactly, send
 from cosim.fmi.instance import end_of_simulation
 
 __all__ = ["IsolatedFMU", "ChildGroup"]
+
+#: the outputs' operation byte as a number: the step compares it without a slice
+_OUTPUTS = Op.OUTPUTS[0]
 
 #: seconds allowed for the child's interpreter to start and import fmpy (not step time)
 START_TIMEOUT = 60.0
@@ -216,17 +219,17 @@ class IsolatedFMU(Component):
         wait = self._wait(self.step_timeout if timeout is None else timeout, what, t)
         try:
             if message:
-                wire.send(self._wfd, message)
+                send(self._wfd, message)
             wait()
-            data = wire.recv_exactly(self._rfd, os.read(self._rfd, 1 << 16), wait)
+            data = recv_exactly(self._rfd, os.read(self._rfd, 1 << 16), wait)
         except (EOFError, BrokenPipeError, ConnectionResetError):
             raise self._died(what, t) from None
         return data[4:5], data[5:]
 
     def _answer(self, op, body, t: float):
-        if op == b"E":
-            raise wire.error_from_fields(body)
-        if op == b"X":
+        if op == Op.ERROR:
+            raise load_error(body)
+        if op == Op.ENDED:
             t_end, message, y = pickle.loads(body)
             self._y = y
             end_of_simulation(self, t_end, message)
@@ -269,7 +272,7 @@ class IsolatedFMU(Component):
         if self.group is not None:
             self.group._joined(self)
         init = "fmi3Instantiate" if self.file.fmi3 else "fmi2Instantiate"
-        op, body = self._call(wire.pack(b"S", pickle.dumps(cfg)),
+        op, body = self._call(pack(Op.SETUP, pickle.dumps(cfg)),
                               f"set-up ({init}, initialisation)", 0.0)
         try:
             self._answer(op, body, 0.0)
@@ -296,7 +299,7 @@ class IsolatedFMU(Component):
     def _choose(self) -> None:
         """A message for a grouped FMU's slot follows (not for the step: it names it)."""
         if self.group is not None:
-            op, body = self._call(wire.pack(b"C", struct.pack("<I", self.slot)),
+            op, body = self._call(pack(Op.CHOOSE, struct.pack("<I", self.slot)),
                                   "a choice of FMU", 0.0)
             self._answer(op, body, 0.0)
 
@@ -304,8 +307,8 @@ class IsolatedFMU(Component):
         if self.group is not None:
             self.group.step(self, tick, n)
             return
-        data = self._exchange(self._head.pack(self._len, b"D", tick, n, *self.w), tick)
-        if len(data) == self._reply_len and data[4] == 79:  # b"O": the outputs
+        data = self._exchange(self._head.pack(self._len, Op.STEP, tick, n, *self.w), tick)
+        if len(data) == self._reply_len and data[4] == _OUTPUTS:
             self._y = list(self._out.unpack_from(data, 5))
             return
         self._answer(data[4:5], data[5:], self.t0 + tick * self.h)
@@ -319,7 +322,7 @@ class IsolatedFMU(Component):
             data = os.read(self._rfd, 1 << 16) if ready else b""
         except (BrokenPipeError, ConnectionResetError):
             raise self._died(self._step_fn, self.t0 + tick * self.h) from None
-        if len(data) >= 5 and len(data) >= 4 + wire.HEAD.unpack_from(data)[0]:
+        if len(data) >= 5 and len(data) >= 4 + HEAD.unpack_from(data)[0]:
             return data
         t = self.t0 + tick * self.h
         if not ready:
@@ -327,7 +330,7 @@ class IsolatedFMU(Component):
         if not data:
             raise self._died(self._step_fn, t)
         try:
-            return wire.recv_exactly(self._rfd, data, self._wait(self.step_timeout,
+            return recv_exactly(self._rfd, data, self._wait(self.step_timeout,
                                                                  self._step_fn, t))
         except (EOFError, BrokenPipeError, ConnectionResetError):
             raise self._died(self._step_fn, t) from None
@@ -338,19 +341,19 @@ class IsolatedFMU(Component):
     def settle(self) -> None:
         """The child's outputs for the inputs just set, at the start time."""
         self._choose()
-        op, body = self._call(wire.pack(b"P", pickle.dumps(list(self.w))),
+        op, body = self._call(pack(Op.SETTLE, pickle.dumps(list(self.w))),
                               "the start values", self.t0)
         self._y = pickle.loads(self._answer(op, body, self.t0))
 
     def read(self, names) -> list[float]:
         """Values of FMU variables by name, read in the child."""
         self._choose()
-        op, body = self._call(wire.pack(b"R", pickle.dumps(list(names))), "a read", 0.0)
+        op, body = self._call(pack(Op.READ, pickle.dumps(list(names))), "a read", 0.0)
         return pickle.loads(self._answer(op, body, 0.0))
 
     def set_value(self, name: str, value) -> None:
         self._choose()
-        op, body = self._call(wire.pack(b"W", pickle.dumps((name, value))), "a set", 0.0)
+        op, body = self._call(pack(Op.WRITE, pickle.dumps((name, value))), "a set", 0.0)
         self._answer(op, body, 0.0)
 
     def terminate(self) -> None:
@@ -359,12 +362,12 @@ class IsolatedFMU(Component):
         try:
             self._choose()
             # the events the FMU had (a Model Exchange FMU's), before the child ends
-            op, body = self._call(wire.pack(b"L"), "the list of events", 0.0)
+            op, body = self._call(pack(Op.EVENTS), "the list of events", 0.0)
             self.events = pickle.loads(self._answer(op, body, 0.0))
         except SimulationError:
             pass  # killed or died: its events went with it
         try:
-            op, body = self._call(wire.pack(b"T"), "fmiTerminate", 0.0)
+            op, body = self._call(pack(Op.TERMINATE), "fmiTerminate", 0.0)
         except SimulationError:
             pass  # killed or died: nothing left to end
         if self.group is not None:
@@ -449,7 +452,7 @@ class ChildGroup:
         args = []
         for m in due:
             args += [m.slot, self.period.get(m.name, 1) if m is not member else n, *m.w]
-        msg = fmt.pack(fmt.size - 4, b"G", tick, len(due), *args)
+        msg = fmt.pack(fmt.size - 4, Op.BATCH, tick, len(due), *args)
         t = member.t0 + tick * member.h
         try:
             data = member._exchange(msg, tick)
@@ -460,9 +463,9 @@ class ChildGroup:
             raise SimulationError(member.name, f"{exc.detail}; the process stepped {names}",
                                   time=exc.time, expected=exc.expected) from None
         op, body = data[4:5], data[5:]
-        if op == b"Y":  # an FMU of the batch ended the simulation
+        if op == Op.BATCH_ENDED:  # an FMU of the batch ended the simulation
             slot, t_end, message, ys = pickle.loads(body)
-        elif op == b"O":
+        elif op == Op.OUTPUTS:
             slot, ys = None, struct.unpack_from(f"<{(len(data) - 5) // 8}d", data, 5)
         else:
             member._answer(op, body, t)  # raises the child's error

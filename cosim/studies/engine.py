@@ -26,9 +26,7 @@ from __future__ import annotations
 
 import logging
 import os
-import pickle
 import signal
-import struct
 import subprocess
 import sys
 import tempfile
@@ -36,6 +34,7 @@ import threading
 from typing import Any, Callable, Iterator
 
 from cosim.core.errors import ConfigurationError, CosimError, SimulationError
+from cosim.core.pipe import Op, RemoteError, portable, read_message, restore, write_message
 
 __all__ = ["Engine", "Isolator", "PlantCrash", "RemoteError", "isolated", "resolve_jobs"]
 
@@ -73,42 +72,9 @@ def resolve_jobs(jobs: int) -> int:
     return jobs
 
 
-class RemoteError(SimulationError):
-    """An exception raised on a worker that could not travel back as itself."""
-
-
 class PlantCrash(SimulationError):
     """The child process running a call died (a signal, or an exit without an answer)
     on the first try and on its one retry."""
-
-
-# --- moving exceptions between processes ---------------------------------------------
-
-def _portable(exc: BaseException):
-    """``exc`` in a form that unpickles on the other side: itself where it round-trips,
-    else the fields a CosimError is rebuilt from, else its text."""
-    try:
-        pickle.loads(pickle.dumps(exc))
-        return ("exc", exc)
-    except Exception:  # CosimError's keyword-only __init__ does not round-trip by pickle
-        pass
-    if isinstance(exc, CosimError):
-        return ("cosim", type(exc), exc.component, exc.detail,
-                {"variable": exc.variable, "time": exc.time, "expected": exc.expected})
-    return ("text", type(exc).__name__, str(exc))
-
-
-def _restore(packed) -> BaseException:
-    kind = packed[0]
-    if kind == "exc":
-        return packed[1]
-    if kind == "cosim":
-        cls, component, detail, kw = packed[1:]
-        try:
-            return cls(component, detail, **kw)
-        except Exception:  # a subclass with another signature
-            return RemoteError(component, f"{cls.__name__}: {detail}", **kw)
-    return RemoteError("worker", f"{packed[1]}: {packed[2]}")
 
 
 def _run_chunk(chunk: list, fn: Callable) -> list:
@@ -119,7 +85,7 @@ def _run_chunk(chunk: list, fn: Callable) -> list:
         try:
             out.append((True, fn(item)))
         except Exception as exc:
-            out.append((False, _portable(exc)))
+            out.append((False, portable(exc)))
     return out
 
 
@@ -326,7 +292,7 @@ class Engine:
                 for j, (ok, val) in enumerate(outcomes):
                     if bar is not None:
                         bar.update()
-                    yield (s + j, val, None) if ok else (s + j, None, _restore(val))
+                    yield (s + j, val, None) if ok else (s + j, None, restore(val))
         finally:
             if bar is not None:
                 bar.close()
@@ -405,7 +371,7 @@ class Engine:
                     ok, val = False, ("exc", exc)
                 fut.release()
                 if not ok:
-                    raise _restore(val)
+                    raise restore(val)
                 if bar is not None:
                     bar.update()
                 yield it, val
@@ -456,22 +422,7 @@ def _bar(total: int, desc: str, unit: str = "run"):
 
 # --- crash isolation ------------------------------------------------------------------
 
-_HEADER = struct.Struct("<Q")
 _CHILD_CODE = "from cosim.studies.engine import _child_loop; _child_loop()"
-
-
-def _read_frame(stream) -> bytes | None:
-    head = stream.read(_HEADER.size)
-    if len(head) < _HEADER.size:
-        return None
-    (n,) = _HEADER.unpack(head)
-    data = stream.read(n)
-    return data if len(data) == n else None
-
-
-def _write_frame(stream, data: bytes) -> None:
-    stream.write(_HEADER.pack(len(data)) + data)
-    stream.flush()
 
 
 def _child_loop() -> None:
@@ -484,15 +435,15 @@ def _child_loop() -> None:
     sys.stdout = sys.stderr
     requests = sys.stdin.buffer
     while True:
-        data = _read_frame(requests)
-        if data is None:  # the parent closed the pipe or died
+        message = read_message(requests)
+        if message is None:  # the parent closed the pipe or died
             return
-        fn, args = cloudpickle.loads(data)
+        fn, args = cloudpickle.loads(message[1])
         try:
             answer = (True, fn(*args))
         except Exception as exc:
-            answer = (False, _portable(exc))
-        _write_frame(answers, cloudpickle.dumps(answer))
+            answer = (False, portable(exc))
+        write_message(answers, Op.ANSWER, cloudpickle.dumps(answer))
 
 
 class Isolator:
@@ -561,17 +512,17 @@ class Isolator:
                 self._start()
             answer = None
             try:
-                _write_frame(self.proc.stdin, request)
-                answer = _read_frame(self.proc.stdout)
+                write_message(self.proc.stdin, Op.CALL, request)
+                answer = read_message(self.proc.stdout)
             except (BrokenPipeError, OSError):
                 pass
             if answer is None:
                 deaths.append(self._died())
                 continue
-            ok, value = cloudpickle.loads(answer)
+            ok, value = cloudpickle.loads(answer[1])
             if ok:
                 return value
-            raise _restore(value)
+            raise restore(value)
         name = getattr(fn, "__name__", "call")
         raise PlantCrash(name, f"the isolated process died on {len(deaths)} tries: "
                          + "; ".join(deaths))
