@@ -175,19 +175,22 @@ def test_the_view_takes_only_the_commands_of_the_pages_buttons():
     assert len(v.commands) == 5
 
 
-def test_the_cli_warns_in_one_line_for_a_host_beyond_loopback(monkeypatch, capsys):
+def test_the_cli_warns_in_one_line_for_a_host_beyond_loopback(monkeypatch, capsys, tmp_path):
     import cosim.studies.run as run_module
     from cosim.cli import main
+    from cosim.core.artifacts import Outcome
     seen = {}
 
-    def fake_run_named(name, out, **kw):  # the server itself is tried above
+    def fake_run_named(name, **kw):  # the server itself is tried above
         seen.update(kw)
-        return {"status": "ok", "scenario": name, "plant": "linear", "paper_claim": "-"}
+        return Outcome({"status": "ok", "scenario": name, "plant": "linear",
+                        "paper_claim": "-"})
     monkeypatch.setattr(run_module, "run_named", fake_run_named)
-    assert main(["run", "lqr-step", "--live", "--host", "192.0.2.1", "--out", "x"]) == 0
+    out = str(tmp_path / "x")
+    assert main(["run", "lqr-step", "--live", "--host", "192.0.2.1", "--out", out]) == 0
     err = capsys.readouterr().err.splitlines()
     assert err == ["warning: the live view listens on 192.0.2.1: anyone who can reach it "
                    "and has the printed URL can watch and steer the run"]
     assert seen["live"]["host"] == "192.0.2.1"
-    assert main(["run", "lqr-step", "--live", "--out", "x"]) == 0
+    assert main(["run", "lqr-step", "--live", "--out", out]) == 0
     assert capsys.readouterr().err == ""

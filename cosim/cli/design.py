@@ -9,9 +9,10 @@ Wire it into the main parser with ``add_parser(subparsers)``.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
+
+from cosim.core.artifacts import dumps
 
 EPILOG = ("Units are SI: m, kg, s, rad, rad/s. Gains: K = (k1 [rad/m], k2 [rad s/m]) of "
           "u = -K x + k0 r; the v axis is driven by alpha with v'' = -c g alpha, the u "
@@ -194,19 +195,6 @@ def design_axis(args, ball, axis: str):
                         expected=", ".join(CONTINUOUS + ("rentsch-4.4", "rentsch-4.5")))
 
 
-def _clean(obj):
-    """JSON-safe: non-finite floats become null, complex numbers [re, im]."""
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, complex):
-        return [_clean(obj.real), _clean(obj.imag)]
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_clean(v) for v in obj]
-    return obj
-
-
 def describe(args, ball, axis: str) -> dict:
     """The printed record of one axis."""
     from cosim.controllers.design import AxisDesign, closed_loop, gain_at
@@ -250,7 +238,7 @@ def run_design(args) -> int:
             doc = {"method": args.method, **head, **recs}
         else:
             doc = {**recs[axes[0]], **head}
-        print(json.dumps(_clean(doc), indent=2, allow_nan=False))
+        print(dumps(doc))
     else:
         print(f"ball m={ball.m:g} kg r={ball.r:g} m {'hollow' if ball.hollow else 'solid'}"
               f" (c={ball.c:.4f}), g={args.g:g} m/s^2")

@@ -13,8 +13,8 @@ __all__ = ["add_parser"]
 
 def _cmd(args) -> int:
     from cosim.studies.identify import identify
-    s = identify(args.scenario, args.plant, args.axis, args.out, seed=args.seed,
-                 servo=not args.no_servo)
+    s = options.written(identify, args.out, args.scenario, args.plant, args.axis,
+                        seed=args.seed, servo=not args.no_servo)
     print(f"{s['scenario']} on {s['plant']}, {s['axis']} axis: gain {s['gain']:.4f} "
           f"(std {s['gain_std']:.4f}) against -c g = {s['theory']:.4f} (theory): "
           f"{s['rel_error'] * 100:+.2f} %")

@@ -6,10 +6,11 @@ from __future__ import annotations
 import argparse
 import json
 
-from cosim.core.errors import ConfigurationError
+from cosim.core.errors import ConfigurationError, CosimError
 
 __all__ = ["EPILOG", "REAL_TIME_HELP", "seed", "progress", "workers", "real_time",
-           "settings", "mapping", "with_maps", "floats", "manipulations", "pace_line"]
+           "settings", "mapping", "with_maps", "floats", "manipulations", "written",
+           "pace_line"]
 
 EPILOG = ("Exit status: 0 success, 1 a simulation that failed (NaN, failed step, ball off "
           "the plate; what was recorded is written), 2 bad input refused at set-up.")
@@ -124,6 +125,19 @@ def manipulations(path: str | None):
                                  expected="a JSON list of [tick, input, value] or a "
                                  "summary.json") from None
     return data.get("manipulations", []) if isinstance(data, dict) else data
+
+
+def written(study, out_dir: str, *args, **kwargs):
+    """``study(*args, **kwargs)``'s outcome, written into ``out_dir``; a run that failed
+    has what it recorded written too (its error's ``outcome``) before the error goes on."""
+    try:
+        outcome = study(*args, **kwargs)
+    except CosimError as exc:
+        if getattr(exc, "outcome", None) is not None:
+            exc.outcome.write(out_dir)
+        raise
+    outcome.write(out_dir)
+    return outcome
 
 
 def pace_line(rt: dict) -> str:

@@ -32,11 +32,12 @@ def _cmd(args) -> int:
             print(f"warning: the live view listens on {args.host}: anyone who can reach it "
                   "and has the printed URL can watch and steer the run", file=sys.stderr,
                   flush=True)
-        s = run_named(args.name, args.out, plant=args.plant, seed=args.seed,
-                      animate=args.animate, servo=not args.no_servo,
-                      settings=options.settings(args.set), coupling=args.coupling,
-                      real_time=args.real_time, stop_time=args.stop_time,
-                      manipulations=options.manipulations(args.manipulations), live=live)
+        s = options.written(run_named, args.out, args.name, plant=args.plant,
+                            seed=args.seed, animate=args.animate, servo=not args.no_servo,
+                            settings=options.settings(args.set), coupling=args.coupling,
+                            real_time=args.real_time, stop_time=args.stop_time,
+                            manipulations=options.manipulations(args.manipulations),
+                            live=live)
     if s["status"] == "stopped":
         print(f"stopped at t = {s.get('status_at_s', 0.0) or 0.0:.3f} s")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(

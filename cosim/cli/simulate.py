@@ -15,9 +15,10 @@ def _cmd(args) -> int:
     from cosim.studies.simulate import simulate
     settings = {**options.with_maps(options.settings(args.set), args),
                 **isolation_settings(args.isolate, args.step_timeout)}
-    summary = simulate(args.plant, args.input, args.stop_time, args.out, settings, h=args.h,
-                       seed=args.seed, record_every=args.record_every,
-                       real_time=args.real_time, start_time=args.start_time)
+    summary = options.written(simulate, args.out, args.plant, args.input, args.stop_time,
+                              None, settings, h=args.h, seed=args.seed,
+                              record_every=args.record_every, real_time=args.real_time,
+                              start_time=args.start_time)
     if summary["status"] == "ended":  # the FMU's own end of the run, said once
         print(summary["end_message"])
     if summary.get("real_time"):

@@ -18,10 +18,10 @@ EPILOG = ("Exit status: 0 success, 1 a simulation that failed (what was recorded
 
 def _cmd_run(args) -> int:
     from cosim.ssp import run_ssp
-    s = run_ssp(args.file, args.out, stop_time=args.stop_time, h=args.h,
-                coupling=args.coupling, record_every=args.record_every,
-                settings=options.settings(args.set), isolate=args.isolate,
-                progress=not args.no_progress, real_time=args.real_time)
+    s = options.written(run_ssp, args.out, args.file, stop_time=args.stop_time, h=args.h,
+                        coupling=args.coupling, record_every=args.record_every,
+                        settings=options.settings(args.set), isolate=args.isolate,
+                        progress=not args.no_progress, real_time=args.real_time)
     simulated = s["t_end_s"] - s["start_time_s"]
     print(f"{s['file']}: {len(s['components'])} FMUs, coupling {s['coupling']}, "
           f"h = {s['h_s']:g} s, {simulated:.3f} s simulated in {s['wall_s']:.2f} s; wrote "

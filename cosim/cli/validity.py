@@ -17,11 +17,10 @@ def _cmd(args) -> int:
     amplitudes = options.floats(args.amplitudes_deg, "--amplitudes-deg", "validity-map")
     frequencies = options.floats(args.frequencies, "--frequencies", "validity-map")
     distances = options.floats(args.distances, "--distances", "validity-map")
-    s = validity_map([math.radians(a) for a in amplitudes], frequencies, distances,
-                     args.models.split(","),
-                     args.reference, args.horizon, args.tol, args.out, args.jobs,
-                     options.settings(args.set), progress=not args.no_progress,
-                     scheduler=args.scheduler)
+    s = options.written(validity_map, args.out, [math.radians(a) for a in amplitudes],
+                        frequencies, distances, args.models.split(","), args.reference,
+                        args.horizon, args.tol, None, args.jobs, options.settings(args.set),
+                        progress=not args.no_progress, scheduler=args.scheduler)
     for m, frac in s["fraction_within_tol"].items():
         print(f"{m:<10} within {args.tol * 1e3:g} mm of {args.reference} over {args.horizon:g} s "
               f"at {frac * 100:.0f}% of {s['points']} grid points")

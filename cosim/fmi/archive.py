@@ -18,23 +18,13 @@ import zipfile
 from cosim.core.errors import ConfigurationError
 
 __all__ = ["FMUFile", "CS", "ME", "fmi2_logger", "register_log_target",
-           "unregister_log_target", "file_sha256"]
+           "unregister_log_target"]
 
 CS, ME = "CoSimulation", "ModelExchange"
 
 #: the generationTool (modelDescription.xml) of this project's own FMUs
 #: (``cosim.models.fmu.build``), which run in this process by default
 OWN_GENERATOR = "ballplate-cosim"
-
-
-def file_sha256(path) -> str:
-    """SHA-256 of a file (an FMU's identity in a summary), read in 1 MiB blocks."""
-    import hashlib
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _fmi_version(xml: bytes) -> str | None:

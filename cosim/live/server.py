@@ -37,12 +37,13 @@ import hmac
 import ipaddress
 import json
 import logging
-import math
 import secrets
 import socket
 import threading
 from pathlib import Path
 from urllib.parse import quote
+
+from cosim.core.artifacts import dumps
 
 __all__ = ["LiveServer", "MAX_MESSAGE", "LOOPBACK"]
 
@@ -255,8 +256,7 @@ class LiveServer:
     # --- from the master's thread ------------------------------------------------------
     def publish(self, frame: dict) -> None:
         # JSON has no inf or NaN: a value that is not finite goes as null
-        text = json.dumps({k: (v if not isinstance(v, float) or math.isfinite(v) else None)
-                           for k, v in frame.items()})
+        text = dumps(frame, indent=None)
         self.last = text
         if self._loop is not None and self.clients:
             self._loop.call_soon_threadsafe(self._broadcast, text)

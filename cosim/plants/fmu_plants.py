@@ -31,7 +31,8 @@ from cosim.fmi.naming import split_settings
 from cosim.models.contact import MU_DEFAULT, MU_KEY, parse_contact_mu
 
 __all__ = ["SIGNAL_UNITS", "BUILT", "PREFIXES", "ISOLATE", "STEP_TIMEOUT", "is_fmu_plant",
-           "make_fmu_plant", "fmu_factory", "check_units", "isolation_settings"]
+           "make_fmu_plant", "fmu_factory", "check_units", "isolation_settings", "fmu_path",
+           "fmu_paths"]
 
 #: units of the scenario's signals (ours), as a unit name and base-unit exponents
 SIGNAL_UNITS = {}
@@ -108,6 +109,25 @@ def _off_plate(comp, t: float, message: str) -> None:
 def is_fmu_plant(plant: str) -> bool:
     prefix, sep, _ = plant.partition(":")
     return plant.endswith(".fmu") or (bool(sep) and prefix in PREFIXES)
+
+
+def fmu_path(plant: str) -> str | None:
+    """The FMU file the plant ``plant`` runs (built here, from the cache, for
+    ``fmu:NAME``); None for a plant that is not an FMU."""
+    if not is_fmu_plant(plant):
+        return None
+    prefix, sep, rest = plant.partition(":")
+    target = rest if sep and prefix in PREFIXES else plant
+    if target.endswith(".fmu"):
+        return target
+    from cosim.models.fmu.build import build
+    return str(build(BUILT[target][0], PREFIXES[prefix][0]).path)
+
+
+def fmu_paths(plants) -> dict:
+    """``{plant: FMU file}`` of the FMU plants among ``plants`` (a summary's
+    provenance)."""
+    return {p: path for p in plants if (path := fmu_path(p)) is not None}
 
 
 def isolation_settings(isolate: bool | None, step_timeout: float | None) -> dict:

@@ -13,10 +13,10 @@ libcosim (it carries the OSP ``FixedStepAlgorithm``); else ``feedthrough``.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import dataclass
 
+from cosim.core.artifacts import Outcome, file_sha256
 from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.core.master import COUPLINGS, Master
@@ -194,22 +194,22 @@ def output_signals(master: Master) -> list[str]:
 
 def fmu_hashes(master: Master) -> dict[str, str]:
     """``{component: sha256 of its FMU file}``."""
-    from cosim.fmi.archive import file_sha256
     return {comp.name: file_sha256(comp.source) for comp in master.ssp.components.values()}
 
 
-def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = None,
+def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
             h: float | None = None, coupling: str | None = None, record_every: int = 1,
             settings: dict | None = None, isolate: bool | None = None,
-            progress=False, real_time: float | None = None) -> dict:
-    """Run an SSP and write ``out_dir``/trajectory.csv and summary.json.
+            progress=False, real_time: float | None = None) -> Outcome:
+    """Run an SSP; its outcome writes trajectory.csv and summary.json.
 
     Parameters
     ----------
     path : str or path-like
         The SSP (see :func:`load_ssp`).
-    out_dir : str
-        Output folder (default ``results/ssp``).
+    out_dir : str, optional
+        Write the files there at once (else :meth:`Outcome.write`; the command line's
+        default is ``results/ssp``).
     stop_time : float, optional
         Default: the DefaultExperiment's stopTime.
     h, coupling, settings, isolate
@@ -221,16 +221,17 @@ def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = Non
 
     Returns
     -------
-    dict
+    Outcome
         The summary: file, coupling, start and stop, h, status, the FMUs' hashes, the
-        components' periods, wall time.
+        components' periods, wall time; ``outcome.data`` the record.
 
     Raises
     ------
     SSPError
         A refused file, before any step (nothing written).
     SimulationError
-        A failure during the run, after what was recorded is written.
+        A failure during the run, after what was recorded is written
+        (``exc.outcome``).
     """
     master = load_ssp(path, coupling=coupling, h=h, settings=settings, isolate=isolate)
     system, exp = master.ssp, master.default_experiment
@@ -259,10 +260,12 @@ def run_ssp(path, out_dir: str = "results/ssp", *, stop_time: float | None = Non
                     "signals": signals})
     if "real_time" in result.metrics:
         summary["real_time"] = result.metrics["real_time"]
-    os.makedirs(out_dir, exist_ok=True)
-    result.to_csv(os.path.join(out_dir, "trajectory.csv"))
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
+    outcome = Outcome(summary, [lambda art: art.csv("trajectory.csv", result)],
+                      coupling=master.coupling.name, data=result,
+                      fmus={n: c.source for n, c in system.components.items()})
+    if out_dir is not None:
+        outcome.write(out_dir)
     if error is not None:
+        error.outcome = outcome
         raise error
-    return summary
+    return outcome

@@ -21,6 +21,8 @@ import dataclasses
 import os
 import time
 
+from cosim.core.artifacts import Artifacts
+from cosim.core.coupling import COUPLINGS
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.plants.registry import REGISTRY, physical_plant
 from cosim.studies import deviation as D
@@ -125,8 +127,11 @@ class Comparison:
     """
 
     def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int,
-                 tol: float = 1e-3, run_walls: dict | None = None, files_s: float = 0.0):
+                 tol: float = 1e-3, run_walls: dict | None = None, files_s: float = 0.0,
+                 provenance: dict | None = None):
         self.scenarios, self.claims, self.runs = scenarios, claims, runs
+        # the seeds, the coupling and the FMU files of summary.json's provenance
+        self.provenance = dict(provenance or {})
         self.wall_s, self.jobs, self.tol, self.files_s = wall_s, jobs, tol, files_s
         # "scenario/model" (and "scenario/fine/model", ...) -> that run's own wall time
         self.run_walls = dict(run_walls or {})
@@ -178,13 +183,11 @@ class Comparison:
         """Write DIR/report.md, DIR/summary.json, DIR/trajectories/NAME.csv and (``plot``)
         DIR/summary.png and one PNG per scenario (``scenario_files=False``: those of the
         scenarios are already written, by :func:`compare_models`' ``out_dir``)."""
-        import json
         from cosim.studies import figures
         from cosim.studies.report import format_report
         os.makedirs(os.path.join(out_dir, "trajectories"), exist_ok=True)
         summary = self.summary()
-        with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-            json.dump(summary, fh, indent=2)
+        Artifacts(out_dir).summary(summary, **self.provenance)
         plotted = [s for s, b in self.scenarios.items() if b["reference"] in self.runs[s]]
         if scenario_files:
             from cosim.studies.parallel import run_jobs
@@ -250,6 +253,43 @@ def _cost(task) -> float:
     settings = (args[3] if kind == "replay" else args[2]) or {}
     factor *= 2.0 if any(k in settings for k in ("substeps", "solver.substeps")) else 1.0
     return stop * factor
+
+
+def _plan(scenarios, models, reference, coupling, physical):
+    """The scenarios as the comparison runs them (its coupling) and per scenario its
+    reference, models and physical ball; anything unknown refused before a run."""
+    from cosim.plants.registry import is_file_plant
+    if isinstance(scenarios, str):
+        scenarios = [scenarios]
+    scenarios = list(scenarios or DEFAULT_SUITE)
+    for s in scenarios:
+        if s not in SCENARIOS:
+            raise ConfigurationError("compare-models", f"unknown scenario '{s}'",
+                                     variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
+    for m in list(models or ()) + ([reference] if reference else []):
+        if m not in REGISTRY and not is_file_plant(m):
+            raise ConfigurationError("compare-models", f"unknown model '{m}'",
+                                     variable="models", expected="a path to an FMU or one "
+                                     "of: " + ", ".join(REGISTRY))
+    if coupling is not None and coupling not in COUPLINGS:
+        raise ConfigurationError("compare-models", f"coupling {coupling!r} is unknown",
+                                 variable="coupling", expected=" or ".join(COUPLINGS))
+    # the scenarios as these runs run them (the coupling asked for)
+    scns = {s: SCENARIOS[s] if coupling is None else dataclasses.replace(
+        SCENARIOS[s], coupling=coupling) for s in scenarios}
+    plan = {}
+    for s in scenarios:
+        scn = scns[s]
+        ms = list(models) if models is not None else list(scn.models)
+        ref = reference_for(scn, ms, reference)
+        if ref not in ms:
+            ms.insert(0, ref)
+        for m in ms:  # refuse a model that cannot run the scenario before anything runs
+            check_plant(scn, m)
+        contact_ref = ref in REGISTRY and REGISTRY[ref].contact
+        phys = physical_for(scn, ref) if physical or contact_ref else None
+        plan[s] = (ref, ms, phys)
+    return scns, plan
 
 
 def compare_models(scenarios=None, models=None, reference: str | None = None,
@@ -320,40 +360,9 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     >>> c.scenarios["lqr-step"]["models"]["linear"]["max_dev_m"] < 0.01
     True
     """
-    from cosim.plants.fmu_plants import is_fmu_plant
-    from cosim.plants.registry import is_file_plant
+    from cosim.plants.fmu_plants import fmu_paths, is_fmu_plant
     settings = dict(settings or {})
-    if isinstance(scenarios, str):
-        scenarios = [scenarios]
-    scenarios = list(scenarios or DEFAULT_SUITE)
-    for s in scenarios:
-        if s not in SCENARIOS:
-            raise ConfigurationError("compare-models", f"unknown scenario '{s}'",
-                                     variable="scenario", expected="one of: " + ", ".join(SCENARIOS))
-    for m in list(models or ()) + ([reference] if reference else []):
-        if m not in REGISTRY and not is_file_plant(m):
-            raise ConfigurationError("compare-models", f"unknown model '{m}'",
-                                     variable="models", expected="a path to an FMU or one "
-                                     "of: " + ", ".join(REGISTRY))
-    from cosim.core.master import COUPLINGS
-    if coupling is not None and coupling not in COUPLINGS:
-        raise ConfigurationError("compare-models", f"coupling {coupling!r} is unknown",
-                                 variable="coupling", expected=" or ".join(COUPLINGS))
-    # the scenarios as these runs run them (the coupling asked for)
-    scns = {s: SCENARIOS[s] if coupling is None else dataclasses.replace(
-        SCENARIOS[s], coupling=coupling) for s in scenarios}
-    plan = {}
-    for s in scenarios:
-        scn = scns[s]
-        ms = list(models) if models is not None else list(scn.models)
-        ref = reference_for(scn, ms, reference)
-        if ref not in ms:
-            ms.insert(0, ref)
-        for m in ms:  # refuse a model that cannot run the scenario before anything runs
-            check_plant(scn, m)
-        contact_ref = ref in REGISTRY and REGISTRY[ref].contact
-        phys = physical_for(scn, ref) if physical or contact_ref else None
-        plan[s] = (ref, ms, phys)
+    scns, plan = _plan(scenarios, models, reference, coupling, physical)
 
     def fmu_map(m):
         return mapping if is_fmu_plant(m) else None
@@ -401,7 +410,11 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             claims += rentsch_41(ok_runs, "plate", "full", "linear")
             claims += rentsch_41(ok_runs, "plate", "reduced", "linear-di")
         c = Comparison(report, claims, closed, wall, workers if scheduler is None else 0,
-                       tol, run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
+                       tol, provenance={"seeds": [seed], "coupling": coupling or ", ".join(
+                           sorted({scn.coupling for scn in scns.values()})),
+                                        "fmus": fmu_paths({m for _, ms, _ in plan.values()
+                                                           for m in ms})},
+                       run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
                                        for k, o in (*out_a.items(), *out_b.items())
                                        if k[1:2] != ("files",)},
                        files_s=sum(o.get("files_s", 0.0) for k, o in out_b.items()

@@ -12,12 +12,10 @@ taken at the controller's sample instants of a run of a named scenario.
 
 from __future__ import annotations
 
-import json
-import os
-
 import numpy as np
 from scipy import signal
 
+from cosim.core.artifacts import Outcome
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.scenarios import SCENARIOS, build
 from cosim.models import RENTSCH_BALL, Ball
@@ -45,8 +43,42 @@ def estimate_gain(y: np.ndarray, u: np.ndarray, T: float, prefilter: bool = True
 
 
 def identify(scenario: str = "rentsch-circle", plant: str | None = None, axis: str = "v",
-             out_dir: str = "results/identify", seed: int = 0, servo: bool = True,
-             skip: float = 2.0, prefilter: bool = True) -> dict:
+             out_dir: str | None = None, seed: int = 0, servo: bool = True,
+             skip: float = 2.0, prefilter: bool = True) -> Outcome:
+    """Estimate the double integrator's gain -c g (v axis; +c g on u) from a robot
+    scenario's closed-loop record by the filtered regression of Rentsch eq 4.35.
+
+    Parameters
+    ----------
+    scenario : str
+        A robot scenario (default rentsch-circle).
+    plant : str, optional
+        The plant (default: the scenario's own).
+    axis : {"v", "u"}
+        The axis: v (input alpha) or u (input beta).
+    out_dir : str, optional
+        Write summary.json and identify.png there at once (else :meth:`Outcome.write`;
+        the command line's default is ``results/identify``).
+    seed : int
+        The run's seed.
+    servo : bool
+        With the servo (False: the ideal actuator, linear-di only).
+    skip : float
+        Seconds of the record left out at its start (the transient).
+    prefilter : bool
+        Filter y and u before the regression (eq 4.35).
+
+    Returns
+    -------
+    Outcome
+        The summary: the gain, its standard deviation, the theory, the relative error,
+        the paper's figure.
+
+    Raises
+    ------
+    ConfigurationError
+        For a scenario that is not a robot scenario or an unknown axis.
+    """
     if scenario not in SCENARIOS or SCENARIOS[scenario].family != "robot":
         raise ConfigurationError("identify", f"scenario '{scenario}'", variable="scenario",
                                  expected="a robot scenario: " + ", ".join(
@@ -75,9 +107,14 @@ def identify(scenario: str = "rentsch-circle", plant: str | None = None, axis: s
                "gain_std": std, "theory": theory, "rel_error": gain / theory - 1.0,
                "paper": "Rentsch §4.6: -c_estim g = -0.85 (std 0.08) against -c_theory g = "
                         "-0.71 on the real plant (his units), a 20 % difference"}
-    os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
+    outcome = Outcome(summary, [lambda art: art.figure("identify.png", lambda p: _plot(
+        p, summary, gain, yf, uf, T, skip))], seeds=[seed], coupling=master.coupling.name)
+    if out_dir is not None:
+        outcome.write(out_dir)
+    return outcome
+
+
+def _plot(path, summary, gain, yf, uf, T, skip) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -89,8 +126,8 @@ def identify(scenario: str = "rentsch-circle", plant: str | None = None, axis: s
     ax.set_ylabel("[m]")
     ax.grid(True, alpha=0.3)
     ax.legend()
-    ax.set_title(f"identify {scenario} on {summary['plant']} ({axis} axis)")
+    ax.set_title(f"identify {summary['scenario']} on {summary['plant']} "
+                 f"({summary['axis']} axis)")
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "identify.png"), dpi=100)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
-    return summary

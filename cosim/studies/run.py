@@ -1,23 +1,23 @@
 """``run NAME``: one named scenario, its figures of merit next to the paper's claim.
 
-Writes DIR/trajectory.csv (time, u, v, u_ref, v_ref, the controller outputs as they
+Its outcome writes DIR/trajectory.csv (time, u, v, u_ref, v_ref, the controller outputs as they
 reach the servo after any delay, the plate angles), DIR/summary.json (the metrics of
 cosim.studies.metrics, the paper's claim, the plant) and DIR/run.png (x-y path and time plots).
 """
 
 from __future__ import annotations
 
-import json
 import math
-import os
 
 import numpy as np
 
+from cosim.core.artifacts import Outcome
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import (MU_DEFAULT, assumption_break, contact_metrics,
                                    tracking_metrics)
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result
+from cosim.plants.fmu_plants import fmu_paths
 from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, Scenario, build
 
 __all__ = ["run_scenario", "run_named", "scenario_metrics", "amplitude_ratio"]
@@ -189,13 +189,14 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     return result
 
 
-def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
-              servo: bool = True, settings: dict | None = None, plot: bool = True,
-              animate: bool = False, coupling: str | None = None,
+def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
+              seed: int = 0, servo: bool = True, settings: dict | None = None,
+              plot: bool = True, animate: bool = False, coupling: str | None = None,
               real_time: float | None = None, stop_time: float | None = None,
-              manipulations=None, live: dict | None = None) -> dict:
-    """``run NAME``: run the scenario, write trajectory.csv, summary.json, run.png and
-    (``animate``) animation.gif."""
+              manipulations=None, live: dict | None = None) -> Outcome:
+    """``run NAME``: run the scenario; its :class:`~cosim.core.artifacts.Outcome` (the
+    summary) writes trajectory.csv, summary.json, run.png (``plot``) and
+    animation.gif (``animate``), into ``out_dir`` at once where it is given."""
     bar = TickProgress(name)
     error = None
     try:
@@ -209,25 +210,30 @@ def run_named(name: str, out_dir: str, plant: str | None = None, seed: int = 0,
     finally:
         bar.close()
     scn = SCENARIOS[name]
+    coupling = coupling or scn.coupling
     summary = {"scenario": name, "description": scn.description,
                "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
-               "coupling": coupling or scn.coupling,
+               "coupling": coupling,
                "manipulations": [list(m) for m in result.manipulations],
                "status": result.status, "error": None if error is None else str(error),
                **result.metrics, "paper_claim": scn.paper_claim}
-    os.makedirs(out_dir, exist_ok=True)
-    result.to_csv(os.path.join(out_dir, "trajectory.csv"))
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
+    files = [lambda art: art.csv("trajectory.csv", result)]
     if plot:
-        _plot(os.path.join(out_dir, "run.png"), summary, result.as_dict())
+        files.append(lambda art: art.figure("run.png", lambda p: _plot(p, summary,
+                                                                         result.as_dict())))
     if animate:
         from cosim.studies.animate import animate as _animate
-        _animate(os.path.join(out_dir, "animation.gif"), {summary["plant"]: result.as_dict()},
-                 title=f"{name} on {summary['plant']}", half_sizes=_edges(scn, settings))
+        files.append(lambda art: art.figure("animation.gif", lambda p: _animate(
+            p, {summary["plant"]: result.as_dict()}, title=f"{name} on {summary['plant']}",
+            half_sizes=_edges(scn, settings))))
+    outcome = Outcome(summary, files, seeds=[seed], coupling=coupling, data=result,
+                      fmus=fmu_paths([summary["plant"]]))
+    if out_dir is not None:
+        outcome.write(out_dir)
     if error is not None:
+        error.outcome = outcome
         raise error
-    return summary
+    return outcome
 
 
 def _edges(scn, settings) -> tuple[float, float]:

@@ -8,10 +8,9 @@ was recorded so far is written before the error is re-raised.
 
 from __future__ import annotations
 
-import json
 import os
 
-
+from cosim.core.artifacts import Outcome, fmu_files
 from cosim.core.component import Component
 from cosim.core.errors import CosimError
 from cosim.studies.inputs import InputTable
@@ -20,7 +19,7 @@ from cosim.core.observers import Recorder
 from cosim.core.progress import TickProgress
 from cosim.plants import registry
 
-__all__ = ["simulate", "write_outputs", "default_start"]
+__all__ = ["simulate", "default_start"]
 
 
 class _Replay(Component):
@@ -64,12 +63,11 @@ class _Replay(Component):
         self.plant.terminate()
 
 
-def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
+def simulate(plant: str, input_path: str, stop_time: float, out_dir: str | None = None,
              settings: dict | None = None, h: float = 1e-3, seed: int = 0,
              record_every: int = 1, real_time: float | None = None,
-             start_time: float | None = None) -> dict:
-    """Replay ``input_path`` into ``plant`` from ``start_time`` to ``stop_time``; write
-    ``out_dir``.
+             start_time: float | None = None) -> Outcome:
+    """Replay ``input_path`` into ``plant`` from ``start_time`` to ``stop_time``.
 
     Parameters
     ----------
@@ -79,8 +77,8 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
         The CSV input file (cosim.studies.inputs).
     stop_time : float
         End time in s, a multiple of ``h``.
-    out_dir : str
-        Folder for trajectory.csv and summary.json.
+    out_dir : str, optional
+        Write trajectory.csv and summary.json there (also :meth:`Outcome.write`).
     settings : dict, optional
         ``--set`` style plant settings.
     h : float, optional
@@ -100,15 +98,16 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
 
     Returns
     -------
-    dict
-        The summary written to summary.json.
+    Outcome
+        The summary (summary.json's); ``outcome.data`` the record (a Result);
+        ``outcome.write(dir)`` writes trajectory.csv and summary.json.
 
     Raises
     ------
     ConfigurationError
         A bad plant, setting, stop time or input file, before any step (nothing written).
     SimulationError
-        A failure during the run, after the record so far is written.
+        A failure during the run, after the record so far is written (``exc.outcome``).
     """
     settings = dict(settings or {})
     entry = registry.entry_for(plant)
@@ -141,10 +140,15 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str,
     summary.update(_summary_of(rec, result, error))
     if "real_time" in getattr(result, "metrics", {}):
         summary["real_time"] = result.metrics["real_time"]
-    write_outputs(out_dir, rec, summary)
+    record = rec.result()
+    outcome = Outcome(summary, [lambda art: art.csv("trajectory.csv", record)], seeds=[seed],
+                      coupling=master.coupling.name, fmus=fmu_files([plant_c]), data=record)
+    if out_dir is not None:
+        outcome.write(out_dir)
     if error is not None:
+        error.outcome = outcome
         raise error
-    return summary
+    return outcome
 
 
 def default_start(component) -> float:
@@ -171,11 +175,3 @@ def _summary_of(rec: Recorder, result, error) -> dict:
         "real_time_factor": result.t_end / result.wall_s if result.wall_s > 0 else None,
         "final": last,
     }
-
-
-def write_outputs(out_dir: str, rec: Recorder, summary: dict) -> None:
-    """Write ``out_dir``/trajectory.csv (every recorded tick) and summary.json."""
-    os.makedirs(out_dir, exist_ok=True)
-    rec.result().to_csv(os.path.join(out_dir, "trajectory.csv"))
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)

@@ -41,11 +41,8 @@ import copy
 import csv
 import dataclasses
 import itertools
-import json
 import math
 import os
-import subprocess
-import sys
 import time
 import tomllib
 from dataclasses import dataclass, field
@@ -53,7 +50,9 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from cosim.core.artifacts import commit, file_sha256, versions, write_json
 from cosim.core.errors import ConfigurationError, CosimError
+from cosim.plants.fmu_plants import fmu_paths
 from cosim.studies.engine import Engine, PlantCrash, isolated, resolve_jobs
 from cosim.studies.scenarios import SERVO_KEYS as _SERVO_FIELDS
 
@@ -545,9 +544,8 @@ class SweepResult:
         if plot:
             paths += _plots(out_dir, self)
         path = os.path.join(out_dir, "summary.json")
-        with open(path, "w") as fh:
-            json.dump(_json_safe({**self.summary, "files": [os.path.basename(p) for p in
-                                                           paths + [path]]}), fh, indent=2)
+        write_json(path, {**self.summary, "files": [os.path.basename(p) for p in
+                                                   paths + [path]]})
         return paths + [path]
 
 
@@ -572,16 +570,6 @@ def _write_parquet(path, columns, rows, types) -> str:
     return path
 
 
-def _json_safe(obj):
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {str(k): _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_json_safe(v) for v in obj]
-    return obj
-
-
 def _column_types(spec: SweepSpec) -> dict:
     types = {}
     for k, values in spec.grid.items():
@@ -593,58 +581,6 @@ def _column_types(spec: SweepSpec) -> dict:
                   "error": "str", "wall_s": "float", "status_at_s": "float"})
     types.update({m: "float" for m in METRICS})
     return types
-
-
-# --- provenance -------------------------------------------------------------------------
-
-def _versions() -> dict:
-    from importlib import metadata
-    out = {"python": sys.version.split()[0]}
-    for dist in ("ballplate-cosim", "numpy", "scipy", "control", "fmpy", "exudyn", "dask",
-                 "distributed", "pyarrow", "matplotlib"):
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
-    return out
-
-
-def _commit() -> dict:
-    """The project's git commit (None outside a git checkout) and whether files differ."""
-    here = os.path.dirname(os.path.abspath(__file__))
-    try:
-        # this very file tracked there: not a copy in site-packages under some other checkout
-        mine = subprocess.run(["git", "-C", here, "ls-files", "--error-unmatch", "--",
-                               os.path.basename(__file__)], capture_output=True, timeout=10)
-        head = subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True,
-                              text=True, timeout=10)
-        if mine.returncode != 0 or head.returncode != 0:
-            return {"commit": None, "dirty": None}
-        dirty = subprocess.run(["git", "-C", here, "status", "--porcelain", "--untracked-files=no"],
-                               capture_output=True, text=True, timeout=10)
-        return {"commit": head.stdout.strip(),
-                "dirty": bool(dirty.stdout.strip()) if dirty.returncode == 0 else None}
-    except (OSError, subprocess.SubprocessError):
-        return {"commit": None, "dirty": None}
-
-
-def _fmu_hashes(models) -> dict:
-    """SHA-256 of the FMU file each FMU model runs (built here for ``fmu:NAME``)."""
-    from cosim.fmi.archive import file_sha256
-    from cosim.plants.fmu_plants import BUILT, PREFIXES, is_fmu_plant
-    out = {}
-    for m in models:
-        if not is_fmu_plant(m):
-            continue
-        prefix, sep, rest = m.partition(":")
-        target = rest if sep and prefix in PREFIXES else m
-        if target.endswith(".fmu"):
-            path = target
-        else:
-            from cosim.models.fmu.build import build
-            path = build(BUILT[target][0], PREFIXES[prefix][0]).path
-        out[m] = {"path": str(path), "sha256": file_sha256(path)}
-    return out
 
 
 # --- the sweep --------------------------------------------------------------------------
@@ -777,7 +713,8 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
         scn, settings = _point_setup(spec, p.values)
         tasks.append((scn, spec.models, spec.reference, settings, p.noise_seed,
                       spec.physical))
-    fmus = _fmu_hashes(spec.models)
+    fmus = {m: {"path": path, "sha256": file_sha256(path)}
+            for m, path in fmu_paths(spec.models).items()}
     by_point = dict(done)
     # the engine first: a scheduler that does not answer leaves earlier results alone
     # no more local workers than points: each one costs its start and imports; they
@@ -823,7 +760,7 @@ def sweep(spec, out_dir: str | None = None, *, scheduler: str | None = None, job
             "first_errors": [{"model": r["model"], "sample": r["sample"], "error": r["error"],
                               **{k: r[k] for k in spec.keys}} for r in failed[:5]],
             "tolerance_m": tol, "per_model": _statistics(spec, rows, tol),
-            "engine": info, "versions": _versions(), **_commit(), "fmus": fmus,
+            "engine": info, "versions": versions(), **commit(), "fmus": fmus,
             "wall_s": time.perf_counter() - t_start, "columns": list(columns),
             "column_types": _column_types(spec),
         }

@@ -10,16 +10,14 @@ contour where the deviation reaches the tolerance) and DIR/summary.json.
 
 from __future__ import annotations
 
-import csv
 import itertools
-import json
 import math
-import os
 import time
 
 import numpy as np
 
 from cosim.blocks.sources import Constant, Signal
+from cosim.core.artifacts import Outcome
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.studies.metrics import MU_DEFAULT, contact_metrics
 from cosim.models.motion import tick_motion
@@ -59,8 +57,41 @@ def _run_point(args):
 
 def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear", "linear-di"),
                  reference: str = "full", horizon: float = 5.0, tol: float = 1e-3,
-                 out_dir: str = "results/validity-map", jobs: int = 1, settings=None,
-                 progress: bool = True, plot: bool = True, scheduler: str | None = None) -> dict:
+                 out_dir: str | None = None, jobs: int = 1, settings=None,
+                 progress: bool = True, plot: bool = True,
+                 scheduler: str | None = None) -> Outcome:
+    """The deviation of simpler models from ``reference`` over a grid, open loop:
+    beta = A sin(2 pi f t), the ball at rest at u(0) = distance.
+
+    Parameters
+    ----------
+    amplitudes, frequencies, distances : sequence of float
+        The grid: tilt amplitudes (rad), frequencies (Hz), initial distances (m).
+    models : sequence of str
+        The kinematic plate plants to map.
+    reference : str
+        The reference plant (default full).
+    horizon, tol : float
+        The horizon (s) and the tolerance (m) of the verdict ``within_tol``.
+    out_dir : str, optional
+        Write validity.csv, summary.json and a heat map per model there at once (else
+        :meth:`Outcome.write`; the command line's default is ``results/validity-map``).
+    jobs, scheduler
+        Where the runs go (:class:`cosim.studies.engine.Engine`).
+    settings : dict, optional
+        Plant settings for every model.
+
+    Returns
+    -------
+    Outcome
+        The summary (fractions within the tolerance, counts, wall time);
+        ``outcome.data`` the rows of validity.csv.
+
+    Raises
+    ------
+    ConfigurationError
+        For a model that is not a kinematic plate plant.
+    """
     settings = dict(settings or {})
     for name in (reference, *models):
         if name not in REGISTRY or REGISTRY[name].input_kind != "kinematic":
@@ -94,11 +125,6 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
                          and rc.get("slip_at_s") is None,
                          "status": "ok" if err is None and rerr is None else "failed"})
     wall = time.perf_counter() - t0
-    os.makedirs(out_dir, exist_ok=True)
-    with open(os.path.join(out_dir, "validity.csv"), "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
     summary = {"reference": reference, "models": names[1:], "horizon_s": horizon,
                "tolerance_m": tol, "amplitudes_rad": list(amplitudes),
                "frequencies_hz": list(frequencies), "distances_m": list(distances),
@@ -109,13 +135,15 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
                "fraction_contact_holds": float(np.mean([r["contact_holds"] for r in rows
                                                         if r["model"] == names[1]]))
                if len(names) > 1 else None}
-    with open(os.path.join(out_dir, "summary.json"), "w") as fh:
-        json.dump(summary, fh, indent=2)
+    files = [lambda art: art.table("validity.csv", rows)]
     if plot:
-        for m in names[1:]:
-            _plot(os.path.join(out_dir, f"{m}.png"), m, rows, amplitudes, frequencies,
-                  distances, tol, reference, horizon)
-    return summary
+        files += [lambda art, m=m: art.figure(f"{m}.png", lambda p: _plot(
+            p, m, rows, amplitudes, frequencies, distances, tol, reference, horizon))
+            for m in names[1:]]
+    outcome = Outcome(summary, files, data=rows)
+    if out_dir is not None:
+        outcome.write(out_dir)
+    return outcome
 
 
 def _plot(path, model, rows, amps, freqs, dists, tol, reference, horizon):
