@@ -50,13 +50,12 @@ FMUs' C twins in models/fmu/common/model.h, the Exudyn plants on their own state
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 from typing import Mapping, Sequence
 
 from cosim.core.errors import ConfigurationError
 from cosim.core.settings import parse_float
 
-from .ball import Ball, G
+from .ball import Ball
 
 STATE_KEYS = ("u", "v", "u_dot", "v_dot", "omega_w")
 

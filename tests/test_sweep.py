@@ -19,6 +19,7 @@ from cosim.blocks.servo import PlateServo, ServoParams
 from cosim.cli import main
 from cosim.core.errors import ConfigurationError
 from cosim.studies import sweep as S
+from cosim.studies.sweep import point as P, spec as SP, table as T
 from cosim.studies.compare import compare_models
 from cosim.studies.sweep import METRICS, load_spec, sweep
 
@@ -181,7 +182,7 @@ def test_results_files_and_provenance(tmp_path):
     assert summary["fmus"] == {}           # no FMU among the models
     assert summary["keys"]["ball.hollow"]["redesigns_controller"] is False  # open loop
     lqr = load_spec({**LQR, "grid": {"ball.hollow": [True]}})
-    assert S._key_kinds(lqr)["ball.hollow"]["redesigns_controller"] is True  # lqr for the ball
+    assert SP.key_kinds(lqr)["ball.hollow"]["redesigns_controller"] is True  # lqr for the ball
     # a plot per swept key, and for two keys a map per model against the reference
     for name in ("ball.hollow.png", "u0.png", "map_linear.png"):
         assert (out / name).stat().st_size > 10_000, name
@@ -210,7 +211,7 @@ def test_failed_runs_are_rows_and_the_sweep_goes_on():
 def test_a_plant_that_crashes_its_process_is_a_failed_row(monkeypatch):
     spec = {**SMALL, "samples": 1, "random": {}, "grid": {"u0": [0.0, 0.05]}}
     clean = sweep(spec, progress=False)
-    real = S._run_model
+    real = P.run_model
 
     def crashing(scn, model, settings, seed):
         if model == "full" and settings["u0"] == "0.05":
@@ -218,8 +219,8 @@ def test_a_plant_that_crashes_its_process_is_a_failed_row(monkeypatch):
         return real(scn, model, settings, seed)
 
     # as an FMU or Exudyn would run: in an isolated child process
-    monkeypatch.setattr(S, "_needs_isolation", lambda model: True)
-    monkeypatch.setattr(S, "_run_model", crashing)
+    monkeypatch.setattr(P, "_needs_isolation", lambda model: True)
+    monkeypatch.setattr(P, "run_model", crashing)
     res = sweep(spec, progress=False)
     crashed, other = res.rows[2], res.rows[3]
     assert (crashed["u0"], crashed["model"], crashed["status"]) == (0.05, "full", "failed")
@@ -375,7 +376,7 @@ def test_a_sweep_on_the_cluster_gives_the_local_numbers(cluster, tmp_path):
     for got, want in zip(on_cluster, local.rows):
         for k in local.columns:
             if k != "wall_s":
-                assert got[k] == S._cell(want[k]), k     # the same bits, as written
+                assert got[k] == T.cell(want[k]), k     # the same bits, as written
     # and the library on the scheduler file, and on two local workers
     for kw in ({"scheduler": cluster["file"]}, {"jobs": 2}):
         assert _physics(sweep(SMALL, progress=False, **kw).rows) == _physics(local.rows), kw
@@ -392,7 +393,7 @@ def test_a_point_that_kills_its_worker_is_failed_after_one_retry(cluster, monkey
                                                                   tmp_path):
     spec = {**SMALL, "random": {}, "samples": 1, "grid": {"u0": [0.0, 0.05, 0.1]}}
     local = sweep(spec, progress=False)
-    real = S._point_job
+    real = S.point_job
     tries = tmp_path / "tries"
 
     def killing(task):
@@ -402,7 +403,7 @@ def test_a_point_that_kills_its_worker_is_failed_after_one_retry(cluster, monkey
             os._exit(3)          # the worker process dies, as in a plant's crash
         return real(task)
 
-    monkeypatch.setattr(S, "_point_job", killing)
+    monkeypatch.setattr(S, "point_job", killing)
     res = sweep(spec, scheduler=cluster["address"], progress=False)
     lost = [r for r in res.rows if r["u0"] == 0.05]
     assert [r["status"] for r in lost] == ["failed", "failed"]

@@ -30,7 +30,8 @@ import time
 
 from cosim.studies.engine import Isolator
 from cosim.studies.scenarios import SCENARIOS
-from cosim.studies.sweep import _run_model, sweep
+from cosim.studies.sweep import sweep
+from cosim.studies.sweep.point import run_model
 from benchmarks.performance import description
 
 PLANTS = ("full", "reduced", "linear", "linear-di", "exudyn", "fmu:reduced", "fmu:linear")
@@ -43,8 +44,8 @@ def per_run_cost(scenario: str, repeats: int) -> list[dict]:
     rows = []
     try:
         for plant in PLANTS:
-            _run_model(scn, plant, {}, 0)     # imports, FMU build: not part of a run
-            own = [_run_model(scn, plant, {}, 0)["wall_s"] for _ in range(repeats)]
+            run_model(scn, plant, {}, 0)     # imports, FMU build: not part of a run
+            own = [run_model(scn, plant, {}, 0)["wall_s"] for _ in range(repeats)]
             row = {"plant": plant, "run_s": statistics.median(own)}
             if plant.startswith(("exudyn", "fmu")):
                 iso.call(_run_model, scn, plant, {}, 0)   # start the child

@@ -18,7 +18,6 @@ from cosim.core.component import overrides
 from cosim.core.errors import ConfigurationError, CosimError, Interrupted, RunEnded, \
     SimulationError
 from cosim.core.manipulation import Schedule
-from cosim.core.observers import Recorder
 from cosim.core.pacing import Pacer
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result

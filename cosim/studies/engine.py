@@ -33,7 +33,7 @@ import tempfile
 import threading
 from typing import Any, Callable, Iterator
 
-from cosim.core.errors import ConfigurationError, CosimError, SimulationError
+from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.core.pipe import Op, RemoteError, portable, read_message, restore, write_message
 
 __all__ = ["Engine", "Isolator", "PlantCrash", "RemoteError", "isolated", "resolve_jobs"]
