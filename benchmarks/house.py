@@ -9,7 +9,10 @@ for the cycles):
 - every import cycle between modules (strongly connected parts of the import graph,
   imports inside functions counted), and the count of imports inside functions;
 - every line of ``cosim/core``, ``cosim/fmi`` and ``cosim/ssp`` that names a plate or a
-  ball (the project's own name ``ballplate-cosim`` aside).
+  ball (the project's own name ``ballplate-cosim`` aside);
+- the pairs of places in ``cosim/``, ``models/`` and ``controllers/`` that share six or
+  more consecutive lines of code (blank lines, comments and lines of brackets alone not
+  counted; at most 15 such pairs).
 
 Exit 0 when every limit holds, 1 otherwise (the report says which). It reads the code
 with :mod:`ast`; nothing is imported.
@@ -26,10 +29,13 @@ import sys
 import tokenize
 from pathlib import Path
 
-__all__ = ["long_functions", "long_modules", "import_cycles", "plate_words", "main"]
+__all__ = ["long_functions", "long_modules", "import_cycles", "plate_words", "repeated",
+           "main"]
 
 ROOT = Path(__file__).resolve().parents[1]
 MAX_FUNCTION, MAX_MODULE = 80, 600
+#: lines a repeated place shares at least, and the pairs of such places allowed
+REPEAT_LINES, MAX_REPEATS = 6, 15
 PLATE = re.compile(r"plate|ball", re.IGNORECASE)
 OWN_NAME = re.compile(r"ballplate-cosim|ballplate_cosim")
 
@@ -186,6 +192,46 @@ def plate_words() -> list[tuple[str, int, str]]:
     return found
 
 
+def _code(path: Path) -> list[tuple[int, str]]:
+    """(line number, text without indentation) of the lines of code worth comparing."""
+    out = []
+    for i, line in enumerate(path.read_text().splitlines(), 1):
+        text = line.strip()
+        if not text or text.startswith("#") or not any(ch.isalnum() for ch in text):
+            continue
+        out.append((i, text))
+    return out
+
+
+def repeated(n: int = REPEAT_LINES) -> list[tuple[str, int, str, int, int]]:
+    """The pairs of places sharing ``n`` or more consecutive lines of code:
+    (path a, line a, path b, line b, lines shared), the longest first."""
+    paths = [p for pkg in ("cosim", "models", "controllers") for p in _modules(pkg)]
+    codes = {p: _code(p) for p in paths}
+    seen: dict[tuple, list] = {}
+    for p, code in codes.items():
+        for j in range(len(code) - n + 1):
+            seen.setdefault(tuple(t for _, t in code[j:j + n]), []).append((p, j))
+    runs: dict[tuple, int] = {}  # (a, ja, b, jb) at a run's start -> windows in the run
+    for places in seen.values():
+        for x in range(len(places)):
+            for y in range(x + 1, len(places)):
+                (a, ja), (b, jb) = places[x], places[y]
+                if a == b and abs(ja - jb) < n:
+                    continue  # a window that overlaps itself
+                runs[(a, ja, b, jb)] = 1
+    out = []
+    for (a, ja, b, jb) in sorted(runs):
+        if (a, ja - 1, b, jb - 1) in runs:
+            continue  # inside a longer run
+        k = 1
+        while (a, ja + k, b, jb + k) in runs:
+            k += 1
+        out.append((str(a.relative_to(ROOT)), codes[a][ja][0], str(b.relative_to(ROOT)),
+                    codes[b][jb][0], k + n - 1))
+    return sorted(out, key=lambda r: -r[4])
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks.house",
                                  description=__doc__.split("\n\n")[1])
@@ -207,11 +253,18 @@ def main(argv=None) -> int:
     print(f"lines naming a plate or a ball in cosim/core, cosim/fmi, cosim/ssp: {len(plate)}")
     for path, i, line in plate:
         print(f"  {path}:{i}: {line[:90]}")
+    twice = repeated()
+    print(f"pairs of places sharing {REPEAT_LINES}+ lines of code: {len(twice)} "
+          f"(at most {MAX_REPEATS})")
+    for a, la, b, lb, k in twice:
+        print(f"  {a}:{la} = {b}:{lb} ({k} lines)")
     if args.json is not None:
         args.json.write_text(json.dumps({
             "long_functions": functions, "long_modules": modules, "import_cycles": cycles,
-            "imports_inside_functions": inside, "plate_words": plate}, indent=1))
-    return 0 if not (functions or modules or cycles or plate) else 1
+            "imports_inside_functions": inside, "plate_words": plate,
+            "repeated": twice}, indent=1))
+    return 0 if not (functions or modules or cycles or plate
+                     or len(twice) > MAX_REPEATS) else 1
 
 
 if __name__ == "__main__":

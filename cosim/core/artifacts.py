@@ -204,6 +204,17 @@ class Outcome(dict):
         self.data = data
         self._provenance = {"seeds": seeds, "coupling": coupling, "fmus": fmus}
 
+    def finish(self, out_dir=None, error: BaseException | None = None) -> "Outcome":
+        """The end of a study: written into ``out_dir`` where it is given; ``error``
+        (the run's failure) raised carrying this outcome as ``error.outcome``, where
+        there is one; else this outcome returned."""
+        if out_dir is not None:
+            self.write(out_dir)
+        if error is not None:
+            error.outcome = self
+            raise error
+        return self
+
     def write(self, out_dir) -> list[str]:
         """Write the files and ``summary.json`` into ``out_dir``; returns their paths."""
         art = Artifacts(out_dir)

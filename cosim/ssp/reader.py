@@ -22,100 +22,17 @@ import math
 import os
 import re
 import zipfile
-from dataclasses import dataclass, field
 
 from cosim.core.connection import Linear, Mapping, apply_chain
-from cosim.core.errors import ConfigurationError
+from cosim.ssp.structure import (CONNECTOR_TYPES, OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE,
+                                 SSD_NAME, ComponentDef, Connector, Link, SSPError, System,
+                                 ssp_kind)
 
 __all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "ssp_kind", "OSP_TYPE",
            "OUR_TYPE", "OUR_NS", "OSP_NS", "SSD_NAME"]
 
-SSD_NAME = "SystemStructure.ssd"
-#: the annotation libcosim reads (base step, step size hints)
-OSP_TYPE = "com.opensimulationplatform"
-OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
-#: our own annotation: the coupling a system was exported with
-OUR_TYPE = "org.ballplate-cosim"
-OUR_NS = "urn:ballplate-cosim:ssp:1"
-
 _SSP_NS = re.compile(r"^http://ssp-standard\.org/SSP[12]/(SystemStructure\w+)$")
-#: connector types of SSP 2.0 that are one SSP 1.0 kind here
-_TYPES = {"Real": "Real", "Float64": "Real", "Float32": "Real", "Integer": "Integer",
-          "Int8": "Integer", "Int16": "Integer", "Int32": "Integer", "Int64": "Integer",
-          "UInt8": "Integer", "UInt16": "Integer", "UInt32": "Integer",
-          "UInt64": "Integer", "Boolean": "Boolean", "String": "String",
-          "Enumeration": "Enumeration", "Binary": "Binary"}
 _FMU_TYPES = ("application/x-fmu-sharedlibrary", None)
-
-
-def ssp_kind(fmi_type: str) -> str:
-    """The SSP 1.0 connector kind of an FMU variable's type (FMI 2 or 3 names)."""
-    return _TYPES.get(fmi_type, "Integer" if "Int" in fmi_type else fmi_type)
-
-
-class SSPError(ConfigurationError):
-    """An SSP refused before any step: names the file and the element."""
-
-    def __init__(self, file: str, element: str, message: str, expected: str | None = None):
-        super().__init__(os.path.basename(str(file)) or str(file), message,
-                         variable=element, expected=expected)
-        self.file, self.element = file, element
-        text = f"SSP '{file}', {element}: {message}"
-        self.args = (text + (f" (expected {expected})" if expected else ""),)
-
-    def __str__(self) -> str:
-        return self.args[0]
-
-
-@dataclass
-class Connector:
-    name: str
-    kind: str            # input, output, parameter, calculatedParameter, inout
-    type: str | None     # Real, Integer, Boolean, String, Enumeration, Binary; None: the FMU's
-    unit: str | None = None
-
-
-@dataclass
-class ComponentDef:
-    """One FMU of the system, by its path in the hierarchy."""
-    name: str                     # "comp" or "sub/comp"
-    source: str                   # the FMU's file on disk
-    connectors: dict[str, Connector]
-    kind: str | None = None       # CoSimulation or ModelExchange (SSP "implementation")
-    step_hint: float | None = None  # osp:StepSizeHint
-    parameters: dict = field(default_factory=dict)  # connector/variable -> value
-
-
-@dataclass
-class Link:
-    """What feeds one input: a component's output (``src`` "comp.connector"), or a
-    top-level connector (``src`` its name, ``external`` True); the modifiers are the
-    transformations and unit conversions along the way, in order."""
-    dst: str
-    src: str
-    modifiers: list
-    external: bool = False
-    element: str = ""  # the connection, for messages
-
-
-@dataclass
-class System:
-    """A flattened SSP system, as :func:`read_ssp` returns it."""
-    file: str
-    name: str
-    components: dict[str, ComponentDef]
-    links: list[Link]
-    connectors: dict[str, Connector]   # the top-level system's own
-    start: float = 0.0
-    stop: float | None = None
-    base_step: float | None = None      # osp:FixedStepAlgorithm baseStepSize
-    coupling: str | None = None         # our own annotation
-    osp: bool = False                   # the OSP algorithm annotation is present
-    top_values: dict = field(default_factory=dict)  # top-level parameter connector -> value
-    # top-level parameter connector -> [(component, connector, modifiers)] it feeds
-    top_parameters: dict = field(default_factory=dict)
-    # top-level output connector -> ("component.connector" feeding it, modifiers)
-    outputs: dict = field(default_factory=dict)
 
 
 # --- XML helpers ---------------------------------------------------------------------------
@@ -260,11 +177,11 @@ def _connectors(el, file, where: str) -> dict[str, Connector]:
             tag = _local(t)
             if tag in ("Annotations", "ConnectorGeometry", "Dimension"):
                 continue
-            if tag not in _TYPES:
+            if tag not in CONNECTOR_TYPES:
                 raise SSPError(file, element, f"type element {tag} is not supported",
                                expected="Real, Integer, Boolean, String, Enumeration or "
                                "Binary")
-            typ, unit = _TYPES[tag], t.get("unit")
+            typ, unit = CONNECTOR_TYPES[tag], t.get("unit")
         if name in out:
             raise SSPError(file, element, "declared twice", expected="unique connector names")
         out[name] = Connector(name, kind, typ, unit)
@@ -274,9 +191,9 @@ def _connectors(el, file, where: str) -> dict[str, Connector]:
 def _value(p, file, element):
     for t in _kids(p):
         tag = _local(t)
-        if tag not in _TYPES:
+        if tag not in CONNECTOR_TYPES:
             continue
-        kind, text = _TYPES[tag], t.get("value")
+        kind, text = CONNECTOR_TYPES[tag], t.get("value")
         if kind == "Real":
             if text in ("INF", "-INF"):  # xs:double's infinities (a limit left open)
                 return float(text.lower()), t.get("unit")

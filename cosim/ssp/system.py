@@ -263,9 +263,4 @@ def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
     outcome = Outcome(summary, [lambda art: art.csv("trajectory.csv", result)],
                       coupling=master.coupling.name, data=result,
                       fmus={n: c.source for n, c in system.components.items()})
-    if out_dir is not None:
-        outcome.write(out_dir)
-    if error is not None:
-        error.outcome = outcome
-        raise error
-    return outcome
+    return outcome.finish(out_dir, error)

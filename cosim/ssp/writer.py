@@ -113,18 +113,50 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
     ConfigurationError
         Naming the component or connection SSP cannot hold (see the module's docstring).
     """
-    from lxml import etree
-    h = master.h
-    ssd, ssc, ssv = (f"{{{SSD_NS}}}", f"{{{SSC_NS}}}", f"{{{SSV_NS}}}")
-    nsmap = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS, "bpc": OUR_NS}
-    root = etree.Element(ssd + "SystemStructureDescription", nsmap=nsmap, name=name,
-                         version="1.0", generationTool="ballplate-cosim")
-    system = etree.SubElement(root, ssd + "System", name=name)
-    elements = etree.SubElement(system, ssd + "Elements")
-    files: dict[str, bytes] = {}
-    sources: dict[str, str] = {}   # FMU path -> its name in the archive
-    var_of = {}                    # (component, port) -> FMU variable
+    w = _Writer(master, name)
     for cname, c in master.components.items():
+        w.component(cname, c)
+    w.connections()
+    w.experiment(start_time, stop_time)
+    return w.archive(path)
+
+
+class _Writer:
+    """The SSD of one master, element by element, and the archive's other files."""
+
+    def __init__(self, master, name: str):
+        from lxml import etree
+        self.etree, self.master, self.h = etree, master, master.h
+        self.ssd, self.ssc, self.ssv = (f"{{{SSD_NS}}}", f"{{{SSC_NS}}}", f"{{{SSV_NS}}}")
+        nsmap = {"ssd": SSD_NS, "ssc": SSC_NS, "ssv": SSV_NS, "osp": OSP_NS, "bpc": OUR_NS}
+        self.root = etree.Element(self.ssd + "SystemStructureDescription", nsmap=nsmap,
+                                  name=name, version="1.0", generationTool="ballplate-cosim")
+        self.system = etree.SubElement(self.root, self.ssd + "System", name=name)
+        self.elements = etree.SubElement(self.system, self.ssd + "Elements")
+        self.files: dict[str, bytes] = {}
+        self.sources: dict[str, str] = {}   # FMU path -> its name in the archive
+        self.var_of = {}                    # (component, port) -> FMU variable
+        # an Enumeration connector only where it is connected: libcosim (0.0.6) fails
+        # to load an SSD with one, so the unconnected stay out
+        conns = master.connections
+        self.connected = {(cn.src.name, cn.src.outputs[cn.src_port]) for cn in conns}
+        self.connected |= {(cn.dst.name, cn.dst.inputs[cn.dst_port]) for cn in conns}
+
+    def _source(self, f) -> str:
+        """The FMU's name in the archive (each file once)."""
+        src = os.path.abspath(f.path)
+        if src not in self.sources:
+            base, n = os.path.basename(src), 1
+            while f"resources/{base}" in self.files:
+                n += 1
+                base = f"{n}_{os.path.basename(src)}"
+            with open(src, "rb") as fh:
+                self.files[f"resources/{base}"] = fh.read()
+            self.sources[src] = f"resources/{base}"
+        return self.sources[src]
+
+    def component(self, cname: str, c) -> None:
+        etree, ssd, ssc = self.etree, self.ssd, self.ssc
         f = fmu_of(c)
         if f is None:
             raise ConfigurationError(cname, f"is a {type(c).__name__}, not an FMU: an SSP "
@@ -137,36 +169,24 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
                 raise ConfigurationError(cname, f"port '{port}' is an element of the array "
                                          f"'{var.name}', which SSP 1.0 cannot connect",
                                          variable=port, expected="scalar ports")
-            var_of[cname, port] = var
-        src = os.path.abspath(f.path)
-        if src not in sources:
-            base, n = os.path.basename(src), 1
-            while f"resources/{base}" in files:
-                n += 1
-                base = f"{n}_{os.path.basename(src)}"
-            with open(src, "rb") as fh:
-                files[f"resources/{base}"] = fh.read()
-            sources[src] = f"resources/{base}"
-        kw = {"name": cname, "type": "application/x-fmu-sharedlibrary", "source": sources[src]}
+            self.var_of[cname, port] = var
+        kw = {"name": cname, "type": "application/x-fmu-sharedlibrary",
+              "source": self._source(f)}
         if f.kind == "ModelExchange":
             kw["implementation"] = "ModelExchange"
-        comp = etree.SubElement(elements, ssd + "Component", **kw)
+        comp = etree.SubElement(self.elements, ssd + "Component", **kw)
         conns = etree.SubElement(comp, ssd + "Connectors")
         settings = list(f._settings)
-        extra = f.on_setup(h) if f.on_setup is not None else {}
+        extra = f.on_setup(self.h) if f.on_setup is not None else {}
         values = [(var, val) for var, val in settings if var.name not in extra]
         values += [(f.file.variables[n], v) for n, v in extra.items()]
         # a value the FMU starts with anyway stays out: libcosim (0.0.6) cannot read the
         # INF of an open limit, and the archive says only what differs
         values = [(var, val) for var, val in values if not _is_start(var, val)]
-        # an Enumeration connector only where it is connected: libcosim (0.0.6) fails
-        # to load an SSD with one, so the unconnected stay out
-        connected = {(cn.src.name, cn.src.outputs[cn.src_port]) for cn in master.connections}
-        connected |= {(cn.dst.name, cn.dst.inputs[cn.dst_port]) for cn in master.connections}
         declared = [(var, kind) for kind, vars_, names in (
             ("input", ports.in_vars, f.inputs), ("output", ports.out_vars, f.outputs))
             for var, port in zip(vars_, names)
-            if _ssp_type(var) != "Enumeration" or (cname, port) in connected]
+            if _ssp_type(var) != "Enumeration" or (cname, port) in self.connected]
         declared += [(var, "parameter") for var, _ in values
                      if var.causality in ("parameter", "structuralParameter")]
         for var, kind in declared:
@@ -175,67 +195,84 @@ def to_ssp(master, path, *, stop_time: float | None = None, start_time: float = 
             if _ssp_type(var) == "Enumeration":  # SSP names the enumeration type
                 typ.set("name", getattr(var.declaredType, "name", None) or var.name)
         if values:
-            ssv_name = f"resources/{cname.replace('/', '_')}.ssv"
-            pset = etree.Element(ssv + "ParameterSet", nsmap={"ssv": SSV_NS}, version="1.0",
-                                 name=cname)
-            params = etree.SubElement(pset, ssv + "Parameters")
-            for var, val in values:
-                typ = _ssp_type(var)
-                p = etree.SubElement(params, ssv + "Parameter", name=var.name)
-                etree.SubElement(p, ssv + typ, value=_text(val, typ))
-            files[ssv_name] = etree.tostring(pset, xml_declaration=True, encoding="UTF-8",
-                                             pretty_print=True)
-            pb = etree.SubElement(etree.SubElement(comp, ssd + "ParameterBindings"),
-                                  ssd + "ParameterBinding", source=ssv_name)
-            pb.set("type", "application/x-ssp-parameter-set")
-        if master.period[cname] != 1:
+            self._parameters(comp, cname, values)
+        if self.master.period[cname] != 1:
             ann = etree.SubElement(etree.SubElement(comp, ssd + "Annotations"),
                                    ssc + "Annotation", type=OSP_TYPE)
             etree.SubElement(ann, f"{{{OSP_NS}}}StepSizeHint",
-                             value=repr(master.period[cname] * h))
-    connections = etree.SubElement(system, ssd + "Connections")
-    for conn in master.connections:
-        s, d = conn.src.name, conn.dst.name
-        sp, dp = conn.src.outputs[conn.src_port], conn.dst.inputs[conn.dst_port]
-        label = f"{s}.{sp} -> {d}.{dp}"
-        if conn.delay:
-            raise ConfigurationError(d, f"the connection {label} has a delay of "
-                                     f"{conn.delay * h:g} s, which SSP cannot hold",
-                                     variable=label, expected="connections without delay")
-        sv, dv = var_of[s, sp], var_of[d, dp]
-        factor, offset, table = _modifiers(conn, label)
-        el = etree.SubElement(connections, ssd + "Connection", startElement=s,
-                              startConnector=sv.name, endElement=d, endConnector=dv.name)
-        if factor != 1.0 or offset != 0.0:
-            etree.SubElement(el, ssc + "LinearTransformation", factor=repr(factor),
-                             offset=repr(offset))
-        elif table is not None:
-            typ = _ssp_type(dv)
-            kind = "Boolean" if typ == "Boolean" else "Integer"
-            t = etree.SubElement(el, ssc + f"{kind}MappingTransformation")
-            for a, b in table.items():
-                etree.SubElement(t, ssc + "MapEntry", source=_text(a, kind),
-                                 target=_text(b, kind))
-    if not len(connections):
-        system.remove(connections)
-    exp = etree.SubElement(root, ssd + "DefaultExperiment", startTime=repr(float(start_time)))
-    if stop_time is not None:
-        exp.set("stopTime", repr(float(stop_time)))
-    anns = etree.SubElement(exp, ssd + "Annotations")
-    osp = etree.SubElement(anns, ssc + "Annotation", type=OSP_TYPE)
-    alg = etree.SubElement(osp, f"{{{OSP_NS}}}Algorithm")
-    etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(h))
-    ours = etree.SubElement(anns, ssc + "Annotation", type=OUR_TYPE)
-    etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=master.coupling.name)
-    files[SSD_NAME] = etree.tostring(root, xml_declaration=True, encoding="UTF-8",
-                                     pretty_print=True)
-    path = str(path)
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    tmp = path + ".part"
-    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-        for n in sorted(files, key=lambda n: (n != SSD_NAME, n)):
-            info = zipfile.ZipInfo(n, date_time=(1980, 1, 1, 0, 0, 0))  # same bytes each time
-            info.compress_type = zipfile.ZIP_DEFLATED
-            zf.writestr(info, files[n])
-    os.replace(tmp, path)
-    return path
+                             value=repr(self.master.period[cname] * self.h))
+
+    def _parameters(self, comp, cname: str, values) -> None:
+        """The component's settings as an .ssv file, bound to it."""
+        etree, ssv = self.etree, self.ssv
+        ssv_name = f"resources/{cname.replace('/', '_')}.ssv"
+        pset = etree.Element(ssv + "ParameterSet", nsmap={"ssv": SSV_NS}, version="1.0",
+                             name=cname)
+        params = etree.SubElement(pset, ssv + "Parameters")
+        for var, val in values:
+            typ = _ssp_type(var)
+            p = etree.SubElement(params, ssv + "Parameter", name=var.name)
+            etree.SubElement(p, ssv + typ, value=_text(val, typ))
+        self.files[ssv_name] = etree.tostring(pset, xml_declaration=True, encoding="UTF-8",
+                                              pretty_print=True)
+        pb = etree.SubElement(etree.SubElement(comp, self.ssd + "ParameterBindings"),
+                              self.ssd + "ParameterBinding", source=ssv_name)
+        pb.set("type", "application/x-ssp-parameter-set")
+
+    def connections(self) -> None:
+        etree, ssd, ssc = self.etree, self.ssd, self.ssc
+        connections = etree.SubElement(self.system, ssd + "Connections")
+        for conn in self.master.connections:
+            s, d = conn.src.name, conn.dst.name
+            sp, dp = conn.src.outputs[conn.src_port], conn.dst.inputs[conn.dst_port]
+            label = f"{s}.{sp} -> {d}.{dp}"
+            if conn.delay:
+                raise ConfigurationError(d, f"the connection {label} has a delay of "
+                                         f"{conn.delay * self.h:g} s, which SSP cannot hold",
+                                         variable=label, expected="connections without delay")
+            sv, dv = self.var_of[s, sp], self.var_of[d, dp]
+            factor, offset, table = _modifiers(conn, label)
+            el = etree.SubElement(connections, ssd + "Connection", startElement=s,
+                                  startConnector=sv.name, endElement=d, endConnector=dv.name)
+            if factor != 1.0 or offset != 0.0:
+                etree.SubElement(el, ssc + "LinearTransformation", factor=repr(factor),
+                                 offset=repr(offset))
+            elif table is not None:
+                typ = _ssp_type(dv)
+                kind = "Boolean" if typ == "Boolean" else "Integer"
+                t = etree.SubElement(el, ssc + f"{kind}MappingTransformation")
+                for a, b in table.items():
+                    etree.SubElement(t, ssc + "MapEntry", source=_text(a, kind),
+                                     target=_text(b, kind))
+        if not len(connections):
+            self.system.remove(connections)
+
+    def experiment(self, start_time: float, stop_time: float | None) -> None:
+        """The DefaultExperiment, with the OSP base step and our coupling."""
+        etree, ssd, ssc = self.etree, self.ssd, self.ssc
+        exp = etree.SubElement(self.root, ssd + "DefaultExperiment",
+                               startTime=repr(float(start_time)))
+        if stop_time is not None:
+            exp.set("stopTime", repr(float(stop_time)))
+        anns = etree.SubElement(exp, ssd + "Annotations")
+        osp = etree.SubElement(anns, ssc + "Annotation", type=OSP_TYPE)
+        alg = etree.SubElement(osp, f"{{{OSP_NS}}}Algorithm")
+        etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(self.h))
+        ours = etree.SubElement(anns, ssc + "Annotation", type=OUR_TYPE)
+        etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=self.master.coupling.name)
+
+    def archive(self, path) -> str:
+        """The SSD and the files as one zip, the same bytes each time; returns the path."""
+        files = dict(self.files)
+        files[SSD_NAME] = self.etree.tostring(self.root, xml_declaration=True,
+                                              encoding="UTF-8", pretty_print=True)
+        path = str(path)
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        tmp = path + ".part"
+        with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+            for n in sorted(files, key=lambda n: (n != SSD_NAME, n)):
+                info = zipfile.ZipInfo(n, date_time=(1980, 1, 1, 0, 0, 0))  # same bytes
+                info.compress_type = zipfile.ZIP_DEFLATED
+                zf.writestr(info, files[n])
+        os.replace(tmp, path)
+        return path

@@ -109,9 +109,7 @@ def identify(scenario: str = "rentsch-circle", plant: str | None = None, axis: s
                         "-0.71 on the real plant (his units), a 20 % difference"}
     outcome = Outcome(summary, [lambda art: art.figure("identify.png", lambda p: _plot(
         p, summary, gain, yf, uf, T, skip))], seeds=[seed], coupling=master.coupling.name)
-    if out_dir is not None:
-        outcome.write(out_dir)
-    return outcome
+    return outcome.finish(out_dir)
 
 
 def _plot(path, summary, gain, yf, uf, T, skip) -> None:

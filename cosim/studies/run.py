@@ -228,12 +228,7 @@ def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
             half_sizes=_edges(scn, settings))))
     outcome = Outcome(summary, files, seeds=[seed], coupling=coupling, data=result,
                       fmus=fmu_paths([summary["plant"]]))
-    if out_dir is not None:
-        outcome.write(out_dir)
-    if error is not None:
-        error.outcome = outcome
-        raise error
-    return outcome
+    return outcome.finish(out_dir, error)
 
 
 def _edges(scn, settings) -> tuple[float, float]:

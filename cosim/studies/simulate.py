@@ -143,12 +143,7 @@ def simulate(plant: str, input_path: str, stop_time: float, out_dir: str | None 
     record = rec.result()
     outcome = Outcome(summary, [lambda art: art.csv("trajectory.csv", record)], seeds=[seed],
                       coupling=master.coupling.name, fmus=fmu_files([plant_c]), data=record)
-    if out_dir is not None:
-        outcome.write(out_dir)
-    if error is not None:
-        error.outcome = outcome
-        raise error
-    return outcome
+    return outcome.finish(out_dir, error)
 
 
 def default_start(component) -> float:

@@ -141,9 +141,7 @@ def validity_map(amplitudes, frequencies, distances, models=("reduced", "linear"
             p, m, rows, amplitudes, frequencies, distances, tol, reference, horizon))
             for m in names[1:]]
     outcome = Outcome(summary, files, data=rows)
-    if out_dir is not None:
-        outcome.write(out_dir)
-    return outcome
+    return outcome.finish(out_dir)
 
 
 def _plot(path, model, rows, amps, freqs, dists, tol, reference, horizon):
