@@ -11,7 +11,8 @@ from cosim.studies.compare import DEFAULT_SUITE, compare_models
 from cosim.studies.run import run_scenario
 from cosim.controllers import lqr_axis
 from cosim.models import Ball
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 
 HOLLOW = Ball(m=0.01, r=0.02, hollow=True)
 

@@ -467,6 +467,7 @@ def test_scenarios_agree_with_exudyn_while_in_contact(scenario, monkeypatch):
 
     from cosim.plants.registry import REGISTRY, PlantEntry
     from cosim.studies import scenarios as S
+    from cosim.studies.systems import build
 
     def factory(settings, name="plant", initial_inputs=None):
         return make_exudyn_contact_plant(settings, name=name, initial_inputs=initial_inputs)
@@ -475,7 +476,7 @@ def test_scenarios_agree_with_exudyn_while_in_contact(scenario, monkeypatch):
     scn = S.SCENARIOS[scenario]
     out = {}
     for plant in ("exudyn", "exudyn-contact"):
-        m, rec = S.build(scn, plant=plant)
+        m, rec = build(scn, plant=plant)
         res = m.run(scn.stop_time)
         assert res.error is None
         out[plant] = (rec.column("u"), rec.column("v"), m.components["plant"])

@@ -127,7 +127,8 @@ def test_open_loop_remainder_is_the_integrators_second_order_error():
     170 rad/s^2 with the ball 0.6 m from the pivot). With the plate jumps carried, what
     is left between the multibody and the analytic plant is generalized-alpha's O(h_s^2)
     truncation error: halving the solver step divides it by four."""
-    from cosim.studies.scenarios import SCENARIOS, build
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build
 
     def run(plant, settings=None):
         m, rec = build(SCENARIOS["plate-step"], plant, settings)

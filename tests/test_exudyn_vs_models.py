@@ -2,7 +2,8 @@
 
 import numpy as np
 
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 
 
 UNBOUNDED = {"plate.half_u": float("inf"), "plate.half_v": float("inf")}

@@ -54,7 +54,8 @@ def replay():
     steps per tick for the multibody plant."""
     pytest.importorskip("exudyn")
     from cosim.plants import registry
-    from cosim.studies.scenarios import SCENARIOS, build
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build
     scn = SCENARIOS["ker-test1"]
     m, rec = build(scn, "exudyn-ker")
     m.run(1.0)

@@ -14,7 +14,8 @@ from cosim.core.errors import ConfigurationError
 from cosim.studies.metrics import tracking_metrics
 from cosim.models import Ball
 from cosim.studies.run import run_named
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 
 HOLLOW = Ball(m=0.01, r=0.02, hollow=True)
 

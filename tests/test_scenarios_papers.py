@@ -7,7 +7,8 @@ import pytest
 
 from cosim.core.errors import ConfigurationError
 from cosim.studies.run import run_named
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 
 ROBOT = [n for n, s in SCENARIOS.items() if s.family == "robot"]
 

@@ -662,7 +662,8 @@ def test_compare_models_and_run_take_the_coupling():
 
 
 def test_a_second_run_with_an_ssp_plant_starts_afresh_and_gives_the_same_bits(plant_ssp):
-    from cosim.studies.scenarios import SCENARIOS, build
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build
     m, _ = build(SCENARIOS["lqr-step"], plant_ssp)
     a = m.run(1.0, record=["plant.u", "plant.F_n"])
     b = m.run(1.0, record=["plant.u", "plant.F_n"])

@@ -109,7 +109,8 @@ def test_open_loop_scenarios_and_fidelity_motion_use_the_rule():
     """The §4.1 scenarios' plate source and the fidelity benchmark's sines hand the plant
     the quadratic of the rule: each tick starts on the angle the last one ended on."""
     from benchmarks.fidelity.run import plate_motion
-    from cosim.studies.scenarios import SCENARIOS, build
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build
 
     m, _ = build(SCENARIOS["plate-wave"], "full")
     r = m.run(0.3, record=["plate.angle", "plate.rate", "plate.acc"])

@@ -21,7 +21,8 @@ from cosim.core.master import Master
 from cosim.core.observers import Recorder
 from cosim.plants import registry
 from cosim.plants.registry import REGISTRY
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 from benchmarks.performance import description
 
 A, W = 0.05, 2 * math.pi * 0.5

@@ -48,11 +48,11 @@ def per_run_cost(scenario: str, repeats: int) -> list[dict]:
             own = [run_model(scn, plant, {}, 0)["wall_s"] for _ in range(repeats)]
             row = {"plant": plant, "run_s": statistics.median(own)}
             if plant.startswith(("exudyn", "fmu")):
-                iso.call(_run_model, scn, plant, {}, 0)   # start the child
+                iso.call(run_model, scn, plant, {}, 0)   # start the child
                 t = []
                 for _ in range(repeats):
                     t0 = time.perf_counter()
-                    iso.call(_run_model, scn, plant, {}, 0)
+                    iso.call(run_model, scn, plant, {}, 0)
                     t.append(time.perf_counter() - t0)
                 row["isolated_s"] = statistics.median(t)
             rows.append(row)

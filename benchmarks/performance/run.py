@@ -48,7 +48,8 @@ import time
 from benchmarks.performance.bench_fmu import bare_fmpy
 from benchmarks.performance.bench_plants import in_master as plant_in_master
 from cosim.plants.registry import REGISTRY
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 from benchmarks.performance import description
 
 H = 1e-3

@@ -98,11 +98,11 @@ def replay_case(scenario, model: str, motion: dict, settings=None,
     from cosim.blocks.sources import Replay
     from cosim.core.master import Master
     from cosim.plants import registry
-    from cosim.studies.scenarios import _settings
+    from cosim.studies.systems import plant_settings
     t0 = time.perf_counter()
     scn = _scenario(scenario, None)
     m = Master(coupling=scn.coupling)
-    p = m.add(registry.plant(model, _settings(scn, model, settings), mapping=mapping))
+    p = m.add(registry.plant(model, plant_settings(scn, model, settings), mapping=mapping))
     missing = [s for s in p.inputs if s not in motion]
     if missing:
         raise ConfigurationError(model, f"the recorded motion has no '{missing[0]}'",

@@ -29,7 +29,8 @@ from cosim.studies import deviation as D
 from cosim.studies.cases import refined_settings, replay_case, run_case
 from cosim.studies.claims import rentsch_41
 from cosim.studies.engine import Engine, resolve_jobs
-from cosim.studies.scenarios import SCENARIOS, check_plant
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import check_plant
 
 __all__ = ["compare_models", "Comparison", "DEFAULT_SUITE", "DEFAULT_MODELS",
            "reference_for", "physical_for", "second_round", "scenario_block", "run_job",

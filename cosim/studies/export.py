@@ -1,6 +1,6 @@
 """``ssp export``: a named scenario's closed loop written as an SSP archive.
 
-The scenario's master is built as :func:`cosim.studies.scenarios.build` builds it for a
+The scenario's master is built as :func:`cosim.studies.systems.build` builds it for a
 run; then each of the seeds' Python blocks is replaced by its C twin, built as an FMU by
 :mod:`cosim.models.fmu.build` from ``models/fmu`` (:func:`fmu_loop`): the reference source
 (``ref_step``, ``ref_sine``, ``ref_circle``), the LQR state feedback
@@ -18,7 +18,7 @@ from cosim.controllers.state_feedback import StateFeedback
 from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
 from cosim.ssp.writer import fmu_of, to_ssp
-from cosim.studies import scenarios
+from cosim.studies import scenarios, systems
 
 __all__ = ["export_scenario", "fmu_loop"]
 
@@ -74,7 +74,7 @@ def fmu_loop(name: str, plant: str | None = None, settings: dict | None = None,
                                  variable="scenario",
                                  expected="one of: " + ", ".join(scenarios.SCENARIOS))
     scn = scenarios.SCENARIOS[name]
-    built, _ = scenarios.build(scn, plant, settings, h=h, seed=seed)
+    built, _ = systems.build(scn, plant, settings, h=h, seed=seed)
     m = Master(h=built.h, seed=seed, coupling=built.coupling)
     for cname, c in built.components.items():
         m.add(_twin(c, scn, built.h, version), period=built.period[cname] * built.h)

@@ -17,7 +17,8 @@ from scipy import signal
 
 from cosim.core.artifacts import Outcome
 from cosim.core.errors import ConfigurationError, CosimError
-from cosim.studies.scenarios import SCENARIOS, build
+from cosim.studies.scenarios import SCENARIOS
+from cosim.studies.systems import build
 from cosim.models import RENTSCH_BALL, Ball
 
 

@@ -18,7 +18,8 @@ from cosim.studies.metrics import (MU_DEFAULT, assumption_break, contact_metrics
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result
 from cosim.plants.fmu_plants import fmu_paths
-from cosim.studies.scenarios import ANGLE_LIMIT, SCENARIOS, Scenario, build
+from cosim.studies.scenarios import SCENARIOS, Scenario
+from cosim.studies.systems import ANGLE_LIMIT, build
 
 __all__ = ["run_scenario", "run_named", "scenario_metrics", "amplitude_ratio"]
 

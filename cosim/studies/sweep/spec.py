@@ -276,7 +276,8 @@ def key_kinds(spec: SweepSpec) -> dict:
 def check_keys(spec: SweepSpec) -> None:
     """Refuse a scenario parameter the scenario lacks, and a plant key a model lacks
     (by building each model once at a probe point before anything runs)."""
-    from cosim.studies.scenarios import SCENARIOS, build
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build
     scn = SCENARIOS[spec.scenario]
     for k in spec.keys:
         if k in _SERVO_FIELDS and scn.family != "robot":
