@@ -429,11 +429,12 @@ def test_fmi3_ports_of_every_numeric_type_and_one_value_reference_space(tmp_path
     type; a String is not. FMI 3.0 numbers value references across all types, FMI 2.0 per
     type, so only FMI 3.0 refuses two inputs of different types on one number."""
     from cosim.fmi.archive import FMUFile
-    from cosim.fmi.naming import Ports, port_type
+    from cosim.fmi.naming import Ports
     f = FMUFile(_xml_only(tmp_path / "typed.fmu", FMI3_PORTS.format(extra="")), "typed")
     p = Ports(f, {"force": "f"}, "typed")
     assert p.inputs == ("force", "i") and p.outputs == ("u8", "b", "y")
-    assert [port_type(v, True) for v in p.in_vars + p.out_vars] == [
+    assert f.standard.version == "3.0"
+    assert [f.standard.port_type(v) for v in p.in_vars + p.out_vars] == [
         "Float32", "Int32", "UInt8", "Boolean", "Float64"]
     clash = FMI3_PORTS.format(extra='<Boolean name="b_in" valueReference="2" '
                               'causality="input" variability="discrete" start="false"/>')

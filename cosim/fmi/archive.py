@@ -1,4 +1,4 @@
-"""An FMU file, opened and checked once, and the dispatch of FMI 2 log messages.
+"""An FMU file, opened and checked once.
 
 :class:`FMUFile` refuses, each with one ConfigurationError that names the file, what is
 wrong and what exists instead: a file that is not an FMU, an FMI version other than 2.0
@@ -16,9 +16,9 @@ import xml.etree.ElementTree as ET
 import zipfile
 
 from cosim.core.errors import ConfigurationError
+from cosim.fmi.standards import standard_of
 
-__all__ = ["FMUFile", "CS", "ME", "fmi2_logger", "register_log_target",
-           "unregister_log_target"]
+__all__ = ["FMUFile", "CS", "ME"]
 
 CS, ME = "CoSimulation", "ModelExchange"
 
@@ -93,7 +93,8 @@ class FMUFile:
                                      expected="FMI 2.0 or 3.0")
         self.md = md
         self.version = md.fmiVersion
-        self.fmi3 = self.version.startswith("3.")
+        #: FMI 2.0 or 3.0, as the adapter that speaks it (cosim.fmi.standards)
+        self.standard = standard_of(self.version)
         self.kinds = tuple(k for k, el in ((CS, md.coSimulation), (ME, md.modelExchange))
                            if el is not None)
         if not self.kinds:
@@ -101,7 +102,7 @@ class FMUFile:
                                      "Model Exchange", variable="kind",
                                      expected="an FMU with a CoSimulation or ModelExchange "
                                      "interface")
-        self.platform = fmpy.platform_tuple if self.fmi3 else fmpy.platform
+        self.platform = self.standard.platform()
         self._names = names
         self.variables = {}
         for v in md.modelVariables:
@@ -155,41 +156,3 @@ class FMUFile:
         if u is None and var.declaredType is not None:
             u = getattr(var.declaredType, "unit", None)
         return u
-
-
-# FMI 2 loggers are variadic; fmpy formats the messages in a native proxy that forwards to
-# ONE process-wide Python callback (the last one given to addLoggerProxy). So there is one
-# logger for all instances, never freed, that finds the instance by its environment
-# pointer and passes any other FMU's messages on to fmpy's default printer.
-_LOG_TARGETS: dict = {}
-_LOG_IDS = iter(range(1, 1 << 62))
-_FMI2_LOGGER = None
-
-
-def _dispatch_fmi2_log(env, instance, status, category, message):
-    target = _LOG_TARGETS.get(env)
-    if target is not None:
-        target.on_log(status, category, message)
-    else:
-        from fmpy.fmi1 import printLogMessage
-        printLogMessage(env, instance, status, category, message)
-
-
-def fmi2_logger():
-    """The process-wide FMI 2 logger callback (made once, kept alive for the process)."""
-    global _FMI2_LOGGER
-    if _FMI2_LOGGER is None:
-        from fmpy.fmi2 import fmi2CallbackLoggerTYPE
-        _FMI2_LOGGER = fmi2CallbackLoggerTYPE(_dispatch_fmi2_log)
-    return _FMI2_LOGGER
-
-
-def register_log_target(target) -> int:
-    """An environment pointer value whose FMI 2 messages go to ``target.on_log``."""
-    env = next(_LOG_IDS)
-    _LOG_TARGETS[env] = target
-    return env
-
-
-def unregister_log_target(env) -> None:
-    _LOG_TARGETS.pop(env, None)

@@ -15,7 +15,6 @@ An FMU that asks to end the simulation (FMI 2: Discard with the Terminated statu
 
 from __future__ import annotations
 
-from ctypes import byref
 
 from cosim.fmi.archive import CS
 from cosim.fmi.instance import FMUInstance
@@ -32,20 +31,12 @@ class CoSimulationFMU(FMUInstance):
     kind = CS
 
     def _start(self) -> None:
-        from fmpy import fmi3
         from fmpy.fmi1 import FMICallException
         # looked up here, not in every step (an except clause is evaluated only when
         # something is raised)
         self._call_error = FMICallException
-        fmu = self._fmu
-        if self.file.fmi3:
-            self._flags = [fmi3.fmi3Boolean() for _ in range(3)]
-            self._t_last = fmi3.fmi3Float64()
-            self._step_args = tuple(byref(b) for b in self._flags) + (byref(self._t_last),)
-            self._do_step_c = fmu.fmi3DoStep
-            self._no_set_prior = fmi3.fmi3Boolean(True)
-        else:
-            self._do_step_c = fmu.fmi2DoStep
+        self._do_step_c, self._step_args, self._terminate = \
+            self.file.standard.step_call(self._fmu)
 
     def set_inputs(self, values) -> None:
         self.w = self._win = values
@@ -65,27 +56,15 @@ class CoSimulationFMU(FMUInstance):
         # from a start time the step ends on the grid, t0 + (tick + n) h, as fmpy steps
         dt = n * h if t0 == 0.0 else (t0 + (tick + n) * h) - t
         try:
-            if self.file.fmi3:
-                self._do_step_c(comp, t, dt, self._no_set_prior, *self._step_args)
-                if self._flags[1].value:  # terminateSimulation
-                    self._ended(t0 + (tick + n) * h)
-            else:
-                self._do_step_c(comp, t, dt, 1)
+            self._do_step_c(comp, t, dt, *self._step_args)
+            if self._terminate is not None and self._terminate.value:  # FMI 3's flag
+                self._ended(t0 + (tick + n) * h)
         except self._call_error as exc:
             self._refused(exc, tick, n)
         if not self.feedthrough:
             self._pull_outputs()
 
     def _refused(self, exc, tick: int, n: int):
-        from fmpy import fmi2
-        if self.file.fmi3:
-            if self._flags[1].value:
-                self._ended(self.t0 + (tick + n) * self.h)
-        elif exc.status == fmi2.fmi2Discard:
-            try:
-                ended = self._fmu.getBooleanStatus(fmi2.fmi2Terminated)
-            except Exception:  # the status is optional: no answer means "not ended"
-                ended = False
-            if ended:
-                self._ended(self.t0 + (tick + n) * self.h)
+        if self.file.standard.ended_after_refusal(self._fmu, exc, self._terminate):
+            self._ended(self.t0 + (tick + n) * self.h)
         self._step_failed(exc, self.t0 + tick * self.h)

@@ -2,7 +2,8 @@
 
 :class:`FMUInstance` is the part of a component that is the same for Co-Simulation
 (:mod:`cosim.fmi.cosim_slave`) and Model Exchange (:mod:`cosim.fmi.model_exchange`): it
-loads the FMU through fmpy's ``FMU2Slave``/``FMU3Slave``/``FMU2Model``/``FMU3Model``,
+loads the FMU through fmpy's ``FMU2Slave``/``FMU3Slave``/``FMU2Model``/``FMU3Model`` by
+the file's FMI adapter (:mod:`cosim.fmi.standards`, where the standards differ),
 sets the settings, moves the ports' values in one call per type (buffers made once; the
 all-Real case is one C call each way), keeps the FMU's log and ends the instance.
 
@@ -17,15 +18,14 @@ from __future__ import annotations
 import collections
 import logging
 import shutil
-from ctypes import byref
 
 from cosim.core.component import Component, partly_feedthrough
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
-from cosim.fmi.archive import (CS, FMUFile, fmi2_logger, register_log_target,
-                               unregister_log_target)
-from cosim.fmi.naming import (INT_RANGE, REAL_TYPES, Ports, int_range, port_type,
-                              resolve_settings, structural_values)
+from cosim.fmi.archive import CS, FMUFile
+from cosim.fmi.naming import (INT_RANGE, REAL_TYPES, Ports, int_range, resolve_settings,
+                              structural_values)
 from cosim.fmi.naming import feedthrough_outputs as declared_feedthrough
+from cosim.fmi.standards import unregister_log_target
 
 __all__ = ["FMUInstance", "FMUEnded", "end_of_simulation", "step_as_plant"]
 
@@ -193,40 +193,17 @@ class FMUInstance(Component):
         self._started = True
 
     def _instantiate(self) -> None:
-        from fmpy import fmi2, fmi3
         f = self.file
         me = self.kind != CS
         kw = dict(guid=f.md.guid, unzipDirectory=self._unzip,
                   modelIdentifier=f.model_identifier(self.kind), instanceName=self.name)
-        if f.fmi3:
-            self._fmu = fmu = (fmi3.FMU3Model if me else fmi3.FMU3Slave)(**kw)
-
-            def log3(env, status, category, message):
-                self.on_log(status, category, message)
-            call = lambda: fmu.instantiate(logMessage=log3)  # noqa: E731
-            function = "fmi3Instantiate" + ("ModelExchange" if me else "CoSimulation")
-        else:
-            from fmpy import calloc, free
-            self._fmu = fmu = (fmi2.FMU2Model if me else fmi2.FMU2Slave)(**kw)
-            cb = fmi2.fmi2CallbackFunctions()
-            cb.logger = fmi2_logger()
-            cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(calloc)
-            cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(free)
-            self._env = register_log_target(self)
-            cb.componentEnvironment = self._env
-            try:
-                from fmpy.logging import addLoggerProxy
-                addLoggerProxy(byref(cb))  # formats the FMU's printf-style messages
-            except Exception:  # pragma: no cover - the proxy is part of fmpy's wheels
-                pass
-            self._callbacks = cb
-            call = lambda: fmu.instantiate(callbacks=cb)  # noqa: E731
-            function = "fmi2Instantiate"
+        self._fmu, call = f.standard.make(kw, me, self)
         try:
             call()
         except Exception:
-            if fmu.component:  # not fmpy's NULL check: something else failed
+            if self._fmu.component:  # not fmpy's NULL check: something else failed
                 raise
+            function = f.standard.instantiate_function(me)
             raise SimulationError(self.name, f"{f.path}: {function} returned NULL: "
                                   f"{self.last_message()}", variable=function, time=0.0,
                                   expected="an FMU that instantiates") from None
@@ -234,7 +211,7 @@ class FMUInstance(Component):
     def set_value(self, name: str, value) -> None:
         """Set one variable by the FMU's name (a tunable parameter during the run)."""
         var = self.file.variables[name]
-        t = port_type(var, self.file.fmi3) or var.type
+        t = self.file.standard.port_type(var) or var.type
         fmu, vr = self._fmu, [var.valueReference]
         values = value if isinstance(value, list) else [value]  # an array: all, row-major
         if t == "Boolean":
@@ -253,31 +230,23 @@ class FMUInstance(Component):
         out = []
         for n in names:
             var = self.file.variables[n]
-            t = port_type(var, self.file.fmi3)
+            t = self.file.standard.port_type(var)
             out.append(float(getattr(self._fmu, "get" + t)([var.valueReference])[0]))
         return out
 
     def _initialise(self, h: float) -> None:
-        f, fmu = self.file, self._fmu
-        if not f.fmi3:
-            fmu.setupExperiment(startTime=self.t0)
+        fmu, std = self._fmu, self.file.standard
+        std.begin(fmu, self.t0)
         structural = [(v, val) for v, val in self._settings
                       if v.causality == "structuralParameter"]
-        if f.fmi3 and structural:  # FMI 3 sets them in Configuration Mode, before the rest
-            fmu.enterConfigurationMode()
-            for var, val in structural:
-                self.set_value(var.name, val)
-            fmu.exitConfigurationMode()
+        done = std.configure(fmu, structural, self.set_value)
         for var, val in self._settings:
-            if not (f.fmi3 and var.causality == "structuralParameter"):
+            if var.name not in done:
                 self.set_value(var.name, val)
         if self.on_setup is not None:
             for n, val in self.on_setup(h).items():
                 self.set_value(n, val)
-        if f.fmi3:
-            fmu.enterInitializationMode(startTime=self.t0)
-        else:
-            fmu.enterInitializationMode()
+        std.enter_initialization(fmu, self.t0)
         self._make_io()
         self._win = list(self.w)
         self._push_inputs()
@@ -289,13 +258,10 @@ class FMUInstance(Component):
     def _make_io(self) -> None:
         """Per type one group of value references (outputs deduplicated: aliases are
         read once); Reals through ctypes buffers made once and fmpy's raw C call."""
-        from fmpy import fmi2, fmi3
-        f, fmu = self.file, self._fmu
-        vt, rt = ((fmi3.fmi3ValueReference, fmi3.fmi3Float64) if f.fmi3 else
-                  (fmi2.fmi2ValueReference, fmi2.fmi2Real))
-        real = "Float64" if f.fmi3 else "Real"
-        self._c_set = fmu.fmi3SetFloat64 if f.fmi3 else fmu.fmi2SetReal
-        self._c_get = fmu.fmi3GetFloat64 if f.fmi3 else fmu.fmi2GetReal
+        fmu, std = self._fmu, self.file.standard
+        vt, rt = std.ctypes()
+        real = std.real
+        self._c_set, self._c_get = std.real_functions(fmu)
 
         def groups(variables, unique):
             """Per type: the value references (each once), every port's position among
@@ -303,7 +269,7 @@ class FMUInstance(Component):
             variable's first plus its index; an aliased output reads its twin's)."""
             by = {}
             for v in variables:
-                vrs, pos, off, n = by.setdefault(port_type(v, f.fmi3), ([], [], {}, [0]))
+                vrs, pos, off, n = by.setdefault(std.port_type(v), ([], [], {}, [0]))
                 vr, idx = v.valueReference, getattr(v, "index", 0)
                 if vr in off and (unique or idx > 0):
                     pos.append(off[vr] + idx)
@@ -315,8 +281,8 @@ class FMUInstance(Component):
             return {t: (vrs, pos, n[0]) for t, (vrs, pos, off, n) in by.items()}
         ins = groups(self.ports.in_vars, unique=False)
         outs = groups(self.ports.out_vars, unique=True)
-        t_in = [port_type(v, f.fmi3) for v in self.ports.in_vars]
-        t_out = [port_type(v, f.fmi3) for v in self.ports.out_vars]
+        t_in = [std.port_type(v) for v in self.ports.in_vars]
+        t_out = [std.port_type(v) for v in self.ports.out_vars]
         self._in_real = [i for i, t in enumerate(t_in) if t == real]
         self._out_real = [i for i, t in enumerate(t_out) if t == real]
         vr_in, _, nv_in = ins.get(real, ([], [], 0))
@@ -327,6 +293,11 @@ class FMUInstance(Component):
         self._vr_out, self._n_out = (vt * len(vr_out))(*vr_out), len(vr_out)
         self._nv_out = nv_out
         self._buf_out = (rt * nv_out)()
+        # the raw calls' arguments, made once: the buffers' contents change, not they
+        self._set_args = std.real_args(fmu.component, self._vr_in, self._n_in, self._buf_in,
+                                       nv_in)
+        self._get_args = std.real_args(fmu.component, self._vr_out, self._n_out,
+                                       self._buf_out, nv_out)
         self._out_where = where  # position in the buffer of each Real output
         self._all_real_in = len(self._in_real) == len(t_in)
         self._plain_out = (len(self._out_real) == len(t_out) and where == list(range(len(where))))
@@ -344,11 +315,7 @@ class FMUInstance(Component):
         w = self._win
         if self._n_in:
             self._buf_in[:] = w if self._all_real_in else [w[i] for i in self._in_real]
-            if self.file.fmi3:
-                self._c_set(self._fmu.component, self._vr_in, self._n_in, self._buf_in,
-                            self._nv_in)
-            else:
-                self._c_set(self._fmu.component, self._vr_in, self._n_in, self._buf_in)
+            self._c_set(*self._set_args)
         for setter, vrs, idx, t in self._in_other:
             if t == "Boolean":
                 setter(vrs, [w[i] != 0.0 for i in idx])
@@ -366,11 +333,7 @@ class FMUInstance(Component):
 
     def _pull_outputs(self) -> None:
         if self._n_out:
-            if self.file.fmi3:
-                self._c_get(self._fmu.component, self._vr_out, self._n_out, self._buf_out,
-                            self._nv_out)
-            else:
-                self._c_get(self._fmu.component, self._vr_out, self._n_out, self._buf_out)
+            self._c_get(*self._get_args)
         if self._plain_out:
             self._y = self._buf_out[:]
             return

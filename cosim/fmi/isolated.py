@@ -151,7 +151,7 @@ class IsolatedFMU(Component):
         self.on_terminate = None
         self._proc = None
         self._pinned = False
-        self._step_fn = "fmi3DoStep" if self.file.fmi3 else "fmi2DoStep"
+        self._step_fn = self.file.standard.step_function
         if self.kind != "CoSimulation":
             self._step_fn = "the Model Exchange integration"
 
@@ -271,7 +271,7 @@ class IsolatedFMU(Component):
                "h": h, "extra": extra, "t0": self.t0, "slot": self.slot}
         if self.group is not None:
             self.group._joined(self)
-        init = "fmi3Instantiate" if self.file.fmi3 else "fmi2Instantiate"
+        init = self.file.standard.instantiate_function(self.kind != "CoSimulation")
         op, body = self._call(pack(Op.SETUP, pickle.dumps(cfg)),
                               f"set-up ({init}, initialisation)", 0.0)
         try:

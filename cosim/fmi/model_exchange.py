@@ -85,14 +85,8 @@ class ModelExchangeFMU(FMUInstance):
         fmu, f = self._fmu, self.file
         self._event_iteration(self.t0, initial=True)
         fmu.enterContinuousTimeMode()
-        if f.fmi3:
-            self._nx = fmu.getNumberOfContinuousStates()
-            self._nz = fmu.getNumberOfEventIndicators()
-            self._get_dx = fmu.getContinuousStateDerivatives
-        else:
-            self._nx = f.md.numberOfContinuousStates
-            self._nz = f.md.numberOfEventIndicators
-            self._get_dx = fmu.getDerivatives
+        self._nx, self._nz = f.standard.counts(fmu, f.md)
+        self._get_dx = f.standard.derivatives(fmu)
         nx, nz = self._nx, self._nz
         self._xb = (c_double * max(nx, 1))()
         self._dxb = (c_double * max(nx, 1))()
@@ -108,20 +102,13 @@ class ModelExchangeFMU(FMUInstance):
         self.events = []          # (time, kind) of every event, in order
         self._last_event = None
         self._split_inputs()
-        me = f.md.modelExchange
-        if f.fmi3:
-            self._needs_completed = bool(getattr(me, "needsCompletedIntegratorStep", True))
-        else:
-            self._needs_completed = not getattr(me, "completedIntegratorStepNotNeeded", False)
+        self._needs_completed = f.standard.needs_completed_step(f.md.modelExchange)
 
     def _event_iteration(self, t: float, initial: bool = False) -> None:
         fmu, f = self._fmu, self.file
         self._next_event = None
         while True:
-            if f.fmi3:
-                (need, terminate, _, _, defined, t_next) = fmu.updateDiscreteStates()
-            else:
-                (need, terminate, _, _, defined, t_next) = fmu.newDiscreteStates()
+            (need, terminate, _, _, defined, t_next) = f.standard.discrete_states(fmu)
             if terminate:
                 if initial:  # it never ran: a failed simulation, not a normal end
                     raise SimulationError(self.name, f"{f.path}: the FMU ended the "
@@ -138,10 +125,8 @@ class ModelExchangeFMU(FMUInstance):
         """The continuous Real inputs, set in continuous-time mode, apart from the
         discrete ones (discrete Reals, Integers, Booleans), which FMI allows to change in
         event mode only."""
-        from fmpy import fmi2, fmi3
         f = self.file
-        vt, rt = ((fmi3.fmi3ValueReference, fmi3.fmi3Float64) if f.fmi3 else
-                  (fmi2.fmi2ValueReference, fmi2.fmi2Real))
+        vt, rt = f.standard.ctypes()
         ins = self.ports.in_vars
         cont = [i for i in self._in_real if (ins[i].variability or "continuous") == "continuous"]
         self._discrete_in = [i for i in range(len(ins)) if i not in cont]
@@ -151,6 +136,8 @@ class ModelExchangeFMU(FMUInstance):
         self._vr_cont, self._n_cont = (vt * len(vrs))(*vrs), len(vrs)
         self._nv_cont = len(cont)
         self._buf_cont = (rt * len(cont))()
+        self._cont_args = f.standard.real_args(self._fmu.component, self._vr_cont,
+                                               self._n_cont, self._buf_cont, self._nv_cont)
         self._discrete_set = [self.w[i] for i in self._discrete_in]
 
     def _push_continuous(self) -> None:
@@ -158,11 +145,7 @@ class ModelExchangeFMU(FMUInstance):
             return
         w = self._win
         self._buf_cont[:] = [w[i] for i in self._cont_in]
-        comp = self._fmu.component
-        if self.file.fmi3:
-            self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont, self._nv_cont)
-        else:
-            self._c_set(comp, self._vr_cont, self._n_cont, self._buf_cont)
+        self._c_set(*self._cont_args)
 
     def _discrete_inputs_event(self, t0: float) -> None:
         """New values of discrete inputs: set in event mode, the FMU's event iteration

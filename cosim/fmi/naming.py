@@ -22,27 +22,12 @@ from __future__ import annotations
 from cosim.core.errors import ConfigurationError
 from cosim.core.settings import parse_bool
 
-__all__ = ["Ports", "Element", "array_shape", "element_names", "port_type", "parse_value",
+__all__ = ["Ports", "Element", "array_shape", "element_names", "parse_value",
            "resolve_settings", "feedthrough_outputs", "parse_maps",
            "split_settings", "MAP_PREFIX", "int_range", "check_integer"]
 
-_FMI3_PORT = ("Float64", "Float32", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32",
-              "Int64", "UInt64", "Boolean")
 REAL_TYPES = ("Real", "Float64")
 MAP_PREFIX = "map:"
-
-
-def port_type(var, fmi3: bool) -> str | None:
-    """fmpy's set/get suffix for a port variable (``setReal``, ``setInt32``, ...), or None
-    for a type that cannot be a port (String, Binary, Clock)."""
-    t = var.type
-    if fmi3:
-        if t == "Enumeration":
-            return "Int64"  # FMI 3.0 enumerations are Int64 at the API
-        return t if t in _FMI3_PORT else None
-    if t in ("Real", "Integer", "Boolean"):
-        return t
-    return "Integer" if t == "Enumeration" else None
 
 
 class Element:
@@ -85,18 +70,11 @@ def element_names(name: str, shape: tuple[int, ...]) -> list[str]:
 
 def _expand(file, var, structural):
     """The ports of ``var``: itself, or one :class:`Element` per value of an array."""
-    shape = array_shape(file, var, structural) if file.fmi3 else ()
+    shape = array_shape(file, var, structural) if file.standard.arrays() else ()
     if not shape:
         return [var]
     names = element_names(var.name, shape)
     return [Element(var, i, len(names), n) for i, n in enumerate(names)]
-
-
-def _vr_space(var, fmi3: bool) -> str:
-    """FMI 2.0 numbers value references per base type; FMI 3.0 across all variables."""
-    if fmi3:
-        return ""
-    return "Integer" if var.type == "Enumeration" else var.type
 
 
 class Ports:
@@ -112,9 +90,9 @@ class Ports:
 
     def __init__(self, file, mapping: dict | None, component: str,
                  structural: dict | None = None):
-        f, fmi3 = file, file.fmi3
+        f, std = file, file.standard
         ports = [e for v in f.md.modelVariables if v.causality in ("input", "output")
-                 and port_type(v, fmi3) is not None for e in _expand(f, v, structural)]
+                 and std.port_type(v) is not None for e in _expand(f, v, structural)]
         by_name = {p.name: p for p in ports}
         theirs_to_ours = {}
         for ours, theirs in (mapping or {}).items():
@@ -143,7 +121,7 @@ class Ports:
                                          expected="distinct signal names")
         seen = {}
         for v in self.in_vars:
-            key = (_vr_space(v, fmi3), v.valueReference, getattr(v, "index", 0))
+            key = (std.vr_space(v), v.valueReference, getattr(v, "index", 0))
             if key in seen:
                 raise ConfigurationError(component, f"{f.path}: inputs '{seen[key].name}' and "
                                          f"'{v.name}' share value reference {v.valueReference}",
@@ -211,7 +189,8 @@ def check_integer(component: str, path: str, var, value: int, port: bool = False
 def parse_value(component: str, path: str, var, text, file=None, structural=None):
     """A setting's value as the Python type of ``var`` (text accepted); for an array
     variable a list (or nested lists, row-major) of as many values as it has, flat."""
-    shape = array_shape(file, var, structural) if file is not None and file.fmi3 else ()
+    shape = (array_shape(file, var, structural) if file is not None and file.standard.arrays()
+             else ())
     if shape:
         import numpy as np
         values = np.asarray(text.split() if isinstance(text, str) else text,
