@@ -21,8 +21,8 @@ Omega = (alpha' cos b, beta', alpha' sin b) (eq 3.25). The normal component F_n 
 so it is the normal force of a sliding ball as well. The tangential components use the
 model's own u'', v''. The ball lifts off where F_n < 0 and slides where
 |F_t| = sqrt(F_u^2 + F_v^2) > mu F_n. The expressions are checked against the symbolic
-derivation ``models.derivations.full_contact_forces`` and against the Exudyn constraint
-multipliers (tests/test_contact_demand.py).
+derivation ``full_contact_forces`` of tests/derivations.py and against the Exudyn constraint
+multipliers (tests/unit/models/test_contact_demand.py).
 
 Functions (plain floats; ``state`` is a dict with the keys u, v, u_dot, v_dot and
 omega_w, or a sequence in that order; ``inputs`` are the six kinematic inputs alpha,

@@ -28,7 +28,7 @@ Inputs: F1, F2 (N). Outputs: u = x, v = y (m), u_dot, v_dot (m/s), theta_x, thet
 (rad), theta_x_dot, theta_y_dot (rad/s), F_n and F_t (N): the force of the plate on the
 ball that this model's own x'', y'', th_x'', th_y'' (eq 7-11) imply in Newton's law for
 the ball centre, which eq 5 puts in the plate plane (models/contact.py,
-``contact_forces_ker``; ``derivations.contact_force_general`` with r = 0); plate
+``contact_forces_ker``; ``contact_force_general`` of tests/derivations.py with r = 0); plate
 angles as Rentsch's gimbal alpha = th_y, beta = -th_x.
 """
 

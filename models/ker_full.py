@@ -32,7 +32,7 @@ Omega' is affine in the plate's angular accelerations, and so are the ball's
 accelerations and R; the plate's two equations are therefore a 2x2 linear system, which
 :meth:`KerFull.rhs` builds from the residual at three values of (alpha'', beta'').
 The equations are checked against an independent Lagrangian derivation in
-models/derivations.py (:func:`~cosim.models.derivations.ker_full_lagrange`).
+tests/derivations.py (``ker_full_lagrange``).
 
 State: Ker's X = (x, x', th_x, th_x', y, y', th_y, th_y') and omega_w, the ball's spin
 (absolute angular velocity along the plate normal, rad/s): with the radius terms the spin

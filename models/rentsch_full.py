@@ -30,7 +30,7 @@ the ball, positive pressing) and F_t (N, magnitude of the tangential force): the
 R of Newton's law above, R = m (rho'' + A) - m g_p (eq 3.31 solved for R), with this
 model's own u'', v'' -- an expression of state and input, computed in the same pass as the
 derivatives (``rhs(x, w, forces=True)``, term for term models/contact.py's
-``contact_forces_kinematic``; derived in models/derivations.py, ``full_contact_forces``).
+``contact_forces_kinematic``; derived in tests/derivations.py, ``full_contact_forces``).
 Initial state: u0, v0, u_dot0, v_dot0 relative to the plate (default 0) and
 omega_w0, the spin relative to the plate's own normal rate (default 0): by default the
 ball rests on the plate and turns with it.

@@ -20,9 +20,20 @@ def default_suite(tmp_path_factory):
     return c
 
 
+#: the folders of the tests, each a marker: ``pytest -m unit`` (by subpackage of the
+#: project, tests/unit/<subpackage>), ``-m integration`` (the project as a whole: its
+#: layers, doctests, examples), ``-m validation`` (against the papers' equations and
+#: experiments and against peers: the Reference-FMUs' own results, Exudyn)
+KINDS = ("unit", "integration", "validation")
+
+
 def pytest_collection_modifyitems(config, items):
-    """Under pytest-xdist (``-n``), the tests that read the suite run share one worker,
-    so the suite runs once."""
+    """Each test marked by its folder; under pytest-xdist (``-n``) the tests that read
+    the suite run share one worker, so the suite runs once."""
+    here = os.path.dirname(os.path.abspath(__file__))
     for item in items:
+        kind = os.path.relpath(str(item.fspath), here).split(os.sep)[0]
+        if kind in KINDS:
+            item.add_marker(getattr(pytest.mark, kind))
         if "default_suite" in getattr(item, "fixturenames", ()):
             item.add_marker(pytest.mark.xdist_group("default-suite"))

@@ -4,8 +4,13 @@ from __future__ import annotations
 
 import csv
 import math
+from pathlib import Path
 
 import numpy as np
+
+#: the checkout, and the Modelica Reference-FMUs beside it (shared/reference-fmus)
+ROOT = Path(__file__).resolve().parents[1]
+REFERENCE_FMUS = ROOT.parent / "shared" / "reference-fmus"
 
 
 def two_axis_excitation(A=0.1, f_alpha=0.5, f_beta=0.65):

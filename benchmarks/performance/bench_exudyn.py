@@ -1,6 +1,6 @@
 """Real-time factor and accuracy of the Exudyn multibody plant at 1 ms, and where the time goes.
 
-The scenario is the smooth two-axis excitation of tests/test_exudyn.py (alpha, beta sines
+The scenario is the smooth two-axis excitation of tests/unit/exudyn/test_exudyn.py (alpha, beta sines
 of 0.05 rad at 0.5 and 0.65 Hz; the ball starts at (0.02, -0.03) m with the rates that
 keep it near the middle). For every solver setting of the kinematic plant:
 
@@ -200,7 +200,7 @@ def exact_solution(seconds):
 
 
 class PlatePD(Component):
-    """PD law on Ker's plate angles (as in tests/test_exudyn.py)."""
+    """PD law on Ker's plate angles (as in tests/unit/exudyn/test_exudyn.py)."""
 
     feedthrough = True
     inputs = ("theta_x", "theta_y", "theta_x_dot", "theta_y_dot")

@@ -26,7 +26,7 @@ class ModelPlant(Component):
     and the per-tick rule of sources that know the motion
     (:func:`cosim.models.motion.tick_triple`) is exact in that sum, which puts these
     plants within a few um of the continuous-input solution even on Rentsch's 20 deg
-    wave (tests/test_tick_motion.py). Every ``setup`` restarts from the initial state.
+    wave (tests/unit/models/test_tick_motion.py). Every ``setup`` restarts from the initial state.
 
     Parameters
     ----------

@@ -3,13 +3,16 @@ loop by another run's recorded plate motion.
 
 Both return plain data (column name -> array and what became of the run), so they run on
 any worker; :mod:`cosim.studies.deviation` measures them and
-:mod:`cosim.studies.compare` plans them.
+:mod:`cosim.studies.compare` plans them, as jobs: :class:`RunJob` and :class:`ReplayJob`
+(frozen dataclasses that a worker runs with ``job.run()``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import time
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +21,8 @@ from cosim.plants.registry import REGISTRY
 from cosim.studies.run import run_scenario
 from cosim.studies.scenarios import SCENARIOS
 
-__all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS"]
+__all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS", "RunJob",
+           "ReplayJob"]
 
 #: the contact figures of a run (cosim.studies.metrics.contact_metrics)
 CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
@@ -134,3 +138,38 @@ def refined_settings(model: str, settings: dict) -> dict | None:
         return None
     key = entry.refine_key
     return {**settings, key: 2 * int(float(settings.get(key, 1)))}
+
+
+@dataclass(frozen=True)
+class RunJob:
+    """A job of :func:`run_case`: ``scenario`` (a name or a Scenario) on ``model``."""
+    scenario: Any
+    model: str
+    settings: dict | None = None
+    seed: int = 0
+    mapping: dict | None = None
+    stop_time: float | None = None
+
+    def run(self) -> dict:
+        return run_case(self.scenario, self.model, self.settings, self.seed, self.mapping,
+                        self.stop_time)
+
+
+@dataclass(frozen=True)
+class ReplayJob:
+    """A job of :func:`replay_case`: ``model`` on the recorded ``motion``; a model
+    refused at set-up is a failed case."""
+    scenario: Any
+    model: str
+    motion: dict
+    settings: dict | None = None
+    mapping: dict | None = None
+    stop_time: float | None = None
+
+    def run(self) -> dict:
+        try:
+            return replay_case(self.scenario, self.model, self.motion, self.settings,
+                               self.mapping, self.stop_time)
+        except CosimError as exc:  # refused at set-up
+            return {"data": None, "status": "failed", "status_at_s": None,
+                    "error": str(exc), "wall_s": 0.0}

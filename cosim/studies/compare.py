@@ -17,16 +17,16 @@ loop's own figures. :func:`compare_models` returns them as a :class:`Comparison`
 from __future__ import annotations
 
 import dataclasses
-
 import os
 import time
+from dataclasses import dataclass
 
 from cosim.core.artifacts import Artifacts
 from cosim.core.coupling import COUPLINGS
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.plants.registry import REGISTRY, physical_plant
 from cosim.studies import deviation as D
-from cosim.studies.cases import refined_settings, replay_case, run_case
+from cosim.studies.cases import ReplayJob, RunJob, refined_settings
 from cosim.studies.claims import rentsch_41
 from cosim.studies.engine import Engine, resolve_jobs
 from cosim.studies.scenarios import SCENARIOS
@@ -34,7 +34,7 @@ from cosim.studies.systems import check_plant
 
 __all__ = ["compare_models", "Comparison", "DEFAULT_SUITE", "DEFAULT_MODELS",
            "reference_for", "physical_for", "second_round", "scenario_block", "run_job",
-           "run_case"]
+           "FilesJob"]
 
 DEFAULT_MODELS = ("full", "reduced", "linear", "linear-di")
 DEFAULT_SUITE = ("lqr-step",) + tuple(
@@ -192,8 +192,9 @@ class Comparison:
         plotted = [s for s, b in self.scenarios.items() if b["reference"] in self.runs[s]]
         if scenario_files:
             from cosim.studies.parallel import run_jobs
-            run_jobs(_files_job, [(out_dir, s, self.runs[s], self.scenarios[s]["reference"],
-                                   plot and s in plotted) for s in self.runs if self.runs[s]],
+            run_jobs(run_job, [FilesJob(out_dir, s, self.runs[s], self.scenarios[s]["reference"],
+                                        plot and s in plotted)
+                               for s in self.runs if self.runs[s]],
                      1 if jobs is None else jobs, progress=False)
         if plot:
             figures.plot_summary(os.path.join(out_dir, "summary.png"), self.scenarios,
@@ -204,19 +205,10 @@ class Comparison:
 
 # --- the jobs (run on workers) ----------------------------------------------------------
 
-def run_job(task):
-    """Runs on a worker: one job of a comparison, ``(kind, args)`` with kind ``run``
-    (:func:`run_case`), ``replay`` (:func:`replay_case`) or ``files``."""
-    kind, args = task
-    if kind == "run":
-        return run_case(*args)
-    if kind == "files":
-        return _scenario_files(*args)
-    try:
-        return replay_case(*args)
-    except CosimError as exc:  # refused at set-up
-        return {"data": None, "status": "failed", "status_at_s": None, "error": str(exc),
-                "wall_s": 0.0}
+def run_job(job):
+    """Runs on a worker: one job of a comparison (:class:`~cosim.studies.cases.RunJob`,
+    :class:`~cosim.studies.cases.ReplayJob` or :class:`FilesJob`)."""
+    return job.run()
 
 
 def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
@@ -233,25 +225,35 @@ def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
     return {"files_s": time.perf_counter() - t0}
 
 
-def _files_job(args):
-    return _scenario_files(*args)
+@dataclass(frozen=True)
+class FilesJob:
+    """A job of :func:`_scenario_files`: a scenario's trajectories and figure."""
+    out_dir: str
+    scenario: str
+    runs: dict
+    reference: str
+    plot: bool
+    model: str = ""
+
+    def run(self) -> dict:
+        return _scenario_files(self.out_dir, self.scenario, self.runs, self.reference,
+                               self.plot)
 
 
 def _keyed_job(job):
     return run_job(job[1])
 
 
-def _cost(task) -> float:
+def _cost(job) -> float:
     """A rough price of a job, to start the longest first (two workers then finish
     together): simulated seconds, doubled for the multibody plants and refined runs."""
-    kind, args = task
-    if kind == "files":
+    if isinstance(job, FilesJob):
         return 0.5
-    scn = SCENARIOS[args[0]] if isinstance(args[0], str) else args[0]
-    stop = args[5] if len(args) > 5 and args[5] is not None else scn.stop_time
-    entry = REGISTRY.get(args[1])
+    scn = SCENARIOS[job.scenario] if isinstance(job.scenario, str) else job.scenario
+    stop = job.stop_time if job.stop_time is not None else scn.stop_time
+    entry = REGISTRY.get(job.model)
     factor = 2.0 if entry is not None and entry.refine_key == "solver.substeps" else 1.0
-    settings = (args[3] if kind == "replay" else args[2]) or {}
+    settings = job.settings or {}
     factor *= 2.0 if any(k in settings for k in ("substeps", "solver.substeps")) else 1.0
     return stop * factor
 
@@ -371,7 +373,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     runs_a = {}  # (scenario, model) -> task: the closed loops and the physical balls
     for s, (ref, ms, phys) in plan.items():
         for m in ms + ([phys] if phys is not None and phys not in ms else []):
-            runs_a[(s, m)] = ("run", (scns[s], m, settings, seed, fmu_map(m)))
+            runs_a[(s, m)] = RunJob(scns[s], m, settings, seed, fmu_map(m))
     t_start = time.perf_counter()
     workers = resolve_jobs(jobs)
     out_a, out_b = {}, {}
@@ -443,8 +445,8 @@ def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, setting
         closed = {m: {k: out_a[(s, m)]["data"][k] for k in _DRAWN}
                   for m in ms if _has_rows(out_a[(s, m)])}
         if closed:
-            jobs_b[(s, "files", "")] = ("files", (files[0], s, closed, ref,
-                                                  files[1] and _ran(rc)))
+            jobs_b[(s, "files", "")] = FilesJob(files[0], s, closed, ref,
+                                                files[1] and _ran(rc))
     if not _ran(rc):
         return jobs_b
     contact_ref = ref in REGISTRY and REGISTRY[ref].contact
@@ -454,21 +456,20 @@ def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, setting
     shared = scn.headline == "shared motion"
     ref_motion = _motion(rc["data"], scn)
     if fine is not None:
-        jobs_b[(s, "fine", ref)] = (
-            ("replay", (scn, ref, ref_motion, fine, None, upto)) if shared else
-            ("run", (scn, ref, fine, seed, None, upto)))
+        jobs_b[(s, "fine", ref)] = (ReplayJob(scn, ref, ref_motion, fine, None, upto)
+                                    if shared else RunJob(scn, ref, fine, seed, None, upto))
     if shared:
         for m in ms:
             if m != ref and _ran(out_a[(s, m)]):
-                jobs_b[(s, "shared", m)] = ("replay", (scn, m, ref_motion, settings,
-                                                       fmu_map(m), upto))
+                jobs_b[(s, "shared", m)] = ReplayJob(scn, m, ref_motion, settings,
+                                                     fmu_map(m), upto)
         pc = out_a.get((s, phys)) if phys is not None else None
         if pc is not None and _ran(pc) and phys != ref:
             phys_motion = _motion(pc["data"], scn)
             for m in ms:
                 if m != phys and _ran(out_a[(s, m)]):
-                    jobs_b[(s, "physical", m)] = (
-                        "replay", (scn, m, phys_motion, settings, fmu_map(m), None))
+                    jobs_b[(s, "physical", m)] = ReplayJob(scn, m, phys_motion, settings,
+                                                           fmu_map(m), None)
     return jobs_b
 
 

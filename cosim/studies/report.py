@@ -3,7 +3,7 @@
 Every number printed here is a field of a comparison row (:mod:`cosim.studies.compare`)
 formatted by one of the ``fmt_*`` functions below, so that a verdict, a table cell and
 summary.json cannot disagree: each printed string parses back to the row's float at
-its printed precision (tests/test_report_coherence.py checks it).
+its printed precision (tests/unit/studies/test_report_coherence.py checks it).
 """
 
 from __future__ import annotations

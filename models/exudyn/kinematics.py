@@ -3,7 +3,7 @@
 Conventions:
 
 * Plate rotation A = Rx(p0) Ry(p1) Rz(p2), the rotation of Exudyn's NodeRigidBodyRxyz
-  (checked in tests/test_exudyn.py). With p2 = 0 this is Rentsch's gimbal T = T_alpha
+  (checked in tests/unit/exudyn/test_exudyn.py). With p2 = 0 this is Rentsch's gimbal T = T_alpha
   T_beta (alpha = p0 about the fixed x axis, beta = p1 about the turned v axis). The
   columns of A are the plate axes t1 (u), t2 (v) and the normal n (w) in global
   coordinates. The plate's angular velocity in plate coordinates is

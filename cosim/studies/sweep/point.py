@@ -91,7 +91,7 @@ def point_job(task) -> list[dict]:
         out_a[(scn.name, m)] = _guarded(m, run_model, scn, m, settings, seed)
     jobs = second_round(scn, reference, list(models), phys, out_a, settings, seed,
                         refine=False)
-    out_b = {k: _guarded(job[1][1], run_job, job) for k, job in jobs.items()}
+    out_b = {k: _guarded(job.model, run_job, job) for k, job in jobs.items()}
     try:
         block, _ = scenario_block(scn, reference, list(models), phys, out_a, out_b)
     except Exception as exc:

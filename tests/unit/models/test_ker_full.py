@@ -1,6 +1,6 @@
 """Ker's force-driven plate with the ball rolling r above it (models/ker_full.py).
 
-Checked against an independent derivation (models/derivations.py: the plate by Lagrange
+Checked against an independent derivation (tests/derivations.py: the plate by Lagrange
 with virtual-work forces, the ball by Newton-Euler) at random states, and against the
 multibody plant ``exudyn-ker`` -- the same physics -- when both replay the actuator
 forces recorded in a closed-loop run of Ker's test 1 (§VI.1).
@@ -18,7 +18,7 @@ from cosim.models.ker import KER_BALL, KerParams
 
 
 def test_rhs_matches_the_lagrangian_derivation():
-    from cosim.models import derivations as D
+    import derivations as D
     p, b = KerParams(), KER_BALL
     J_pz = 0.02                       # not J_py, so that the plate's third axis counts
     derived = D.ker_full_rhs(b.m, b.r, b.J, p.J_px, p.J_py, J_pz, p.a1, p.b1, p.a2, p.b2,

@@ -418,19 +418,6 @@ def ker_rhs(params, coupled=True, potential_sign=1):
 
 
 @lru_cache(maxsize=None)
-def _ker_energy_fn():
-    K = ker_lagrange(1, True)
-    V0 = K["V"].subs({F1: 0, F2: 0})
-    return _lamb((x, xd, tx, txd, y, yd, ty, tyd) + KER_PARAMS, K["K"] + V0)
-
-
-def ker_energy(params):
-    """Total energy K (eq 5) + m g (x sin th_x + y sin th_y) of Ker's model (F = 0)."""
-    f = _ker_energy_fn()
-    return lambda X: f(*X, *params)
-
-
-@lru_cache(maxsize=None)
 def _ker_full_fns():
     L = ker_full_lagrange()
     args = ((u, v, ud, vd, ow) + KINEMATIC + (F1, F2)

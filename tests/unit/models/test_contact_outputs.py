@@ -8,7 +8,7 @@ Closed forms and independent references:
   model's own rolling acceleration a: c g sin(theta) for the full, reduced, beam,
   Ker-type and multibody plants (F_t = m g sin(theta) J / (J + m r^2)), c g theta for
   the linearised ones;
-* the analytic plants' outputs against the sympy derivation (models/derivations.py:
+* the analytic plants' outputs against the sympy derivation (tests/derivations.py:
   ``full_contact_rhs`` for the full model, ``contact_general_rhs`` -- Newton's law with
   the model's own accelerations -- for the others) on their state at every tick, on
   smooth and on servo-driven (piecewise-constant acceleration) plate motion;
@@ -30,7 +30,7 @@ import pytest
 from cosim.blocks.servo import PlateServo
 from cosim.core.errors import ConfigurationError
 from cosim.models.motion import extrapolate
-from cosim.models import derivations as D
+import derivations as D
 from cosim.models.ball import G, Ball
 from cosim.models.ker import KerParams
 from cosim.plants import registry
@@ -201,7 +201,7 @@ def test_kinematic_models_against_the_derivation(kind, motion):
 
 
 def _ker_force_loop(kind, n, hold):
-    """A PD law on 0.02 rad plate-angle sines (as tests/test_exudyn.py), its forces held
+    """A PD law on 0.02 rad plate-angle sines (as tests/unit/exudyn/test_exudyn.py), its forces held
     over ``hold`` ticks (10: piecewise-constant forces, the plate's acceleration jumps).
     Returns the plant (terminated), its output rows, the force rows and (analytic
     plants) the state rows."""

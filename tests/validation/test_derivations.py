@@ -1,6 +1,6 @@
 """The analytic models and the seeds' printed equations against independent derivations.
 
-models/derivations.py derives every model anew with sympy (Lagrange for the beam, the
+tests/derivations.py derives every model anew with sympy (Lagrange for the beam, the
 reduced plate and Ker's plate, Newton-Euler with the reaction force eliminated for
 Rentsch's full plate model). Here
 
@@ -23,7 +23,7 @@ import sympy as sp
 
 from cosim.models import (Ball, BeamLinear, BeamNonlinear, KerCoupled, KerDecoupled,
                           RentschDoubleIntegrator, RentschFull, RentschLinear, RentschReduced)
-from cosim.models import derivations as D
+import derivations as D
 from cosim.models.ball import G
 from cosim.models.ker import KerParams
 

@@ -119,7 +119,7 @@ def test_replay_is_exact_against_the_continuous_solution(tmp_path, files, plant,
 @pytest.mark.parametrize("derivatives", [True, False], ids=["derivatives", "angles-only"])
 def test_exudyn_replay_is_within_its_own_accuracy(tmp_path, derivatives):
     """The multibody plant, loosely (it is the same physics as the full model, integrated
-    by Exudyn's own solver): within the 2e-6 m that tests/test_exudyn.py holds it to
+    by Exudyn's own solver): within the 2e-6 m that tests/unit/exudyn/test_exudyn.py holds it to
     against the continuous full model, over 2 s."""
     pytest.importorskip("exudyn")
     stop = 2.0

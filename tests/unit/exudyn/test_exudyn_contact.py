@@ -355,7 +355,7 @@ def test_bouncing_with_substeps_and_long_communication_steps():
 
 # --- the force-driven twin (models/exudyn/contact_ker.py) ------------------------------
 def _ker_pd_run(plant, n=3000, A=0.02, fx=0.5, fy=0.35, wn=60.0, zeta=0.7):
-    """The plant under a PD plate law on 0.02 rad sines (as tests/test_exudyn.py)."""
+    """The plant under a PD plate law on 0.02 rad sines (as tests/unit/exudyn/test_exudyn.py)."""
     from cosim.models.ker import KerParams
     P = KerParams()
     J_b = plant.spec.ball.J

@@ -2,15 +2,15 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
 from cosim.fmi.archive import FMUFile
+from helpers import REFERENCE_FMUS
 from cosim.fmi.standards import FMI2, FMI3, standard_of
 
-REF = Path(__file__).resolve().parents[2] / "shared" / "reference-fmus"
+REF = REFERENCE_FMUS
 
 
 def test_the_adapter_follows_the_model_description():

@@ -1,6 +1,6 @@
 """The contact demand of Rentsch's full model (models/contact.py).
 
-* the plain-Python contact force against the symbolic one (models/derivations.py,
+* the plain-Python contact force against the symbolic one (tests/derivations.py,
   Newton's law for the ball centre with the full model's own u'', v''), and that against
   the reaction of the general Newton-Euler solution;
 * the normal force against the estimate F_n / m = g cos a cos b - u b'' + v a'' (exact
@@ -20,7 +20,7 @@ import random
 import pytest
 import sympy as sp
 
-from cosim.models import derivations as D
+import derivations as D
 from cosim.models.ball import G, Ball
 from cosim.models.contact import (contact_forces_given_accel, friction_demand, normal_force,
                                   rolling_limit_tan)

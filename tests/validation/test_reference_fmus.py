@@ -11,7 +11,7 @@ import pytest
 
 import cosim
 
-REF = Path(__file__).resolve().parents[1].parent / "shared" / "reference-fmus"
+REF = Path(__file__).resolve().parents[2].parent / "shared" / "reference-fmus"
 pytestmark = pytest.mark.skipif(not REF.is_dir(), reason=f"no Reference-FMUs at {REF} "
                                 "(the shared test data is not beside this checkout)")
 H = 0.01
