@@ -45,7 +45,7 @@ def per_run_cost(scenario: str, repeats: int) -> list[dict]:
     try:
         for plant in PLANTS:
             run_model(scn, plant, {}, 0)     # imports, FMU build: not part of a run
-            own = [run_model(scn, plant, {}, 0)["wall_s"] for _ in range(repeats)]
+            own = [run_model(scn, plant, {}, 0).wall_s for _ in range(repeats)]
             row = {"plant": plant, "run_s": statistics.median(own)}
             if plant.startswith(("exudyn", "fmu")):
                 iso.call(run_model, scn, plant, {}, 0)   # start the child

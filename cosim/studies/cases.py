@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,11 +21,52 @@ from cosim.plants.registry import REGISTRY
 from cosim.studies.run import run_scenario
 from cosim.studies.scenarios import SCENARIOS
 
-__all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS", "RunJob",
+__all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS", "Case", "RunJob",
            "ReplayJob"]
 
 #: the contact figures of a run (cosim.studies.metrics.contact_metrics)
 CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
+
+
+@dataclass(frozen=True)
+class Case:
+    """What became of one job's run: its record and how it ended (plain data, so it
+    travels back from any worker).
+
+    Attributes
+    ----------
+    data : dict or None
+        Column name -> array; None where the run was refused before its first tick.
+    status : str
+        ``ok``, ``failed``, ``off-plate``, ``ended``, or ``contact-lost`` / ``slip``
+        where the model's contact assumption broke first.
+    status_at_s : float or None
+        When (None for ok).
+    error : str or None
+        The error's one line.
+    wall_s : float
+        The run's own wall time.
+    ended, ended_at_s : str or None, float or None
+        How the run itself ended (``ok``, ``off-plate``, ``failed``, ``ended``) and
+        when (None for ok); a replay says nothing of it.
+    contact : dict
+        The contact figures (:data:`CONTACT_KEYS`).
+    exit_code : int
+        0, 1 for a failed run, 2 for refused input.
+    """
+    data: dict | None
+    status: str
+    status_at_s: float | None = None
+    error: str | None = None
+    wall_s: float = 0.0
+    ended: str | None = None
+    ended_at_s: float | None = None
+    contact: dict = field(default_factory=dict)
+    exit_code: int = 0
+
+    def has_rows(self, n: int = 0) -> bool:
+        """Whether the record holds more than ``n`` rows."""
+        return self.data is not None and len(self.data["time"]) > n
 
 
 def _scenario(scenario, stop_time: float | None):
@@ -36,7 +77,7 @@ def _scenario(scenario, stop_time: float | None):
 
 
 def run_case(scenario, model: str, settings=None, seed: int = 0,
-             mapping: dict | None = None, stop_time: float | None = None) -> dict:
+             mapping: dict | None = None, stop_time: float | None = None) -> Case:
     """One scenario (a name or a Scenario) on one model.
 
     Parameters
@@ -55,39 +96,32 @@ def run_case(scenario, model: str, settings=None, seed: int = 0,
 
     Returns
     -------
-    dict
-        ``data`` (column name -> array, None when refused before the first tick),
-        ``error`` (text or None), ``status`` (``ok``, ``failed``, ``off-plate``, or
-        ``contact-lost`` / ``slip`` where the model's contact assumption broke first),
-        ``status_at_s`` (when, None for ok), ``ended`` and ``ended_at_s`` (how the run
-        itself ended: ``ok``, ``off-plate``, ``failed``, ...; the time for any but ok),
-        ``contact`` (the contact figures), ``wall_s`` and ``exit_code`` (0, 1 for a
-        failed run, 2 for refused input). A failed run keeps its rows.
+    Case
+        A failed run keeps its rows.
     """
     t0 = time.perf_counter()
     try:
         r = run_scenario(_scenario(scenario, stop_time), model, seed=seed, settings=settings,
                          mapping=mapping, raise_on_failure=False)
     except CosimError as exc:  # refused before the first tick
-        return {"data": None, "error": str(exc), "status": "failed", "status_at_s": None,
-                "ended": "failed", "ended_at_s": None, "contact": {},
-                "wall_s": time.perf_counter() - t0, "exit_code": exc.exit_code}
+        return Case(None, "failed", None, str(exc), time.perf_counter() - t0, "failed",
+                    None, {}, exc.exit_code)
     err = r.error
     contact = {k: r.metrics.get(k) for k in CONTACT_KEYS if k in r.metrics}
     ended = "ok" if err is None else getattr(err, "status", "failed")
-    return {"data": {k: np.asarray(v).copy() for k, v in r.as_dict().items()},
-            "error": None if err is None else str(err), "status": r.status,
-            "status_at_s": (r.metrics.get("status_at_s")
-                            if r.status in ("contact-lost", "slip", "ended")
-                            else None if err is None else err.time),
-            "ended": "ended" if "ended_at_s" in r.metrics else ended,
-            "ended_at_s": r.metrics.get("ended_at_s", None if err is None else err.time),
-            "contact": contact,
-            "wall_s": time.perf_counter() - t0, "exit_code": 0 if err is None else err.exit_code}
+    return Case(data={k: np.asarray(v).copy() for k, v in r.as_dict().items()},
+                error=None if err is None else str(err), status=r.status,
+                status_at_s=(r.metrics.get("status_at_s")
+                             if r.status in ("contact-lost", "slip", "ended")
+                             else None if err is None else err.time),
+                ended="ended" if "ended_at_s" in r.metrics else ended,
+                ended_at_s=r.metrics.get("ended_at_s", None if err is None else err.time),
+                contact=contact, wall_s=time.perf_counter() - t0,
+                exit_code=0 if err is None else err.exit_code)
 
 
 def replay_case(scenario, model: str, motion: dict, settings=None,
-                mapping: dict | None = None, stop_time: float | None = None) -> dict:
+                mapping: dict | None = None, stop_time: float | None = None) -> Case:
     """``model`` driven open loop by the plate motion recorded in ``motion`` (another
     run's record: the servo's angles, rates and accelerations, or Ker's actuator
     forces), from the scenario's initial state: two plants on the same input, which a
@@ -95,9 +129,9 @@ def replay_case(scenario, model: str, motion: dict, settings=None,
 
     Returns
     -------
-    dict
-        ``data`` (``time``, ``u``, ``v``), ``status`` (``ok``, ``off-plate``,
-        ``failed``), ``status_at_s``, ``error`` and ``wall_s``.
+    Case
+        ``data`` holds ``time``, ``u``, ``v``; ``status`` is ``ok``, ``off-plate`` or
+        ``failed``.
     """
     from cosim.blocks.sources import Replay
     from cosim.core.master import Master
@@ -123,10 +157,9 @@ def replay_case(scenario, model: str, motion: dict, settings=None,
         r = m.run(stop, record=["plant.u", "plant.v"])
     except CosimError as exc:
         r, status, at, error = exc.result, getattr(exc, "status", "failed"), exc.time, str(exc)
-    return {"data": {"time": np.asarray(r.time).copy(), "u": np.asarray(r["plant.u"]).copy(),
-                     "v": np.asarray(r["plant.v"]).copy()},
-            "status": status, "status_at_s": at, "error": error,
-            "wall_s": time.perf_counter() - t0}
+    return Case({"time": np.asarray(r.time).copy(), "u": np.asarray(r["plant.u"]).copy(),
+                 "v": np.asarray(r["plant.v"]).copy()}, status, at, error,
+                time.perf_counter() - t0)
 
 
 def refined_settings(model: str, settings: dict) -> dict | None:
@@ -150,7 +183,7 @@ class RunJob:
     mapping: dict | None = None
     stop_time: float | None = None
 
-    def run(self) -> dict:
+    def run(self) -> Case:
         return run_case(self.scenario, self.model, self.settings, self.seed, self.mapping,
                         self.stop_time)
 
@@ -166,10 +199,9 @@ class ReplayJob:
     mapping: dict | None = None
     stop_time: float | None = None
 
-    def run(self) -> dict:
+    def run(self) -> Case:
         try:
             return replay_case(self.scenario, self.model, self.motion, self.settings,
                                self.mapping, self.stop_time)
         except CosimError as exc:  # refused at set-up
-            return {"data": None, "status": "failed", "status_at_s": None,
-                    "error": str(exc), "wall_s": 0.0}
+            return Case(None, "failed", None, str(exc), 0.0)

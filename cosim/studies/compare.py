@@ -212,7 +212,7 @@ def run_job(job):
 
 
 def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
-                    plot: bool) -> dict:
+                    plot: bool) -> "FilesDone":
     """DIR/trajectories/SCENARIO.csv and (``plot``) DIR/SCENARIO.png of one scenario."""
     from cosim.studies import figures
     from cosim.studies.report import write_trajectories
@@ -222,7 +222,13 @@ def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
     if plot:
         figures.plot_scenario(os.path.join(out_dir, f"{scenario}.png"), scenario, runs,
                               reference)
-    return {"files_s": time.perf_counter() - t0}
+    return FilesDone(time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class FilesDone:
+    """A :class:`FilesJob` done: its own wall time."""
+    files_s: float
 
 
 @dataclass(frozen=True)
@@ -235,7 +241,7 @@ class FilesJob:
     plot: bool
     model: str = ""
 
-    def run(self) -> dict:
+    def run(self) -> FilesDone:
         return _scenario_files(self.out_dir, self.scenario, self.runs, self.reference,
                                self.plot)
 
@@ -383,8 +389,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         key = job[0]
         if key not in runs_a:  # a second-round job
             return []
-        if value.get("exit_code") == 2:  # bad input (a setting, a mapping): nothing more
-            raise RefusedInput(value["error"])
+        if value.exit_code == 2:  # bad input (a setting, a mapping): nothing more
+            raise RefusedInput(value.error)
         s, m = key
         waiting[s].discard(m)
         if waiting[s]:
@@ -417,10 +423,10 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                            sorted({scn.coupling for scn in scns.values()})),
                                         "fmus": fmu_paths({m for _, ms, _ in plan.values()
                                                            for m in ms})},
-                       run_walls={"/".join(k).rstrip("/"): o.get("wall_s", 0.0)
+                       run_walls={"/".join(k).rstrip("/"): o.wall_s
                                        for k, o in (*out_a.items(), *out_b.items())
                                        if k[1:2] != ("files",)},
-                       files_s=sum(o.get("files_s", 0.0) for k, o in out_b.items()
+                       files_s=sum(o.files_s for k, o in out_b.items()
                                    if k[1:2] == ("files",)))
         if out_dir is not None:
             c.write(out_dir, plot=plot, scenario_files=False)
@@ -442,7 +448,7 @@ def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, setting
     s, rc = scn.name, out_a[(scn.name, ref)]
     jobs_b = {}
     if files:  # the scenario's files need only the first round
-        closed = {m: {k: out_a[(s, m)]["data"][k] for k in _DRAWN}
+        closed = {m: {k: out_a[(s, m)].data[k] for k in _DRAWN}
                   for m in ms if _has_rows(out_a[(s, m)])}
         if closed:
             jobs_b[(s, "files", "")] = FilesJob(files[0], s, closed, ref,
@@ -454,7 +460,7 @@ def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, setting
     upto = None if ref_end is None else ref_end + 0.002
     fine = refined_settings(ref, settings) if refine else None
     shared = scn.headline == "shared motion"
-    ref_motion = _motion(rc["data"], scn)
+    ref_motion = _motion(rc.data, scn)
     if fine is not None:
         jobs_b[(s, "fine", ref)] = (ReplayJob(scn, ref, ref_motion, fine, None, upto)
                                     if shared else RunJob(scn, ref, fine, seed, None, upto))
@@ -465,7 +471,7 @@ def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, setting
                                                      fmu_map(m), upto)
         pc = out_a.get((s, phys)) if phys is not None else None
         if pc is not None and _ran(pc) and phys != ref:
-            phys_motion = _motion(pc["data"], scn)
+            phys_motion = _motion(pc.data, scn)
             for m in ms:
                 if m != phys and _ran(out_a[(s, m)]):
                     jobs_b[(s, "physical", m)] = ReplayJob(scn, m, phys_motion, settings,
@@ -482,13 +488,12 @@ def _motion(data: dict, scn) -> dict:
     return {k: data[k] for k in ("time",) + REGISTRY[scn.default_plant].inputs if k in data}
 
 
-def _has_rows(case: dict) -> bool:
-    return case["data"] is not None and len(case["data"]["time"]) > 0
+def _has_rows(case) -> bool:
+    return case.has_rows()
 
 
-def _ran(case: dict | None) -> bool:
-    return (case is not None and case["data"] is not None and len(case["data"]["time"]) > 1
-            and case["status"] != "failed")
+def _ran(case) -> bool:
+    return case is not None and case.has_rows(1) and case.status != "failed"
 
 
 def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
@@ -504,24 +509,24 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
     block = {"reference": ref, "headline": scn.headline, "description": scn.description,
              "paper_claim": scn.paper_claim, "status": "ok", "error": None,
              "reference_uncertainty_m": None, "physical": None, "models": {}}
-    runs = {m: out_a[(s, m)]["data"] for m in ms if _has_rows(out_a[(s, m)])}
+    runs = {m: out_a[(s, m)].data for m in ms if _has_rows(out_a[(s, m)])}
     if not _ran(rc):
         block["status"] = "failed"
-        block["error"] = f"reference '{ref}' failed: {rc['error']}"
-    ref_data = rc["data"]
+        block["error"] = f"reference '{ref}' failed: {rc.error}"
+    ref_data = rc.data
     ref_end = None if contact_ref else D.assumption_end(rc)
     fine = out_b.get((s, "fine", ref))
-    fine_ok = fine is not None and fine["data"] is not None and len(fine["data"]["time"])
+    fine_ok = fine is not None and fine.has_rows()
     order = entry.order if entry is not None else 4
     pc = out_a.get((s, phys)) if phys is not None else None
     if pc is not None and _ran(pc):
         block["physical"] = {"plant": phys, **D.physical_outcome(pc)}
     elif pc is not None:
-        block["physical"] = {"plant": phys, "outcome": None, "error": pc["error"]}
+        block["physical"] = {"plant": phys, "outcome": None, "error": pc.error}
     for m in ms:
         case = out_a[(s, m)]
-        row = {"status": case["status"], "status_at_s": case["status_at_s"],
-               "error": case["error"] or (block["error"] if m != ref else None)}
+        row = {"status": case.status, "status_at_s": case.status_at_s,
+               "error": case.error or (block["error"] if m != ref else None)}
         if block["status"] != "ok" or m not in runs:
             row["status"] = "failed"
             block["models"][m] = row
@@ -529,37 +534,37 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
         run = runs[m]
         if shared and m != ref:
             rep = out_b.get((s, "shared", m))
-            if rep is None or rep["data"] is None or not len(rep["data"]["time"]):
-                row.update({"status": "failed", "error": (rep or {}).get("error")
+            if rep is None or not rep.has_rows():
+                row.update({"status": "failed", "error": (rep.error if rep else None)
                             or "no run on the reference's plate motion"})
                 block["models"][m] = row
                 continue
-            head = rep["data"]
-            row["shared_motion_status"] = rep["status"]
-            row["shared_motion_status_at_s"] = rep["status_at_s"]
+            head = rep.data
+            row["shared_motion_status"] = rep.status
+            row["shared_motion_status_at_s"] = rep.status_at_s
         else:
             head = run  # the reference on its own plate motion is its closed loop
         row.update(D.headline(head, ref_data, ref_end))
         row.update(D.closed_loop_figures(run, ref_data, scn.family != "open-loop"))
         if fine_ok:
-            row["reference_uncertainty_m"] = D.uncertainty(ref_data, fine["data"],
+            row["reference_uncertainty_m"] = D.uncertainty(ref_data, fine.data,
                                                            row["window_s"], order)
         else:
             row["reference_uncertainty_m"] = None
         row["resolved"] = (None if m == ref else
                            D.is_resolved(row["max_dev_m"], row["reference_uncertainty_m"]))
         if block["physical"] is not None and block["physical"]["outcome"] is not None:
-            phys_data = pc["data"]
+            phys_data = pc.data
             if shared and phys != ref:
                 rep = out_b.get((s, "physical", m))
-                mine = None if rep is None else rep["data"]
+                mine = None if rep is None else rep.data
             else:
                 mine = run
             if m == phys:
                 mine = phys_data
             if mine is not None and len(mine["time"]):
                 row.update(D.physical(mine, phys_data))
-        row.update(case.get("contact", {}))
+        row.update(case.contact)
         block["models"][m] = row
     ref_row = block["models"].get(ref, {})
     block["reference_uncertainty_m"] = ref_row.get("reference_uncertainty_m")

@@ -42,12 +42,12 @@ def distance(run: dict, ref: dict) -> np.ndarray:
     return np.hypot(run["u"][:n] - ref["u"][:n], run["v"][:n] - ref["v"][:n])
 
 
-def assumption_end(case: dict | None) -> float | None:
+def assumption_end(case) -> float | None:
     """When a rolling run's contact assumption broke (its ball would lift off or slide),
     None if it held or the run's plant has unilateral contact of its own."""
-    if not case or case.get("status") not in ("contact-lost", "slip"):
+    if not case or case.status not in ("contact-lost", "slip"):
         return None
-    return case.get("status_at_s")
+    return case.status_at_s
 
 
 def window_length(time: np.ndarray, n: int, end_s: float | None) -> int:
@@ -102,13 +102,13 @@ def physical(run: dict, phys: dict) -> dict:
             "physical_window_s": [float(run["time"][0]), float(run["time"][len(dev) - 1])]}
 
 
-def physical_outcome(case: dict) -> dict:
+def physical_outcome(case) -> dict:
     """What the ball with unilateral contact does in ``case`` (a run of such a plant):
     ``outcome`` (the worst of OUTCOMES that happened), ``lift_off_at_s`` (first tick with
     a gap under the ball), ``landed_at_s`` (first tick in contact again after it),
     ``slip_at_s`` (first tick its contact point slides), ``off_plate_at_s``,
     ``max_height_m`` (the largest gap)."""
-    d = case["data"]
+    d = case.data
     t = d["time"]
     fly = np.asarray(d.get("gap", np.zeros(len(t)))) > 0.0
     lift = landed = None
@@ -117,8 +117,8 @@ def physical_outcome(case: dict) -> dict:
         lift = float(t[i])
         back = np.flatnonzero(~fly[i:])
         landed = float(t[i + back[0]]) if len(back) else None
-    off = case.get("ended_at_s") if case.get("ended") == "off-plate" else None
-    slip = case.get("contact", {}).get("slip_at_s")
+    off = case.ended_at_s if case.ended == "off-plate" else None
+    slip = case.contact.get("slip_at_s")
     outcome = ("leaves the plate" if off is not None else
                "lifts off" if lift is not None and landed is None else
                "hops and lands" if lift is not None else

@@ -3,11 +3,13 @@ each measured against the reference; a plant with compiled code in an isolated c
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
 from cosim.core.errors import CosimError
+from cosim.studies.cases import Case
 from cosim.studies.engine import PlantCrash, isolated
 
 __all__ = ["METRICS", "TAIL", "point_job", "run_model", "one_line"]
@@ -28,7 +30,7 @@ def one_line(exc: BaseException) -> str:
     return " ".join(text.split())
 
 
-def run_model(scn, model: str, settings: dict, seed: int) -> dict:
+def run_model(scn, model: str, settings: dict, seed: int) -> Case:
     """One run of ``scn`` (with this point's parameters) on ``model``, as compare-models
     runs it (:func:`cosim.studies.cases.run_case`); every failure is data."""
     from cosim.studies.cases import run_case
@@ -37,17 +39,15 @@ def run_model(scn, model: str, settings: dict, seed: int) -> dict:
         case = run_case(scn, model, settings, seed)
     except Exception as exc:  # a plant's own bug while it is built
         return _failed_case(one_line(exc), getattr(exc, "time", None), t0)
-    data, at = case["data"], case["status_at_s"]
-    if case["error"] is not None and at is None and data is not None and len(data["time"]):
-        at = float(data["time"][-1])
-    return {**case, "status_at_s": at,
-            "error": None if case["error"] is None else " ".join(case["error"].split())}
+    at = case.status_at_s
+    if case.error is not None and at is None and case.has_rows():
+        at = float(case.data["time"][-1])
+    return dataclasses.replace(case, status_at_s=at, error=None if case.error is None
+                               else " ".join(case.error.split()))
 
 
-def _failed_case(error: str, at, t0: float) -> dict:
-    return {"data": None, "error": error, "status": "failed", "status_at_s": at,
-            "ended": "failed", "ended_at_s": at, "contact": {},
-            "wall_s": time.perf_counter() - t0, "exit_code": 1}
+def _failed_case(error: str, at, t0: float) -> Case:
+    return Case(None, "failed", at, error, time.perf_counter() - t0, "failed", at, {}, 1)
 
 
 def _guarded(model: str, fn, *args) -> dict:
@@ -107,15 +107,15 @@ def point_job(task) -> list[dict]:
             if r.get(key) is not None:
                 row[f"{name}_start_s"], row[f"{name}_end_s"] = map(float, r[key])
         row["reference_uncertainty_m"] = None  # sweeps make no refined reference run
-        error, at, status = case["error"], case["status_at_s"], case["status"]
-        if m != reference and ref["status"] == "failed" and ref["error"]:
-            error, at = f"reference '{reference}' failed: {ref['error']}", ref["status_at_s"]
+        error, at, status = case.error, case.status_at_s, case.status
+        if m != reference and ref.status == "failed" and ref.error:
+            error, at = f"reference '{reference}' failed: {ref.error}", ref.status_at_s
             status = "failed"
         elif block["status"] != "ok" and not error:
             error = block["error"]
         elif r.get("error") and not error:  # e.g. its run on the reference's motion
             error, status = r["error"], r.get("status", status)
-        row.update({"wall_s": case["wall_s"], "status": status,
+        row.update({"wall_s": case.wall_s, "status": status,
                     "status_at_s": at if error is not None or status != "ok" else None,
                     "error": error})
         out.append(row)
