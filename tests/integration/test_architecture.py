@@ -38,7 +38,7 @@ def test_the_import_contracts_are_kept_in_the_checkout():
         assert (ROOT / "cosim" / link).resolve() == (ROOT / target).resolve()
     r = _lint(ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "3 kept, 0 broken" in r.stdout
+    assert "4 kept, 0 broken" in r.stdout
 
 
 @pytest.mark.parametrize("where, line, contract", [
@@ -47,6 +47,7 @@ def test_the_import_contracts_are_kept_in_the_checkout():
     ("cosim/controllers/design.py", "from cosim.plants import registry",
      "Models and controllers use"),
     ("cosim/blocks/servo.py", "import cosim.fmi.archive", "Layers: cli > studies"),
+    ("cosim/core/coupling.py", "import cosim.core.run", "The core: master > run"),
 ])
 def test_a_forbidden_import_breaks_a_contract(tmp_path, where, line, contract):
     tree = _stage(tmp_path)
