@@ -31,6 +31,8 @@ Optional hooks, declared on :class:`Component` with defaults that do nothing:
                              the first step (the jacobi coupling's start values)
     set_parameter(name, v)   change a setting during a run (a manipulation)
     events                   what happened during the run: (time, what, ...) tuples
+    clock                    how the run reckons a step's time (None: t0 + tick * h;
+                             a component that passes time on, an FMU, uses it)
 
 A hook is there when a subclass overrides it (:func:`overrides`); the master asks
 nothing else of a component.
@@ -73,6 +75,10 @@ class Component:
     feedthrough_outputs: frozenset | None = None
     #: (time, what, ...) of what happened during the last run, in order
     events: tuple | list = ()
+    #: how a step's time is reckoned, set by the run before ``setup``: None for
+    #: ``t0 + tick * h``, else ``clock(tick, n) -> (t, dt)`` (the jacobi coupling's
+    #: libcosim arithmetic, :class:`cosim.core.ticks.NanosecondClock`)
+    clock = None
 
     def setup(self, h: float) -> None:
         self.h = h

@@ -16,8 +16,9 @@ their inputs of t_k, the observers read t_k, and the plants step to t_{k+period}
 
 - :class:`Feedthrough` steps the components as they declare themselves;
 - :class:`Jacobi` is libcosim's fixed-step algorithm: every component is stepped as one
-  without feedthrough, and the start values are propagated along the connections
-  before the first step.
+  without feedthrough, the start values are propagated along the connections before
+  the first step, and time is reckoned in integer nanoseconds as libcosim does
+  (:class:`~cosim.core.ticks.NanosecondClock`).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ from typing import ClassVar, Iterator
 from cosim.core.component import Component, overrides, partly_feedthrough
 from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
+from cosim.core.ticks import NanosecondClock
 
 __all__ = ["Coupling", "FixedStep", "Feedthrough", "Jacobi", "COUPLINGS", "coupling",
            "feedthrough_order"]
@@ -77,6 +79,11 @@ class Coupling(abc.ABC):
 
     def initialise(self, run, conns_in: dict) -> None:
         """Settle the start values before the first step (nothing by default)."""
+
+    def clock(self, h: float, t0: float):
+        """How the components reckon a step's time (``Component.clock``): None, the
+        default, for ``t0 + tick * h``."""
+        return None
 
     @abc.abstractmethod
     def ticks(self, run, order: list[Component], n_end: int | None, observers,
@@ -273,6 +280,11 @@ class Jacobi(FixedStep):
     per component, as libcosim does in its initialisation."""
 
     name = "jacobi"
+
+    def clock(self, h: float, t0: float):
+        """libcosim's time arithmetic, in integer nanoseconds: an FMU gets the time and
+        step size libcosim would pass it, so a system runs here to libcosim's bits."""
+        return NanosecondClock(h, t0)
 
     def assign(self, components, connections) -> None:
         """Every component stepped as one without feedthrough (an FMU then reads its

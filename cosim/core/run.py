@@ -83,6 +83,7 @@ class Run:
                 pass
         for c, flag in self._declared:
             c.feedthrough = flag
+            c.clock = None
 
     def _reseed(self) -> None:
         """Fresh noise streams: one child of ``SeedSequence(seed)`` per modifier that
@@ -99,8 +100,10 @@ class Run:
         returns that order."""
         self._reseed()
         order = self.coupling.order(comps, self.connections)
+        clock = self.coupling.clock(self.h, self.t0)
         for c in comps:
             c.t0 = self.t0  # time is t0 + tick * h for every component
+            c.clock = clock
         for c in comps:
             try:
                 c.setup(self.h)

@@ -10,7 +10,7 @@ import math
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["to_ticks", "run_ticks"]
+__all__ = ["to_ticks", "run_ticks", "NanosecondClock"]
 
 
 def to_ticks(component: str, variable: str, seconds: float, h: float, *,
@@ -56,3 +56,27 @@ def run_ticks(stop_time: float, start_time: float, h: float, *,
     except (TypeError, ValueError):
         length = stop_time  # refused by to_ticks as not a number
     return t0, to_ticks("master", "run length", length, h, allow_zero=allow_zero)
+
+
+class NanosecondClock:
+    """A step's time as libcosim reckons it: in integer nanoseconds, the base step and
+    the start time each truncated to a whole number of them once (as
+    ``std::chrono::duration_cast`` does), the step from t_k to t_{k+n} then
+
+        t = (t0_ns + k h_ns) / 1e9,    dt = (t0_ns + (k + n) h_ns) / 1e9 - t,
+
+    so that an FMU stepped by this master receives the very doubles libcosim passes
+    (``to_double_time_point``, ``to_double_duration``). Picklable, for a child process.
+    """
+
+    def __init__(self, h: float, t0: float = 0.0):
+        self.h_ns = int(h * 1e9)
+        self.t0_ns = int(t0 * 1e9)
+
+    def __call__(self, tick: int, n: int) -> tuple[float, float]:
+        t = (self.t0_ns + tick * self.h_ns) / 1e9
+        return t, (self.t0_ns + (tick + n) * self.h_ns) / 1e9 - t
+
+    def __repr__(self) -> str:
+        return f"NanosecondClock(h_ns={self.h_ns}, t0_ns={self.t0_ns})"
+

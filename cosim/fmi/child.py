@@ -109,6 +109,7 @@ class Child:
         extra = cfg["extra"]
         comp.on_setup = lambda h: extra
         comp.t0 = cfg.get("t0", 0.0)
+        comp.clock = cfg.get("clock")
         comp.setup(cfg["h"])
         self.slots[cfg.get("slot", 0)] = (comp, struct.Struct(f"<{len(comp.inputs)}d"))
         self.step = struct.Struct(f"<qq{len(comp.inputs)}d")

@@ -52,9 +52,12 @@ class CoSimulationFMU(FMUInstance):
         comp = self._fmu.component
         if self.feedthrough:
             self._pull_outputs()
-        t = t0 + tick * h
-        # from a start time the step ends on the grid, t0 + (tick + n) h, as fmpy steps
-        dt = n * h if t0 == 0.0 else (t0 + (tick + n) * h) - t
+        if self.clock is None:
+            t = t0 + tick * h
+            # from a start time the step ends on the grid, t0 + (tick + n) h, as fmpy
+            dt = n * h if t0 == 0.0 else (t0 + (tick + n) * h) - t
+        else:  # the coupling's arithmetic (jacobi: libcosim's nanoseconds)
+            t, dt = self.clock(tick, n)
         try:
             self._do_step_c(comp, t, dt, *self._step_args)
             if self._terminate is not None and self._terminate.value:  # FMI 3's flag

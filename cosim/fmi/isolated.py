@@ -268,7 +268,8 @@ class IsolatedFMU(Component):
         # the flag as the master has set it for this run (the jacobi coupling clears it)
         kw = {**self._kw, "feedthrough": self.feedthrough}
         cfg = {"cls": type(self.local), "path": self.path, "name": self.name, "kw": kw,
-               "h": h, "extra": extra, "t0": self.t0, "slot": self.slot}
+               "h": h, "extra": extra, "t0": self.t0, "slot": self.slot,
+               "clock": self.clock}
         if self.group is not None:
             self.group._joined(self)
         init = self.file.standard.instantiate_function(self.kind != "CoSimulation")

@@ -104,3 +104,27 @@ def test_jacobi_restores_the_declared_flags_after_a_run():
     m.run(0.01)
     assert {n: c.feedthrough for n, c in m.components.items()} == flags
     assert all(flags.values())
+
+
+def test_jacobi_reckons_time_in_integer_nanoseconds_as_libcosim():
+    from cosim.core.ticks import NanosecondClock
+    c = NanosecondClock(1e-4)
+    assert (c.h_ns, c.t0_ns) == (100000, 0)
+    t, dt = c(3, 1)
+    assert t == 300000 / 1e9 and dt == 400000 / 1e9 - 300000 / 1e9
+    # not the float arithmetic of the feedthrough coupling: they part at some tick
+    ks = range(1, 20001)
+    assert any(c(k, 1)[0] != k * 1e-4 for k in ks)
+    assert any(c(k, 1)[1] != 1e-4 for k in ks)
+    s = NanosecondClock(1e-3, t0=0.5)
+    assert s(0, 2) == (0.5, 0.502 - 0.5)
+    # the run gives its components the coupling's clock and takes it back after
+    seen = []
+    m = _chain("jacobi")
+    m.components["g1"].do_step = lambda tick, n, c=m.components["g1"]: seen.append(c.clock)
+    m.run(0.002)
+    assert isinstance(seen[0], NanosecondClock) and m.components["g1"].clock is None
+    seen.clear()
+    m.coupling = "feedthrough"
+    m.run(0.002)
+    assert seen[0] is None

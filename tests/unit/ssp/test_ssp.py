@@ -98,9 +98,10 @@ def test_jacobi_coupling_passes_a_value_one_step_later_per_fmu(tmp_path):
 
 
 def _close_to(ours, theirs):
-    """1e-12 of the signal's largest magnitude (1e-15 floor)."""
-    scale = max(float(np.abs(theirs).max()), 1e-3)
-    return float(np.abs(ours - theirs).max()) <= max(1e-12 * scale, 1e-15)
+    """The same bits: under jacobi the master reckons time as libcosim does (integer
+    nanoseconds, cosim.core.ticks.NanosecondClock), so every FMU gets the same doubles
+    and every value libcosim records is ours exactly."""
+    return np.array_equal(ours, theirs)
 
 
 @pytest.mark.parametrize("hint", [None, 0.2, 0.3])
