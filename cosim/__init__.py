@@ -45,6 +45,7 @@ from cosim.core.errors import ConfigurationError, CosimError, SimulationError, S
 from cosim.models.plate import BallOffPlate
 from cosim.core.master import Master
 from cosim.core.result import Result
+from cosim.core.timing import Timing
 
 __version__ = "0.2.0"
 
@@ -68,7 +69,7 @@ _LAZY = {
 
 __all__ = [
     # core
-    "Master", "Result", "Component", "Coupling", "Feedthrough", "Jacobi", "Modifier", "GaussianNoise", "Quantize", "Saturate",
+    "Master", "Result", "Timing", "Component", "Coupling", "Feedthrough", "Jacobi", "Modifier", "GaussianNoise", "Quantize", "Saturate",
     "CosimError", "ConfigurationError", "SimulationError", "SimulationFailed",
     "BallOffPlate",
     # blocks

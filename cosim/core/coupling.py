@@ -201,12 +201,16 @@ class FixedStep(Coupling):
             return list(y)
 
         # per component, what its tick needs, looked up once: period, input buffer,
-        # connections in and the delayed connections it publishes to
+        # connections in and the delayed connections it publishes to (and, for a
+        # sampled component, its timing: cosim.core.timing)
         def sched(cs):
             return [(c, run.period[c.name], c.name, inb[c.name], plain[c.name],
                      other[c.name], conns_out[c.name]) for c in cs]
 
-        ft_sched, pl_sched = sched(order), sched(plants)
+        ft_sched = [e + (run.timing.get(e[2]),) for e in sched(order)]
+        pl_sched = sched(plants)
+        timed = [(name, run.timing[name], conns_out[name]) for _, _, name, *_ in ft_sched
+                 if name in run.timing]
         # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
         # and published at tick k + p, so a zero-delay reader never sees them early.
         pending: dict[str, list] = {}
@@ -216,11 +220,24 @@ class FixedStep(Coupling):
                 for c, p, name, _, _, _, _ in pl_sched:
                     if k % p == 0 and name in pending:
                         out[name] = pending.pop(name)
+            for name, ts, pub in timed:  # a late sample's outputs arrive
+                for y in ts.publications(k):
+                    out[name] = y
+                    for conn in pub:
+                        conn.publish(k, y[conn.src_port])
             yield k
-            for c, p, name, buf, pl, ot, pub in ft_sched:
-                if k % p == 0:
+            for c, p, name, buf, pl, ot, pub, ts in ft_sched:
+                if ts is None:
+                    if k % p == 0:
+                        deliver(c, buf, pl, ot, k)
+                        out[name] = step(c, k, p, pub)
+                elif ts.due(k):  # a sample of a component with timing
                     deliver(c, buf, pl, ot, k)
-                    out[name] = step(c, k, p, pub)
+                    y = step(c, k, p, None)
+                    if ts.taken(k, y) is None:  # no latency: within the tick
+                        out[name] = y
+                        for conn in pub:
+                            conn.publish(k, y[conn.src_port])
             for c, p, name, buf, pl, ot, pub in pl_sched:
                 if k % p == 0:
                     deliver(c, buf, pl, ot, k)

@@ -40,6 +40,7 @@ from cosim.core.observers import Recorder
 from cosim.core.result import Result
 from cosim.core.run import Run
 from cosim.core.ticks import run_ticks, to_ticks
+from cosim.core.timing import Timing
 
 __all__ = ["Master", "to_ticks", "run_ticks", "COUPLINGS"]
 
@@ -92,6 +93,7 @@ class Master:
         self.connections: list[Connection] = []
         self.observers: list = []
         self.manipulators: list = []
+        self.timing: dict = {}  # component name -> Timing (cosim.core.timing)
 
     @property
     def coupling(self) -> Coupling:
@@ -105,7 +107,8 @@ class Master:
         self._coupling = _coupling(value)
 
     # --- building -------------------------------------------------------------------
-    def add(self, component: Component, period: float | None = None) -> Component:
+    def add(self, component: Component, period: float | None = None,
+            timing=None) -> Component:
         """Add ``component``, stepped every ``period`` seconds (default: the base step).
 
         Parameters
@@ -114,6 +117,10 @@ class Master:
             Anything with the component protocol (``cosim.core.component``).
         period : float, optional
             Sample period in seconds, a whole multiple of ``h``.
+        timing : Timing, optional
+            When a sampled component really samples and publishes: jitter, latency,
+            dropped samples (:class:`cosim.core.timing.Timing`; docs/semantics.md,
+            "Timing"). Default: exactly on its ticks.
 
         Returns
         -------
@@ -131,8 +138,13 @@ class Master:
                                      expected="unique component names")
         ticks = 1 if period is None else to_ticks(name, "period", period, self.h,
                                                   allow_zero=False)
+        if timing is not None and not isinstance(timing, Timing):
+            raise ConfigurationError(name, f"timing={timing!r}", variable="timing",
+                                     expected="a cosim.Timing")
         self.components[name] = component
         self.period[name] = ticks
+        if timing is not None:
+            self.timing[name] = timing
         return component
 
     def _resolve(self, signal: str, side: str):

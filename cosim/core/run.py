@@ -22,6 +22,7 @@ from cosim.core.pacing import Pacer
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result
 from cosim.core.ticks import run_ticks
+from cosim.core.timing import TIMING_KEY
 
 __all__ = ["Run"]
 
@@ -63,6 +64,8 @@ class Run:
         self.pacer: Pacer | None = None
         self.applied: list = []
         self.ended: RunEnded | None = None
+        #: component name -> its timing for this run (cosim.core.timing.TimingSchedule)
+        self.timing: dict = {}
         # the wall time is the step loop's (set-up, an FMU's instantiation or a child
         # process's start, is not stepping); a run that fails in set-up has none
         self._t_loop: float | None = None
@@ -100,6 +103,7 @@ class Run:
         returns that order."""
         self._reseed()
         order = self.coupling.order(comps, self.connections)
+        self.timing = self._timing()
         clock = self.coupling.clock(self.h, self.t0)
         for c in comps:
             c.t0 = self.t0  # time is t0 + tick * h for every component
@@ -113,6 +117,25 @@ class Run:
                 raise SimulationError(c.name, f"set-up failed: {type(exc).__name__}: "
                                       f"{exc}", time=0.0) from exc
         return order
+
+    def _timing(self) -> dict:
+        """The timing schedules of this run: each from a stream of its own,
+        ``SeedSequence(seed, spawn_key=(TIMING_KEY, i))`` with ``i`` the component's
+        place in the system, so that the noise modifiers' streams stay as they are."""
+        out = {}
+        names = list(self.components)
+        for name, timing in self.system.timing.items():
+            comp = self.components[name]
+            if not comp.feedthrough:
+                raise ConfigurationError(name, "a timing for a component stepped without "
+                                         f"feedthrough (coupling {self.coupling.name})",
+                                         variable="timing", expected="a sampled component "
+                                         "(feedthrough) under the feedthrough coupling")
+            seq = np.random.SeedSequence(self.system.seed,
+                                         spawn_key=(TIMING_KEY, names.index(name)))
+            out[name] = timing.schedule(name, self.h, self.period[name],
+                                        np.random.default_rng(seq))
+        return out
 
     def manipulate(self, tick: int, target: str, value) -> None:
         """Apply ``value`` to ``target`` ("component.name") at the start of ``tick``."""

@@ -1,0 +1,191 @@
+"""Controller timing as on a real computer: jitter, latency and dropped samples.
+
+A sampled component (a controller, a sensor: one stepped with feedthrough) added with
+``Master.add(component, period=..., timing=Timing(...))`` is sampled and publishes as
+follows (P its period in ticks; docs/semantics.md, "Timing"):
+
+- the j-th sample's nominal tick is j P; it is taken at tick s_j = j P + J_j: the
+  component reads its inputs as they are at that tick and steps;
+- its outputs are published at tick s_j + L_j and hold until the next publication;
+  readers see them from that tick on (a latency of 0: within the tick, as without
+  timing);
+- with probability ``drop`` a sample is lost: the component is not stepped for it (no
+  input read, no state change), nothing is published, the held value stays;
+- before its first publication a component's outputs are its start values;
+- J_j and L_j are each seconds (a whole multiple of the base step), a discrete
+  distribution ``{seconds: probability}`` or ``("uniform", lo, hi)`` (every whole tick
+  from lo to hi, equally likely); the draws are independent per sample, from the
+  component's own random stream, derived from the master's seed and the component's
+  place in the system (the noise modifiers' streams are untouched): the same seed gives
+  the same bits, and ``Timing()`` the bits of no timing;
+- a jitter of a period or more is refused (a sample would fall into the next one's
+  period); a latency may exceed the period: publications are applied in sample order,
+  so a sample's output that would arrive after a later sample's is dropped.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from cosim.core.errors import ConfigurationError
+from cosim.core.ticks import to_ticks
+
+__all__ = ["Timing", "TimingSchedule"]
+
+#: the spawn key of the timing streams (SeedSequence(seed, spawn_key=(TIMING_KEY, i)))
+TIMING_KEY = 0x74696D65  # "time"
+
+
+class Timing:
+    """A sampled component's timing (see the module's docstring).
+
+    Parameters
+    ----------
+    jitter, latency : float, dict or tuple
+        Seconds, ``{seconds: probability}``, or ``("uniform", lo, hi)``.
+    drop : float
+        The probability that a sample is lost, in [0, 1].
+
+    Examples
+    --------
+    >>> from cosim.core.timing import Timing
+    >>> t = Timing(jitter={0.0: 0.5, 0.001: 0.5}, latency=0.005, drop=0.1)
+    >>> t.drop
+    0.1
+    """
+
+    def __init__(self, jitter=0.0, latency=0.0, drop: float = 0.0):
+        self.jitter, self.latency = jitter, latency
+        try:
+            self.drop = float(drop)
+        except (TypeError, ValueError):
+            self.drop = math.nan
+        if not 0.0 <= self.drop <= 1.0:
+            raise ConfigurationError("timing", f"drop={drop!r}", variable="drop",
+                                     expected="a probability in [0, 1]")
+
+    def __repr__(self) -> str:
+        return f"Timing(jitter={self.jitter!r}, latency={self.latency!r}, drop={self.drop!r})"
+
+    def schedule(self, component: str, h: float, period: int,
+                 rng: np.random.Generator) -> "TimingSchedule":
+        """The timing of ``component`` (period ``period`` ticks, base step ``h``) for one
+        run, drawing from ``rng``; refuses what cannot be (one line naming it)."""
+        jitter = _distribution(component, "jitter", self.jitter, h)
+        latency = _distribution(component, "latency", self.latency, h)
+        if max(jitter[0]) >= period:
+            raise ConfigurationError(component, f"a jitter of {max(jitter[0]) * h:g} s "
+                                     f"reaches the next sample (period {period * h:g} s)",
+                                     variable="timing.jitter",
+                                     expected="a jitter shorter than the period")
+        return TimingSchedule(period, jitter, latency, self.drop, rng)
+
+
+def _distribution(component: str, what: str, spec, h: float):
+    """(ticks, probabilities) of a jitter or latency specification."""
+    variable = f"timing.{what}"
+    if isinstance(spec, tuple) and len(spec) == 3 and spec[0] == "uniform":
+        lo = to_ticks(component, f"{what} {spec[1]!r}", spec[1], h, allow_zero=True)
+        hi = to_ticks(component, f"{what} {spec[2]!r}", spec[2], h, allow_zero=True)
+        if hi < lo:
+            raise ConfigurationError(component, f"{what} uniform from {spec[1]} to {spec[2]}",
+                                     variable=variable, expected="lo <= hi")
+        ticks = list(range(lo, hi + 1))
+        return ticks, [1.0 / len(ticks)] * len(ticks)
+    if isinstance(spec, dict):
+        if not spec:
+            raise ConfigurationError(component, f"{what} {{}} has no values",
+                                     variable=variable, expected="{seconds: probability}")
+        ticks = [to_ticks(component, f"{what} {s!r}", s, h, allow_zero=True) for s in spec]
+        probs = []
+        for p in spec.values():
+            try:
+                probs.append(float(p))
+            except (TypeError, ValueError):
+                probs.append(math.nan)
+        if not all(0.0 <= p <= 1.0 for p in probs) or abs(sum(probs) - 1.0) > 1e-9:
+            raise ConfigurationError(component, f"the probabilities of {what} "
+                                     f"{spec!r} sum to {sum(probs):g}", variable=variable,
+                                     expected="probabilities in [0, 1] that sum to 1")
+        return ticks, probs
+    return [to_ticks(component, what, spec, h, allow_zero=True)], [1.0]
+
+
+class TimingSchedule:
+    """One run's timing of one component: where its samples fall and when their
+    outputs are published; drawn a sample ahead, in sample order."""
+
+    def __init__(self, period: int, jitter, latency, drop: float, rng):
+        self.period, self.drop, self.rng = period, drop, rng
+        self._jitter, self._latency = jitter, latency
+        self.nominal = 0          # the nominal tick of the next sample
+        self.sample = None        # its tick (None: dropped)
+        self.delay = 0            # its latency in ticks
+        self.published = -1       # the index of the last sample published
+        self.index = 0            # the index of the next sample
+        self.pending: list = []   # (tick, sample index, outputs) waiting for their tick
+        self.samples = 0          # samples taken
+        self.dropped = 0          # samples lost
+        self._draw()
+
+    def _pick(self, dist) -> int:
+        ticks, probs = dist
+        if len(ticks) == 1:
+            return ticks[0]
+        return ticks[int(self.rng.choice(len(ticks), p=probs))]
+
+    def _draw(self) -> None:
+        """The next sample: its jitter, its latency, whether it is lost (three draws a
+        sample, in this order, whatever their distributions)."""
+        j = self._pick(self._jitter)
+        lat = self._pick(self._latency)
+        lost = self.drop > 0.0 and (self.drop >= 1.0 or self.rng.random() < self.drop)
+        self.sample = None if lost else self.nominal + j
+        self.delay = lat
+
+    def due(self, k: int) -> bool:
+        """Whether the component samples at tick ``k`` (a lost sample is counted and
+        passed over at its nominal tick)."""
+        while True:
+            if self.sample is None:
+                if k >= self.nominal:  # this sample is lost: on to the next
+                    self.dropped += 1
+                    self._next()
+                    continue
+                return False
+            return k == self.sample
+
+    def taken(self, k: int, outputs) -> int | None:
+        """The sample at ``k`` is taken with ``outputs``: returns the tick they are
+        published at, or None where that is now (latency 0)."""
+        self.samples += 1
+        index, at = self.index, k + self.delay
+        self._next()
+        if at == k:
+            self.published = index
+            return None
+        self.pending.append((at, index, outputs))
+        return at
+
+    def _next(self) -> None:
+        self.index += 1
+        self.nominal += self.period
+        self._draw()
+
+    def publications(self, k: int) -> list:
+        """The outputs published at tick ``k``, in sample order; one older than a
+        sample already published is dropped (publications never go back in time)."""
+        if not self.pending:
+            return []
+        now = sorted((p for p in self.pending if p[0] == k), key=lambda p: p[1])
+        if not now:
+            return []
+        self.pending = [p for p in self.pending if p[0] != k]
+        out = []
+        for _, index, y in now:
+            if index > self.published:
+                self.published = index
+                out.append(y)
+        return out
