@@ -150,23 +150,14 @@ class FixedStep(Coupling):
         for ob in observers:
             ob.start(run, n_end)
 
-    def ticks(self, run, order, n_end, observers, progress):
-        h, t0 = run.h, run.t0
-        comps = list(run.components.values())
-        plants = [c for c in comps if not c.feedthrough]
-        conns_in, conns_out, plain, other = self.wiring(run, comps)
-        self.start(run, comps, conns_in, observers, n_end)
-        out, inb = run.output_values, run.input_values
-
-        def deliver(c, buf, plain_c, other_c, k):
-            for dp, sn, sp in plain_c:
-                buf[dp] = out[sn][sp]
-            for conn in other_c:
-                buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
-            c.set_inputs(buf)
-
-        stop = [n_end if n_end is not None else math.inf]
+    @staticmethod
+    def stepper(run, stop: list):
+        """``step(component, k, n, publish) -> outputs``: one step of a component from
+        tick ``k`` over ``n`` ticks, its failure named, a non-finite output refused, its
+        outputs published to the delayed connections ``publish``; a component that ends
+        the run moves ``stop[0]`` to the tick it reached."""
         isfinite = math.isfinite
+        h, t0 = run.h, run.t0
 
         def step(c, k, n, publish):
             try:
@@ -199,6 +190,24 @@ class FixedStep(Coupling):
                 for conn in publish:
                     conn.publish(valid, y[conn.src_port])
             return list(y)
+        return step
+
+    def ticks(self, run, order, n_end, observers, progress):
+        comps = list(run.components.values())
+        plants = [c for c in comps if not c.feedthrough]
+        conns_in, conns_out, plain, other = self.wiring(run, comps)
+        self.start(run, comps, conns_in, observers, n_end)
+        out, inb = run.output_values, run.input_values
+
+        def deliver(c, buf, plain_c, other_c, k):
+            for dp, sn, sp in plain_c:
+                buf[dp] = out[sn][sp]
+            for conn in other_c:
+                buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
+            c.set_inputs(buf)
+
+        stop = [n_end if n_end is not None else math.inf]
+        step = self.stepper(run, stop)
 
         # per component, what its tick needs, looked up once: period, input buffer,
         # connections in and the delayed connections it publishes to (and, for a
@@ -233,7 +242,7 @@ class FixedStep(Coupling):
                         out[name] = step(c, k, p, pub)
                 elif ts.due(k):  # a sample of a component with timing
                     deliver(c, buf, pl, ot, k)
-                    y = step(c, k, p, None)
+                    y = step(c, k, ts.step_length(k), None)
                     if ts.taken(k, y) is None:  # no latency: within the tick
                         out[name] = y
                         for conn in pub:

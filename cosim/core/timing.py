@@ -12,6 +12,8 @@ follows (P its period in ticks; docs/semantics.md, "Timing"):
 - with probability ``drop`` a sample is lost: the component is not stepped for it (no
   input read, no state change), nothing is published, the held value stays;
 - before its first publication a component's outputs are its start values;
+- a sample's step runs from its tick to the next sample that will be taken (an FMU's
+  communication points stay contiguous; a discrete block steps once a sample);
 - J_j and L_j are each seconds (a whole multiple of the base step), a discrete
   distribution ``{seconds: probability}`` or ``("uniform", lo, hi)`` (every whole tick
   from lo to hi, equally likely); the draws are independent per sample, from the
@@ -25,6 +27,7 @@ follows (P its period in ticks; docs/semantics.md, "Timing"):
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
@@ -32,7 +35,7 @@ import numpy as np
 from cosim.core.errors import ConfigurationError
 from cosim.core.ticks import to_ticks
 
-__all__ = ["Timing", "TimingSchedule"]
+__all__ = ["Timing", "TimingSchedule", "distribution"]
 
 #: the spawn key of the timing streams (SeedSequence(seed, spawn_key=(TIMING_KEY, i)))
 TIMING_KEY = 0x74696D65  # "time"
@@ -73,8 +76,8 @@ class Timing:
                  rng: np.random.Generator) -> "TimingSchedule":
         """The timing of ``component`` (period ``period`` ticks, base step ``h``) for one
         run, drawing from ``rng``; refuses what cannot be (one line naming it)."""
-        jitter = _distribution(component, "jitter", self.jitter, h)
-        latency = _distribution(component, "latency", self.latency, h)
+        jitter = distribution(component, "jitter", self.jitter, h)
+        latency = distribution(component, "latency", self.latency, h)
         if max(jitter[0]) >= period:
             raise ConfigurationError(component, f"a jitter of {max(jitter[0]) * h:g} s "
                                      f"reaches the next sample (period {period * h:g} s)",
@@ -83,7 +86,7 @@ class Timing:
         return TimingSchedule(period, jitter, latency, self.drop, rng)
 
 
-def _distribution(component: str, what: str, spec, h: float):
+def distribution(component: str, what: str, spec, h: float):
     """(ticks, probabilities) of a jitter or latency specification."""
     variable = f"timing.{what}"
     if isinstance(spec, tuple) and len(spec) == 3 and spec[0] == "uniform":
@@ -115,20 +118,20 @@ def _distribution(component: str, what: str, spec, h: float):
 
 class TimingSchedule:
     """One run's timing of one component: where its samples fall and when their
-    outputs are published; drawn a sample ahead, in sample order."""
+    outputs are published. The samples are drawn in sample order (jitter, latency, loss,
+    three draws a sample whatever their distributions), as far ahead as a step needs:
+    a component's step runs from its sample to the next sample that will be taken, so
+    that an FMU's communication points stay contiguous."""
 
     def __init__(self, period: int, jitter, latency, drop: float, rng):
         self.period, self.drop, self.rng = period, drop, rng
         self._jitter, self._latency = jitter, latency
-        self.nominal = 0          # the nominal tick of the next sample
-        self.sample = None        # its tick (None: dropped)
-        self.delay = 0            # its latency in ticks
+        self._ahead: collections.deque = collections.deque()  # (index, nominal, tick, delay)
+        self._drawn = 0           # samples drawn so far
         self.published = -1       # the index of the last sample published
-        self.index = 0            # the index of the next sample
         self.pending: list = []   # (tick, sample index, outputs) waiting for their tick
         self.samples = 0          # samples taken
         self.dropped = 0          # samples lost
-        self._draw()
 
     def _pick(self, dist) -> int:
         ticks, probs = dist
@@ -137,42 +140,55 @@ class TimingSchedule:
         return ticks[int(self.rng.choice(len(ticks), p=probs))]
 
     def _draw(self) -> None:
-        """The next sample: its jitter, its latency, whether it is lost (three draws a
-        sample, in this order, whatever their distributions)."""
+        """The next sample: its jitter, its latency, whether it is lost (tick None)."""
         j = self._pick(self._jitter)
         lat = self._pick(self._latency)
         lost = self.drop > 0.0 and (self.drop >= 1.0 or self.rng.random() < self.drop)
-        self.sample = None if lost else self.nominal + j
-        self.delay = lat
+        nominal = self._drawn * self.period
+        self._ahead.append((self._drawn, nominal, None if lost else nominal + j, lat))
+        self._drawn += 1
+
+    def _head(self):
+        if not self._ahead:
+            self._draw()
+        return self._ahead[0]
 
     def due(self, k: int) -> bool:
         """Whether the component samples at tick ``k`` (a lost sample is counted and
         passed over at its nominal tick)."""
         while True:
-            if self.sample is None:
-                if k >= self.nominal:  # this sample is lost: on to the next
+            _, nominal, tick, _ = self._head()
+            if tick is None:
+                if k >= nominal:  # this sample is lost: on to the next
                     self.dropped += 1
-                    self._next()
+                    self._ahead.popleft()
                     continue
                 return False
-            return k == self.sample
+            return k == tick
+
+    def step_length(self, k: int) -> int:
+        """The ticks from the sample at ``k`` to the next sample that will be taken
+        (drawn ahead as far as that needs)."""
+        i = 1
+        while True:
+            while len(self._ahead) <= i:
+                self._draw()
+            tick = self._ahead[i][2]
+            if tick is not None:
+                return tick - k
+            i += 1
 
     def taken(self, k: int, outputs) -> int | None:
         """The sample at ``k`` is taken with ``outputs``: returns the tick they are
         published at, or None where that is now (latency 0)."""
+        index, _, _, delay = self._ahead.popleft()
         self.samples += 1
-        index, at = self.index, k + self.delay
-        self._next()
+        at = k + delay
         if at == k:
             self.published = index
             return None
         self.pending.append((at, index, outputs))
         return at
-
-    def _next(self) -> None:
-        self.index += 1
-        self.nominal += self.period
-        self._draw()
 
     def publications(self, k: int) -> list:
         """The outputs published at tick ``k``, in sample order; one older than a

@@ -70,3 +70,49 @@ def test_the_cost_with_timing_is_the_independent_loops(jitter, latency, drop):
     assert sim == pytest.approx(exact, rel=1e-9, abs=0.0)
     if drop:  # nothing ever acts: the ball stays where it started
         assert exact == pytest.approx(H * (round(STOP / H) + 1) * Q[0, 0] * U0 ** 2, rel=1e-12)
+
+
+def _plant():
+    cg = Ball(m=0.1, hollow=False).c * 9.81
+    return np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [cg]])
+
+
+def _exact(timing):
+    from cosim.studies.timing_cost import expected_cost
+    A, B = _plant()
+    return expected_cost(A, B, [[K1, K2]], H, PERIOD, timing, Q, R, [U0, 0.0], STOP)
+
+
+@pytest.mark.parametrize("timing", [cosim.Timing(), cosim.Timing(jitter=0.003, latency=0.005),
+                                    cosim.Timing(drop=1.0), cosim.Timing(jitter=0.002,
+                                                                         latency=0.0)])
+def test_the_exact_expectation_of_a_fixed_timing_is_its_one_run(timing):
+    sim, _ = _simulated(timing)
+    assert _exact(timing) == pytest.approx(sim, rel=1e-9, abs=0.0)
+
+
+def test_the_mean_cost_of_300_seeded_runs_is_the_exact_expectation():
+    """Jitter {0: 0.5, 1 ms: 0.3, 3 ms: 0.2}, latency {2 ms: 0.7, 5 ms: 0.3}, 10 % of the
+    samples lost: the Monte Carlo mean within 4 standard errors of the jump-linear
+    expectation (and the spread is real: the standard error is not nothing)."""
+    timing = cosim.Timing(jitter={0.0: 0.5, 0.001: 0.3, 0.003: 0.2},
+                          latency={0.002: 0.7, 0.005: 0.3}, drop=0.1)
+    costs = []
+    for seed in range(300):
+        m = cosim.Master(h=H, seed=seed)
+        m.add(cosim.plant("linear-di", {"u0": U0, "ball.m": 0.1, "ball.hollow": False}))
+        m.add(cosim.FunctionBlock("ctrl", lambda t, x: {"beta": -K1 * x["u"]
+                                                        - K2 * x["u_dot"]},
+                                  ["u", "u_dot"], ["beta"]), period=PERIOD * H, timing=timing)
+        m.connect("plant.u", "ctrl.u")
+        m.connect("plant.u_dot", "ctrl.u_dot")
+        m.connect("ctrl.beta", "plant.beta")
+        r = m.run(STOP, record=["plant.u", "plant.u_dot", "ctrl.beta"])
+        costs.append(_cost(np.column_stack([r["plant.u"], r["plant.u_dot"]]),
+                           r["ctrl.beta"]))
+    costs = np.asarray(costs)
+    mean, se = costs.mean(), costs.std(ddof=1) / np.sqrt(len(costs))
+    exact = _exact(timing)
+    assert se > 1e-6 * exact
+    assert abs(mean - exact) < 4 * se, (mean, exact, se)
+    assert exact != pytest.approx(_exact(cosim.Timing()), rel=1e-3)  # timing costs

@@ -124,3 +124,32 @@ def test_a_timing_needs_a_sampled_component():
         m.run(0.05)
     with pytest.raises(ConfigurationError, match=r"timing=0\.1"):
         Master().add(FunctionBlock("x", lambda t, u: {"z": 0.0}, [], ["z"]), timing=0.1)
+
+
+def test_a_sample_steps_to_the_next_sample_taken_so_time_stays_contiguous():
+    """An FMU needs contiguous communication points: each sample's step ends where the
+    next taken sample begins, lost samples and jitter included."""
+    from cosim.core.component import Component
+
+    class Stepper(Component):
+        name, inputs, outputs, feedthrough = "ctrl", (), ("y",), True
+
+        def __init__(self):
+            self.steps = []
+
+        def set_inputs(self, values):
+            pass
+
+        def do_step(self, tick, n):
+            self.steps.append((tick, n))
+
+        def get_outputs(self):
+            return [0.0]
+
+    c = Stepper()
+    m = Master(h=H, seed=5)
+    m.add(c, period=0.01, timing=Timing(jitter=("uniform", 0.0, 0.004), drop=0.3))
+    m.run(5.0, record=False)
+    ticks = [t for t, _ in c.steps]
+    assert all(t + n == t2 for (t, n), t2 in zip(c.steps, ticks[1:]))
+    assert all(t % 10 <= 4 for t in ticks) and 250 < len(ticks) < 450
