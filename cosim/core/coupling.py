@@ -12,7 +12,9 @@ Both couplings of today are :class:`FixedStep` couplings: at tick k, first the
 components stepped with feedthrough in the order of their zero-delay connections
 (sampling their inputs at t_k, their outputs holding from t_k), then the plants take
 their inputs of t_k, the observers read t_k, and the plants step to t_{k+period}
-(docs/semantics.md, "The tick"):
+(docs/semantics.md, "One tick"); a component with a timing (:mod:`cosim.core.timing`)
+samples at its schedule's ticks instead, its late outputs published at the start of
+their tick:
 
 - :class:`Feedthrough` steps the components as they declare themselves;
 - :class:`Jacobi` is libcosim's fixed-step algorithm: every component is stepped as one

@@ -48,6 +48,9 @@ class Run:
         The manipulations applied so far.
     ended : RunEnded or None
         What ended the run before its stop time (a component, the live view's stop).
+    timing : dict of str to TimingSchedule
+        The timed components' schedules for this run (:mod:`cosim.core.timing`): each
+        counts its ``samples`` and ``dropped`` ones.
     """
 
     def __init__(self, system, t0: float = 0.0):
