@@ -14,7 +14,8 @@ __all__ = ["add_parser", "run_sweep"]
 EPILOG = ("SPEC keys: scenario, models, reference, seed, samples, stop_time, [grid] (lists, "
           "Cartesian product), [random] (KEY = { uniform = [lo, hi] } | { normal = [mean, "
           "std] } | { loguniform = [lo, hi] }); swept keys are the plant's --set keys, seed, "
-          "servo.omega, servo.zeta, servo.accel_limit, delay and sensor.sigma (SI units). "
+          "servo.omega, servo.zeta, servo.accel_limit, delay, sensor.sigma, timing.jitter, "
+          "timing.latency and timing.drop (the controller's timing; SI units). "
           "Exit status: 0 when the sweep ran (a failed run is a row with status failed), "
           "2 a SPEC or option refused at set-up, naming the key.")
 

@@ -61,6 +61,9 @@ class Scenario:
     # the master's coupling (docs/semantics.md, "Couplings"): the seeds' loops are
     # designed for "feedthrough"; "jacobi" steps them as libcosim would
     coupling: str = "feedthrough"
+    # the controller's timing on a real computer (cosim.Timing's keyword arguments:
+    # jitter, latency, drop); None: sampled exactly on its ticks
+    timing: dict | None = None
 
 
 SCENARIOS: dict[str, Scenario] = {}

@@ -19,13 +19,14 @@ from cosim.core.errors import ConfigurationError
 from cosim.core.master import Master
 from cosim.core.observers import Recorder
 from cosim.core.settings import parse_float
+from cosim.core.timing import Timing
 from cosim.models import KER_BALL, RENTSCH_BALL, Ball
 from cosim.models.motion import tick_motion
 from cosim.plants import registry
 from cosim.studies import excitations, references
 from cosim.studies.scenarios import SERVO_KEYS, Scenario
 
-__all__ = ["build", "check_plant", "plant_settings", "RECORDED", "OPEN_LOOP_RECORDED",
+__all__ = ["build", "check_plant", "plant_settings", "controller_timing", "RECORDED", "OPEN_LOOP_RECORDED",
            "KER_RECORDED", "ANGLE_LIMIT"]
 
 RECORDED = ("u", "v", "u_dot", "v_dot", "u_ref", "v_ref", "alpha_cmd", "beta_cmd",
@@ -52,6 +53,11 @@ def _make_controller(factory, ball: Ball, period: float, measured: tuple, comman
 _WANTED = {"robot": (("kinematic",), "drives the plate by angles"),
            "open-loop": (("kinematic", "beam"), "moves the plate by angles"),
            "ker": (("force",), "drives the plate by forces")}
+def controller_timing(scn: "Scenario") -> Timing | None:
+    """The scenario's controller timing (``scn.timing``), or None."""
+    return Timing(**scn.timing) if scn.timing else None
+
+
 def plant_settings(scn: "Scenario", plant: str, settings: dict | None) -> dict:
     """The plant's settings: the scenario's ball, start and plate edges under the user's.
     A user's FMU gets no plate edges (it may not know the keys)."""
@@ -124,7 +130,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
         source = "camera"
     else:
         source = "plant"
-    m.add(ctrl, period=scn.controller_period)
+    m.add(ctrl, period=scn.controller_period, timing=controller_timing(scn))
     c = ctrl.name
     for s in ctrl.inputs:
         m.connect(f"reference.{s}" if s.endswith("_ref") else f"{source}.{s}", f"{c}.{s}")
@@ -213,7 +219,7 @@ def _build_ker(scn: Scenario, plant: str, settings: dict | None, h: float, seed:
     factory = controller if controller is not None else controller_factory(scn.controller,
                                                                             (0.0, 0.0))
     ctrl = _make_controller(factory, ball, T, KER_MEASURED, KER_COMMANDS, scn.name)
-    m.add(ctrl, period=T)
+    m.add(ctrl, period=T, timing=controller_timing(scn))
     c = ctrl.name
     src = {"u": "touch.u", "v": "touch.v", "theta_x": "angles.theta_x",
            "theta_y": "angles.theta_y", "u_ref": "reference.u_ref", "v_ref": "reference.v_ref"}

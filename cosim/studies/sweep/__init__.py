@@ -17,7 +17,9 @@ parameters to vary::
 
 Keys are the plant's ``--set`` keys, ``seed`` (the noise seed, swept) and the scenario's
 parameters ``servo.omega`` (rad/s), ``servo.zeta``, ``servo.accel_limit`` (rad/s^2),
-``delay`` (s, the actuation delay where the scenario has one) and ``sensor.sigma`` (m).
+``delay`` (s, the actuation delay where the scenario has one), ``sensor.sigma`` (m) and
+the controller's timing ``timing.jitter``, ``timing.latency`` (s, rounded to whole 1 ms
+ticks) and ``timing.drop`` (a probability; :class:`cosim.Timing`).
 
 A point is its parameter values and its sample index. Its noise seed is its ``seed``
 (swept, else the SPEC's) plus the sample index, so sample 0 of a point is what

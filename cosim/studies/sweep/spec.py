@@ -20,7 +20,11 @@ __all__ = ["SCENARIO_KEYS", "DISTRIBUTIONS", "Point", "SweepSpec", "load_spec", 
            "check_keys", "point_setup", "refuse", "is_number"]
 
 #: scenario parameters a SPEC may sweep (besides the plant's settings and ``seed``)
-SCENARIO_KEYS = ("servo.omega", "servo.zeta", "servo.accel_limit", "delay", "sensor.sigma")
+SCENARIO_KEYS = ("servo.omega", "servo.zeta", "servo.accel_limit", "delay", "sensor.sigma",
+                 "timing.jitter", "timing.latency", "timing.drop")
+#: the controller's timing (cosim.Timing): jitter and latency in s, rounded to whole
+#: ticks of 1 ms (a random draw lands between them), drop a probability
+TIMING_KEYS = {"timing.jitter": "jitter", "timing.latency": "latency", "timing.drop": "drop"}
 DISTRIBUTIONS = {"uniform": "[lo, hi], lo < hi", "normal": "[mean, std], std > 0",
                  "loguniform": "[lo, hi], 0 < lo < hi"}
 _TOP_KEYS = ("scenario", "models", "reference", "seed", "samples", "stop_time", "grid",
@@ -253,6 +257,10 @@ def key_kinds(spec: SweepSpec) -> dict:
             kinds[k] = {"kind": "scenario", "redesigns_controller": False,
                         "note": "camera noise standard deviation (m); the estimator is "
                                 "designed without it"}
+        elif k in TIMING_KEYS:
+            kinds[k] = {"kind": "scenario", "redesigns_controller": False,
+                        "note": f"the controller's timing ({TIMING_KEYS[k]}; cosim.Timing); "
+                                "the controller is designed for exact sampling"}
         elif k == "delay":
             if scn.controller.get("kind") == "rentsch-4.5":
                 kinds[k] = {"kind": "scenario", "redesigns_controller": True,
@@ -287,6 +295,9 @@ def check_keys(spec: SweepSpec) -> None:
                                  or scn.actuation_delay > 0):
             raise refuse(f"scenario '{scn.name}' has no actuation delay", k,
                           "a scenario with one (rentsch-async)")
+        if k in TIMING_KEYS and scn.family == "open-loop":
+            raise refuse(f"scenario '{scn.name}' is open loop: no controller to time", k,
+                         "a closed-loop scenario")
         if k == "sensor.sigma" and not (scn.sensor and "sigma" in scn.sensor):
             raise refuse(f"scenario '{scn.name}' has no noisy camera", k,
                           "a scenario with a camera (rentsch-sync, rentsch-async, "
@@ -335,6 +346,10 @@ def point_setup(spec: SweepSpec, values: dict):
             changes["actuation_delay"] = float(values["delay"])
     if "sensor.sigma" in values:
         changes["sensor"] = {**scn.sensor, "sigma": float(values["sensor.sigma"])}
+    timing = {TIMING_KEYS[k]: (float(v) if k == "timing.drop" else round(float(v), 3))
+              for k, v in values.items() if k in TIMING_KEYS}
+    if timing:
+        changes["timing"] = {**(scn.timing or {}), **timing}
     settings = {k: _setting_text(v) for k, v in values.items()
                 if k != "seed" and k not in SCENARIO_KEYS}
     return (dataclasses.replace(scn, **changes) if changes else scn), settings

@@ -423,3 +423,29 @@ def test_a_run_that_slides_is_measured_not_failed():
     assert res.summary["status"] == {"ok": 2, "failed": 0}
     assert res.summary["per_model"]["linear"]["failed"] == 0
     assert res.summary["per_model"]["linear"]["max_dev_m"]["max"] > 1e-4
+
+
+def test_the_controllers_timing_is_a_swept_parameter():
+    """timing.drop = 0 is the loop without timing to the bit; all samples lost, the ball
+    never leaves its start while the reference steps 10 cm on both axes; a jitter
+    between the ticks is rounded to a whole one; open loop has nothing to time."""
+    plain = sweep({**LQR, "models": ["full", "linear"], "grid": {"seed": [0]}},
+                  progress=False)
+    timed = sweep({**LQR, "models": ["full", "linear"],
+                   "grid": {"seed": [0], "timing.drop": [0.0, 1.0],
+                            "timing.jitter": [0.0]}},
+                  progress=False)
+    by = {(r["timing.drop"], r["model"]): r for r in timed.rows}
+    for a in plain.rows:
+        b = by[(0.0, a["model"])]
+        assert all(a[k] == b[k] for k in METRICS if k not in ("max_dev_m",
+                                                              "reference_uncertainty_m")), a
+    lost = by[(1.0, "linear")]
+    assert lost["final_error_m"] == pytest.approx(0.1 * np.sqrt(2.0), rel=1e-9)
+    assert timed.summary["keys"]["timing.drop"]["kind"] == "scenario"
+    spec = load_spec({**LQR, "random": {"timing.jitter": {"uniform": [0.0, 0.004]}}})
+    scn, settings = SP.point_setup(spec, {"timing.jitter": 0.0024, "timing.drop": 0.25})
+    assert scn.timing == {"jitter": 0.002, "drop": 0.25} and settings == {}
+    with pytest.raises(ConfigurationError, match=r"scenario 'plate-step' is open loop: no "
+                       r"controller to time"):
+        load_spec({**SMALL, "grid": {"timing.drop": [0.5]}, "random": {}})
