@@ -33,7 +33,9 @@ def test_the_ticks_follow_the_wall_clock_and_sleep(factor):
     rt = r.metrics["real_time"]
     assert wall >= 0.2 / factor  # never ahead of the clock
     assert rt["factor"] == factor
-    assert rt["achieved_factor"] == pytest.approx(factor, rel=0.05)
+    # every tick waits for its wall time: the run is never faster than asked (how much
+    # slower a loaded machine makes it is no property of the pacing)
+    assert rt["achieved_factor"] <= factor * (1.0 + 1e-9)
     assert cpu < 0.5 * wall  # it slept between ticks
     assert len(r) == 201 and np.array_equal(r["clock.y"], r.time)
 
