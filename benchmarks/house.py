@@ -123,10 +123,10 @@ def _imports(path: Path, name: str, known: set[str]):
                 up = package.split(".")
                 up = up[:len(up) - node.level + 1]
                 base = ".".join(up + ([base] if base else []))
-            # ``from package import module`` imports the module (and runs the package's
-            # __init__, which a module of the package has run already)
-            subs = [f"{base}.{a.name}" for a in node.names if f"{base}.{a.name}" in known]
-            targets = subs if len(subs) == len(node.names) else [base] + subs
+            # ``from package import module`` depends on the package (its __init__ runs
+            # first) and on the module
+            targets = [base] + [f"{base}.{a.name}" for a in node.names
+                                if f"{base}.{a.name}" in known]
         elif isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "import_module" \
                 and node.args and isinstance(node.args[0], ast.Constant):
             targets = [node.args[0].value]

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli import options
+import cosim.cli.options as options
 from cosim.cli.options import EPILOG
 
 __all__ = ["add_parser"]

@@ -9,8 +9,16 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cosim.cli import compare, design, fmu, identify, listing, run, simulate, ssp, sweep, \
-    validity
+import cosim.cli.compare as compare
+import cosim.cli.design as design
+import cosim.cli.fmu as fmu
+import cosim.cli.identify as identify
+import cosim.cli.listing as listing
+import cosim.cli.run as run
+import cosim.cli.simulate as simulate
+import cosim.cli.ssp as ssp
+import cosim.cli.sweep as sweep
+import cosim.cli.validity as validity
 from cosim.cli.options import EPILOG
 from cosim.core.errors import CosimError
 

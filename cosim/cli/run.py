@@ -7,7 +7,7 @@ import argparse
 import sys
 import warnings
 
-from cosim.cli import options
+import cosim.cli.options as options
 from cosim.cli.options import EPILOG
 from cosim.core.coupling import COUPLINGS
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli import options
+import cosim.cli.options as options
 from cosim.core.coupling import COUPLINGS
 
 __all__ = ["add_parser"]

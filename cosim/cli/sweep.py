@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import argparse
 
-from cosim.cli import options
+import cosim.cli.options as options
 
 __all__ = ["add_parser", "run_sweep"]
 

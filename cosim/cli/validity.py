@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from cosim.cli import options
+import cosim.cli.options as options
 from cosim.cli.options import EPILOG
 
 __all__ = ["add_parser"]
