@@ -118,11 +118,13 @@ def fmu_files(components) -> dict:
 
 def provenance(*, seeds=None, coupling=None, fmus=None) -> dict:
     """Where a result came from: the versions, the commit, the seeds, the coupling and
-    ``fmus`` (name -> path of each FMU file run, hashed here)."""
+    ``fmus`` (name -> the path of each FMU file run, hashed here, or ``{"path",
+    "sha256"}`` where the caller hashed it already)."""
     out = {"versions": versions(), **commit(), "seeds": seeds, "coupling": coupling,
            "fmus": {}}
     for name, path in (fmus or {}).items():
-        out["fmus"][name] = {"path": str(path), "sha256": file_sha256(path)}
+        out["fmus"][name] = dict(path) if isinstance(path, dict) else \
+            {"path": str(path), "sha256": file_sha256(path)}
     return out
 
 

@@ -288,10 +288,9 @@ class FMUInstance(Component):
         vr_in, _, nv_in = ins.get(real, ([], [], 0))
         vr_out, where, nv_out = outs.get(real, ([], [], 0))
         # nValueReferences and nValues differ only where a variable is an array (FMI 3)
-        self._vr_in, self._n_in, self._nv_in = (vt * len(vr_in))(*vr_in), len(vr_in), nv_in
+        self._vr_in, self._n_in = (vt * len(vr_in))(*vr_in), len(vr_in)
         self._buf_in = (rt * nv_in)()
         self._vr_out, self._n_out = (vt * len(vr_out))(*vr_out), len(vr_out)
-        self._nv_out = nv_out
         self._buf_out = (rt * nv_out)()
         # the raw calls' arguments, made once: the buffers' contents change, not they
         self._set_args = std.real_args(fmu.component, self._vr_in, self._n_in, self._buf_in,

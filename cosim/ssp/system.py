@@ -240,13 +240,14 @@ def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
         raise SSPError(system.file, "DefaultExperiment", "no stop time", expected="a "
                        "DefaultExperiment stopTime or a stop time")
     signals = output_signals(master)
+    hashes = fmu_hashes(master)  # each FMU hashed once: the summary and its provenance
     summary = {"file": os.path.basename(str(path)), "system": system.name,
                "coupling": master.coupling.name, "start_time_s": exp.start,
                "stop_time_s": float(stop), "h_s": master.h,
                "components": {n: {"fmu": os.path.basename(c.source),
                                   "period_s": master.period[n] * master.h}
                               for n, c in system.components.items()},
-               "fmu_sha256": fmu_hashes(master), "settings": dict(settings or {})}
+               "fmu_sha256": hashes, "settings": dict(settings or {})}
     error = None
     try:
         result = master.run(stop, record=signals, every=record_every, progress=progress,
@@ -262,5 +263,6 @@ def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
         summary["real_time"] = result.metrics["real_time"]
     outcome = Outcome(summary, [lambda art: art.csv("trajectory.csv", result)],
                       coupling=master.coupling.name, data=result,
-                      fmus={n: c.source for n, c in system.components.items()})
+                      fmus={n: {"path": c.source, "sha256": hashes[n]}
+                            for n, c in system.components.items()})
     return outcome.finish(out_dir, error)

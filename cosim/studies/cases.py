@@ -64,6 +64,12 @@ class Case:
     contact: dict = field(default_factory=dict)
     exit_code: int = 0
 
+    @classmethod
+    def failed(cls, error: str, wall_s: float, at: float | None = None,
+               exit_code: int = 1, ended: str | None = "failed") -> "Case":
+        """A run that has no record: refused, or its plant failed while built."""
+        return cls(None, "failed", at, error, wall_s, ended, at, {}, exit_code)
+
     def has_rows(self, n: int = 0) -> bool:
         """Whether the record holds more than ``n`` rows."""
         return self.data is not None and len(self.data["time"]) > n
@@ -104,8 +110,7 @@ def run_case(scenario, model: str, settings=None, seed: int = 0,
         r = run_scenario(_scenario(scenario, stop_time), model, seed=seed, settings=settings,
                          mapping=mapping, raise_on_failure=False)
     except CosimError as exc:  # refused before the first tick
-        return Case(None, "failed", None, str(exc), time.perf_counter() - t0, "failed",
-                    None, {}, exc.exit_code)
+        return Case.failed(str(exc), time.perf_counter() - t0, exit_code=exc.exit_code)
     err = r.error
     contact = {k: r.metrics.get(k) for k in CONTACT_KEYS if k in r.metrics}
     ended = "ok" if err is None else getattr(err, "status", "failed")
@@ -204,4 +209,4 @@ class ReplayJob:
             return replay_case(self.scenario, self.model, self.motion, self.settings,
                                self.mapping, self.stop_time)
         except CosimError as exc:  # refused at set-up
-            return Case(None, "failed", None, str(exc), 0.0)
+            return Case.failed(str(exc), 0.0, exit_code=0, ended=None)

@@ -449,7 +449,7 @@ def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, setting
     jobs_b = {}
     if files:  # the scenario's files need only the first round
         closed = {m: {k: out_a[(s, m)].data[k] for k in _DRAWN}
-                  for m in ms if _has_rows(out_a[(s, m)])}
+                  for m in ms if out_a[(s, m)].has_rows()}
         if closed:
             jobs_b[(s, "files", "")] = FilesJob(files[0], s, closed, ref,
                                                 files[1] and _ran(rc))
@@ -488,10 +488,6 @@ def _motion(data: dict, scn) -> dict:
     return {k: data[k] for k in ("time",) + REGISTRY[scn.default_plant].inputs if k in data}
 
 
-def _has_rows(case) -> bool:
-    return case.has_rows()
-
-
 def _ran(case) -> bool:
     return case is not None and case.has_rows(1) and case.status != "failed"
 
@@ -509,7 +505,7 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
     block = {"reference": ref, "headline": scn.headline, "description": scn.description,
              "paper_claim": scn.paper_claim, "status": "ok", "error": None,
              "reference_uncertainty_m": None, "physical": None, "models": {}}
-    runs = {m: out_a[(s, m)].data for m in ms if _has_rows(out_a[(s, m)])}
+    runs = {m: out_a[(s, m)].data for m in ms if out_a[(s, m)].has_rows()}
     if not _ran(rc):
         block["status"] = "failed"
         block["error"] = f"reference '{ref}' failed: {rc.error}"

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from cosim.core.errors import CosimError
-from cosim.studies.cases import Case
+from cosim.studies.cases import Case, run_case
 from cosim.studies.engine import PlantCrash, isolated
 
 __all__ = ["METRICS", "TAIL", "point_job", "run_model", "one_line"]
@@ -24,7 +24,6 @@ METRICS = ("max_dev_m", "window_start_s", "window_end_s", "rms_dev_m", "final_de
 TAIL = ("wall_s", "status", "status_at_s", "error")
 
 
-
 def one_line(exc: BaseException) -> str:
     text = str(exc) if isinstance(exc, CosimError) else f"{type(exc).__name__}: {exc}"
     return " ".join(text.split())
@@ -33,7 +32,6 @@ def one_line(exc: BaseException) -> str:
 def run_model(scn, model: str, settings: dict, seed: int) -> Case:
     """One run of ``scn`` (with this point's parameters) on ``model``, as compare-models
     runs it (:func:`cosim.studies.cases.run_case`); every failure is data."""
-    from cosim.studies.cases import run_case
     t0 = time.perf_counter()
     try:
         case = run_case(scn, model, settings, seed)
@@ -47,7 +45,7 @@ def run_model(scn, model: str, settings: dict, seed: int) -> Case:
 
 
 def _failed_case(error: str, at, t0: float) -> Case:
-    return Case(None, "failed", at, error, time.perf_counter() - t0, "failed", at, {}, 1)
+    return Case.failed(error, time.perf_counter() - t0, at)
 
 
 def _guarded(model: str, fn, *args) -> dict:
