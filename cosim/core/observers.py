@@ -12,14 +12,35 @@ or one of its inputs (the value as delivered to it, after delay and modifiers).
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import tempfile
+import threading
 from array import array
 
 import numpy as np
 
 from cosim.core.errors import ConfigurationError
 from cosim.core.result import Result
+
+
+@contextlib.contextmanager
+def _held_interrupt():
+    """SIGINT held over a block (in the main thread; elsewhere there is none to hold)
+    and raised as KeyboardInterrupt after it."""
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield
+        return
+    caught = []
+    signal.signal(signal.SIGINT, lambda *_: caught.append(True))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    if caught:
+        raise KeyboardInterrupt
 
 __all__ = ["Recorder"]
 
@@ -154,18 +175,23 @@ class Recorder:
         n = len(self._pending_ticks)
         if not n:
             return
-        block = np.empty((n, len(self._get)))
-        for _, _, buf, width, cols, idx in self._groups:
-            block[:, cols] = np.frombuffer(buf, dtype=np.float64).reshape(n, width)[:, idx]
-            del buf[:]  # (the view above is gone: the buffer may shrink)
-        if self._file is not None:
-            self._file.write(block.tobytes())
-            self._ticks = self._data = None  # mapped anew on the next read
-        else:
-            self._data[self._base:self._base + n] = block
-            self._ticks[self._base:self._base + n] = self._pending_ticks
-        self._base += n
-        self._pending_ticks = []
+        # Ctrl-C must not land between the buffers' moves (it would leave them of
+        # different lengths, and the record unreadable): it is held until they are done
+        with _held_interrupt():
+            block = np.empty((n, len(self._get)))
+            for _, _, buf, width, cols, idx in self._groups:
+                # n rows exactly: an interrupted tick may have filled some groups only
+                block[:, cols] = np.frombuffer(buf, dtype=np.float64,
+                                               count=n * width).reshape(n, width)[:, idx]
+                del buf[:n * width]  # (the view above is gone: the buffer may shrink)
+            if self._file is not None:
+                self._file.write(block.tobytes())
+                self._ticks = self._data = None  # mapped anew on the next read
+            else:
+                self._data[self._base:self._base + n] = block
+                self._ticks[self._base:self._base + n] = self._pending_ticks
+            self._base += n
+            self._pending_ticks = []
 
     def finish(self, tick: int) -> None:
         self._flush()
