@@ -63,6 +63,7 @@ _LAZY = {
     "Comparison": "cosim.studies.compare",
     "sweep": "cosim.studies.sweep",
     "SweepResult": "cosim.studies.sweep",
+    "timing_study": "cosim.studies.timing_study",
     "controllers": None,
     "models": None,
 }
@@ -79,6 +80,7 @@ __all__ = [
     "plant", "PLANTS", "fmu", "load_ssp", "run_ssp", "to_ssp",
     # studies
     "run_scenario", "SCENARIOS", "compare_models", "Comparison", "sweep", "SweepResult",
+    "timing_study",
     # subpackages
     "controllers", "models",
 ]

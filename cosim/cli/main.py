@@ -18,6 +18,7 @@ import cosim.cli.run as run
 import cosim.cli.simulate as simulate
 import cosim.cli.ssp as ssp
 import cosim.cli.sweep as sweep
+import cosim.cli.timing as timing
 import cosim.cli.validity as validity
 from cosim.cli.options import EPILOG
 from cosim.core.errors import CosimError
@@ -37,6 +38,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     design.add_parser(sub)
     sweep.add_parser(sub)
+    timing.add_parser(sub)
     ssp.add_parser(sub)
     simulate.add_parser(sub, REGISTRY)
     compare.add_parser(sub)

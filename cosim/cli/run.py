@@ -10,6 +10,7 @@ import warnings
 import cosim.cli.options as options
 from cosim.cli.options import EPILOG
 from cosim.core.coupling import COUPLINGS
+from cosim.studies.timings import PRESETS, preset
 
 __all__ = ["add_parser"]
 
@@ -37,7 +38,7 @@ def _cmd(args) -> int:
                             settings=options.settings(args.set), coupling=args.coupling,
                             real_time=args.real_time, stop_time=args.stop_time,
                             manipulations=options.manipulations(args.manipulations),
-                            live=live)
+                            live=live, timing=preset(args.timing) if args.timing else None)
     if s["status"] == "stopped":
         print(f"stopped at t = {s.get('status_at_s', 0.0) or 0.0:.3f} s")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
@@ -77,6 +78,12 @@ def add_parser(subparsers, scenarios) -> argparse.ArgumentParser:
                         "pass their values on within the tick (docs/semantics.md); jacobi: "
                         "libcosim's fixed-step algorithm, each component on the values of "
                         "the tick before (one step more per component in the loop)")
+    r.add_argument("--timing", default=None, metavar="PRESET[:SPREAD]",
+                   help="the controller's timing on a real computer, a preset: "
+                        + "; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items())
+                        + " (SPREAD in s, default 0.02; its latency replaces the design's "
+                        "own output delay). Jitter, latency and drops of your own: "
+                        "python -m cosim timing")
     r.add_argument("--stop-time", type=float, default=None, metavar="T",
                    help="end time in s (default: the scenario's own)")
     r.add_argument("--live", action="store_true",

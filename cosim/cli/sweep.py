@@ -15,7 +15,8 @@ EPILOG = ("SPEC keys: scenario, models, reference, seed, samples, stop_time, [gr
           "Cartesian product), [random] (KEY = { uniform = [lo, hi] } | { normal = [mean, "
           "std] } | { loguniform = [lo, hi] }); swept keys are the plant's --set keys, seed, "
           "servo.omega, servo.zeta, servo.accel_limit, delay, sensor.sigma, timing.jitter, "
-          "timing.latency and timing.drop (the controller's timing; SI units). "
+          "timing.latency and timing.drop (the controller's timing; a latency replaces the "
+          "design's own output delay, rentsch-4.5's 70 ms; SI units). "
           "Exit status: 0 when the sweep ran (a failed run is a row with status failed), "
           "2 a SPEC or option refused at set-up, naming the key.")
 

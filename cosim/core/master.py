@@ -138,14 +138,29 @@ class Master:
                                      expected="unique component names")
         ticks = 1 if period is None else to_ticks(name, "period", period, self.h,
                                                   allow_zero=False)
-        if timing is not None and not isinstance(timing, Timing):
+        if timing is not None and not isinstance(timing, Timing):  # refused before added
             raise ConfigurationError(name, f"timing={timing!r}", variable="timing",
                                      expected="a cosim.Timing")
         self.components[name] = component
         self.period[name] = ticks
         if timing is not None:
-            self.timing[name] = timing
+            self.retime(name, timing)
         return component
+
+    def retime(self, name: str, timing) -> None:
+        """Give the component ``name``, added already, the timing ``timing``
+        (:class:`cosim.core.timing.Timing`; None: exactly on its ticks again)."""
+        if name not in self.components:
+            raise ConfigurationError(name, "no such component for a timing",
+                                     variable="timing", expected="one of: "
+                                     + ", ".join(self.components))
+        if timing is None:
+            self.timing.pop(name, None)
+            return
+        if not isinstance(timing, Timing):
+            raise ConfigurationError(name, f"timing={timing!r}", variable="timing",
+                                     expected="a cosim.Timing")
+        self.timing[name] = timing
 
     def _resolve(self, signal: str, side: str):
         comp_name, _, port = signal.partition(".")

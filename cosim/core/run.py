@@ -101,12 +101,12 @@ class Run:
                     m.bind(np.random.default_rng(seeds.spawn(1)[0]))
                 m.reset()
 
-    def _prepare(self, comps) -> list:
-        """Fresh noise, the coupling's order, every component set up at ``t0``;
-        returns that order."""
+    def _prepare(self, comps, n_end: int | None) -> list:
+        """Fresh noise, the coupling's order, the timings of a run of ``n_end`` ticks
+        (None: without an end), every component set up at ``t0``; returns that order."""
         self._reseed()
         order = self.coupling.order(comps, self.connections)
-        self.timing = self._timing()
+        self.timing = self._timing(n_end)
         clock = self.coupling.clock(self.h, self.t0)
         for c in comps:
             c.t0 = self.t0  # time is t0 + tick * h for every component
@@ -121,7 +121,7 @@ class Run:
                                       f"{exc}", time=0.0) from exc
         return order
 
-    def _timing(self) -> dict:
+    def _timing(self, n_end: int | None) -> dict:
         """The timing schedules of this run: each from a stream of its own,
         ``SeedSequence(seed, spawn_key=(TIMING_KEY, i))`` with ``i`` the component's
         place in the system, so that the noise modifiers' streams stay as they are."""
@@ -137,7 +137,7 @@ class Run:
             seq = np.random.SeedSequence(self.system.seed,
                                          spawn_key=(TIMING_KEY, names.index(name)))
             out[name] = timing.schedule(name, self.h, self.period[name],
-                                        np.random.default_rng(seq))
+                                        np.random.default_rng(seq), ticks=n_end)
         return out
 
     def manipulate(self, tick: int, target: str, value) -> None:
@@ -176,7 +176,7 @@ class Run:
                 bar = progress = TickProgress("run")
             elif progress is False:
                 progress = None
-            order = self._prepare(comps)
+            order = self._prepare(comps, n_end)
             self._t_loop = _time.perf_counter()
             self._loop(order, n_end, observers, manips, progress)
         except RunEnded as exc:  # an observer ended the run (the live view's stop)
@@ -244,7 +244,7 @@ class Run:
         comps = list(self.components.values())
         self._assign(comps)
         try:
-            order = self._prepare(comps)
+            order = self._prepare(comps, None)
             yield from self.coupling.ticks(self, order, None, [], None)
         finally:
             self._release(comps)

@@ -20,6 +20,9 @@ follows (P its period in ticks; docs/semantics.md, "Timing"):
   component's own random stream, derived from the master's seed and the component's
   place in the system (the noise modifiers' streams are untouched): the same seed gives
   the same bits, and ``Timing()`` the bits of no timing;
+- ``trace=`` a CSV file (columns ``sample, jitter_s, latency_s, dropped``; a row a
+  sample, in order from sample 0) replays a measured timing instead of the draws; a
+  trace with fewer samples than the run needs is refused before the first tick;
 - a jitter of a period or more is refused (a sample would fall into the next one's
   period); a latency may exceed the period: publications are applied in sample order,
   so a sample's output that would arrive after a later sample's is dropped.
@@ -28,14 +31,16 @@ follows (P its period in ticks; docs/semantics.md, "Timing"):
 from __future__ import annotations
 
 import collections
+import csv
 import math
+import os
 
 import numpy as np
 
 from cosim.core.errors import ConfigurationError
 from cosim.core.ticks import to_ticks
 
-__all__ = ["Timing", "TimingSchedule", "distribution"]
+__all__ = ["Timing", "TimingSchedule", "distribution", "read_trace"]
 
 #: the spawn key of the timing streams (SeedSequence(seed, spawn_key=(TIMING_KEY, i)))
 TIMING_KEY = 0x74696D65  # "time"
@@ -50,6 +55,9 @@ class Timing:
         Seconds, ``{seconds: probability}``, or ``("uniform", lo, hi)``.
     drop : float
         The probability that a sample is lost, in [0, 1].
+    trace : str or path, optional
+        A measured timing to replay (CSV: ``sample, jitter_s, latency_s, dropped``);
+        then ``jitter``, ``latency`` and ``drop`` must be left at their defaults.
 
     Examples
     --------
@@ -59,8 +67,9 @@ class Timing:
     0.1
     """
 
-    def __init__(self, jitter=0.0, latency=0.0, drop: float = 0.0):
+    def __init__(self, jitter=0.0, latency=0.0, drop: float = 0.0, trace=None):
         self.jitter, self.latency = jitter, latency
+        self.trace = None if trace is None else os.fspath(trace)
         try:
             self.drop = float(drop)
         except (TypeError, ValueError):
@@ -68,22 +77,77 @@ class Timing:
         if not 0.0 <= self.drop <= 1.0:
             raise ConfigurationError("timing", f"drop={drop!r}", variable="drop",
                                      expected="a probability in [0, 1]")
+        if self.trace is not None and (jitter, latency, self.drop) != (0.0, 0.0, 0.0):
+            raise ConfigurationError("timing", "a trace and jitter, latency or drop",
+                                     variable="trace", expected="a trace alone (it gives "
+                                     "every sample's jitter, latency and loss)")
 
     def __repr__(self) -> str:
+        if self.trace is not None:
+            return f"Timing(trace={self.trace!r})"
         return f"Timing(jitter={self.jitter!r}, latency={self.latency!r}, drop={self.drop!r})"
 
     def schedule(self, component: str, h: float, period: int,
-                 rng: np.random.Generator) -> "TimingSchedule":
+                 rng: np.random.Generator, ticks: int | None = None) -> "TimingSchedule":
         """The timing of ``component`` (period ``period`` ticks, base step ``h``) for one
-        run, drawing from ``rng``; refuses what cannot be (one line naming it)."""
-        jitter = distribution(component, "jitter", self.jitter, h)
-        latency = distribution(component, "latency", self.latency, h)
+        run of ``ticks`` ticks (None: without an end), drawing from ``rng``; refuses what
+        cannot be (one line naming it)."""
+        if self.trace is not None:
+            rows = read_trace(component, self.trace, h)
+            need = 0 if ticks is None else ticks // period + 1  # samples at j P <= ticks
+            if len(rows) < need:
+                raise ConfigurationError(component, f"the timing trace {self.trace} has "
+                                         f"{len(rows)} samples", variable="timing.trace",
+                                         expected=f"at least the run's {need} samples")
+            jitter = ([max((r[0] for r in rows if r[0] is not None), default=0)], [1.0])
+            latency = ([0], [1.0])
+        else:
+            rows = None
+            jitter = distribution(component, "jitter", self.jitter, h)
+            latency = distribution(component, "latency", self.latency, h)
         if max(jitter[0]) >= period:
             raise ConfigurationError(component, f"a jitter of {max(jitter[0]) * h:g} s "
                                      f"reaches the next sample (period {period * h:g} s)",
                                      variable="timing.jitter",
                                      expected="a jitter shorter than the period")
-        return TimingSchedule(period, jitter, latency, self.drop, rng)
+        return TimingSchedule(period, jitter, latency, self.drop, rng, trace=rows)
+
+
+def read_trace(component: str, path: str, h: float) -> list:
+    """The samples of a timing trace: ``[(jitter ticks or None if dropped, latency
+    ticks)]`` in sample order. The CSV has a header ``sample, jitter_s, latency_s,
+    dropped`` and a row a sample, numbered 0, 1, ...; ``dropped`` is 0/1 or
+    false/true. Anything else is refused in one line naming the file and the row."""
+    def bad(row, what, expected):
+        return ConfigurationError(component, f"timing trace {path}, row {row}: {what}",
+                                  variable="timing.trace", expected=expected)
+    try:
+        with open(path, newline="") as f:
+            lines = list(csv.reader(f))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigurationError(component, f"timing trace {path}: cannot be read "
+                                 f"({type(exc).__name__})", variable="timing.trace",
+                                 expected="a readable CSV file") from None
+    header = [c.strip() for c in lines[0]] if lines else []
+    cols = ("sample", "jitter_s", "latency_s", "dropped")
+    if not all(c in header for c in cols):
+        raise bad(1, f"header {header}", "the columns " + ", ".join(cols))
+    at = [header.index(c) for c in cols]
+    rows = []
+    for n, line in enumerate(lines[1:], start=2):
+        if not any(c.strip() for c in line):
+            continue
+        if len(line) < len(header):
+            raise bad(n, f"{len(line)} fields", f"{len(header)} fields")
+        sample, jit, lat, dropped = (line[i].strip() for i in at)
+        if sample != str(len(rows)):
+            raise bad(n, f"sample {sample!r}", f"sample {len(rows)} (rows in order from 0)")
+        if dropped.lower() not in ("0", "1", "false", "true"):
+            raise bad(n, f"dropped {dropped!r}", "0, 1, false or true")
+        j = to_ticks(component, f"timing trace row {n} jitter_s", jit, h, allow_zero=True)
+        lt = to_ticks(component, f"timing trace row {n} latency_s", lat, h, allow_zero=True)
+        rows.append((None if dropped.lower() in ("1", "true") else j, lt))
+    return rows
 
 
 def distribution(component: str, what: str, spec, h: float):
@@ -123,8 +187,9 @@ class TimingSchedule:
     a component's step runs from its sample to the next sample that will be taken, so
     that an FMU's communication points stay contiguous."""
 
-    def __init__(self, period: int, jitter, latency, drop: float, rng):
+    def __init__(self, period: int, jitter, latency, drop: float, rng, trace=None):
         self.period, self.drop, self.rng = period, drop, rng
+        self._trace = trace       # [(jitter ticks or None, latency ticks)]: a replay
         self._jitter, self._latency = jitter, latency
         self._ahead: collections.deque = collections.deque()  # (index, nominal, tick, delay)
         self._drawn = 0           # samples drawn so far
@@ -141,10 +206,18 @@ class TimingSchedule:
 
     def _draw(self) -> None:
         """The next sample: its jitter, its latency, whether it is lost (tick None)."""
+        nominal = self._drawn * self.period
+        if self._trace is not None:
+            # past the trace's end (only a step's look-ahead beyond the run's end, or a
+            # run without an end): nominal samples
+            j, lat = self._trace[self._drawn] if self._drawn < len(self._trace) else (0, 0)
+            self._ahead.append((self._drawn, nominal, None if j is None else nominal + j,
+                                lat))
+            self._drawn += 1
+            return
         j = self._pick(self._jitter)
         lat = self._pick(self._latency)
         lost = self.drop > 0.0 and (self.drop >= 1.0 or self.rng.random() < self.drop)
-        nominal = self._drawn * self.period
         self._ahead.append((self._drawn, nominal, None if lost else nominal + j, lat))
         self._drawn += 1
 

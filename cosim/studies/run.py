@@ -7,6 +7,7 @@ cosim.studies.metrics, the paper's claim, the plant) and DIR/run.png (x-y path a
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,6 +18,7 @@ from cosim.studies.metrics import (MU_DEFAULT, assumption_break, contact_metrics
                                    tracking_metrics)
 from cosim.core.progress import TickProgress
 from cosim.core.result import Result
+from cosim.core.timing import Timing
 from cosim.plants.fmu_plants import fmu_paths
 from cosim.studies.scenarios import SCENARIOS, Scenario
 from cosim.studies.systems import ANGLE_LIMIT, build
@@ -62,7 +64,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                  raise_on_failure: bool = True, mapping: dict | None = None,
                  coupling: str | None = None, real_time: float | None = None,
                  stop_time: float | None = None, manipulations=None,
-                 live: dict | None = None) -> Result:
+                 live: dict | None = None, timing: dict | None = None,
+                 timed: str | None = None) -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
@@ -106,6 +109,13 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
         Serve the run in the browser while it goes (:func:`cosim.live.attach`): keys
         ``host``, ``port``, ``on_url`` (called with the page's address). The page's stop
         ends the run normally (``status "stopped"``).
+    timing : dict, optional
+        :class:`cosim.Timing` keyword arguments (``cosim.studies.timings``: presets and
+        the text forms) for the controller, over the scenario's own timing; its latency
+        replaces the delay of the controller's design.
+    timed : str, optional
+        The component ``timing`` is for (default the controller); another sampled
+        component of the system (``camera``, ``touch``, ``reference``) takes it instead.
 
     Returns
     -------
@@ -135,8 +145,12 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     else:
         raise ConfigurationError("scenario", f"unknown scenario '{name}'", variable="scenario",
                                  expected="one of: " + ", ".join(SCENARIOS))
+    if timing and timed in (None, "controller"):
+        scn = dataclasses.replace(scn, timing={**(scn.timing or {}), **timing})
     master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
                         mapping=mapping)
+    if timing and timed not in (None, "controller"):
+        master.retime(timed, Timing(**timing))
     if coupling is not None:
         master.coupling = coupling
     session = None
@@ -194,7 +208,8 @@ def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
               seed: int = 0, servo: bool = True, settings: dict | None = None,
               plot: bool = True, animate: bool = False, coupling: str | None = None,
               real_time: float | None = None, stop_time: float | None = None,
-              manipulations=None, live: dict | None = None) -> Outcome:
+              manipulations=None, live: dict | None = None,
+              timing: dict | None = None) -> Outcome:
     """``run NAME``: run the scenario; its :class:`~cosim.core.artifacts.Outcome` (the
     summary) writes trajectory.csv, summary.json, run.png (``plot``) and
     animation.gif (``animate``), into ``out_dir`` at once where it is given."""
@@ -203,7 +218,8 @@ def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
     try:
         result = run_scenario(name, plant, seed=seed, servo=servo, settings=settings,
                               progress=bar, coupling=coupling, real_time=real_time,
-                              stop_time=stop_time, manipulations=manipulations, live=live)
+                              stop_time=stop_time, manipulations=manipulations, live=live,
+                              timing=timing)
     except CosimError as exc:
         if exc.result is None or isinstance(exc, ConfigurationError) and not len(exc.result):
             raise  # refused before the first tick: nothing to write
@@ -214,7 +230,7 @@ def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
     coupling = coupling or scn.coupling
     summary = {"scenario": name, "description": scn.description,
                "plant": plant or scn.default_plant, "seed": seed, "servo": servo,
-               "coupling": coupling,
+               "coupling": coupling, "timing": {**(scn.timing or {}), **(timing or {})} or None,
                "manipulations": [list(m) for m in result.manipulations],
                "status": result.status, "error": None if error is None else str(error),
                **result.metrics, "paper_claim": scn.paper_claim}

@@ -121,7 +121,11 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     measured = ("u", "v", "u_ref", "v_ref") if scn.sensor is not None else ROBOT_MEASURED
     ctrl = _make_controller(factory, ball, scn.controller_period, measured, ROBOT_COMMANDS,
                             scn.name)
-    delay = scn.actuation_delay + float(getattr(ctrl, "output_delay_s", 0.0))
+    # a timing's latency (or trace) says when the commands go out: it replaces the delay
+    # the controller's design puts on them (cosim.studies.timings)
+    timed = bool(scn.timing) and ("latency" in scn.timing or "trace" in scn.timing)
+    delay = scn.actuation_delay + (0.0 if timed else
+                                   float(getattr(ctrl, "output_delay_s", 0.0)))
     p = m.add(registry.plant(plant, settings, mapping=mapping))
     if scn.sensor is not None:
         sen = scn.sensor

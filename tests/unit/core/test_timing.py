@@ -153,3 +153,52 @@ def test_a_sample_steps_to_the_next_sample_taken_so_time_stays_contiguous():
     ticks = [t for t, _ in c.steps]
     assert all(t + n == t2 for (t, n), t2 in zip(c.steps, ticks[1:]))
     assert all(t % 10 <= 4 for t in ticks) and 250 < len(ticks) < 450
+
+
+def _trace(tmp_path, rows, header="sample,jitter_s,latency_s,dropped"):
+    p = tmp_path / "trace.csv"
+    p.write_text(header + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n")
+    return p
+
+
+def test_a_trace_replays_its_samples_to_the_tick(tmp_path):
+    """Sample j of the trace reads at 10 j + jitter and is seen from there + latency;
+    a dropped sample is not taken; the same run from draws with the same values agrees."""
+    rows = [(j, 0.003 if j % 2 else 0.0, 0.002 * (j % 3), int(j == 4)) for j in range(11)]
+    r, n = _loop(Timing(trace=_trace(tmp_path, rows)))
+    assert n == 10  # 11 samples at 0 .. 100 ms, one dropped
+    ticks = np.round(r.time / H).astype(int)
+    want, held = {}, 0.0
+    events = {}
+    for j, jit, lat, dropped in rows:
+        if not dropped:
+            s = 10 * j + round(jit / H)
+            events.setdefault(s + round(lat / H), []).append((j, s * H))
+    last = -1
+    for k in ticks:
+        for j, v in sorted(events.get(k, [])):
+            if j > last:
+                held, last = v, j
+        want[k] = held
+    for k, v in zip(ticks, r["ctrl.seen"]):
+        assert v == pytest.approx(want[k], abs=1e-15), k
+
+
+def test_a_trace_is_checked_before_the_first_tick(tmp_path):
+    short = _trace(tmp_path, [(j, 0.0, 0.0, 0) for j in range(5)])
+    with pytest.raises(ConfigurationError, match=r"component 'ctrl', variable "
+                       r"'timing.trace': the timing trace .* has 5 samples .*expected at "
+                       r"least the run's 11 samples"):
+        _loop(Timing(trace=short))
+    bad = _trace(tmp_path, [(0, 0.0, 0.0, 0), (2, 0.0, 0.0, 0)])
+    with pytest.raises(ConfigurationError, match=r"row 3: sample '2'.*expected sample 1"):
+        _loop(Timing(trace=bad))
+    off = _trace(tmp_path, [(0, 0.0015, 0.0, 0)])
+    with pytest.raises(ConfigurationError, match=r"jitter_s 0.0015 s is not a multiple"):
+        _loop(Timing(trace=off))
+    with pytest.raises(ConfigurationError, match=r"expected the columns sample, jitter_s"):
+        _loop(Timing(trace=_trace(tmp_path, [(0, 0, 0)], header="sample,j,l")))
+    with pytest.raises(ConfigurationError, match=r"dropped 'maybe'"):
+        _loop(Timing(trace=_trace(tmp_path, [(0, 0, 0, "maybe")])))
+    with pytest.raises(ConfigurationError, match=r"a trace alone"):
+        Timing(jitter=0.001, trace=short)
