@@ -54,8 +54,10 @@ def component(name, source, connectors=(), inline=None, ssv=None, prefix=None, h
         ann = ('<ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">'
                f'<osp:StepSizeHint value="{hint}"/></ssc:Annotation></ssd:Annotations>')
     b = f'<ssd:ParameterBindings>{"".join(binds)}</ssd:ParameterBindings>' if binds else ""
-    return (f'<ssd:Component name="{name}" source="{source}"><ssd:Connectors>'
-            f'{"".join(connectors)}</ssd:Connectors>{b}{ann}</ssd:Component>')
+    # the schema wants at least one Connector in a Connectors block
+    c = f'<ssd:Connectors>{"".join(connectors)}</ssd:Connectors>' if connectors else ""
+    return f'<ssd:Component name="{name}" source="{source}">{c}{b}{ann}</ssd:Component>'
+
 
 
 def connection(a, b, factor=None, offset=None, extra="", system_start=False,

@@ -18,44 +18,25 @@ and what was expected.
 
 from __future__ import annotations
 
-import math
 import os
-import re
 import zipfile
 
-from cosim.core.connection import Linear, Mapping, apply_chain
-from cosim.ssp.structure import (CONNECTOR_TYPES, OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE,
-                                 SSD_NAME, ComponentDef, Connector, Link, SSPError, System,
-                                 ssp_kind)
+from cosim.core.connection import Mapping, apply_chain
+from cosim.ssp.elements import (check_root, connectors, experiment, kid, kids, local,
+                                step_hint, transformation, unit_conversion, where)
+from cosim.ssp.elements import units as read_units
+from cosim.ssp.parameters import bindings
+from cosim.ssp.schema import validate
+from cosim.ssp.structure import (OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME, ComponentDef,
+                                 Connector, Link, SSPError, System, ssp_kind)
 
 __all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "ssp_kind", "OSP_TYPE",
            "OUR_TYPE", "OUR_NS", "OSP_NS", "SSD_NAME"]
 
-_SSP_NS = re.compile(r"^http://ssp-standard\.org/SSP[12]/(SystemStructure\w+)$")
 _FMU_TYPES = ("application/x-fmu-sharedlibrary", None)
 
 
-# --- XML helpers ---------------------------------------------------------------------------
-def _local(el) -> str:
-    from lxml import etree
-    return etree.QName(el).localname if isinstance(el.tag, str) else ""
-
-
-def _kids(el, name: str | None = None):
-    return [c for c in el if isinstance(c.tag, str) and (name is None or _local(c) == name)]
-
-
-def _kid(el, name: str):
-    found = _kids(el, name)
-    return found[0] if found else None
-
-
-def _where(el) -> str:
-    line = getattr(el, "sourceline", None)
-    return f" (line {line})" if line else ""
-
-
-class _Source:
+class Source:
     """The SSD's folder or archive: where relative file names are looked up."""
 
     def __init__(self, path: str):
@@ -94,9 +75,12 @@ class _Source:
         return os.path.normpath(os.path.join(self.root, uri))
 
     def parse(self, path: str, element: str):
+        """The root of the XML file ``path``, validated against its SSP schema."""
         from lxml import etree
         try:
-            return etree.parse(path).getroot()
+            root = etree.parse(path).getroot()
+            validate(root, self.file, os.path.basename(path))
+            return root
         except OSError:
             raise SSPError(self.file, element, f"{os.path.relpath(path, self.root)}: no such "
                            "file", expected="a file inside the archive or beside the SSD")
@@ -105,224 +89,9 @@ class _Source:
                            f"{os.path.basename(path)}: {exc}", expected="well-formed XML")
 
 
-def _ssp_kind(el, file: str, want: str) -> None:
-    """Refuse a root element that is not SSP's ``want`` (e.g. SystemStructureDescription)."""
-    from lxml import etree
-    ns = etree.QName(el).namespace or ""
-    m = _SSP_NS.match(ns)
-    if _local(el) != want or not m:
-        raise SSPError(file, _local(el) or "root", f"root element {{{ns}}}{_local(el)}",
-                       expected=f"an SSP {want} (namespace http://ssp-standard.org/SSP1/...)")
-
-
-def _float(file, element: str, text, what: str) -> float:
-    try:
-        v = float(text)
-    except (TypeError, ValueError):
-        raise SSPError(file, element, f"{what} {text!r} is not a number",
-                       expected="a number") from None
-    if not math.isfinite(v):
-        raise SSPError(file, element, f"{what} {text!r}", expected="a finite number")
-    return v
-
-
-# --- units ---------------------------------------------------------------------------------
-_BASE = ("kg", "m", "s", "A", "K", "mol", "cd", "rad")
-
-
-def _units(root, file) -> dict:
-    out = {}
-    units = _kid(root, "Units")
-    for u in _kids(units, "Unit") if units is not None else ():
-        b = _kid(u, "BaseUnit")
-        name = u.get("name")
-        attrs = b.attrib if b is not None else {}
-        exps = tuple(int(attrs.get(k, 0)) for k in _BASE)
-        out[name] = (exps, _float(file, f"unit '{name}'", attrs.get("factor", 1.0), "factor"),
-                     _float(file, f"unit '{name}'", attrs.get("offset", 0.0), "offset"))
-    return out
-
-
-def _unit_conversion(file, element: str, units: dict, a: str | None, b: str | None):
-    """The Linear modifier that converts a value in unit ``a`` to unit ``b`` (None if none
-    is needed)."""
-    if not a or not b or a == b:
-        return None
-    for u in (a, b):
-        if u not in units:
-            raise SSPError(file, element, f"unit '{u}' has no definition",
-                           expected="a unit defined in the SSD's Units to convert "
-                           f"'{a}' to '{b}'")
-    (ea, fa, oa), (eb, fb, ob) = units[a], units[b]
-    if ea != eb:
-        raise SSPError(file, element, f"unit '{a}' cannot be converted to '{b}'",
-                       expected="connected units of the same base units")
-    # SI value = factor * value + offset, for both ends
-    return Linear(fa / fb, (oa - ob) / fb)
-
-
-# --- connectors, parameters ------------------------------------------------------------------
-def _connectors(el, file, where: str) -> dict[str, Connector]:
-    out = {}
-    block = _kid(el, "Connectors")
-    for c in _kids(block, "Connector") if block is not None else ():
-        name, kind = c.get("name"), c.get("kind")
-        element = f"connector '{where}.{name}'"
-        if not name or kind not in ("input", "output", "parameter", "calculatedParameter",
-                                    "inout"):
-            raise SSPError(file, element, f"kind {kind!r}{_where(c)}", expected="input, "
-                           "output, parameter or calculatedParameter")
-        typ, unit = None, None
-        for t in _kids(c):
-            tag = _local(t)
-            if tag in ("Annotations", "ConnectorGeometry", "Dimension"):
-                continue
-            if tag not in CONNECTOR_TYPES:
-                raise SSPError(file, element, f"type element {tag} is not supported",
-                               expected="Real, Integer, Boolean, String, Enumeration or "
-                               "Binary")
-            typ, unit = CONNECTOR_TYPES[tag], t.get("unit")
-        if name in out:
-            raise SSPError(file, element, "declared twice", expected="unique connector names")
-        out[name] = Connector(name, kind, typ, unit)
-    return out
-
-
-def _value(p, file, element):
-    for t in _kids(p):
-        tag = _local(t)
-        if tag not in CONNECTOR_TYPES:
-            continue
-        kind, text = CONNECTOR_TYPES[tag], t.get("value")
-        if kind == "Real":
-            if text in ("INF", "-INF"):  # xs:double's infinities (a limit left open)
-                return float(text.lower()), t.get("unit")
-            return _float(file, element, text, "value"), t.get("unit")
-        if kind == "Integer":
-            try:
-                return int(text), None
-            except (TypeError, ValueError):
-                raise SSPError(file, element, f"value {text!r}", expected="an integer")
-        if kind == "Boolean":
-            if text not in ("true", "false", "1", "0"):
-                raise SSPError(file, element, f"value {text!r}", expected="true or false")
-            return text in ("true", "1"), None
-        return text, None
-    raise SSPError(file, element, "no value", expected="a Real, Integer, Boolean, String, "
-                   "Enumeration or Binary value")
-
-
-def _parameter_set(ps, file) -> dict:
-    """``{name: (value, unit)}`` of one ssv:ParameterSet."""
-    out = {}
-    block = _kid(ps, "Parameters")
-    for p in _kids(block, "Parameter") if block is not None else ():
-        name = p.get("name")
-        out[name] = _value(p, file, f"parameter '{name}'")
-    return out
-
-
-def _mapping(root, file) -> dict:
-    """``{source name: (target name, modifiers)}`` of an ssm:ParameterMapping."""
-    out = {}
-    for m in _kids(root, "MappingEntry"):
-        src, dst = m.get("source"), m.get("target")
-        mods = []
-        t = _kid(m, "LinearTransformation")
-        if t is not None:
-            mods.append(Linear(_float(file, f"mapping '{src}'", t.get("factor", 1), "factor"),
-                               _float(file, f"mapping '{src}'", t.get("offset", 0), "offset")))
-        elif len([k for k in _kids(m) if _local(k) != "Annotations"]):
-            raise SSPError(file, f"mapping '{src}'", f"{_local(_kids(m)[0])} is not supported",
-                           expected="a LinearTransformation or none")
-        out[src] = (dst, mods)
-    return out
-
-
-def _bindings(el, src: _Source, where: str) -> dict:
-    """Every value the element's ParameterBindings give: ``{name: (value, unit,
-    modifiers)}`` by the name inside the element (prefix removed, mapping applied)."""
-    file = src.file
-    out = {}
-    block = _kid(el, "ParameterBindings")
-    for b in _kids(block, "ParameterBinding") if block is not None else ():
-        element = f"parameter binding of '{where}'"
-        sets = []
-        if b.get("source"):
-            ssv = src.resolve(b.get("source"))
-            root = src.parse(ssv, element + f" ({b.get('source')})")
-            _ssp_kind(root, file, "ParameterSet")
-            sets.append(_parameter_set(root, file))
-        values = _kid(b, "ParameterValues")
-        for ps in _kids(values, "ParameterSet") if values is not None else ():
-            sets.append(_parameter_set(ps, file))
-        mapping = {}
-        m = _kid(b, "ParameterMapping")
-        if m is not None:
-            if m.get("source"):
-                root = src.parse(src.resolve(m.get("source")), element
-                                 + f" ({m.get('source')})")
-                _ssp_kind(root, file, "ParameterMapping")
-            else:
-                root = _kid(m, "ParameterMapping")
-            mapping = _mapping(root, file) if root is not None else {}
-        prefix = b.get("prefix") or ""
-        for values in sets:
-            for name, (value, unit) in values.items():
-                if prefix:  # only the parameters under the prefix, named without it
-                    if not name.startswith(prefix):
-                        continue
-                    name = name[len(prefix):]
-                mods = []
-                if name in mapping:
-                    name, mods = mapping[name]
-                out[name] = (value, unit, mods)
-    return out
-
-
-def _step_hint(el, file, where) -> float | None:
-    block = _kid(el, "Annotations")
-    for a in _kids(block, "Annotation") if block is not None else ():
-        if a.get("type") == OSP_TYPE:
-            hint = _kid(a, "StepSizeHint")
-            if hint is not None:
-                return _float(file, f"component '{where}'", hint.get("value"),
-                              "osp:StepSizeHint")
-    return None
-
-
-def _transformation(c, file, element):
-    mods = []
-    for t in _kids(c):
-        tag = _local(t)
-        if tag in ("Annotations", "ConnectionGeometry"):
-            continue
-        if tag == "LinearTransformation":
-            mods.append(Linear(_float(file, element, t.get("factor", 1.0), "factor"),
-                               _float(file, element, t.get("offset", 0.0), "offset")))
-        elif tag in ("BooleanMappingTransformation", "IntegerMappingTransformation"):
-            table = {}
-            for e in _kids(t, "MapEntry"):
-                a, b = e.get("source"), e.get("target")
-                if tag.startswith("Boolean"):
-                    table[float(a in ("true", "1"))] = float(b in ("true", "1"))
-                else:
-                    try:
-                        table[float(int(a))] = float(int(b))
-                    except (TypeError, ValueError):
-                        raise SSPError(file, element, f"MapEntry {a!r} -> {b!r}",
-                                       expected="integers") from None
-            mods.append(Mapping(table))
-        else:
-            raise SSPError(file, element, f"{tag} is not supported by this reader",
-                           expected="LinearTransformation, BooleanMappingTransformation or "
-                           "IntegerMappingTransformation")
-    return mods
-
-
 # --- the system ----------------------------------------------------------------------------
 class _Reader:
-    def __init__(self, src: _Source, units: dict):
+    def __init__(self, src: Source, units: dict):
         self.src, self.file, self.units = src, src.file, units
         self.components: dict[str, ComponentDef] = {}
         self.nodes: dict[tuple, Connector] = {}   # (scope, connector) -> Connector
@@ -333,15 +102,15 @@ class _Reader:
         file = self.file
         name = el.get("name") or "system"
         scope = ("sys", path)
-        for c in _connectors(el, file, path or name).values():
+        for c in connectors(el, file, path or name).values():
             self.nodes[scope, c.name] = c
         self._bound(el, path, scope, depth)
-        elements = _kid(el, "Elements")
-        for child in _kids(elements) if elements is not None else ():
-            tag, cname = _local(child), child.get("name")
+        elements = kid(el, "Elements")
+        for child in kids(elements) if elements is not None else ():
+            tag, cname = local(child), child.get("name")
             cpath = f"{path}/{cname}" if path else cname
             if not cname:
-                raise SSPError(file, tag, f"an element without a name{_where(child)}",
+                raise SSPError(file, tag, f"an element without a name{where(child)}",
                                expected="a name")
             if tag == "Component":
                 self.component(child, cpath, depth + 1)
@@ -351,17 +120,17 @@ class _Reader:
                 raise SSPError(file, f"{tag} '{cname}'", "this element is not supported "
                                "by this reader", expected="Component or System elements")
         for tag in ("SignalDictionaries",):
-            if _kid(el, tag) is not None:
+            if kid(el, tag) is not None:
                 raise SSPError(file, f"{tag} of '{name}'", "signal dictionaries are not "
                                "supported by this reader", expected="direct connections")
-        conns = _kid(el, "Connections")
-        for c in _kids(conns, "Connection") if conns is not None else ():
+        conns = kid(el, "Connections")
+        for c in kids(conns, "Connection") if conns is not None else ():
             self.connection(c, path)
 
     def _bound(self, el, path, scope, depth):
         """The element's bindings, each a value for one of its connectors or, at a system,
         for ``element.connector`` inside it."""
-        for name, (value, unit, mods) in _bindings(el, self.src, path or "system").items():
+        for name, (value, unit, mods) in bindings(el, self.src, path or "system").items():
             self.values.append((scope, name, value, unit, mods, depth, path))
 
     def component(self, el, path: str, depth: int) -> None:
@@ -381,9 +150,9 @@ class _Reader:
                            "absolute path")
         impl = el.get("implementation")
         kind = {"CoSimulation": "CoSimulation", "ModelExchange": "ModelExchange"}.get(impl)
-        conns = _connectors(el, file, path)
+        conns = connectors(el, file, path)
         self.components[path] = ComponentDef(path, fmu, conns, kind,
-                                             _step_hint(el, file, path))
+                                             step_hint(el, file, path))
         for c in conns.values():
             self.nodes[("comp", path), c.name] = c
         self._bound(el, path, ("comp", path), depth)
@@ -397,7 +166,7 @@ class _Reader:
         if full in self._systems():
             return ("sys", full), connector
         raise SSPError(self.file, f"connection {self._name(c)}", f"{side} element "
-                       f"'{element}' is unknown{_where(c)}", expected="a component or "
+                       f"'{element}' is unknown{where(c)}", expected="a component or "
                        "system of this system")
 
     def _systems(self):
@@ -418,7 +187,7 @@ class _Reader:
             if node not in self.nodes:
                 who = node[0][1] or "the system"
                 raise SSPError(file, element, f"{side} connector '{node[1]}' is not a "
-                               f"connector of '{who}'{_where(c)}", expected="a declared "
+                               f"connector of '{who}'{where(c)}", expected="a declared "
                                "connector")
         a, b = self.nodes[start], self.nodes[end]
         # direction: into a component's input/parameter, out of its output; a system's own
@@ -434,19 +203,19 @@ class _Reader:
                                  ("input", "parameter", "inout"))
         if not source_ok(start, a) or not sink_ok(end, b):
             raise SSPError(file, element, f"connects {a.kind} '{a.name}' to {b.kind} "
-                           f"'{b.name}'{_where(c)}", expected="an output (or a system's "
+                           f"'{b.name}'{where(c)}", expected="an output (or a system's "
                            "input) to an input or parameter")
-        mods = _transformation(c, file, element)
+        mods = transformation(c, file, element)
         mapped = any(isinstance(m, Mapping) for m in mods)
         if a.type and b.type and a.type != b.type and not mapped:
-            raise SSPError(file, element, f"connects a {a.type} to a {b.type}{_where(c)}",
+            raise SSPError(file, element, f"connects a {a.type} to a {b.type}{where(c)}",
                            expected="connectors of one type")
         if c.get("suppressUnitConversion") not in ("true", "1"):
-            conv = _unit_conversion(file, element, self.units, a.unit, b.unit)
+            conv = unit_conversion(file, element, self.units, a.unit, b.unit)
             if conv is not None:
                 mods.append(conv)
         if end in self.edges:
-            raise SSPError(file, element, f"'{b.name}' is connected twice{_where(c)}",
+            raise SSPError(file, element, f"'{b.name}' is connected twice{where(c)}",
                            expected="one connection into each input")
         self.edges[end] = (start, mods, element)
 
@@ -462,30 +231,6 @@ class _Reader:
             node, m, _ = self.edges[node]
             mods = list(m) + mods
         return node, mods
-
-
-def _experiment(root, file):
-    start, stop, step, coupling, osp = 0.0, None, None, None, False
-    de = _kid(root, "DefaultExperiment")
-    if de is not None:
-        if de.get("startTime") is not None:
-            start = _float(file, "DefaultExperiment", de.get("startTime"), "startTime")
-        if de.get("stopTime") is not None:
-            stop = _float(file, "DefaultExperiment", de.get("stopTime"), "stopTime")
-        block = _kid(de, "Annotations")
-        for a in _kids(block, "Annotation") if block is not None else ():
-            if a.get("type") == OSP_TYPE:
-                alg = _kid(a, "Algorithm")
-                fixed = _kid(alg, "FixedStepAlgorithm") if alg is not None else None
-                if fixed is not None:
-                    osp = True
-                    step = _float(file, "osp:FixedStepAlgorithm",
-                                  fixed.get("baseStepSize"), "baseStepSize")
-            elif a.get("type") == OUR_TYPE:
-                cp = _kid(a, "Coupling")
-                if cp is not None:
-                    coupling = cp.get("name")
-    return start, stop, step, coupling, osp
 
 
 def read_ssp(path) -> System:
@@ -506,17 +251,17 @@ def read_ssp(path) -> System:
     SSPError
         For anything refused (the module's docstring), before any FMU is loaded.
     """
-    src = _Source(str(path))
+    src = Source(str(path))
     file = src.file
     root = src.parse(src.ssd, SSD_NAME)
-    _ssp_kind(root, file, "SystemStructureDescription")
-    units = _units(root, file)
-    top = _kid(root, "System")
+    check_root(root, file, "SystemStructureDescription")
+    units = read_units(root, file)
+    top = kid(root, "System")
     if top is None:
         raise SSPError(file, "System", "the SSD holds no system", expected="one ssd:System")
     r = _Reader(src, units)
     r.system(top, "", 0)
-    start, stop, step, coupling, osp = _experiment(root, file)
+    start, stop, step, coupling, osp = experiment(root, file)
     system = System(file, top.get("name") or "system", r.components, [],
                     {n: c for (scope, n), c in r.nodes.items() if scope == ("sys", "")},
                     start, stop, step, coupling, osp)
@@ -570,7 +315,7 @@ def _assign(system: System, r: _Reader, scope, name, value, unit, mods, path) ->
         if conn.kind not in ("parameter", "input", "inout", "calculatedParameter"):
             raise SSPError(file, f"parameter '{name}'", f"binds {conn.kind} '{conn.name}'",
                            expected="a parameter or input connector")
-        conv = _unit_conversion(file, f"parameter '{name}'", r.units, unit, conn.unit)
+        conv = unit_conversion(file, f"parameter '{name}'", r.units, unit, conn.unit)
         mods = list(mods) + ([conv] if conv is not None else [])
     if isinstance(value, float):
         value = apply_chain(mods, value)

@@ -343,7 +343,8 @@ BAD = [
         'dictionary="d"/>'),
      r"SignalDictionaryReference 'r': this element is not supported by this reader"),
     ("enumeration mapping", lambda: _one("s", [S.connection(
-        "dq.x", f"ft.{FT_IN}", extra="<ssc:EnumerationMappingTransformation/>")]),
+        "dq.x", f"ft.{FT_IN}", extra="<ssc:EnumerationMappingTransformation><ssc:MapEntry source=\"a\" "
+        "target=\"b\"/></ssc:EnumerationMappingTransformation>")]),
      r"EnumerationMappingTransformation is not supported by this reader"),
     ("period not a multiple", lambda: S.ssd(S.system("s", [S.component(
         "dq", "Dahlquist.fmu", [S.connector("x", "output")], hint=0.0015)]), base_step=0.001),
