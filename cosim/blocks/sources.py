@@ -119,6 +119,11 @@ class FunctionBlock(Component):
         t = self.t0 + (tick if self.feedthrough else tick + n) * self.h
         self._y = self._call(t)
 
+    def evaluate(self, tick: int) -> None:
+        """``fn`` at tick ``tick`` on the inputs just set: an algebraic loop calls it at
+        every iteration, so ``fn`` should be a function of its inputs."""
+        self._y = self._call(self.t0 + tick * self.h)
+
     def get_outputs(self):
         return self._y
 

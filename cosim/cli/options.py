@@ -8,7 +8,7 @@ import json
 
 from cosim.core.errors import ConfigurationError, CosimError
 
-__all__ = ["EPILOG", "REAL_TIME_HELP", "seed", "progress", "workers", "real_time",
+__all__ = ["EPILOG", "REAL_TIME_HELP", "seed", "progress", "workers", "real_time", "loops",
            "settings", "mapping", "with_maps", "floats", "manipulations", "written",
            "pace_line"]
 
@@ -47,6 +47,18 @@ def workers() -> argparse.ArgumentParser:
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the workers of this Dask scheduler (tcp://HOST:8786, or its "
                         "scheduler file) instead of --jobs local processes")
+    return p
+
+
+def loops() -> argparse.ArgumentParser:
+    """``--loops METHOD``: algebraic loops solved instead of refused."""
+    p = _parent()
+    p.add_argument("--loops", choices=["fixed-point", "newton"], default=None,
+                   help="solve an algebraic loop of components with feedthrough (an FMU "
+                        "whose outputs depend on its inputs, closed by a controller) at "
+                        "every tick, by fixed-point iteration or Newton's method, to 1e-12 "
+                        "relative (summary.json: loops, the iterations); default: refuse "
+                        "the loop, naming its connections")
     return p
 
 

@@ -38,7 +38,8 @@ def _cmd(args) -> int:
                             settings=options.settings(args.set), coupling=args.coupling,
                             real_time=args.real_time, stop_time=args.stop_time,
                             manipulations=options.manipulations(args.manipulations),
-                            live=live, timing=preset(args.timing) if args.timing else None)
+                            live=live, timing=preset(args.timing) if args.timing else None,
+                            loops=args.loops)
     if s["status"] == "stopped":
         print(f"stopped at t = {s.get('status_at_s', 0.0) or 0.0:.3f} s")
     print(f"{s['scenario']} on {s['plant']}: " + ", ".join(
@@ -55,7 +56,8 @@ def _cmd(args) -> int:
 def add_parser(subparsers, scenarios) -> argparse.ArgumentParser:
     """Register ``run`` (``scenarios``: the scenario names, for the help)."""
     r = subparsers.add_parser(
-        "run", help="run one named scenario", parents=[options.seed(), options.real_time()],
+        "run", help="run one named scenario",
+        parents=[options.seed(), options.real_time(), options.loops()],
         description="Run a named scenario and report its figures of merit next to the "
         "paper's claim. Writes DIR/trajectory.csv, DIR/summary.json and DIR/run.png.",
         epilog=EPILOG)

@@ -21,11 +21,15 @@ def _cmd_run(args) -> int:
     s = options.written(run_ssp, args.out, args.file, stop_time=args.stop_time, h=args.h,
                         coupling=args.coupling, record_every=args.record_every,
                         settings=options.settings(args.set), isolate=args.isolate,
-                        progress=not args.no_progress, real_time=args.real_time)
+                        progress=not args.no_progress, real_time=args.real_time,
+                        loops=args.loops)
     simulated = s["t_end_s"] - s["start_time_s"]
     print(f"{s['file']}: {len(s['components'])} FMUs, coupling {s['coupling']}, "
           f"h = {s['h_s']:g} s, {simulated:.3f} s simulated in {s['wall_s']:.2f} s; wrote "
           f"{args.out}/trajectory.csv, {args.out}/summary.json")
+    for lp in s.get("loops", []):
+        print(f"{lp['loop']}: solved at {lp['ticks']} ticks by {lp['method']}, at most "
+              f"{lp['iterations_max']} iterations (mean {lp['iterations_mean']:.2f})")
     return 0
 
 
@@ -46,7 +50,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="ssp_command", required=True, metavar="ACTION")
     r = sub.add_parser(
         "run", help="run an .ssp archive or an .ssd file",
-        parents=[options.progress(), options.real_time()],
+        parents=[options.progress(), options.real_time(), options.loops()],
         description="Run the system: components named as in the SSD (sub/comp in nested "
         "systems), connections with their transformations and unit conversions, "
         "parameters from inline bindings and .ssv files, the DefaultExperiment's start "
@@ -70,8 +74,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     r.add_argument("--record-every", type=int, default=1, metavar="N",
                    help="record every N-th base step (default 1)")
     r.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="a top-level parameter connector (or COMPONENT.PARAMETER), one "
-                        "per flag")
+                   help="a system's input or parameter connector by its path (root.u, or u "
+                        "for the top-level system; sub.in) or COMPONENT.PARAMETER, one per "
+                        "flag")
     r.add_argument("--isolate", action=argparse.BooleanOptionalAction, default=None,
                    help="run each FMU in a child process (default: yes, except the "
                         "project's own FMUs)")

@@ -29,6 +29,9 @@ Optional hooks, declared on :class:`Component` with defaults that do nothing:
                              (docs/semantics.md, "FMUs")
     settle()                 read the outputs again after its inputs were set, before
                              the first step (the jacobi coupling's start values)
+    evaluate(tick)           the outputs for the inputs just set at tick ``tick``,
+                             without a step (an algebraic loop's iteration,
+                             :mod:`cosim.core.loops`)
     set_parameter(name, v)   change a setting during a run (a manipulation)
     events                   what happened during the run: (time, what, ...) tuples
     clock                    how the run reckons a step's time (None: t0 + tick * h;
@@ -56,7 +59,7 @@ def partly_feedthrough(component) -> bool:
 
 def overrides(component, hook: str) -> bool:
     """Whether ``component``'s class overrides the optional ``hook`` of
-    :class:`Component` (``settle``, ``set_parameter``)."""
+    :class:`Component` (``settle``, ``evaluate``, ``set_parameter``)."""
     return getattr(type(component), hook) is not getattr(Component, hook)
 
 
@@ -98,6 +101,9 @@ class Component:
     # optional hooks (see the module's docstring); a subclass overrides what it has
     def settle(self) -> None:
         """Read the outputs again for the inputs just set, before the first step."""
+
+    def evaluate(self, tick: int) -> None:
+        """The outputs for the inputs just set, at tick ``tick``, without a step."""
 
     def set_parameter(self, name: str, value) -> None:
         """Change the setting ``name`` during a run."""

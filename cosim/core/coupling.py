@@ -100,10 +100,49 @@ class Coupling(abc.ABC):
 
 class FixedStep(Coupling):
     """The fixed-step two-phase tick of the module's docstring, on the flags that
-    :meth:`assign` set."""
+    :meth:`assign` set.
+
+    Parameters
+    ----------
+    loops : {None, "fixed-point", "newton"}
+        How an algebraic loop of components with feedthrough is solved at each tick
+        (:mod:`cosim.core.loops`); None refuses one.
+    loop_tol : float
+        The loop's tolerance, relative (weighted RMS, default 1e-12).
+    loop_max_iter : int
+        Iterations before a loop is said not to converge.
+    record_loops : bool
+        Keep each loop's iterations and residual at every tick (``result.loops``).
+    """
+
+    def __init__(self, loops: str | None = None, loop_tol: float = 1e-12,
+                 loop_max_iter: int = 100, record_loops: bool = False):
+        from cosim.core.loops import LOOP_METHODS
+        if loops is not None and loops not in LOOP_METHODS:
+            raise ConfigurationError("master", f"loops={loops!r}", variable="loops",
+                                     expected="None, " + " or ".join(map(repr, LOOP_METHODS)))
+        if not (isinstance(loop_tol, (int, float)) and 0 < loop_tol < 1):
+            raise ConfigurationError("master", f"loop_tol={loop_tol!r}", variable="loop_tol",
+                                     expected="a relative tolerance in (0, 1)")
+        if int(loop_max_iter) != loop_max_iter or loop_max_iter < 1:
+            raise ConfigurationError("master", f"loop_max_iter={loop_max_iter!r}",
+                                     variable="loop_max_iter", expected="a positive integer")
+        self.loops, self.loop_tol = loops, float(loop_tol)
+        self.loop_max_iter, self.record_loops = int(loop_max_iter), bool(record_loops)
+        self._loops: list = []
+
+    def __repr__(self) -> str:
+        return (f"{type(self).__name__}(loops={self.loops!r})" if self.loops
+                else f"{type(self).__name__}()")
 
     def order(self, components, connections) -> list[Component]:
+        self._loops = []
         order, loop = feedthrough_order(components, connections)
+        if loop is not None and self.loops is not None:
+            from cosim.core.loops import plan
+            order, self._loops = plan(components, connections, self.loops, self.loop_tol,
+                                      self.loop_max_iter, self.record_loops)
+            return order
         if loop is not None:
             links = sorted(f"{c.src.name}.{c.src.outputs[c.src_port]} -> "
                            f"{c.dst.name}.{c.dst.inputs[c.dst_port]}"
@@ -113,8 +152,13 @@ class FixedStep(Coupling):
                                      "components " + ", ".join(loop) + ": "
                                      + ", ".join(links),
                                      expected="a delay or a component without "
-                                     "feedthrough in every loop, or the jacobi coupling")
+                                     "feedthrough in every loop, loops='fixed-point' or "
+                                     "'newton' (--loops), or the jacobi coupling")
         return order
+
+    def loop_report(self) -> list[dict]:
+        """What the last run's loops did (:meth:`cosim.core.loops.Loop.report`)."""
+        return [{"loop": lp.name, **lp.report()} for lp in self._loops]
 
     @staticmethod
     def wiring(run, comps):
@@ -218,7 +262,7 @@ class FixedStep(Coupling):
             return [(c, run.period[c.name], c.name, inb[c.name], plain[c.name],
                      other[c.name], conns_out[c.name]) for c in cs]
 
-        ft_sched = [e + (run.timing.get(e[2]),) for e in sched(order)]
+        ft_sched = self._with_loops(run, [e + (run.timing.get(e[2]),) for e in sched(order)])
         pl_sched = sched(plants)
         timed = [(name, run.timing[name], conns_out[name]) for _, _, name, *_ in ft_sched
                  if name in run.timing]
@@ -242,6 +286,9 @@ class FixedStep(Coupling):
                     if k % p == 0:
                         deliver(c, buf, pl, ot, k)
                         out[name] = step(c, k, p, pub)
+                elif ts.is_loop:  # an algebraic loop, entered at its first member
+                    if k % p == 0:
+                        self._solve(ts, k, deliver, step, out)
                 elif ts.due(k):  # a sample of a component with timing
                     deliver(c, buf, pl, ot, k)
                     y = step(c, k, ts.step_length(k), None)
@@ -263,6 +310,52 @@ class FixedStep(Coupling):
             run.tick = k
             if progress is not None and k % 100 == 0:
                 progress(k, n_end)
+
+
+    def _with_loops(self, run, entries):
+        """The tick's schedule with each loop's members as one entry, at the first
+        member's place, whose last field is the :class:`~cosim.core.loops.Loop`."""
+        if not self._loops:
+            return entries
+        out = []
+        for loop in self._loops:
+            members = {c.name for c in loop.members}
+            mine = [e for e in entries if e[2] in members]
+            loop.sched = [e[:7] for e in mine]
+            periods = {e[1] for e in mine}
+            timed = [e[2] for e in mine if e[7] is not None]
+            if len(periods) > 1 or timed:
+                raise ConfigurationError(loop.members[0].name, f"the algebraic {loop.name} "
+                                         + ("has members with a timing: " + ", ".join(timed)
+                                            if timed else "has members of different periods"),
+                                         variable="loops", expected="a loop of components "
+                                         "sampled together, without a timing")
+        firsts = {lp.members[0].name: lp for lp in self._loops}
+        inside = {c.name for lp in self._loops for c in lp.members}
+        for e in entries:
+            if e[2] in firsts:
+                out.append(e[:7] + (firsts[e[2]],))
+            elif e[2] not in inside:
+                out.append(e)
+        return out
+
+    @staticmethod
+    def _solve(loop, k, deliver, step, out) -> None:
+        """Solve ``loop`` at tick ``k`` (its members evaluated without a step), then
+        step its members on the converged inputs."""
+        def sweep(y):
+            if y is not None:
+                for (n, i), v in zip(loop.tears, y):
+                    out[n][i] = float(v)
+                for c, _, name, buf, pl, ot, _ in loop.sched:
+                    deliver(c, buf, pl, ot, k)
+                    c.evaluate(k)
+                    out[name] = list(c.get_outputs())
+            return [out[n][i] for n, i in loop.tears]
+        loop.solve(k, sweep)
+        for c, p, name, buf, pl, ot, pub in loop.sched:
+            deliver(c, buf, pl, ot, k)
+            out[name] = step(c, k, p, pub)
 
 
 class Feedthrough(FixedStep):

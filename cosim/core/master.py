@@ -34,7 +34,7 @@ import math
 
 from cosim.core.component import Component
 from cosim.core.connection import Connection
-from cosim.core.coupling import COUPLINGS, Coupling, coupling as _coupling
+from cosim.core.coupling import COUPLINGS, Coupling, FixedStep, coupling as _coupling
 from cosim.core.errors import ConfigurationError
 from cosim.core.observers import Recorder
 from cosim.core.result import Result
@@ -63,6 +63,12 @@ class Master:
         connections, so a reference reaches the plant's step from t_k; ``"jacobi"`` is
         libcosim's fixed-step algorithm, every component stepping on the values of
         t_k (docs/semantics.md, "Couplings").
+    loops : {None, "fixed-point", "newton"}
+        An algebraic loop of components with feedthrough: refused (None, the default),
+        or solved at every tick by fixed-point iteration or Newton's method
+        (:mod:`cosim.core.loops`; ``result.metrics["loops"]`` gives the iterations).
+    loop_tol, loop_max_iter
+        The loops' relative tolerance (default 1e-12) and iteration limit (100).
 
     Raises
     ------
@@ -81,10 +87,13 @@ class Master:
     """
 
     def __init__(self, h: float = 1e-3, seed: int = 0,
-                 coupling: str | Coupling = "feedthrough"):
+                 coupling: str | Coupling = "feedthrough", loops: str | None = None,
+                 loop_tol: float = 1e-12, loop_max_iter: int = 100):
         if not (isinstance(h, (int, float)) and h > 0 and math.isfinite(h)):
             raise ConfigurationError("master", f"base step {h!r}", variable="h",
                                      expected="a positive number of seconds")
+        self._loop_options = {"loops": loops, "loop_tol": loop_tol,
+                              "loop_max_iter": loop_max_iter}
         self.coupling = coupling
         self.h = float(h)
         self.seed = int(seed)
@@ -104,7 +113,23 @@ class Master:
 
     @coupling.setter
     def coupling(self, value: str | Coupling) -> None:
-        self._coupling = _coupling(value)
+        if isinstance(value, str) and value in COUPLINGS and \
+                issubclass(COUPLINGS[value], FixedStep):  # by name: with the master's loops
+            self._coupling = COUPLINGS[value](**self._loop_options)
+        else:
+            self._coupling = _coupling(value)
+
+    @property
+    def loops(self) -> str | None:
+        """How algebraic loops are solved (None: refused; ``"fixed-point"``,
+        ``"newton"``); set between runs, for the coupling chosen by name."""
+        return self._loop_options["loops"]
+
+    @loops.setter
+    def loops(self, value: str | None) -> None:
+        self._loop_options["loops"] = value
+        if isinstance(self._coupling, FixedStep):
+            self.coupling = self._coupling.name
 
     # --- building -------------------------------------------------------------------
     def add(self, component: Component, period: float | None = None,

@@ -37,7 +37,8 @@ class Op:
     ``ENDED``), ``BATCH`` (a step of several FMUs of one child: tick, count, then per FMU
     slot, n and inputs; answered by ``OUTPUTS`` of all or ``BATCH_ENDED``), ``CHOOSE``
     (the slot the next messages are for), ``SETTLE`` (inputs, outputs again before the
-    first step), ``EVENTS`` (the events so far), ``READ`` and ``WRITE`` (variables),
+    first step), ``EVALUATE`` (tick and inputs, the outputs for them without a step: an
+    algebraic loop's iteration), ``EVENTS`` (the events so far), ``READ`` and ``WRITE`` (variables),
     ``TERMINATE``. Child -> master: ``OUTPUTS`` (doubles), ``VALUE`` (pickled), ``ENDED``
     (the FMU ended the simulation: time, message, outputs), ``BATCH_ENDED`` (slot, time,
     message, outputs so far), ``ERROR`` (:func:`dump_error`). A study's isolation:
@@ -49,6 +50,7 @@ class Op:
     BATCH = b"G"
     CHOOSE = b"C"
     SETTLE = b"P"
+    EVALUATE = b"U"
     EVENTS = b"L"
     READ = b"R"
     WRITE = b"W"

@@ -119,6 +119,17 @@ class Result:
             raise ConfigurationError("result", f"no recorded signal '{name}'", variable=name,
                                      expected="one of: " + ", ".join(self._columns)) from None
 
+    def add_column(self, name: str, values) -> None:
+        """A signal derived from the recorded ones after the run (an SSP system's output
+        connector from the component output behind it), as long as the record."""
+        values = np.asarray(values, dtype=float)
+        if values.shape != self.ticks.shape or name in self._columns or name == "time":
+            from cosim.core.errors import ConfigurationError
+            raise ConfigurationError("result", f"a derived column '{name}' of "
+                                     f"{values.shape[0] if values.ndim else 0} rows",
+                                     variable=name, expected=f"a new name and {len(self)} rows")
+        self._columns[name] = values
+
     def __contains__(self, name: str) -> bool:
         return name == "time" or name in self._columns
 

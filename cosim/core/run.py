@@ -231,6 +231,10 @@ class Run:
                                 for c in comps for e in c.events), key=lambda e: e[1])
         if self.pacer is not None:
             result.metrics["real_time"] = self.pacer.report()
+        loops = getattr(self.coupling, "_loops", None)
+        if loops:  # the algebraic loops solved at every tick (cosim.core.loops)
+            result.metrics["loops"] = self.coupling.loop_report()
+            result.loops = {lp.name: lp.trace for lp in loops if lp.record}
         result.manipulations = list(self.applied)
         if error is None and self.ended is not None:  # a normal end, told once
             e = self.ended

@@ -187,6 +187,9 @@ class TimingSchedule:
     a component's step runs from its sample to the next sample that will be taken, so
     that an FMU's communication points stay contiguous."""
 
+    #: a tick's schedule entry that is a timing, not an algebraic loop
+    is_loop = False
+
     def __init__(self, period: int, jitter, latency, drop: float, rng, trace=None):
         self.period, self.drop, self.rng = period, drop, rng
         self._trace = trace       # [(jitter ticks or None, latency ticks)]: a replay

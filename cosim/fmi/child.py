@@ -54,6 +54,7 @@ class Child:
         self.step_len = -1      # the length of a step message of ``comp``
         self.handlers = {Op.BATCH: self.batch, Op.CHOOSE: self.choose,
                          Op.SETUP: self.setup, Op.SETTLE: self.settle,
+                         Op.EVALUATE: self.evaluate,
                          Op.EVENTS: self.events, Op.READ: self.read, Op.WRITE: self.write,
                          Op.TERMINATE: self.terminate}
 
@@ -121,6 +122,12 @@ class Child:
     def settle(self, data: bytes) -> None:
         self.comp.set_inputs(pickle.loads(data[5:]))
         self.comp.settle()
+        self.value(list(self.comp.get_outputs()))
+
+    def evaluate(self, data: bytes) -> None:
+        tick, w = pickle.loads(data[5:])
+        self.comp.set_inputs(w)
+        self.comp.evaluate(tick)
         self.value(list(self.comp.get_outputs()))
 
     def events(self, data: bytes) -> None:

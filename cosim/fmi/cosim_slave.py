@@ -47,6 +47,11 @@ class CoSimulationFMU(FMUInstance):
         start values the jacobi coupling propagates; FMI allows reading them there)."""
         self._pull_outputs()
 
+    def evaluate(self, tick: int) -> None:
+        """Outputs for the inputs just set, at the communication point of ``tick``,
+        without a step (FMI allows reading them there): an algebraic loop's iteration."""
+        self._pull_outputs()
+
     def do_step(self, tick: int, n: int) -> None:
         h, t0 = self.h, self.t0
         comp = self._fmu.component

@@ -346,6 +346,15 @@ class IsolatedFMU(Component):
                               "the start values", self.t0)
         self._y = pickle.loads(self._answer(op, body, self.t0))
 
+    def evaluate(self, tick: int) -> None:
+        """The child's outputs for the inputs just set, at tick ``tick``, without a step
+        (an algebraic loop's iteration)."""
+        self._choose()
+        t = self.t0 + tick * self.h
+        op, body = self._call(pack(Op.EVALUATE, pickle.dumps((tick, list(self.w)))),
+                              "the loop's iteration", t)
+        self._y = pickle.loads(self._answer(op, body, t))
+
     def read(self, names) -> list[float]:
         """Values of FMU variables by name, read in the child."""
         self._choose()

@@ -81,6 +81,13 @@ class ModelExchangeFMU(FMUInstance):
         self._load(self.t0, self._x, self.t0)
         self._pull_outputs()
 
+    def evaluate(self, tick: int) -> None:
+        """Outputs for the inputs just set, at tick ``tick`` on the state reached,
+        without integrating: an algebraic loop's iteration."""
+        t = self.t0 + tick * self.h
+        self._load(t, self._x, t)
+        self._pull_outputs()
+
     def _start(self) -> None:
         fmu, f = self._fmu, self.file
         self._event_iteration(self.t0, initial=True)
@@ -94,8 +101,7 @@ class ModelExchangeFMU(FMUInstance):
         self._xv = np.ctypeslib.as_array(self._xb)[:nx]
         self._dxv = np.ctypeslib.as_array(self._dxb)[:nx]
         self._zv = np.ctypeslib.as_array(self._zb)[:nz]
-        fmu.getContinuousStates(self._xb, nx)
-        self._x = self._xv.copy()
+        self._x = self._states()
         self._z = self._indicators() if nz else None
         self._h_try = None
         self._t_event = self._next_event  # from the event iteration
@@ -162,23 +168,34 @@ class ModelExchangeFMU(FMUInstance):
         self._count_event(t0, "input", t0)
         self._event_iteration(t0)
         fmu.enterContinuousTimeMode()
-        fmu.getContinuousStates(self._xb, self._nx)
-        self._x = self._xv.copy()
+        self._x = self._states()
         self._t_event = self._next_event
         if self._nz:
             self._load(t0, self._x, t0)
             self._z = self._indicators()
+
+    def _states(self):
+        """The FMU's continuous states; an FMU without any is integrated on one dummy
+        state x' = 0 (its time and state events found as for any other), and no FMI
+        call is made with a zero size (FMI 3.0 FMUs may refuse one, as fmpy avoids)."""
+        if not self._nx:
+            return np.zeros(1)
+        self._fmu.getContinuousStates(self._xb, self._nx)
+        return self._xv.copy()
 
     def _load(self, t: float, x, t0: float) -> None:
         fmu = self._fmu
         fmu.setTime(t)
         self._win = self.w if self._motion is None else self._motion(self.w, t - t0)
         self._push_continuous()
-        self._xv[:] = x
-        fmu.setContinuousStates(self._xb, self._nx)
+        if self._nx:
+            self._xv[:] = x
+            fmu.setContinuousStates(self._xb, self._nx)
 
     def _rhs(self, t, x, t0):
         self._load(t, x, t0)
+        if not self._nx:
+            return np.zeros(1)
         self._get_dx(self._dxb, self._nx)
         return self._dxv.copy()
 
@@ -301,8 +318,7 @@ class ModelExchangeFMU(FMUInstance):
                 fmu.enterEventMode()
                 self._event_iteration(t)
                 fmu.enterContinuousTimeMode()
-                fmu.getContinuousStates(self._xb, self._nx)
-                x = self._xv.copy()
+                x = self._states()
                 self._t_event = self._next_event
                 if self._nz:
                     self._load(t, x, t0)

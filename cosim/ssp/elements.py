@@ -11,7 +11,7 @@ import re
 from cosim.core.connection import Linear, Mapping
 from cosim.ssp.structure import CONNECTOR_TYPES, OSP_TYPE, OUR_TYPE, Connector, SSPError
 
-__all__ = ["local", "kids", "kid", "where", "check_root", "float_", "units", "unit_conversion",
+__all__ = ["local", "kids", "kid", "where", "needed", "check_root", "float_", "units", "unit_conversion",
            "connectors", "value", "step_hint", "transformation", "experiment", "BASE_UNITS"]
 
 _SSP_NS = re.compile(r"^http://ssp-standard\.org/SSP[12]/(SystemStructure\w+)$")
@@ -30,6 +30,16 @@ def kids(el, name: str | None = None):
 def kid(el, name: str):
     found = kids(el, name)
     return found[0] if found else None
+
+
+def needed(el, name: str, file, element: str) -> str:
+    """The attribute ``name`` of ``el``, refused where it is missing or empty (the
+    schema's ``use="required"``, for files no schema checks)."""
+    v = el.get(name)
+    if not v:
+        raise SSPError(file, element, f"{local(el)} without {name}{where(el)}",
+                       expected=f"a {local(el)} with its {name}")
+    return v
 
 
 def where(el) -> str:
@@ -67,9 +77,13 @@ def units(root, file) -> dict:
     units = kid(root, "Units")
     for u in kids(units, "Unit") if units is not None else ():
         b = kid(u, "BaseUnit")
-        name = u.get("name")
+        name = needed(u, "name", file, "Units")
         attrs = b.attrib if b is not None else {}
-        exps = tuple(int(attrs.get(k, 0)) for k in BASE_UNITS)
+        try:
+            exps = tuple(int(attrs.get(k, 0)) for k in BASE_UNITS)
+        except ValueError:
+            raise SSPError(file, f"unit '{name}'", f"base unit exponents {dict(attrs)}",
+                           expected="integer exponents") from None
         out[name] = (exps, float_(file, f"unit '{name}'", attrs.get("factor", 1.0), "factor"),
                      float_(file, f"unit '{name}'", attrs.get("offset", 0.0), "offset"))
     return out
@@ -94,12 +108,12 @@ def unit_conversion(file, element: str, units: dict, a: str | None, b: str | Non
 
 
 # --- connectors, parameters ------------------------------------------------------------------
-def connectors(el, file, where: str) -> dict[str, Connector]:
+def connectors(el, file, owner: str) -> dict[str, Connector]:
     out = {}
     block = kid(el, "Connectors")
     for c in kids(block, "Connector") if block is not None else ():
         name, kind = c.get("name"), c.get("kind")
-        element = f"connector '{where}.{name}'"
+        element = f"connector '{owner}.{name}'"
         if not name or kind not in ("input", "output", "parameter", "calculatedParameter",
                                     "inout"):
             raise SSPError(file, element, f"kind {kind!r}{where(c)}", expected="input, "
@@ -144,13 +158,13 @@ def value(p, file, element):
                    "Enumeration or Binary value")
 
 
-def step_hint(el, file, where) -> float | None:
+def step_hint(el, file, owner) -> float | None:
     block = kid(el, "Annotations")
     for a in kids(block, "Annotation") if block is not None else ():
         if a.get("type") == OSP_TYPE:
             hint = kid(a, "StepSizeHint")
             if hint is not None:
-                return float_(file, f"component '{where}'", hint.get("value"),
+                return float_(file, f"component '{owner}'", hint.get("value"),
                               "osp:StepSizeHint")
     return None
 
@@ -186,7 +200,9 @@ def transformation(c, file, element):
 
 
 def experiment(root, file):
-    start, stop, step, coupling, osp = 0.0, None, None, None, False
+    """(start, stop, base step, coupling, OSP annotation present, loops) of the SSD's
+    DefaultExperiment and its annotations (ours: ``<Coupling name=... loops=...>``)."""
+    start, stop, step, coupling, osp, loops = 0.0, None, None, None, False, None
     de = kid(root, "DefaultExperiment")
     if de is not None:
         if de.get("startTime") is not None:
@@ -205,7 +221,7 @@ def experiment(root, file):
             elif a.get("type") == OUR_TYPE:
                 cp = kid(a, "Coupling")
                 if cp is not None:
-                    coupling = cp.get("name")
-    return start, stop, step, coupling, osp
+                    coupling, loops = cp.get("name"), cp.get("loops")
+    return start, stop, step, coupling, osp, loops
 
 

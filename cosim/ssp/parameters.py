@@ -5,7 +5,7 @@ inside it."""
 from __future__ import annotations
 
 from cosim.core.connection import Linear
-from cosim.ssp.elements import check_root, float_, kid, kids, local, value
+from cosim.ssp.elements import check_root, float_, kid, kids, local, needed, value, where
 from cosim.ssp.structure import SSPError
 
 __all__ = ["parameter_set", "mapping", "bindings"]
@@ -17,16 +17,20 @@ def parameter_set(ps, file) -> dict:
     out = {}
     block = kid(ps, "Parameters")
     for p in kids(block, "Parameter") if block is not None else ():
-        name = p.get("name")
+        name = needed(p, "name", file, "parameter set")
         out[name] = value(p, file, f"parameter '{name}'")
     return out
 
 
 def mapping(root, file) -> dict:
-    """``{source name: (target name, modifiers)}`` of an ssm:ParameterMapping."""
-    out = {}
+    """``{source name: [(target name, modifiers), ...]}`` of an ssm:ParameterMapping (a
+    source may map onto several targets)."""
+    out: dict = {}
     for m in kids(root, "MappingEntry"):
         src, dst = m.get("source"), m.get("target")
+        if not src or not dst:
+            raise SSPError(file, f"mapping entry{where(m)}", f"source {src!r}, target "
+                           f"{dst!r}", expected="a MappingEntry with source and target")
         mods = []
         t = kid(m, "LinearTransformation")
         if t is not None:
@@ -35,11 +39,11 @@ def mapping(root, file) -> dict:
         elif len([k for k in kids(m) if local(k) != "Annotations"]):
             raise SSPError(file, f"mapping '{src}'", f"{local(kids(m)[0])} is not supported",
                            expected="a LinearTransformation or none")
-        out[src] = (dst, mods)
+        out.setdefault(src, []).append((dst, mods))
     return out
 
 
-def bindings(el, src, where: str) -> dict:
+def bindings(el, src, owner: str) -> dict:
     """Every value the element's ParameterBindings give: ``{name: (value, unit,
     modifiers)}`` by the name inside the element (prefix removed, mapping applied);
     ``src`` the SSD's source (:class:`cosim.ssp.reader.Source`: resolves and parses
@@ -48,7 +52,7 @@ def bindings(el, src, where: str) -> dict:
     out = {}
     block = kid(el, "ParameterBindings")
     for b in kids(block, "ParameterBinding") if block is not None else ():
-        element = f"parameter binding of '{where}'"
+        element = f"parameter binding of '{owner}'"
         sets = []
         if b.get("source"):
             ssv = src.resolve(b.get("source"))
@@ -75,10 +79,8 @@ def bindings(el, src, where: str) -> dict:
                     if not name.startswith(prefix):
                         continue
                     name = name[len(prefix):]
-                mods = []
-                if name in renames:
-                    name, mods = renames[name]
-                out[name] = (v, unit, mods)
+                for target, mods in renames.get(name, [(name, [])]):
+                    out[target] = (v, unit, mods)
     return out
 
 

@@ -7,11 +7,15 @@ with lxml into a :class:`System`: every component of every nested system, named 
 path (``sub/comp``), every input fed by one :class:`Link` from a component's output or
 from a top-level connector, the transformations and unit conversions along the way
 folded into one modifier chain, and every parameter value resolved by the precedence of
-SSP (outer bindings over inner ones).
+SSP (outer bindings over inner ones). A value bound to a system's own connector (input
+or parameter, at any level) is passed on to every component connector it feeds; every
+system's connectors are named by :func:`spelled` (``root.u``, ``sub.in``).
 
+Every file is validated against the SSP 1.0 schemas first (:mod:`cosim.ssp.schema`).
 The SSP 2.0 namespaces are read where they differ (``.../SSP2/...``), and its typed
-connectors (Float64, Int32, ...) as their SSP 1.0 kinds. What this reader does not
-support (signal dictionaries, enumeration mappings, components that are not FMUs) is
+connectors (Float64, Int32, ...) as their SSP 1.0 kinds. Signal tables (``text/csv``)
+are read by :mod:`cosim.ssp.table`. What this reader does not support (signal
+dictionaries, enumeration mappings, components that are neither FMUs nor tables) is
 refused by name; every refusal is one :class:`SSPError` that names the file, the element
 and what was expected.
 """
@@ -22,18 +26,22 @@ import os
 import zipfile
 
 from cosim.core.connection import Mapping, apply_chain
-from cosim.ssp.elements import (check_root, connectors, experiment, kid, kids, local,
+from cosim.ssp.elements import (check_root, connectors, experiment, kid, kids, local, needed,
                                 step_hint, transformation, unit_conversion, where)
 from cosim.ssp.elements import units as read_units
 from cosim.ssp.parameters import bindings
 from cosim.ssp.schema import validate
+from cosim.ssp.table import TABLE_TYPES
 from cosim.ssp.structure import (OSP_NS, OSP_TYPE, OUR_NS, OUR_TYPE, SSD_NAME, ComponentDef,
                                  Connector, Link, SSPError, System, ssp_kind)
 
-__all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "ssp_kind", "OSP_TYPE",
+__all__ = ["SSPError", "System", "ComponentDef", "Link", "read_ssp", "spelled",
+           "ssp_kind", "OSP_TYPE",
            "OUR_TYPE", "OUR_NS", "OSP_NS", "SSD_NAME"]
 
 _FMU_TYPES = ("application/x-fmu-sharedlibrary", None)
+#: connector types a connection may join (SSP 1.0 §5.3.2: an Enumeration is an Integer)
+_INTEGERS = {"Integer", "Enumeration"}
 
 
 class Source:
@@ -136,21 +144,31 @@ class _Reader:
     def component(self, el, path: str, depth: int) -> None:
         file = self.file
         typ = el.get("type")
-        if typ not in _FMU_TYPES:
+        table = typ in TABLE_TYPES
+        if typ not in _FMU_TYPES and not table:
             raise SSPError(file, f"component '{path}'", f"type {typ!r} is not supported by "
-                           "this reader", expected="an FMU (application/x-fmu-sharedlibrary)")
+                           "this reader", expected="an FMU (application/x-fmu-sharedlibrary) "
+                           "or a signal table (text/csv)")
         source = el.get("source")
         if not source:
             raise SSPError(file, f"component '{path}'", "no source", expected="the FMU's "
                            "file name")
         fmu = self.src.resolve(source)
         if not os.path.isfile(fmu):
-            raise SSPError(file, f"component '{path}'", f"FMU {source} not found",
-                           expected="an FMU inside the archive, beside the SSD, or at an "
-                           "absolute path")
+            what = "table" if table else "FMU"
+            raise SSPError(file, f"component '{path}'", f"{what} {source} not found",
+                           expected=f"a{'' if table else 'n'} {what} inside the archive, "
+                           "beside the SSD, or at an absolute path")
         impl = el.get("implementation")
         kind = {"CoSimulation": "CoSimulation", "ModelExchange": "ModelExchange"}.get(impl)
         conns = connectors(el, file, path)
+        if table:
+            kind = "table"
+            for c in conns.values():
+                if c.kind != "output":
+                    raise SSPError(file, f"connector '{path}.{c.name}'", f"a {c.kind} "
+                                   "connector of a signal table", expected="output "
+                                   "connectors only (a table is a source)")
         self.components[path] = ComponentDef(path, fmu, conns, kind,
                                              step_hint(el, file, path))
         for c in conns.values():
@@ -158,7 +176,7 @@ class _Reader:
         self._bound(el, path, ("comp", path), depth)
 
     def _end(self, path, element, connector, c, side):
-        if element is None:
+        if not element:  # absent or empty: a connector of the enclosing system itself
             return ("sys", path), connector
         full = f"{path}/{element}" if path else element
         if full in self.components:
@@ -181,8 +199,10 @@ class _Reader:
     def connection(self, c, path: str) -> None:
         file = self.file
         element = f"connection {self._name(c)}"
-        start = self._end(path, c.get("startElement"), c.get("startConnector"), c, "start")
-        end = self._end(path, c.get("endElement"), c.get("endConnector"), c, "end")
+        start = self._end(path, c.get("startElement"),
+                          needed(c, "startConnector", file, element), c, "start")
+        end = self._end(path, c.get("endElement"), needed(c, "endConnector", file, element),
+                        c, "end")
         for node, side in ((start, "start"), (end, "end")):
             if node not in self.nodes:
                 who = node[0][1] or "the system"
@@ -201,13 +221,21 @@ class _Reader:
             inner = node[0][1] == path and node[0][0] == "sys"
             return conn.kind in (("output", "inout") if inner else
                                  ("input", "parameter", "inout"))
-        if not source_ok(start, a) or not sink_ok(end, b):
-            raise SSPError(file, element, f"connects {a.kind} '{a.name}' to {b.kind} "
-                           f"'{b.name}'{where(c)}", expected="an output (or a system's "
-                           "input) to an input or parameter")
         mods = transformation(c, file, element)
+        if not source_ok(start, a) or not sink_ok(end, b):
+            # written end first (some tools write an output into the system's output
+            # connector so): taken the other way round where that is a valid direction
+            # and nothing along it depends on the direction
+            if source_ok(end, b) and sink_ok(start, a) and not mods:
+                start, end, a, b = end, start, b, a
+            else:
+                raise SSPError(file, element, f"connects {a.kind} '{a.name}' to {b.kind} "
+                               f"'{b.name}'{where(c)}", expected="an output (or a system's "
+                               "input) to an input or parameter, in either order where no "
+                               "transformation says which")
         mapped = any(isinstance(m, Mapping) for m in mods)
-        if a.type and b.type and a.type != b.type and not mapped:
+        if a.type and b.type and a.type != b.type and not mapped and \
+                {a.type, b.type} != _INTEGERS:
             raise SSPError(file, element, f"connects a {a.type} to a {b.type}{where(c)}",
                            expected="connectors of one type")
         if c.get("suppressUnitConversion") not in ("true", "1"):
@@ -218,6 +246,21 @@ class _Reader:
             raise SSPError(file, element, f"'{b.name}' is connected twice{where(c)}",
                            expected="one connection into each input")
         self.edges[end] = (start, mods, element)
+
+    def feeds(self, node) -> list:
+        """Every component connector ``node`` (a system's connector) feeds, through
+        any nesting: ``[(component, connector, modifiers in order)]``."""
+        out, todo, seen = [], [(node, [])], {node}
+        while todo:
+            at, mods = todo.pop()
+            for end, (start, m, _) in self.edges.items():
+                if start == at and end not in seen:
+                    seen.add(end)
+                    if end[0][0] == "comp":
+                        out.append((end[0][1], end[1], mods + list(m)))
+                    else:
+                        todo.append((end, mods + list(m)))
+        return sorted(out, key=lambda f: (f[0], f[1]))
 
     def trace(self, node, element):
         """Follow a connector back to a component's output or a top-level connector:
@@ -261,10 +304,11 @@ def read_ssp(path) -> System:
         raise SSPError(file, "System", "the SSD holds no system", expected="one ssd:System")
     r = _Reader(src, units)
     r.system(top, "", 0)
-    start, stop, step, coupling, osp = experiment(root, file)
+    start, stop, step, coupling, osp, loops = experiment(root, file)
     system = System(file, top.get("name") or "system", r.components, [],
                     {n: c for (scope, n), c in r.nodes.items() if scope == ("sys", "")},
                     start, stop, step, coupling, osp)
+    system.loops = loops
     system.tmp = src.tmp
     # every component input: one source
     for (scope, cname), conn in r.nodes.items():
@@ -281,25 +325,53 @@ def read_ssp(path) -> System:
                 raise SSPError(file, element, "a parameter fed by a component's output",
                                expected="parameters fed by system parameters only")
             system.links.append(Link(dst, f"{s_scope[1]}.{s_name}", mods, False, element))
-        elif s_scope == ("sys", ""):
-            if conn.kind == "parameter":
-                system.top_parameters.setdefault(s_name, []).append((scope[1], cname, mods))
-            else:
-                system.links.append(Link(dst, s_name, mods, True, element))
-        # an inner system's connector fed by nothing: the input keeps its start value
+        elif s_scope == ("sys", "") and conn.kind != "parameter":
+            system.links.append(Link(dst, s_name, mods, True, element))
+        # a system connector fed by nothing: its value (a binding, a setting) or the
+        # input's start value; :func:`_system_connectors` gives what each feeds
     for name, c in system.connectors.items():
         if c.kind == "output" and (("sys", ""), name) in r.edges:
             (s_scope, s_name), mods = r.trace((("sys", ""), name), f"connector '{name}'")
             if s_scope[0] == "comp":
                 system.outputs[name] = (f"{s_scope[1]}.{s_name}", mods)
+    _system_connectors(system, r)
     # parameter values: inner bindings first, outer ones override them
     for scope, name, value, unit, mods, depth, path in sorted(r.values, key=lambda v: -v[5]):
         _assign(system, r, scope, name, value, unit, mods, path)
     return system
 
 
+def _system_connectors(system: System, r: _Reader) -> None:
+    """Every system's connectors by their spelled names (:func:`spelled`): what each
+    input or parameter feeds, and the component output behind each output."""
+    signals = {f"{c}.{n}" for c, d in system.components.items() for n in d.connectors}
+    for node, conn in r.nodes.items():
+        (kind, path), name = node
+        if kind != "sys":
+            continue
+        key = spelled(system, path, name)
+        if key in signals:
+            raise SSPError(system.file, f"connector '{key}'", "a system connector named as "
+                           "a component's connector", expected="a system named unlike its "
+                           "elements")
+        system.system_connectors[key] = conn
+        if conn.kind in ("input", "parameter", "inout"):
+            system.feeds[key] = r.feeds(node)
+        if conn.kind in ("output", "inout") and node in r.edges:
+            (s_scope, s_name), mods = r.trace(node, f"connector '{key}'")
+            if s_scope[0] == "comp":
+                system.system_outputs[key] = (f"{s_scope[1]}.{s_name}", mods)
+
+
+def spelled(system: System, path: str, connector: str) -> str:
+    """A system connector's name in records and settings: the system's path and the
+    connector, the top-level system by its name (``sys.x``, ``sub.x``, ``sub/in.x``)."""
+    return f"{path or system.name}.{connector}"
+
+
 def _assign(system: System, r: _Reader, scope, name, value, unit, mods, path) -> None:
-    """One bound value: onto a connector of its element, or (at a system) onto
+    """One bound value: onto a connector of its element (a system's connector passes
+    it on to every component connector it feeds), or (at a system) onto
     ``element.connector`` inside it."""
     file = system.file
     node = (scope, name)
@@ -321,9 +393,9 @@ def _assign(system: System, r: _Reader, scope, name, value, unit, mods, path) ->
         value = apply_chain(mods, value)
     if scope[0] == "comp":
         system.components[scope[1]].parameters[name] = value
-    elif scope == ("sys", ""):
-        system.top_values[name] = value
-    else:  # an inner system's parameter connector: onto what it feeds
-        for (s, c), (start, _, _) in r.edges.items():
-            if start == node and s[0] == "comp":
-                system.components[s[1]].parameters[c] = value
+    elif node in r.nodes:
+        system.set_connector(spelled(system, scope[1], name), value)
+    else:
+        raise SSPError(file, f"parameter '{name}'", f"binds no connector of "
+                       f"'{spelled(system, scope[1], name).rpartition('.')[0]}'",
+                       expected="a connector of the system or ELEMENT.CONNECTOR")

@@ -61,7 +61,8 @@ class ComponentDef:
     name: str                     # "comp" or "sub/comp"
     source: str                   # the FMU's file on disk
     connectors: dict[str, Connector]
-    kind: str | None = None       # CoSimulation or ModelExchange (SSP "implementation")
+    kind: str | None = None       # CoSimulation, ModelExchange (SSP "implementation"),
+    #                               or "table" for a signal table (type text/csv)
     step_hint: float | None = None  # osp:StepSizeHint
     parameters: dict = field(default_factory=dict)  # connector/variable -> value
 
@@ -91,8 +92,32 @@ class System:
     base_step: float | None = None      # osp:FixedStepAlgorithm baseStepSize
     coupling: str | None = None         # our own annotation
     osp: bool = False                   # the OSP algorithm annotation is present
-    top_values: dict = field(default_factory=dict)  # top-level parameter connector -> value
-    # top-level parameter connector -> [(component, connector, modifiers)] it feeds
-    top_parameters: dict = field(default_factory=dict)
+    loops: str | None = None            # our annotation: how algebraic loops are solved
     # top-level output connector -> ("component.connector" feeding it, modifiers)
     outputs: dict = field(default_factory=dict)
+    # every system's connectors by spelled name ("sys.x", "sub.x", "sub/inner.x"):
+    # the connector, what an input or parameter feeds [(component, connector,
+    # modifiers)], the component output behind an output, the values bound to them
+    system_connectors: dict = field(default_factory=dict)
+    feeds: dict = field(default_factory=dict)
+    system_outputs: dict = field(default_factory=dict)
+    values: dict = field(default_factory=dict)
+
+    def set_connector(self, key: str, value) -> None:
+        """A value for the system connector ``key`` (spelled): onto every component
+        connector it feeds, through the modifiers along the way, as a start value."""
+        from cosim.core.connection import apply_chain
+        self.values[key] = value
+        for comp, conn, mods in self.feeds.get(key, ()):
+            v = value
+            if mods and isinstance(v, (int, float)) and not isinstance(v, bool):
+                v = apply_chain(mods, float(v))
+            self.components[comp].parameters[conn] = v
+
+    def connector_key(self, name: str) -> str | None:
+        """The spelled name of a system connector a user names: spelled already, or a
+        top-level connector by its bare name; None for none."""
+        if name in self.system_connectors:
+            return name
+        key = f"{self.name}.{name}"
+        return key if key in self.system_connectors else None

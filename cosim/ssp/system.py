@@ -4,7 +4,10 @@
 flattened system (:mod:`cosim.ssp.reader`), named by its path, its parameters set, its
 period the OSP step size hint; one connection per input, carrying the connection's
 transformations and unit conversions as modifiers. :func:`run_ssp` runs it and writes
-``trajectory.csv`` and ``summary.json``.
+``trajectory.csv`` and ``summary.json``: every component output the SSD declares as
+``component.connector`` and every system's output connector as ``system.connector``
+(the top-level system by its name, a nested one by its path: ``sys.y``, ``sub.y``),
+computed from the component output behind it through the connections' transformations.
 
 The coupling (docs/semantics.md, "Couplings"): what the caller says; else the one our
 own annotation names (an export writes it); else ``jacobi`` for an SSD written for
@@ -68,26 +71,60 @@ def _check_connectors(system: System, comp, fmu_file) -> None:
 
 
 def _apply_settings(system: System, settings: dict) -> None:
-    """``--set NAME=VALUE``: a top-level parameter connector (onto every component
-    parameter it feeds), or ``component.parameter`` directly."""
+    """``--set NAME=VALUE``: a system's input or parameter connector by its spelled
+    name (``sys.x``, ``sub.x``; a top-level one also by its bare name ``x``) onto every
+    component connector it feeds, or ``component.parameter`` directly."""
     for name, value in settings.items():
-        if name in system.top_parameters or (name in system.connectors and
-                                             system.connectors[name].kind == "parameter"):
-            system.top_values[name] = value
+        key = system.connector_key(name)
+        if key is not None and system.system_connectors[key].kind in ("input", "parameter",
+                                                                      "inout"):
+            system.set_connector(key, value)
             continue
-        comp, dot, rest = name.partition(".")
+        comp, dot, rest = name.partition(".")  # an FMU's variable names may have dots
         if dot and comp in system.components:
             system.components[comp].parameters[rest] = value
             continue
-        tops = sorted(n for n, c in system.connectors.items() if c.kind == "parameter")
-        raise SSPError(system.file, f"parameter '{name}'", "no such top-level parameter "
-                       "connector", expected="one of: " + (", ".join(tops) or "(none)")
+        top = f"{system.name}."
+        known = sorted(k[len(top):] if k.startswith(top) else k
+                       for k, c in system.system_connectors.items()
+                       if c.kind in ("input", "parameter", "inout"))
+        raise SSPError(system.file, f"parameter '{name}'", "no such system connector or "
+                       "component", expected="one of: " + (", ".join(known) or "(none)")
                        + ", or COMPONENT.PARAMETER")
+
+
+def _add_table(master: Master, system: System, comp) -> None:
+    """A signal table (:mod:`cosim.ssp.table`): its output connectors' columns."""
+    from cosim.ssp.table import SignalTable, read_table
+    element = f"component '{comp.name}'"
+    if comp.parameters:
+        raise SSPError(system.file, element, "parameters bound to a signal table: "
+                       + ", ".join(comp.parameters), expected="no parameters (a table "
+                       "has none)")
+    names = list(comp.connectors)
+    times, values = read_table(system.file, element, comp.source, names)
+    hold = {n for n, c in comp.connectors.items()
+            if c.type in ("Integer", "Enumeration", "Boolean")}
+    try:
+        master.add(SignalTable(comp.name, times, values, hold), period=comp.step_hint)
+    except ConfigurationError as exc:
+        raise SSPError(system.file, element, exc.detail, expected=exc.expected) from None
+
+
+def _unprefixed(comp, variables) -> None:
+    """Parameter names that repeat the component's name (``dq.k`` in a binding of
+    ``dq``, as some tools write component-level .ssv/.ssm files) are the FMU's ``k``
+    where the FMU has ``k`` and no ``dq.k``."""
+    prefix = comp.name.rpartition("/")[2] + "."
+    for p in list(comp.parameters):
+        if p not in variables and p.startswith(prefix) and p[len(prefix):] in variables:
+            comp.parameters.setdefault(p[len(prefix):], comp.parameters[p])
+            del comp.parameters[p]
 
 
 def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
              settings: dict | None = None, isolate: bool | None = None,
-             seed: int = 0, step_timeout: float = 10.0) -> Master:
+             seed: int = 0, step_timeout: float = 10.0, loops: str | None = None) -> Master:
     """An SSP system as a master, ready to run.
 
     Parameters
@@ -99,8 +136,10 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
     h : float, optional
         The base step (s); default the OSP ``FixedStepAlgorithm`` base step, else 1 ms.
     settings : dict, optional
-        ``{name: value}``: a top-level parameter connector by name, or
-        ``component.parameter``; text is parsed by the variable's type.
+        ``{name: value}``: a system's input or parameter connector by its name
+        (``sys.x`` for the top-level system ``sys``, ``sub.x`` for a nested one; a
+        top-level connector also as ``x``), onto every component connector it feeds,
+        or ``component.parameter``; text is parsed by the variable's type.
     isolate : bool, optional
         Run each FMU in a child process (default: as :func:`cosim.fmi.fmu`, a user's
         FMU isolated).
@@ -108,6 +147,9 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
         The master's seed.
     step_timeout : float, optional
         Isolated FMUs: seconds a step may take.
+    loops : {None, "fixed-point", "newton"}, optional
+        How algebraic loops are solved (:class:`~cosim.core.master.Master`); default
+        the SSD's own annotation, else refused.
 
     Returns
     -------
@@ -136,25 +178,25 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
     group = ChildGroup()  # the system's isolated FMUs share one child process
     chosen = choose_coupling(system, coupling)
     _apply_settings(system, dict(settings or {}))
-    for name, value in system.top_values.items():
-        for comp, conn, mods in system.top_parameters.get(name, ()):
-            if isinstance(value, (int, float)) and not isinstance(value, bool) and mods:
-                value = apply_chain(mods, float(value))
-            system.components[comp].parameters[conn] = value
     step = h if h is not None else (system.base_step or 1e-3)
     try:
-        master = Master(h=step, seed=seed, coupling=chosen)
+        master = Master(h=step, seed=seed, coupling=chosen, loops=loops or system.loops)
     except ConfigurationError as exc:
-        raise SSPError(system.file, "base step", exc.detail, expected=exc.expected) from None
+        what = "base step" if exc.variable == "h" else exc.variable or "master"
+        raise SSPError(system.file, what, exc.detail, expected=exc.expected) from None
     master.ssp = system
     master.default_experiment = Experiment(system.start, system.stop, master.h)
     for comp in system.components.values():
         element = f"component '{comp.name}'"
+        if comp.kind == "table":
+            _add_table(master, system, comp)
+            continue
         try:
             f = FMUFile(comp.source, comp.name)
         except ConfigurationError as exc:
             raise SSPError(system.file, element, exc.detail, expected=exc.expected) from None
         _check_connectors(system, comp, f)
+        _unprefixed(comp, f.variables)
         for p in comp.parameters:
             if p not in f.variables:
                 raise SSPError(system.file, f"parameter '{comp.name}.{p}'", "the FMU "
@@ -200,7 +242,8 @@ def fmu_hashes(master: Master) -> dict[str, str]:
 def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
             h: float | None = None, coupling: str | None = None, record_every: int = 1,
             settings: dict | None = None, isolate: bool | None = None,
-            progress=False, real_time: float | None = None) -> Outcome:
+            progress=False, real_time: float | None = None,
+            loops: str | None = None) -> Outcome:
     """Run an SSP; its outcome writes trajectory.csv and summary.json.
 
     Parameters
@@ -212,7 +255,7 @@ def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
         default is ``results/ssp``).
     stop_time : float, optional
         Default: the DefaultExperiment's stopTime.
-    h, coupling, settings, isolate
+    h, coupling, settings, isolate, loops
         As :func:`load_ssp`.
     record_every : int
         Record every N-th base step.
@@ -233,7 +276,8 @@ def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
         A failure during the run, after what was recorded is written
         (``exc.outcome``).
     """
-    master = load_ssp(path, coupling=coupling, h=h, settings=settings, isolate=isolate)
+    master = load_ssp(path, coupling=coupling, h=h, settings=settings, isolate=isolate,
+                      loops=loops)
     system, exp = master.ssp, master.default_experiment
     stop = stop_time if stop_time is not None else exp.stop
     if stop is None:
@@ -256,11 +300,16 @@ def run_ssp(path, out_dir: str | None = None, *, stop_time: float | None = None,
         if exc.result is None:
             raise
         error, result = exc, exc.result
+    for key, (src, mods) in master.ssp.system_outputs.items():  # as SSP names them
+        if src in result:
+            result.add_column(key, [apply_chain(mods, v) for v in result[src]])
+            signals.append(key)
     summary.update({"status": result.status, "error": None if error is None else str(error),
                     "t_end_s": result.t_end, "rows": len(result), "wall_s": result.wall_s,
                     "signals": signals})
-    if "real_time" in result.metrics:
-        summary["real_time"] = result.metrics["real_time"]
+    for key in ("real_time", "loops"):
+        if key in result.metrics:
+            summary[key] = result.metrics[key]
     outcome = Outcome(summary, [lambda art: art.csv("trajectory.csv", result)],
                       coupling=master.coupling.name, data=result,
                       fmus={n: {"path": c.source, "sha256": hashes[n]}

@@ -259,7 +259,9 @@ class _Writer:
         alg = etree.SubElement(osp, f"{{{OSP_NS}}}Algorithm")
         etree.SubElement(alg, f"{{{OSP_NS}}}FixedStepAlgorithm", baseStepSize=repr(self.h))
         ours = etree.SubElement(anns, ssc + "Annotation", type=OUR_TYPE)
-        etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=self.master.coupling.name)
+        cp = etree.SubElement(ours, f"{{{OUR_NS}}}Coupling", name=self.master.coupling.name)
+        if self.master.loops:
+            cp.set("loops", self.master.loops)
 
     def archive(self, path) -> str:
         """The SSD and the files as one zip, the same bytes each time; returns the path."""

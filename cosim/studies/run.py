@@ -65,7 +65,7 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                  coupling: str | None = None, real_time: float | None = None,
                  stop_time: float | None = None, manipulations=None,
                  live: dict | None = None, timing: dict | None = None,
-                 timed: str | None = None) -> Result:
+                 timed: str | None = None, loops: str | None = None) -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
@@ -116,6 +116,9 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     timed : str, optional
         The component ``timing`` is for (default the controller); another sampled
         component of the system (``camera``, ``touch``, ``reference``) takes it instead.
+    loops : {None, "fixed-point", "newton"}, optional
+        Solve an algebraic loop (a plant FMU with feedthrough behind the controller)
+        instead of refusing it (:class:`cosim.Master`).
 
     Returns
     -------
@@ -153,6 +156,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
         master.retime(timed, Timing(**timing))
     if coupling is not None:
         master.coupling = coupling
+    if loops is not None:
+        master.loops = loops
     session = None
     if live is not None:
         from cosim.live import attach
@@ -209,7 +214,7 @@ def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
               plot: bool = True, animate: bool = False, coupling: str | None = None,
               real_time: float | None = None, stop_time: float | None = None,
               manipulations=None, live: dict | None = None,
-              timing: dict | None = None) -> Outcome:
+              timing: dict | None = None, loops: str | None = None) -> Outcome:
     """``run NAME``: run the scenario; its :class:`~cosim.core.artifacts.Outcome` (the
     summary) writes trajectory.csv, summary.json, run.png (``plot``) and
     animation.gif (``animate``), into ``out_dir`` at once where it is given."""
@@ -219,7 +224,7 @@ def run_named(name: str, out_dir: str | None = None, plant: str | None = None,
         result = run_scenario(name, plant, seed=seed, servo=servo, settings=settings,
                               progress=bar, coupling=coupling, real_time=real_time,
                               stop_time=stop_time, manipulations=manipulations, live=live,
-                              timing=timing)
+                              timing=timing, loops=loops)
     except CosimError as exc:
         if exc.result is None or isinstance(exc, ConfigurationError) and not len(exc.result):
             raise  # refused before the first tick: nothing to write

@@ -263,8 +263,8 @@ def test_ssv_prefix_ssm_mapping_and_top_level_parameters(tmp_path):
     p = S.write(tmp_path, S.ssd(top), FMUS)
     assert k_of(run(p, stop=0.2, h=h)[1]) == pytest.approx(6.0, rel=1e-12)  # outer wins
     assert k_of(run(p, stop=0.2, h=h, settings={"K": 5.0})[1]) == pytest.approx(5.0, rel=1e-12)
-    with pytest.raises(SSPError, match=r"parameter 'KK': no such top-level parameter "
-                       r"connector \(expected one of: K, or COMPONENT.PARAMETER\)"):
+    with pytest.raises(SSPError, match=r"parameter 'KK': no such system connector or "
+                       r"component \(expected one of: K, or COMPONENT.PARAMETER\)"):
         load_ssp(p, isolate=False, settings={"KK": 1.0})
 
 
@@ -408,7 +408,8 @@ def test_an_algebraic_loop_under_feedthrough_names_its_connections(tmp_path):
                        r"components a, b: a\.Float64_continuous_output -> b\.Float64_continuous"
                        r"_input, b\.Float64_continuous_output -> a\.Float64_continuous_input "
                        r"\(expected a delay or a component without feedthrough in every loop, "
-                       r"or the jacobi coupling\)"):
+                       r"loops='fixed-point' or 'newton' \(--loops\), or the jacobi "
+                       r"coupling\)"):
         m.run(0.01)
     r = load_ssp(p, isolate=False, coupling="jacobi").run(0.01)
     assert r.status == "ok"
@@ -609,9 +610,10 @@ def test_an_ssp_plant_runs_a_scenario_as_the_fmu_plant_does(plant_ssp):
 def test_an_ssp_plant_takes_its_settings_by_top_level_connector(plant_ssp):
     r = cosim.run_scenario("lqr-step", plant=plant_ssp, settings={"u0": 0.07, "v0": -0.03})
     assert r["u"][0] == 0.07 and r["v"][0] == -0.03
-    with pytest.raises(SSPError, match=r"parameter 'ball\.mass': no such top-level "
-                       r"parameter connector \(expected one of: ball\.hollow, ball\.m, ball\.r, "
-                       r"plate\.half_u, plate\.half_v, u0, v0, or COMPONENT.PARAMETER\)"):
+    with pytest.raises(SSPError, match=r"parameter 'ball\.mass': no such system connector "
+                       r"or component \(expected one of: alpha, .*ball\.hollow, ball\.m, "
+                       r"ball\.r, .*plate\.half_u, plate\.half_v, u0, v0, or "
+                       r"COMPONENT.PARAMETER\)"):
         cosim.plant(plant_ssp, {"ball.mass": 0.1})
 
 
