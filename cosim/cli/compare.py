@@ -22,7 +22,8 @@ def _cmd(args) -> int:
                                 progress=not args.no_progress,
                                 mapping=options.mapping(args.map), tol=args.tol,
                                 scheduler=args.scheduler, physical=not args.no_physical,
-                                out_dir=args.out, coupling=args.coupling)
+                                out_dir=args.out, coupling=args.coupling,
+                                coupling_error=not args.no_coupling_error, loops=args.loops)
     for s in args.animate or ():
         comparison.animate(s, f"{args.out}/animation-{s}.gif")
     summary = comparison.summary()
@@ -43,7 +44,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     """Register ``compare-models``."""
     c = subparsers.add_parser(
         "compare-models", help="run scenarios on several models and report their deviation "
-        "from the reference", parents=[options.workers(), options.seed(), options.progress()],
+        "from the reference", parents=[options.workers(), options.seed(), options.progress(),
+                                       options.loops()],
         description="Run the built-in suite (the LQR loops, Rentsch's §4.1 open-loop "
         "experiments on the beam and on the plate, his camera loops and Ker's tests) or "
         "the given scenarios on each model. Per scenario and model: max_dev_m, the "
@@ -67,6 +69,10 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     c.add_argument("--no-physical", action="store_true",
                    help="leave out the physical ball (unilateral contact) of the plate and "
                         "Ker scenarios")
+    c.add_argument("--no-coupling-error", action="store_true",
+                   help="do not measure the coupling's own error (coupling_uncertainty_m: "
+                        "each scenario's loop on the reference's analytic twin at 1 ms and "
+                        "2 ms), which enters 'resolved' beside the reference's own error")
     c.add_argument("--animate", action="append", metavar="SCENARIO",
                    help="write DIR/animation-SCENARIO.gif with every model's ball overlaid "
                         "(one scenario per flag)")

@@ -79,7 +79,10 @@ def add_parser(subparsers, scenarios) -> argparse.ArgumentParser:
                    help="feedthrough (default): reference, sensor, controller and servo "
                         "pass their values on within the tick (docs/semantics.md); jacobi: "
                         "libcosim's fixed-step algorithm, each component on the values of "
-                        "the tick before (one step more per component in the loop)")
+                        "the tick before (one step more per component in the loop); "
+                        "implicit: a loop of one rate through a plant iterated with state "
+                        "rollback until the held input equals the output at the step's end; "
+                        "strong: the Model Exchange FMUs integrated together as one ODE")
     r.add_argument("--timing", default=None, metavar="PRESET[:SPREAD]",
                    help="the controller's timing on a real computer, a preset: "
                         + "; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items())

@@ -68,7 +68,12 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="jacobi: libcosim's fixed-step algorithm (every FMU steps on the "
                         "values of the step before; a value passes one step later per "
                         "FMU); feedthrough: this master's own (an FMU whose outputs depend "
-                        "on its inputs passes them within the step). Default: the SSD's "
+                        "on its inputs passes them within the step); implicit: as "
+                        "feedthrough, a loop through an FMU without feedthrough iterated "
+                        "each step with state rollback until the input held over the step "
+                        "equals the coupled output at its end; strong: the Model Exchange "
+                        "FMUs integrated together as one ODE, their loops solved at every "
+                        "evaluation. Default: the SSD's "
                         "own annotation, else jacobi for an SSD with the OSP algorithm "
                         "annotation, else feedthrough")
     r.add_argument("--record-every", type=int, default=1, metavar="N",

@@ -32,6 +32,9 @@ Optional hooks, declared on :class:`Component` with defaults that do nothing:
     evaluate(tick)           the outputs for the inputs just set at tick ``tick``,
                              without a step (an algebraic loop's iteration,
                              :mod:`cosim.core.loops`)
+    save_state() -> s,       the state, saved and put back (the implicit coupling's
+    restore_state(s),        iterated steps, :mod:`cosim.core.implicit`); free_state
+    free_state(s)            releases a saved one
     set_parameter(name, v)   change a setting during a run (a manipulation)
     events                   what happened during the run: (time, what, ...) tuples
     clock                    how the run reckons a step's time (None: t0 + tick * h;
@@ -59,7 +62,7 @@ def partly_feedthrough(component) -> bool:
 
 def overrides(component, hook: str) -> bool:
     """Whether ``component``'s class overrides the optional ``hook`` of
-    :class:`Component` (``settle``, ``evaluate``, ``set_parameter``)."""
+    :class:`Component` (``settle``, ``evaluate``, ``save_state``, ``set_parameter``)."""
     return getattr(type(component), hook) is not getattr(Component, hook)
 
 
@@ -104,6 +107,15 @@ class Component:
 
     def evaluate(self, tick: int) -> None:
         """The outputs for the inputs just set, at tick ``tick``, without a step."""
+
+    def save_state(self):
+        """The component's state, to be put back by :meth:`restore_state`."""
+
+    def restore_state(self, state) -> None:
+        """Put back a state :meth:`save_state` gave."""
+
+    def free_state(self, state) -> None:
+        """Release a saved state (nothing by default)."""
 
     def set_parameter(self, name: str, value) -> None:
         """Change the setting ``name`` during a run."""

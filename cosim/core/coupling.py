@@ -34,7 +34,9 @@ from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
 from cosim.core.ticks import NanosecondClock
 
-__all__ = ["Coupling", "FixedStep", "Feedthrough", "Jacobi", "COUPLINGS", "coupling",
+__all__ = ["Coupling", "FixedStep", "Feedthrough", "Jacobi", "Implicit", "Strong",
+           "COUPLINGS",
+           "coupling",
            "feedthrough_order"]
 
 
@@ -71,8 +73,10 @@ class Coupling(abc.ABC):
     name: ClassVar[str]
 
     @abc.abstractmethod
-    def assign(self, components: list[Component], connections) -> None:
-        """Set each component's ``feedthrough`` flag as this coupling steps it."""
+    def assign(self, components: list[Component], connections,
+               periods: dict | None = None) -> None:
+        """Set each component's ``feedthrough`` flag as this coupling steps it
+        (``periods``: each component's period in ticks)."""
 
     @abc.abstractmethod
     def order(self, components: list[Component], connections) -> list[Component]:
@@ -262,8 +266,12 @@ class FixedStep(Coupling):
             return [(c, run.period[c.name], c.name, inb[c.name], plain[c.name],
                      other[c.name], conns_out[c.name]) for c in cs]
 
-        ft_sched = self._with_loops(run, [e + (run.timing.get(e[2]),) for e in sched(order)])
+        ft_sched = [e + (run.timing.get(e[2]),) for e in sched(order)]
+        if self._loops:
+            from cosim.core.loops import with_loops
+            ft_sched = with_loops(self._loops, ft_sched)
         pl_sched = sched(plants)
+        ft_sched, pl_sched_own, implicit, strong = self._groups(run, ft_sched, pl_sched)
         timed = [(name, run.timing[name], conns_out[name]) for _, _, name, *_ in ft_sched
                  if name in run.timing]
         # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
@@ -287,8 +295,7 @@ class FixedStep(Coupling):
                         deliver(c, buf, pl, ot, k)
                         out[name] = step(c, k, p, pub)
                 elif ts.is_loop:  # an algebraic loop, entered at its first member
-                    if k % p == 0:
-                        self._solve(ts, k, deliver, step, out)
+                    ts.tick(k, deliver, step, out)
                 elif ts.due(k):  # a sample of a component with timing
                     deliver(c, buf, pl, ot, k)
                     y = step(c, k, ts.step_length(k), None)
@@ -296,6 +303,10 @@ class FixedStep(Coupling):
                         out[name] = y
                         for conn in pub:
                             conn.publish(k, y[conn.src_port])
+            if implicit and k < stop[0]:  # the implicit coupling's loops, stepped
+                for lp, p, entries in implicit:
+                    if k % p == 0:
+                        lp.tick(k, p, deliver, step, out, entries, pending)
             for c, p, name, buf, pl, ot, pub in pl_sched:
                 if k % p == 0:
                     deliver(c, buf, pl, ot, k)
@@ -303,60 +314,40 @@ class FixedStep(Coupling):
                 ob.observe(k)
             if k >= stop[0]:
                 break
-            for c, p, name, buf, pl, ot, pub in pl_sched:
+            for c, p, name, buf, pl, ot, pub in pl_sched_own:
                 if k % p == 0:
                     pending[name] = step(c, k, p, pub)
+            if strong:  # the continuous components, integrated as one ODE
+                for grp, p, entries in strong:
+                    if k % p == 0:
+                        grp.tick(run, k, p, entries, pending)
             k += 1
             run.tick = k
             if progress is not None and k % 100 == 0:
                 progress(k, n_end)
 
 
-    def _with_loops(self, run, entries):
-        """The tick's schedule with each loop's members as one entry, at the first
-        member's place, whose last field is the :class:`~cosim.core.loops.Loop`."""
-        if not self._loops:
-            return entries
-        out = []
-        for loop in self._loops:
-            members = {c.name for c in loop.members}
-            mine = [e for e in entries if e[2] in members]
-            loop.sched = [e[:7] for e in mine]
-            periods = {e[1] for e in mine}
-            timed = [e[2] for e in mine if e[7] is not None]
-            if len(periods) > 1 or timed:
-                raise ConfigurationError(loop.members[0].name, f"the algebraic {loop.name} "
-                                         + ("has members with a timing: " + ", ".join(timed)
-                                            if timed else "has members of different periods"),
-                                         variable="loops", expected="a loop of components "
-                                         "sampled together, without a timing")
-        firsts = {lp.members[0].name: lp for lp in self._loops}
-        inside = {c.name for lp in self._loops for c in lp.members}
-        for e in entries:
-            if e[2] in firsts:
-                out.append(e[:7] + (firsts[e[2]],))
-            elif e[2] not in inside:
-                out.append(e)
-        return out
+    def _groups(self, run, ft_sched, pl_sched):
+        """``(ft_sched, pl_sched, implicit, strong)``: the schedules without the members
+        of the implicit coupling's loops and the strong coupling's group, which step
+        together, and those as ``(loop or group, period, member entries)``."""
+        implicit = self._implicit_schedule(run, ft_sched, pl_sched)
+        strong = self._strong_schedule(run, pl_sched)
+        if not (implicit or strong):
+            return ft_sched, pl_sched, implicit, strong
+        inside = {c.name for lp, _, _ in implicit + strong for c in lp.members}
+        return ([e for e in ft_sched if e[2] not in inside],
+                [e for e in pl_sched if e[2] not in inside], implicit, strong)
 
-    @staticmethod
-    def _solve(loop, k, deliver, step, out) -> None:
-        """Solve ``loop`` at tick ``k`` (its members evaluated without a step), then
-        step its members on the converged inputs."""
-        def sweep(y):
-            if y is not None:
-                for (n, i), v in zip(loop.tears, y):
-                    out[n][i] = float(v)
-                for c, _, name, buf, pl, ot, _ in loop.sched:
-                    deliver(c, buf, pl, ot, k)
-                    c.evaluate(k)
-                    out[name] = list(c.get_outputs())
-            return [out[n][i] for n, i in loop.tears]
-        loop.solve(k, sweep)
-        for c, p, name, buf, pl, ot, pub in loop.sched:
-            deliver(c, buf, pl, ot, k)
-            out[name] = step(c, k, p, pub)
+    def _implicit_schedule(self, run, ft_sched, pl_sched) -> list:
+        """The implicit coupling's loops with their period and their members' schedule
+        entries (none for the other couplings)."""
+        return []
 
+    def _strong_schedule(self, run, pl_sched) -> list:
+        """The strong coupling's group with its period and its members' schedule
+        entries (none for the other couplings)."""
+        return []
 
 class Feedthrough(FixedStep):
     """The master's own coupling: the components with feedthrough are evaluated at t_k
@@ -365,7 +356,7 @@ class Feedthrough(FixedStep):
 
     name = "feedthrough"
 
-    def assign(self, components, connections) -> None:
+    def assign(self, components, connections, periods=None) -> None:
         """Keep the declared flags, except where they close an algebraic loop: a
         component of the loop whose outputs in the loop do not depend on its inputs
         (:meth:`breaks_loop`: a plant FMU whose force output depends on the acceleration
@@ -393,6 +384,107 @@ class Feedthrough(FixedStep):
                        and c.outputs[conn.src_port] in fo for conn in connections)
 
 
+class Implicit(Feedthrough):
+    """The implicit coupling (:mod:`cosim.core.implicit`): as ``feedthrough``, except that
+    a loop through a component without feedthrough is stepped together, each step
+    iterated with state rollback until the inputs held over it equal the coupled outputs
+    at its end (Newton's method unless ``loops="fixed-point"``). A member with
+    feedthrough that can save its state (an FMU) is stepped as one without; one that
+    cannot (a function block) is evaluated at the step's end. Components outside a loop
+    that read a member see its value of the tick before."""
+
+    name = "implicit"
+
+    def __init__(self, loops: str | None = None, loop_tol: float = 1e-12,
+                 loop_max_iter: int = 100, record_loops: bool = False):
+        super().__init__(loops, loop_tol, loop_max_iter, record_loops)
+        self._implicit: list = []
+        self._periods: dict = {}
+
+    def assign(self, components, connections, periods=None) -> None:
+        super().assign(components, connections)
+        from cosim.core.implicit import loop_members
+        self._periods = dict(periods or {})
+        for members in loop_members(components, connections, self._periods):
+            for c in members:
+                if c.feedthrough and overrides(c, "save_state") and \
+                        getattr(c, "can_save_state", True):
+                    c.feedthrough = False  # stepped in the loop, outputs at the step's end
+
+    def order(self, components, connections) -> list[Component]:
+        from cosim.core.implicit import implicit_loops
+        self._implicit = implicit_loops(components, connections, self._periods,
+                                        self.loops or "newton", self.loop_tol,
+                                        self.loop_max_iter)
+        return super().order(components, connections)
+
+    def loop_report(self) -> list[dict]:
+        return super().loop_report() + [{"loop": lp.name, "implicit": True, **lp.report()}
+                                        for lp in self._implicit]
+
+    def _implicit_schedule(self, run, ft_sched, pl_sched) -> list:
+        from cosim.core.implicit import schedule
+        return schedule(self._implicit, run, ft_sched, pl_sched)
+
+
+class Strong(Feedthrough):
+    """The strong coupling (:mod:`cosim.core.strong`): as ``feedthrough``, except that
+    the continuous components (Model Exchange FMUs in this process, the analytic
+    plants) are integrated
+    together as one ODE by one integrator, the algebraic loops among them solved at
+    every evaluation of the right-hand side and their events handled together; the
+    discrete components are sampled on the tick grid as ever."""
+
+    name = "strong"
+
+    def __init__(self, loops: str | None = None, loop_tol: float = 1e-12,
+                 loop_max_iter: int = 100, record_loops: bool = False):
+        super().__init__(loops, loop_tol, loop_max_iter, record_loops)
+        self._group = None
+
+    @staticmethod
+    def continuous(components) -> list:
+        """The continuous components: those with the ODE hooks, and every Model
+        Exchange FMU (one in a child process is refused by the group, naming the hook
+        it lacks)."""
+        from cosim.core.strong import ODE_HOOKS
+        return [c for c in components if all(hasattr(c, h) for h in ODE_HOOKS)
+                or getattr(c, "kind", None) == "ModelExchange"]
+
+    def assign(self, components, connections, periods=None) -> None:
+        super().assign(components, connections)
+        for c in self.continuous(components):
+            c.feedthrough = False  # a part of the group's state: outputs at the step's end
+
+    def order(self, components, connections) -> list[Component]:
+        from cosim.core.strong import StrongGroup
+        members = self.continuous(components)
+        self._group = StrongGroup(members, connections, tol=self.loop_tol) if members \
+            else None
+        return super().order(components, connections)
+
+    def loop_report(self) -> list[dict]:
+        return super().loop_report() + ([self._group.report()] if self._group else [])
+
+    def initialise(self, run, conns_in) -> None:
+        """The group's start outputs consistent among its members (its loops solved)."""
+        if self._group is not None:
+            for c, y in zip(self._group.members, self._group.start_outputs(run.t0)):
+                run.output_values[c.name] = list(y)
+
+    def _strong_schedule(self, run, pl_sched) -> list:
+        if self._group is None:
+            return []
+        mine = {e[2]: e[:7] for e in pl_sched if e[2] in
+                {c.name for c in self._group.members}}
+        periods = {e[1] for e in mine.values()}
+        if len(periods) > 1:
+            raise ConfigurationError(self._group.members[0].name, f"the strong "
+                                     f"{self._group.name} has members of different periods",
+                                     variable="coupling", expected="continuous components "
+                                     "stepped at one period")
+        return [(self._group, periods.pop(), mine)]
+
 class Jacobi(FixedStep):
     """libcosim's fixed-step algorithm: every component is stepped as one without
     feedthrough (from t_k on the values its inputs had at t_k, its outputs belonging
@@ -407,7 +499,7 @@ class Jacobi(FixedStep):
         step size libcosim would pass it, so a system runs here to libcosim's bits."""
         return NanosecondClock(h, t0)
 
-    def assign(self, components, connections) -> None:
+    def assign(self, components, connections, periods=None) -> None:
         """Every component stepped as one without feedthrough (an FMU then reads its
         outputs after its step)."""
         for c in components:
@@ -439,7 +531,8 @@ class Jacobi(FixedStep):
 
 
 #: the couplings by name
-COUPLINGS: dict[str, type[Coupling]] = {c.name: c for c in (Feedthrough, Jacobi)}
+COUPLINGS: dict[str, type[Coupling]] = {c.name: c for c in (Feedthrough, Jacobi, Implicit,
+                                                               Strong)}
 
 
 def coupling(value) -> Coupling:

@@ -29,7 +29,7 @@ import numpy as np
 from cosim.core.component import overrides
 from cosim.core.errors import ConfigurationError, SimulationError
 
-__all__ = ["LOOP_METHODS", "Loop", "strongly_connected", "plan"]
+__all__ = ["LOOP_METHODS", "Loop", "strongly_connected", "plan", "with_loops"]
 
 LOOP_METHODS = ("fixed-point", "newton")
 
@@ -103,6 +103,8 @@ class Loop:
 
     #: marks a loop among a tick's schedule entries (a timing schedule is not one)
     is_loop = True
+    #: what kind of loop, in messages
+    kind = "algebraic"
 
     def __init__(self, members, connections, method, tol, max_iter, record=False):
         self.members = list(members)
@@ -146,7 +148,7 @@ class Loop:
             if res <= 1.0:
                 break
             if it >= self.max_iter or not np.all(np.isfinite(r)):
-                raise SimulationError(self.members[0].name, f"the algebraic {self.name} did "
+                raise SimulationError(self.members[0].name, f"the {self.kind} {self.name} did "
                                       f"not converge by {self.method} at tick {k}: residual "
                                       f"{float(np.max(np.abs(r))):.3g} (weighted RMS "
                                       f"{res:.3g}) after {it} iterations",
@@ -182,9 +184,52 @@ class Loop:
         except np.linalg.LinAlgError:
             return fy  # a singular Jacobian: a fixed-point step instead
 
+    def tick(self, k: int, deliver, step, out) -> None:
+        """Solve the loop at tick ``k`` (its members evaluated without a step, on the
+        schedule entries :func:`with_loops` gave it), then step its members on the
+        converged inputs (``deliver``, ``step``: the coupling's; ``out``: the run's
+        output values)."""
+        due = [e for e in self.sched if k % e[1] == 0]
+        if not due:
+            return
+
+        def sweep(y):
+            if y is not None:
+                for (n, i), v in zip(self.tears, y):
+                    out[n][i] = float(v)
+                for c, _, name, buf, pl, ot, _ in due:  # the others hold their outputs
+                    deliver(c, buf, pl, ot, k)
+                    c.evaluate(k)
+                    out[name] = list(c.get_outputs())
+            return [out[n][i] for n, i in self.tears]
+        self.solve(k, sweep)
+        for c, p, name, buf, pl, ot, pub in due:
+            deliver(c, buf, pl, ot, k)
+            out[name] = step(c, k, p, pub)
+
     def report(self) -> dict:
         """The loop's iterations: max and mean over the ticks it was solved at."""
         return {"tears": self.tear_names, "method": self.method, "ticks": self.solved,
                 "iterations_max": self.max_iterations,
                 "iterations_mean": self.iterations / self.solved if self.solved else 0.0,
                 "residual_max": self.max_residual}
+
+
+def with_loops(loops, entries):
+    """A tick's schedule (entries ``(component, period, name, ..., timing)``) with each
+    loop's members as one entry, at the first member's place, whose last field is the
+    :class:`Loop`; refuses a loop whose members have a timing."""
+    for loop in loops:
+        members = {c.name for c in loop.members}
+        mine = [e for e in entries if e[2] in members]
+        loop.sched = [e[:7] for e in mine]
+        timed = [e[2] for e in mine if e[7] is not None]
+        if timed:
+            raise ConfigurationError(loop.members[0].name, f"the algebraic {loop.name} "
+                                     "has members with a timing: " + ", ".join(timed),
+                                     variable="loops", expected="a loop of components "
+                                     "without a timing")
+    firsts = {lp.members[0].name: lp for lp in loops}
+    inside = {c.name for lp in loops for c in lp.members}
+    return [e[:7] + (firsts[e[2]],) if e[2] in firsts else e
+            for e in entries if e[2] in firsts or e[2] not in inside]

@@ -57,12 +57,15 @@ class Master:
         Seeds every noise modifier (one child of ``numpy.random.SeedSequence(seed)``
         per modifier, in the order the connections were made): the same system and
         seed give the same bits, run after run.
-    coupling : {"feedthrough", "jacobi"}
+    coupling : {"feedthrough", "jacobi", "implicit", "strong"}
         How values pass between components inside a tick: ``"feedthrough"`` (default)
         evaluates the components with feedthrough at t_k in the order of their
         connections, so a reference reaches the plant's step from t_k; ``"jacobi"`` is
         libcosim's fixed-step algorithm, every component stepping on the values of
-        t_k (docs/semantics.md, "Couplings").
+        t_k (docs/semantics.md, "Couplings"); ``"implicit"`` iterates each step of a
+        loop through a plant with state rollback (docs/semantics.md, "The implicit
+        coupling"); ``"strong"`` integrates the Model Exchange FMUs together as one ODE
+        ("The strong coupling").
     loops : {None, "fixed-point", "newton"}
         An algebraic loop of components with feedthrough: refused (None, the default),
         or solved at every tick by fixed-point iteration or Newton's method

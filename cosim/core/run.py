@@ -79,7 +79,7 @@ class Run:
         """The coupling sets the flags it steps the components by, for this run; the
         declared ones come back in :meth:`_release`."""
         self._declared = [(c, c.feedthrough) for c in comps]
-        self.coupling.assign(comps, self.connections)
+        self.coupling.assign(comps, self.connections, periods=self.period)
 
     def _release(self, comps) -> None:
         for c in comps:
@@ -231,10 +231,11 @@ class Run:
                                 for c in comps for e in c.events), key=lambda e: e[1])
         if self.pacer is not None:
             result.metrics["real_time"] = self.pacer.report()
-        loops = getattr(self.coupling, "_loops", None)
-        if loops:  # the algebraic loops solved at every tick (cosim.core.loops)
-            result.metrics["loops"] = self.coupling.loop_report()
-            result.loops = {lp.name: lp.trace for lp in loops if lp.record}
+        report = getattr(self.coupling, "loop_report", lambda: [])()
+        if report:  # the loops solved at every tick (cosim.core.loops, cosim.core.implicit)
+            result.metrics["loops"] = report
+            result.loops = {lp.name: lp.trace for lp in getattr(self.coupling, "_loops", ())
+                            if lp.record}
         result.manipulations = list(self.applied)
         if error is None and self.ended is not None:  # a normal end, told once
             e = self.ended

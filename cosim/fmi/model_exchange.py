@@ -33,7 +33,7 @@ from ctypes import c_double
 
 import numpy as np
 
-from cosim.core.errors import SimulationError
+from cosim.core.errors import ConfigurationError, SimulationError
 from cosim.fmi.archive import ME
 from cosim.fmi.instance import FMUInstance
 
@@ -87,6 +87,92 @@ class ModelExchangeFMU(FMUInstance):
         t = self.t0 + tick * self.h
         self._load(t, self._x, t)
         self._pull_outputs()
+
+    # --- the implicit coupling's rollback (cosim.core.implicit)
+    @property
+    def can_save_state(self) -> bool:
+        """Whether the FMU can get and set its state (``canGetAndSetFMUstate``)."""
+        return bool(getattr(self.file.md.modelExchange, "canGetAndSetFMUstate", False))
+
+    def save_state(self):
+        """The FMU's state and this integrator's (states, next time event, indicators,
+        the events recorded so far)."""
+        if not self.can_save_state:
+            raise ConfigurationError(self.name, f"{self.path} cannot get and set its "
+                                     "state", variable="canGetAndSetFMUstate",
+                                     expected="an FMU with canGetAndSetFMUstate")
+        z = None if self._z is None else self._z.copy()
+        return (self._fmu.getFMUState(), np.array(self._x), self._t_event, z,
+                len(self.events), self._last_event, self._h_try)
+
+    def restore_state(self, state) -> None:
+        fmu_state, x, t_event, z, n_events, last, h_try = state
+        self._fmu.setFMUState(fmu_state)
+        self._x, self._t_event, self._last_event, self._h_try = x.copy(), t_event, last, h_try
+        self._z = None if z is None else z.copy()
+        del self.events[n_events:]
+
+    def free_state(self, state) -> None:
+        self._fmu.freeFMUState(state[0])
+
+    # --- the strong coupling's ODE hooks (cosim.core.strong): the FMU as one part of
+    # --- a system integrated as one ODE
+    def ode_begin(self, tick: int):
+        """The step from ``tick``: new discrete inputs handled (an ``input`` event);
+        returns the continuous states there."""
+        self._events_in_step = 0
+        if self._discrete_in:
+            self._discrete_inputs_event(self.t0 + tick * self.h)
+        return np.array(self._x, dtype=float)
+
+    def ode_load(self, t: float, x, t0: float) -> list:
+        """Time, inputs (``w``) and states ``x`` set at ``t`` (``t0`` the step's start);
+        the outputs there."""
+        self._load(t, x, t0)
+        self._pull_outputs()
+        return self._y
+
+    def ode_derivatives(self):
+        """The derivatives at the point loaded last."""
+        if not self._nx:
+            return np.zeros(1)
+        self._get_dx(self._dxb, self._nx)
+        return self._dxv.copy()
+
+    def ode_indicators(self):
+        """The event indicators at the point loaded last."""
+        return self._indicators() if self._nz else np.zeros(0)
+
+    def ode_next_event(self):
+        """The next time event (None: none)."""
+        return self._t_event
+
+    def ode_completed(self, t: float) -> bool:
+        """After an accepted integrator step (loaded at its end): whether the FMU asks
+        for an event (``completedIntegratorStep``)."""
+        if not self._needs_completed:
+            return False
+        enter, terminate = self._fmu.completedIntegratorStep()
+        if terminate:
+            self._ended(t)
+        return bool(enter)
+
+    def ode_event(self, t: float, x, kind: str, t0: float):
+        """An event at ``t`` with the states ``x`` (loaded): the FMU's event iteration;
+        returns its states after it."""
+        self._count_event(t, kind, t0)
+        self._load(t, x, t0)
+        self._fmu.enterEventMode()
+        self._event_iteration(t)
+        self._fmu.enterContinuousTimeMode()
+        self._t_event = self._next_event
+        return self._states()
+
+    def ode_commit(self, x) -> None:
+        """The step's end: its states kept, the outputs there already read."""
+        self._x = np.asarray(x, dtype=float)
+        if self._nz:
+            self._z = self._indicators()
 
     def _start(self) -> None:
         fmu, f = self._fmu, self.file

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from cosim.core.component import Component
 from cosim.core.errors import SimulationError
 from cosim.models.motion import extrapolate, kinematic_triples
@@ -126,3 +128,37 @@ class ModelPlant(Component):
 
     def get_outputs(self):
         return self._y
+
+    # --- the strong coupling's ODE hooks (cosim.core.strong): the model's equations as
+    # --- one part of a system integrated as one ODE (the inputs moving as in a step)
+    def ode_begin(self, tick: int):
+        return np.array(self.x, dtype=float)
+
+    def ode_load(self, t: float, x, t0: float) -> list:
+        self._tl, self._xl = t, list(x)
+        self._wl = extrapolate(self.w, self._triples, t - t0)
+        self._y = self.model.output(self._xl, self._wl)
+        return self._y
+
+    def ode_derivatives(self):
+        return np.asarray(self.model.rhs(self._xl, self._wl), dtype=float)
+
+    def ode_indicators(self):
+        return np.zeros(0)
+
+    def ode_next_event(self):
+        return None
+
+    def ode_completed(self, t: float) -> bool:
+        return False
+
+    def ode_event(self, t: float, x, kind: str, t0: float):
+        return np.asarray(x, dtype=float)
+
+    def ode_commit(self, x) -> None:
+        self.x = [float(v) for v in x]
+        y = self._y
+        for i, hh in self._edges:
+            if not abs(y[i]) <= hh:
+                ensure_on_plate(self.name, [(self.outputs[i], y[i]) for i in self._pos],
+                                self._half, self._tl)

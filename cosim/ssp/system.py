@@ -131,7 +131,7 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
     ----------
     path : str or path-like
         An ``.ssp`` archive, an ``.ssd`` file or a folder with ``SystemStructure.ssd``.
-    coupling : {"jacobi", "feedthrough"}, optional
+    coupling : {"jacobi", "feedthrough", "implicit", "strong"}, optional
         Default: as the module's docstring says.
     h : float, optional
         The base step (s); default the OSP ``FixedStepAlgorithm`` base step, else 1 ms.

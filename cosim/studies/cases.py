@@ -83,7 +83,8 @@ def _scenario(scenario, stop_time: float | None):
 
 
 def run_case(scenario, model: str, settings=None, seed: int = 0,
-             mapping: dict | None = None, stop_time: float | None = None) -> Case:
+             mapping: dict | None = None, stop_time: float | None = None,
+             h: float = 1e-3, loops: str | None = None) -> Case:
     """One scenario (a name or a Scenario) on one model.
 
     Parameters
@@ -99,6 +100,10 @@ def run_case(scenario, model: str, settings=None, seed: int = 0,
         ``{ours: theirs}`` names of an FMU model.
     stop_time : float, optional
         End the run earlier than the scenario does (a run needed only up to a time).
+    h : float
+        The base step (s; default 1 ms).
+    loops : {None, "fixed-point", "newton"}, optional
+        Solve algebraic loops (:class:`cosim.Master`).
 
     Returns
     -------
@@ -108,7 +113,7 @@ def run_case(scenario, model: str, settings=None, seed: int = 0,
     t0 = time.perf_counter()
     try:
         r = run_scenario(_scenario(scenario, stop_time), model, seed=seed, settings=settings,
-                         mapping=mapping, raise_on_failure=False)
+                         mapping=mapping, raise_on_failure=False, h=h, loops=loops)
     except CosimError as exc:  # refused before the first tick
         return Case.failed(str(exc), time.perf_counter() - t0, exit_code=exc.exit_code)
     err = r.error
@@ -187,10 +192,12 @@ class RunJob:
     seed: int = 0
     mapping: dict | None = None
     stop_time: float | None = None
+    h: float = 1e-3
+    loops: str | None = None
 
     def run(self) -> Case:
         return run_case(self.scenario, self.model, self.settings, self.seed, self.mapping,
-                        self.stop_time)
+                        self.stop_time, self.h, self.loops)
 
 
 @dataclass(frozen=True)

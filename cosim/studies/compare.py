@@ -25,6 +25,8 @@ from cosim.core.artifacts import Artifacts
 from cosim.core.coupling import COUPLINGS
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.plants.registry import REGISTRY, physical_plant
+from cosim.studies.coupling_error import (COUPLING_2H, COUPLING_H, H, coupling_runs,
+                                          coupling_twin)
 from cosim.studies import deviation as D
 from cosim.studies.cases import ReplayJob, RunJob, refined_settings
 from cosim.studies.claims import rentsch_41
@@ -102,11 +104,13 @@ class Comparison:
     ----------
     scenarios : dict
         Scenario name -> ``{"reference", "headline", "description", "paper_claim",
-        "status", "error", "reference_uncertainty_m", "physical", "models": {model:
-        row}}``. A row holds the headline ``max_dev_m`` with ``rms_dev_m`` and
-        ``final_dev_m`` over ``window_s``, ``reference_uncertainty_m`` (over the same
-        window) and ``resolved``, ``physical_max_dev_m`` over ``physical_window_s``, the
-        closed loop's ``final_error_m``, ``max_abs_angle_rad``, ``t_end_s``, its tracking
+        "status", "error", "reference_uncertainty_m", "coupling_uncertainty_m",
+        "coupling_twin", "physical", "models": {model: row}}``. A row holds the
+        headline ``max_dev_m`` with ``rms_dev_m`` and ``final_dev_m`` over
+        ``window_s``, ``reference_uncertainty_m`` and ``coupling_uncertainty_m`` (over
+        the same window: the reference's numerics and the 1 ms coupling's own error,
+        :mod:`cosim.studies.deviation`) and ``resolved``, ``physical_max_dev_m`` over
+        ``physical_window_s``, the closed loop's ``final_error_m``, ``max_abs_angle_rad``, ``t_end_s``, its tracking
         figures and, where a sensor closes the loop, ``sensor_split_at_s``; ``status``,
         ``status_at_s``, ``error`` and the contact figures of the model's own run.
         ``physical`` is what the physical ball does (:func:`deviation.physical_outcome`,
@@ -261,7 +265,7 @@ def _cost(job) -> float:
     factor = 2.0 if entry is not None and entry.refine_key == "solver.substeps" else 1.0
     settings = job.settings or {}
     factor *= 2.0 if any(k in settings for k in ("substeps", "solver.substeps")) else 1.0
-    return stop * factor
+    return stop * factor * H / getattr(job, "h", H)
 
 
 def _plan(scenarios, models, reference, coupling, physical):
@@ -306,7 +310,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                    mapping: dict | None = None, tol: float = 1e-3,
                    scheduler: str | None = None, physical: bool = True,
                    out_dir: str | None = None, plot: bool = True,
-                   coupling: str | None = None) -> Comparison:
+                   coupling: str | None = None, coupling_error: bool = True,
+                   loops: str | None = None) -> Comparison:
     """Run scenarios on several models and measure each against a reference model and
     against the physical ball.
 
@@ -346,9 +351,15 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         of runs goes on.
     plot : bool
         With ``out_dir``: draw the figures (default True).
-    coupling : {"feedthrough", "jacobi"}, optional
+    coupling : {"feedthrough", "jacobi", "implicit", "strong"}, optional
         Every run's coupling (docs/semantics.md, "Couplings"; default the scenarios'
         own, ``feedthrough``).
+    coupling_error : bool
+        Measure the coupling's own error (``coupling_uncertainty_m``: the scenario on
+        the reference's analytic twin at h and 2h; default True).
+    loops : {None, "fixed-point", "newton"}, optional
+        Solve the algebraic loops a model's FMU with feedthrough closes (every run of
+        the models; :class:`cosim.Master`).
 
     Returns
     -------
@@ -379,7 +390,12 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     runs_a = {}  # (scenario, model) -> task: the closed loops and the physical balls
     for s, (ref, ms, phys) in plan.items():
         for m in ms + ([phys] if phys is not None and phys not in ms else []):
-            runs_a[(s, m)] = RunJob(scns[s], m, settings, seed, fmu_map(m))
+            runs_a[(s, m)] = RunJob(scns[s], m, settings, seed, fmu_map(m), loops=loops)
+        if coupling_error:  # the coupling's own error: the twin at h and at 2h
+            twin = coupling_twin(scns[s])
+            if twin not in ms:
+                runs_a[(s, COUPLING_H)] = RunJob(scns[s], twin, settings, seed)
+            runs_a[(s, COUPLING_2H)] = RunJob(scns[s], twin, settings, seed, h=2 * H)
     t_start = time.perf_counter()
     workers = resolve_jobs(jobs)
     out_a, out_b = {}, {}
@@ -389,8 +405,8 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         key = job[0]
         if key not in runs_a:  # a second-round job
             return []
-        if value.exit_code == 2:  # bad input (a setting, a mapping): nothing more
-            raise RefusedInput(value.error)
+        if value.exit_code == 2 and key[1] not in (COUPLING_H, COUPLING_2H):
+            raise RefusedInput(value.error)  # bad input (a setting, a mapping): no more
         s, m = key
         waiting[s].discard(m)
         if waiting[s]:
@@ -504,7 +520,8 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
     shared = scn.headline == "shared motion"
     block = {"reference": ref, "headline": scn.headline, "description": scn.description,
              "paper_claim": scn.paper_claim, "status": "ok", "error": None,
-             "reference_uncertainty_m": None, "physical": None, "models": {}}
+             "reference_uncertainty_m": None, "coupling_uncertainty_m": None,
+             "coupling_twin": None, "physical": None, "models": {}}
     runs = {m: out_a[(s, m)].data for m in ms if out_a[(s, m)].has_rows()}
     if not _ran(rc):
         block["status"] = "failed"
@@ -513,6 +530,7 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
     ref_end = None if contact_ref else D.assumption_end(rc)
     fine = out_b.get((s, "fine", ref))
     fine_ok = fine is not None and fine.has_rows()
+    twin_runs = coupling_runs(scn, out_a)
     order = entry.order if entry is not None else 4
     pc = out_a.get((s, phys)) if phys is not None else None
     if pc is not None and _ran(pc):
@@ -547,8 +565,11 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
                                                            row["window_s"], order)
         else:
             row["reference_uncertainty_m"] = None
+        row["coupling_uncertainty_m"] = (None if twin_runs is None else
+                                         D.coupling_uncertainty(*twin_runs, row["window_s"]))
         row["resolved"] = (None if m == ref else
-                           D.is_resolved(row["max_dev_m"], row["reference_uncertainty_m"]))
+                           D.is_resolved(row["max_dev_m"], row["reference_uncertainty_m"],
+                                         row["coupling_uncertainty_m"]))
         if block["physical"] is not None and block["physical"]["outcome"] is not None:
             phys_data = pc.data
             if shared and phys != ref:
@@ -564,5 +585,7 @@ def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,
         block["models"][m] = row
     ref_row = block["models"].get(ref, {})
     block["reference_uncertainty_m"] = ref_row.get("reference_uncertainty_m")
+    block["coupling_uncertainty_m"] = ref_row.get("coupling_uncertainty_m")
+    block["coupling_twin"] = coupling_twin(scn) if twin_runs is not None else None
     block["window_s"] = ref_row.get("window_s")
     return block, runs

@@ -13,7 +13,16 @@ report, its figure, summary.json and sweeps compute each one once and the same w
   the reference and the same run at twice the solver steps over the *same* window, made
   by the same kind of run as the headline, Richardson-extrapolated
   (difference / (1 - 2^-p), p the reference's convergence order).
-* ``resolved``: ``max_dev_m >= RESOLUTION * reference_uncertainty_m``, exactly.
+* the co-simulation's own error ``coupling_uncertainty_m``: the distance between the
+  scenario's closed loop on the cheapest twin of the reference (an analytic plant) at
+  the base step h and at 2h (every period and delay the same in seconds) over the same
+  window, Richardson-extrapolated for the coupling's first order in h (the input held
+  over a tick), difference / (2^p - 1): what of a deviation the 1 ms coupling alone
+  could make. (At h/2 the estimate is the same in the asymptotic range, which the
+  coupling is in from 2 ms down, but the run costs four times the 2h one: the default
+  suite's wall time grew by 12-18 % with it, by less than 10 % with 2h.)
+* ``resolved``: ``max_dev_m >= RESOLUTION * (reference_uncertainty_m +
+  coupling_uncertainty_m)``, exactly.
 * the **physical** figures: the distance from the ball with unilateral contact
   (lift-off, slip) from 0 until either ball leaves the plate or the run ends, and what
   that ball does (:func:`physical_outcome`).
@@ -26,11 +35,15 @@ import numpy as np
 from cosim.studies.metrics import tracking_metrics
 
 __all__ = ["RESOLUTION", "distance", "assumption_end", "window_length", "headline",
-           "uncertainty", "richardson", "is_resolved", "physical", "physical_outcome",
+           "uncertainty", "coupling_uncertainty", "COUPLING_ORDER", "richardson",
+           "is_resolved", "physical", "physical_outcome",
            "split_tick", "closed_loop_figures", "OUTCOMES"]
 
 #: a deviation counts as a finding only from this many times the reference's own error
 RESOLUTION = 2.0
+#: the coupling's convergence order in the base step h (a zero-order hold over a tick;
+#: tests/validation/test_coupling_error.py observes it)
+COUPLING_ORDER = 1
 
 #: what the physical ball does, the worst first ("lifts off": still in flight at the end)
 OUTCOMES = ("leaves the plate", "lifts off", "hops and lands", "slides", "rolls")
@@ -87,11 +100,24 @@ def uncertainty(ref: dict, fine: dict, window_s, order: int) -> float:
     return richardson(float(dev[:max(1, k)].max()), order)
 
 
-def is_resolved(max_dev_m: float, uncertainty_m: float | None) -> bool:
-    """A deviation the reference's numerics can tell from zero: at least RESOLUTION
-    times its error. With no error bar (a reference without a solver-step knob) every
-    deviation counts."""
-    return uncertainty_m is None or max_dev_m >= RESOLUTION * uncertainty_m
+def coupling_uncertainty(at_h: dict, at_2h: dict, window_s) -> float:
+    """The coupling's own error over ``window_s`` of the twin's run at h (``at_h``),
+    from the same run at 2h (``at_2h``, whose ticks are every other one of h):
+    their largest distance at the common ticks / (2^p - 1), p :data:`COUPLING_ORDER`."""
+    coarse = {k: np.asarray(v)[::2] for k, v in at_h.items()}
+    dev = distance(coarse, at_2h)
+    k = int(np.searchsorted(coarse["time"][:len(dev)], window_s[1], side="right"))
+    return float(dev[:max(1, k)].max()) / (2.0 ** COUPLING_ORDER - 1.0)
+
+
+def is_resolved(max_dev_m: float, uncertainty_m: float | None,
+                coupling_m: float | None = None) -> bool:
+    """A deviation the numerics can tell from zero: at least RESOLUTION times the
+    reference's error and the coupling's together. With no error bar at all (a
+    reference without a solver-step knob, no coupling run) every deviation counts."""
+    if uncertainty_m is None and coupling_m is None:
+        return True
+    return max_dev_m >= RESOLUTION * ((uncertainty_m or 0.0) + (coupling_m or 0.0))
 
 
 def physical(run: dict, phys: dict) -> dict:

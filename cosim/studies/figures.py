@@ -93,7 +93,7 @@ def plot_summary(path: str, scenarios: dict, tol: float) -> None:
     cb.set_label("log10 deviation [m]")
     cb.ax.axhline(np.log10(tol), color="red", lw=2)
     fig.suptitle(f"red: above {tol * 1e3:g} mm; hatched: not resolved (below "
-                 "2x the reference's own error, counted neither way); orange dot: the "
+                 "2x the reference's and the coupling's own errors, counted neither way); orange dot: the "
                  "closed loops' readings part inside the window; x: the run failed",
                  fontsize=8)
     fig.savefig(path, dpi=100, bbox_inches="tight")

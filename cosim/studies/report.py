@@ -183,9 +183,12 @@ LEGEND = (
     "reference's recorded plate motion (Rentsch's camera loops, whose quantised readings "
     "make closed loops part). `reference_uncertainty_m` is the reference's own numerical "
     "error over the same window and by the same kind of run (the reference once more at "
-    f"twice its solver steps, Richardson-extrapolated); a deviation is *resolved* when it "
-    f"is at least {RESOLUTION:g} times that, and a cell that is not resolved (hatched) is "
-    "counted neither within nor beyond the tolerance. A closed loop that parts at a "
+    "twice its solver steps, Richardson-extrapolated); `coupling_uncertainty_m` is the "
+    "co-simulation's own error, what the 1 ms coupling alone moves the ball (the "
+    "scenario's loop on the reference's analytic twin at 1 ms and 2 ms, every period "
+    "the same in seconds, Richardson-extrapolated for its first order); a deviation is "
+    f"*resolved* when it is at least {RESOLUTION:g} times their sum, and a cell that is not "
+    "resolved (hatched) is counted neither within nor beyond the tolerance. A closed loop that parts at a "
     "differing sensor reading inside the window is marked with a dot. "
     "`physical_max_dev_m` is the distance from the *physical ball* (unilateral contact: it "
     "may lift off, fly and slide), by the same headline kind, over `physical_window_s`, "
@@ -200,7 +203,7 @@ def format_table(block: dict, scenario: str) -> str:
     if block.get("physical"):
         lines.append(physical_words(block["physical"]))
     lines.append(f"{'model':<16} {'max_dev_m':>10} {'window_s':>16} {'ref. error':>10} "
-                 f"{'resolved':>8} {'physical':>10} {'final err':>10}  status")
+                 f"{'coupling':>10} {'resolved':>8} {'physical':>10} {'final err':>10}  status")
     for name, r in block["models"].items():
         if "max_dev_m" not in r:
             lines.append(f"{name:<16} failed: {r['error']}")
@@ -209,8 +212,10 @@ def format_table(block: dict, scenario: str) -> str:
         unc = r["reference_uncertainty_m"]
         phys = r.get("physical_max_dev_m")
         extra = _split_words(r, head)
+        cu = r.get("coupling_uncertainty_m")
         lines.append(f"{name:<16} {fmt_m(r['max_dev_m']):>10} {_window(r['window_s']):>16} "
-                     f"{'-' if unc is None else fmt_m(unc):>10} {res:>8} "
+                     f"{'-' if unc is None else fmt_m(unc):>10} "
+                     f"{'-' if cu is None else fmt_m(cu):>10} {res:>8} "
                      f"{'-' if phys is None else fmt_m(phys):>10} "
                      f"{fmt_m(r['final_error_m']):>10}  {status_words(r)}"
                      + (f"; {extra}" if extra else ""))
@@ -231,6 +236,17 @@ def _cell(v, f=fmt_m) -> str:
     return "-" if v is None else f(v)
 
 
+def _error_bars(block: dict) -> str:
+    """One sentence: the reference's own error and the coupling's, side by side."""
+    ref, cu = block.get("reference_uncertainty_m"), block.get("coupling_uncertainty_m")
+    a = ("The reference's own numerical error is " + fmt_m(ref) + " m" if ref is not None
+         else "The reference has no error bar of its own")
+    b = (f"the 1 ms coupling's own error, measured on `{block.get('coupling_twin')}` at "
+         f"1 ms and 2 ms, is {fmt_m(cu)} m" if cu is not None
+         else "the coupling's own error was not measured")
+    return f"{a}; {b} (over the reference's window)."
+
+
 def _section(s: str, block: dict, plots: bool, plotted) -> list[str]:
     head = block.get("headline", "closed loop")
     out = [f"## {s}", ""]
@@ -238,17 +254,19 @@ def _section(s: str, block: dict, plots: bool, plotted) -> list[str]:
         out += [physical_words(block["physical"]), ""]
     out += [block["description"] + ".", "",
             f"Rolling reference: `{block['reference']}`; headline: {head}. "
-            f"Paper: {block['paper_claim']}.", ""]
+            f"Paper: {block['paper_claim']}.", "", _error_bars(block), ""]
     if block.get("status", "ok") != "ok":
         out += [f"**The scenario failed**: {block['error']}", ""]
     out += ["| model | max_dev_m [m] | window_s [s] | reference_uncertainty_m [m] | "
-            "resolved | physical_max_dev_m [m] | physical_window_s [s] | rms_dev_m [m] | "
-            "final_error_m [m] | max angle [rad] | settling [s] | status |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+            "coupling_uncertainty_m [m] | resolved | physical_max_dev_m [m] | "
+            "physical_window_s [s] | rms_dev_m [m] | final_error_m [m] | max angle [rad] | "
+            "settling [s] | status |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     others = []
     for m, r in block["models"].items():
         if "max_dev_m" not in r:
-            out.append(f"| {m} | - | - | - | - | - | - | - | - | - | - | failed: {r['error']} |")
+            out.append(f"| {m} | - | - | - | - | - | - | - | - | - | - | - | "
+                       f"failed: {r['error']} |")
             continue
         settle = r.get("settling_time_s", "-")
         settle = "never" if settle is None else (
@@ -264,7 +282,8 @@ def _section(s: str, block: dict, plots: bool, plotted) -> list[str]:
                 {"status": r["shared_motion_status"],
                  "status_at_s": r["shared_motion_status_at_s"]})
         out.append(f"| {m} | {fmt_m(r['max_dev_m'])} | {_window(r['window_s'])} | "
-                   f"{_cell(r['reference_uncertainty_m'])} | {res} | "
+                   f"{_cell(r['reference_uncertainty_m'])} | "
+                   f"{_cell(r.get('coupling_uncertainty_m'))} | {res} | "
                    f"{_cell(r.get('physical_max_dev_m'))} | "
                    f"{'-' if pw is None else _window(pw)} | {fmt_m(r['rms_dev_m'])} | "
                    f"{fmt_m(r['final_error_m'])} | {r['max_abs_angle_rad']:.4f} | {settle} | "

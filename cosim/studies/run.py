@@ -65,7 +65,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                  coupling: str | None = None, real_time: float | None = None,
                  stop_time: float | None = None, manipulations=None,
                  live: dict | None = None, timing: dict | None = None,
-                 timed: str | None = None, loops: str | None = None) -> Result:
+                 timed: str | None = None, loops: str | None = None,
+                 h: float = 1e-3) -> Result:
     """Run the named scenario and return its record with the figures of merit.
 
     Parameters
@@ -94,7 +95,7 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     raise_on_failure : bool
         True (default) raises a failed run's error (with ``exc.result``); False returns
         the result with ``status`` and ``error`` set.
-    coupling : {"feedthrough", "jacobi"}, optional
+    coupling : {"feedthrough", "jacobi", "implicit", "strong"}, optional
         The master's coupling (docs/semantics.md, "Couplings"; default the scenario's
         own, ``feedthrough``); the seeds' loops are designed for ``feedthrough``, under
         ``jacobi`` every component adds a step.
@@ -119,6 +120,9 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
     loops : {None, "fixed-point", "newton"}, optional
         Solve an algebraic loop (a plant FMU with feedthrough behind the controller)
         instead of refusing it (:class:`cosim.Master`).
+    h : float
+        The base step (s; default the project's 1 ms); every period and delay of the
+        scenario stays what it is in seconds (the coupling's own error is measured so).
 
     Returns
     -------
@@ -150,7 +154,8 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                                  expected="one of: " + ", ".join(SCENARIOS))
     if timing and timed in (None, "controller"):
         scn = dataclasses.replace(scn, timing={**(scn.timing or {}), **timing})
-    master, rec = build(scn, plant, settings, seed=seed, servo=servo, controller=controller,
+    master, rec = build(scn, plant, settings, h=h, seed=seed, servo=servo,
+                        controller=controller,
                         mapping=mapping)
     if timing and timed not in (None, "controller"):
         master.retime(timed, Timing(**timing))

@@ -67,7 +67,7 @@ def test_a_new_coupling_is_a_new_class():
 
 def test_an_unknown_coupling_is_refused_by_name():
     with pytest.raises(ConfigurationError, match=r"component 'master', variable 'coupling': coupling 'gauss-seidel' is "
-                       r"unknown.*'feedthrough' or 'jacobi' or a Coupling"):
+                       r"unknown.*'feedthrough' or 'jacobi' or 'implicit' or 'strong' or a Coupling"):
         Master(coupling="gauss-seidel")
     with pytest.raises(TypeError):
         Coupling()  # the protocol is abstract

@@ -167,3 +167,19 @@ def test_ssp_run_solves_a_loop_of_two_fmus(tmp_path, capsys):
     assert m.loops == "fixed-point"
     r = m.run(0.05)
     assert np.max(np.abs(r[f"ft2.{FT_OUT}"] - 2.0 / 3.0)) < 1e-10
+
+
+def test_a_loop_of_several_rates_is_solved_at_the_ticks_its_members_are_due():
+    """The Feedthrough FMU at every tick, closed by u = 1 - y/2 + t sampled every 10 ms:
+    at a sample tick the loop's root (1 + t_s)/1.5, held by the block in between (the
+    FMU alone is then no loop)."""
+    m = cosim.Master(h=0.001, loops="newton")
+    m.add(cosim.fmu(FT, name="ft", isolate=False))
+    m.add(cosim.FunctionBlock("g", lambda t, x: {"y": 1.0 - 0.5 * x["u"] + t}, ["u"], ["y"]),
+          period=0.01)
+    m.connect(f"ft.{FT_OUT}", "g.u")
+    m.connect("g.y", f"ft.{FT_IN}")
+    r = m.run(0.05)
+    ticks = np.round(r.time / 0.001).astype(int)
+    sample = (ticks // 10) * 0.01
+    assert np.max(np.abs(r[f"ft.{FT_OUT}"] - (1.0 + sample) / 1.5)) < 1e-12

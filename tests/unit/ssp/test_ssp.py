@@ -52,8 +52,8 @@ def chain(hint=None, factor=3.0, offset=0.5, extra_ft2="", base_step=0.1, k=2.0)
 FMUS = [ref("Dahlquist"), ref("Feedthrough"), ref("VanDerPol")]
 
 
-def run(path, stop=None, **kw):
-    m = load_ssp(path, isolate=False, **kw)
+def run(path, stop=None, isolate=False, **kw):
+    m = load_ssp(path, isolate=isolate, **kw)
     return m, m.run(stop if stop is not None else m.default_experiment.stop,
                     start_time=m.default_experiment.start)
 
@@ -115,6 +115,21 @@ def test_jacobi_equals_libcosim_on_the_reference_fmus(tmp_path, hint):
                "vdp.x0", "vdp.x1"]
     theirs = S.libcosim_run(tmp_path, signals, len(r) - 1)
     for s in signals:  # libcosim's rows are after each step: ours from t1
+        assert _close_to(r[s][1:], theirs[s]), s
+
+
+def test_jacobi_equals_libcosim_with_the_fmus_isolated(tmp_path):
+    """Each FMU in a child process (the default for a user's FMU): the time and step
+    sizes travel to the child as libcosim reckons them, so the bits are the same."""
+    ok, why = S.libcosim_usable()
+    if not ok:
+        pytest.skip(why)
+    p = S.write(tmp_path, chain(hint=0.2), FMUS)
+    m, r = run(p, isolate=True)
+    assert all(type(c).__name__ == "IsolatedFMU" for c in m.components.values())
+    signals = ["dq.x", f"ft1.{FT_OUT}", f"ft2.{FT_OUT}", "vdp.x0", "vdp.x1"]
+    theirs = S.libcosim_run(tmp_path, signals, len(r) - 1)
+    for s in signals:
         assert _close_to(r[s][1:], theirs[s]), s
 
 

@@ -257,7 +257,8 @@ def test_the_suite_against_the_physical_ball():
     b = c.scenarios["plate-step"]
     assert b["reference"] == "exudyn-contact" and b["physical"]["plant"] == "exudyn-contact"
     assert set(c.run_walls) == {"plate-step/exudyn-contact", "plate-step/full",
-                                "plate-step/fine/exudyn-contact"}
+                                "plate-step/fine/exudyn-contact",
+                                "plate-step/coupling:2h"}  # full at 2 ms: the coupling
     ref, full = b["models"]["exudyn-contact"], b["models"]["full"]
     assert full["status"] in ("slip", "contact-lost") and full["status_at_s"] < 0.06
     assert "max_dev_after_window_m" not in full     # no window: the physics goes on

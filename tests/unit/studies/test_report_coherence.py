@@ -32,8 +32,9 @@ def test_resolved_is_one_rule(default_suite):
         if m == b["reference"]:
             assert r["resolved"] is None and r["max_dev_m"] == 0.0
             continue
-        unc = r["reference_uncertainty_m"]
-        assert r["resolved"] is (unc is None or r["max_dev_m"] >= RESOLUTION * unc), (s, m)
+        unc, cu = r["reference_uncertainty_m"], r["coupling_uncertainty_m"]
+        assert r["resolved"] is ((unc is None and cu is None) or r["max_dev_m"] >= RESOLUTION
+                                 * ((unc or 0.0) + (cu or 0.0))), (s, m)
         # the error bar is taken over the row's own window, which ends no later than
         # the reference's
         assert r["window_s"][1] <= b["window_s"][1] + 1e-12, (s, m)
@@ -68,7 +69,8 @@ def test_every_number_in_a_verdict_is_its_cell(default_suite):
             if m != b["reference"]:
                 if "max_dev_m" not in r:
                     failed.append(s)
-                elif not (r["max_dev_m"] >= RESOLUTION * (r["reference_uncertainty_m"] or 0)):
+                elif not (r["max_dev_m"] >= RESOLUTION * ((r["reference_uncertainty_m"] or 0)
+                                                          + (r["coupling_uncertainty_m"] or 0))):
                     unresolved.append(s)
                 elif r["max_dev_m"] <= tol:
                     within.append(s)
@@ -122,7 +124,9 @@ def test_every_table_cell_and_figure_cell_is_the_rows_float(default_suite):
                 break
             table.append(line)
         header = [h.strip() for h in table[0].strip("|").split("|")]
-        assert header[1] == "max_dev_m [m]" and header[5] == "physical_max_dev_m [m]"
+        assert header[1] == "max_dev_m [m]"
+        at = {h: header.index(h) for h in ("physical_max_dev_m [m]",
+                                           "coupling_uncertainty_m [m]")}
         cells = {line.strip("|").split("|")[0].strip(): [x.strip() for x in
                                                          line.strip("|").split("|")]
                  for line in table[1:] if not line.startswith("|---")}
@@ -132,10 +136,12 @@ def test_every_table_cell_and_figure_cell_is_the_rows_float(default_suite):
             row = cells[m]
             assert float(row[1]) == float(f"{r['max_dev_m']:.3e}"), (s, m)
             assert row[1] == report.fmt_m(r["max_dev_m"])
-            if r.get("physical_max_dev_m") is not None:
-                assert float(row[5]) == float(f"{r['physical_max_dev_m']:.3e}"), (s, m)
-            else:
-                assert row[5] == "-"
+            for key, col in (("physical_max_dev_m", "physical_max_dev_m [m]"),
+                             ("coupling_uncertainty_m", "coupling_uncertainty_m [m]")):
+                if r.get(key) is not None:
+                    assert float(row[at[col]]) == float(f"{r[key]:.3e}"), (s, m, key)
+                else:
+                    assert row[at[col]] == "-"
     for key, _ in figures.PANELS:
         names, models, values = figures.cell_values(summary["scenarios"], key)
         for i, s in enumerate(names):
