@@ -9,6 +9,19 @@ import pytest
 sys.path.insert(0, os.path.dirname(__file__))
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _own_run_cache(tmp_path_factory):
+    """compare-models' cache of runs (the command line's default) in a folder of the
+    session's, never the user's: every test starts without one."""
+    old = os.environ.get("COSIM_CACHE_DIR")
+    os.environ["COSIM_CACHE_DIR"] = str(tmp_path_factory.mktemp("run-cache"))
+    yield
+    if old is None:
+        os.environ.pop("COSIM_CACHE_DIR", None)
+    else:
+        os.environ["COSIM_CACHE_DIR"] = old
+
+
 @pytest.fixture(scope="session")
 def default_suite(tmp_path_factory):
     """The built-in suite on two workers, the physical ball included, with its files

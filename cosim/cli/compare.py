@@ -23,7 +23,8 @@ def _cmd(args) -> int:
                                 mapping=options.mapping(args.map), tol=args.tol,
                                 scheduler=args.scheduler, physical=not args.no_physical,
                                 out_dir=args.out, coupling=args.coupling,
-                                coupling_error=not args.no_coupling_error, loops=args.loops)
+                                coupling_error=not args.no_coupling_error, loops=args.loops,
+                                cache=not args.no_cache)
     for s in args.animate or ():
         comparison.animate(s, f"{args.out}/animation-{s}.gif")
     summary = comparison.summary()
@@ -69,6 +70,13 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     c.add_argument("--no-physical", action="store_true",
                    help="leave out the physical ball (unilateral contact) of the plate and "
                         "Ker scenarios")
+    c.add_argument("--no-cache", action="store_true",
+                   help="run everything again instead of reusing the runs a comparison made "
+                        "before with the same code, scenario, settings, seed, FMU files and "
+                        "coupling (the numbers are the same either way). The cache is "
+                        "$COSIM_CACHE_DIR, else $XDG_CACHE_HOME/ballplate-cosim/runs "
+                        "(~/.cache/ballplate-cosim/runs), about 90 MB for the default "
+                        "suite; delete it to empty it")
     c.add_argument("--no-coupling-error", action="store_true",
                    help="do not measure the coupling's own error (coupling_uncertainty_m: "
                         "each scenario's loop on the reference's analytic twin at 1 ms and "

@@ -1,5 +1,6 @@
 """The runs a comparison is made of: one scenario on one model, and one model driven open
-loop by another run's recorded plate motion.
+loop by another run's recorded plate motion; and a scenario's files, the other job a
+worker does for a comparison.
 
 Both return plain data (column name -> array and what became of the run), so they run on
 any worker; :mod:`cosim.studies.deviation` measures them and
@@ -10,6 +11,7 @@ any worker; :mod:`cosim.studies.deviation` measures them and
 from __future__ import annotations
 
 import dataclasses
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -18,11 +20,12 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.plants.registry import REGISTRY
+from cosim.studies.cache import Cached
 from cosim.studies.run import run_scenario
 from cosim.studies.scenarios import SCENARIOS
 
 __all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS", "Case", "RunJob",
-           "ReplayJob"]
+           "ReplayJob", "FilesJob", "FilesDone", "job_cost"]
 
 #: the contact figures of a run (cosim.studies.metrics.contact_metrics)
 CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
@@ -53,6 +56,8 @@ class Case:
         The contact figures (:data:`CONTACT_KEYS`).
     exit_code : int
         0, 1 for a failed run, 2 for refused input.
+    cached : bool
+        Read from compare-models' cache of runs (:mod:`cosim.studies.cache`).
     """
     data: dict | None
     status: str
@@ -63,6 +68,7 @@ class Case:
     ended_at_s: float | None = None
     contact: dict = field(default_factory=dict)
     exit_code: int = 0
+    cached: bool = False
 
     @classmethod
     def failed(cls, error: str, wall_s: float, at: float | None = None,
@@ -217,3 +223,54 @@ class ReplayJob:
                                self.mapping, self.stop_time)
         except CosimError as exc:  # refused at set-up
             return Case.failed(str(exc), 0.0, exit_code=0, ended=None)
+
+
+def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
+                    plot: bool) -> "FilesDone":
+    """DIR/trajectories/SCENARIO.csv and (``plot``) DIR/SCENARIO.png of one scenario."""
+    from cosim.studies import figures
+    from cosim.studies.report import write_trajectories
+    t0 = time.perf_counter()
+    os.makedirs(os.path.join(out_dir, "trajectories"), exist_ok=True)
+    write_trajectories(os.path.join(out_dir, "trajectories", f"{scenario}.csv"), runs)
+    if plot:
+        figures.plot_scenario(os.path.join(out_dir, f"{scenario}.png"), scenario, runs,
+                              reference)
+    return FilesDone(time.perf_counter() - t0)
+
+
+@dataclass(frozen=True)
+class FilesDone:
+    """A :class:`FilesJob` done: its own wall time."""
+    files_s: float
+
+
+@dataclass(frozen=True)
+class FilesJob:
+    """A job of :func:`_scenario_files`: a scenario's trajectories and figure."""
+    out_dir: str
+    scenario: str
+    runs: dict
+    reference: str
+    plot: bool
+    model: str = ""
+
+    def run(self) -> FilesDone:
+        return _scenario_files(self.out_dir, self.scenario, self.runs, self.reference,
+                               self.plot)
+
+
+def job_cost(job) -> float:
+    """A rough price of a job, to start the longest first (two workers then finish
+    together): simulated seconds, doubled for the multibody plants and refined runs."""
+    if isinstance(job, Cached):  # read in no time when it is there
+        return 0.01 if os.path.isfile(job.path) else job_cost(job.job)
+    if isinstance(job, FilesJob):
+        return 0.5
+    scn = SCENARIOS[job.scenario] if isinstance(job.scenario, str) else job.scenario
+    stop = job.stop_time if job.stop_time is not None else scn.stop_time
+    entry = REGISTRY.get(job.model)
+    factor = 2.0 if entry is not None and entry.refine_key == "solver.substeps" else 1.0
+    settings = job.settings or {}
+    factor *= 2.0 if any(k in settings for k in ("substeps", "solver.substeps")) else 1.0
+    return stop * factor * 1e-3 / getattr(job, "h", 1e-3)

@@ -19,7 +19,6 @@ from __future__ import annotations
 import dataclasses
 import os
 import time
-from dataclasses import dataclass
 
 from cosim.core.artifacts import Artifacts
 from cosim.core.coupling import COUPLINGS
@@ -28,7 +27,8 @@ from cosim.plants.registry import REGISTRY, physical_plant
 from cosim.studies.coupling_error import (COUPLING_2H, COUPLING_H, H, coupling_runs,
                                           coupling_twin)
 from cosim.studies import deviation as D
-from cosim.studies.cases import ReplayJob, RunJob, refined_settings
+from cosim.studies.cache import Cached, default_dir as cache_dir
+from cosim.studies.cases import FilesJob, ReplayJob, RunJob, job_cost, refined_settings
 from cosim.studies.claims import rentsch_41
 from cosim.studies.engine import Engine, resolve_jobs
 from cosim.studies.scenarios import SCENARIOS
@@ -133,8 +133,10 @@ class Comparison:
 
     def __init__(self, scenarios: dict, claims: list, runs: dict, wall_s: float, jobs: int,
                  tol: float = 1e-3, run_walls: dict | None = None, files_s: float = 0.0,
-                 provenance: dict | None = None):
+                 provenance: dict | None = None, cache: dict | None = None):
         self.scenarios, self.claims, self.runs = scenarios, claims, runs
+        #: the cache of runs: its folder, how many runs were reused and made (or None)
+        self.cache = cache
         # the seeds, the coupling and the FMU files of summary.json's provenance
         self.provenance = dict(provenance or {})
         self.wall_s, self.jobs, self.tol, self.files_s = wall_s, jobs, tol, files_s
@@ -164,7 +166,7 @@ class Comparison:
         return {"scenario": first, "reference": block["reference"], "models": block["models"],
                 "scenarios": self.scenarios, "claims": self.claims, "wall_s": self.wall_s,
                 "sim_s": self.sim_s, "files_s": self.files_s, "jobs": self.jobs,
-                "tol_m": self.tol,
+                "tol_m": self.tol, "cache": self.cache,
                 "verdicts": self.verdicts()}
 
     def __getitem__(self, key):
@@ -215,57 +217,8 @@ def run_job(job):
     return job.run()
 
 
-def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
-                    plot: bool) -> "FilesDone":
-    """DIR/trajectories/SCENARIO.csv and (``plot``) DIR/SCENARIO.png of one scenario."""
-    from cosim.studies import figures
-    from cosim.studies.report import write_trajectories
-    t0 = time.perf_counter()
-    os.makedirs(os.path.join(out_dir, "trajectories"), exist_ok=True)
-    write_trajectories(os.path.join(out_dir, "trajectories", f"{scenario}.csv"), runs)
-    if plot:
-        figures.plot_scenario(os.path.join(out_dir, f"{scenario}.png"), scenario, runs,
-                              reference)
-    return FilesDone(time.perf_counter() - t0)
-
-
-@dataclass(frozen=True)
-class FilesDone:
-    """A :class:`FilesJob` done: its own wall time."""
-    files_s: float
-
-
-@dataclass(frozen=True)
-class FilesJob:
-    """A job of :func:`_scenario_files`: a scenario's trajectories and figure."""
-    out_dir: str
-    scenario: str
-    runs: dict
-    reference: str
-    plot: bool
-    model: str = ""
-
-    def run(self) -> FilesDone:
-        return _scenario_files(self.out_dir, self.scenario, self.runs, self.reference,
-                               self.plot)
-
-
 def _keyed_job(job):
     return run_job(job[1])
-
-
-def _cost(job) -> float:
-    """A rough price of a job, to start the longest first (two workers then finish
-    together): simulated seconds, doubled for the multibody plants and refined runs."""
-    if isinstance(job, FilesJob):
-        return 0.5
-    scn = SCENARIOS[job.scenario] if isinstance(job.scenario, str) else job.scenario
-    stop = job.stop_time if job.stop_time is not None else scn.stop_time
-    entry = REGISTRY.get(job.model)
-    factor = 2.0 if entry is not None and entry.refine_key == "solver.substeps" else 1.0
-    settings = job.settings or {}
-    factor *= 2.0 if any(k in settings for k in ("substeps", "solver.substeps")) else 1.0
-    return stop * factor * H / getattr(job, "h", H)
 
 
 def _plan(scenarios, models, reference, coupling, physical):
@@ -311,7 +264,7 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                    scheduler: str | None = None, physical: bool = True,
                    out_dir: str | None = None, plot: bool = True,
                    coupling: str | None = None, coupling_error: bool = True,
-                   loops: str | None = None) -> Comparison:
+                   loops: str | None = None, cache: bool | str = False) -> Comparison:
     """Run scenarios on several models and measure each against a reference model and
     against the physical ball.
 
@@ -360,6 +313,11 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
     loops : {None, "fixed-point", "newton"}, optional
         Solve the algebraic loops a model's FMU with feedthrough closes (every run of
         the models; :class:`cosim.Master`).
+    cache : bool or str
+        Reuse the runs a comparison made before with the same code, scenario, settings,
+        seed, FMUs and coupling (:mod:`cosim.studies.cache`): True for its default
+        folder, a folder's path, False (the default here; the command line's default is
+        True) to run everything; the numbers are the same either way.
 
     Returns
     -------
@@ -396,6 +354,11 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             if twin not in ms:
                 runs_a[(s, COUPLING_H)] = RunJob(scns[s], twin, settings, seed)
             runs_a[(s, COUPLING_2H)] = RunJob(scns[s], twin, settings, seed, h=2 * H)
+    folder = (cache_dir() if cache is True else os.fspath(cache)) if cache else None
+
+    def cached(job):  # a run from the cache, where it is there
+        return job if folder is None or isinstance(job, FilesJob) else Cached.of(job, folder)
+    runs_a = {k: cached(j) for k, j in runs_a.items()}
     t_start = time.perf_counter()
     workers = resolve_jobs(jobs)
     out_a, out_b = {}, {}
@@ -412,14 +375,15 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
         if waiting[s]:
             return []
         ref, ms, phys = plan[s]
-        return list(second_round(scns[s], ref, ms, phys, out_a, settings, seed,
-                                 fmu_map, files=out_dir and (out_dir, plot)).items())
+        return [(k, cached(j)) for k, j in second_round(
+            scns[s], ref, ms, phys, out_a, settings, seed, fmu_map,
+            files=out_dir and (out_dir, plot)).items()]
 
     # the engine's jobs are (key, task); the keys of runs_a are the first round's; the
     # local workers stop while the rows and files are made
     with Engine(scheduler, min(workers, len(runs_a)), close_later=True) as engine:
         for (key, _), value in engine.stream(_keyed_job, list(runs_a.items()), more,
-                                             cost=lambda job: _cost(job[1]),
+                                             cost=lambda job: job_cost(job[1]),
                                              desc="compare-models", progress=progress):
             (out_a if key in runs_a else out_b)[key] = value
     wall = time.perf_counter() - t_start
@@ -443,12 +407,22 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
                                        for k, o in (*out_a.items(), *out_b.items())
                                        if k[1:2] != ("files",)},
                        files_s=sum(o.files_s for k, o in out_b.items()
-                                   if k[1:2] == ("files",)))
+                                   if k[1:2] == ("files",)),
+                       cache=_cache_info(folder, out_a, out_b))
         if out_dir is not None:
             c.write(out_dir, plot=plot, scenario_files=False)
     finally:
         engine.join()
     return c
+
+
+def _cache_info(folder, out_a: dict, out_b: dict) -> dict | None:
+    """The cache's folder and how many of the runs it gave (None without a cache)."""
+    if folder is None:
+        return None
+    done = [o for k, o in (*out_a.items(), *out_b.items()) if k[1:2] != ("files",)]
+    return {"dir": folder, "runs": len(done),
+            "reused": sum(bool(getattr(o, "cached", False)) for o in done)}
 
 
 def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, settings: dict,
