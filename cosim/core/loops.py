@@ -29,7 +29,8 @@ import numpy as np
 from cosim.core.component import overrides
 from cosim.core.errors import ConfigurationError, SimulationError
 
-__all__ = ["LOOP_METHODS", "Loop", "strongly_connected", "plan", "with_loops"]
+__all__ = ["LOOP_METHODS", "Loop", "strongly_connected", "plan", "with_loops", "newton_step",
+           "weighted_rms"]
 
 LOOP_METHODS = ("fixed-point", "newton")
 
@@ -73,6 +74,29 @@ def strongly_connected(names, edges) -> list[list[str]]:
                             break
                     out.append(part)
     return out[::-1]
+
+
+def weighted_rms(r, y, tol: float) -> float:
+    """The weighted RMS norm of a loop's residual ``r`` at ``y``: each element over
+    ``tol (1 + |y|)``; converged at most 1."""
+    return float(np.sqrt(np.mean((np.asarray(r) / (tol * (1.0 + np.abs(y)))) ** 2)))
+
+
+def newton_step(y, fy, sweep):
+    """One Newton step on ``F(y) = y`` from ``y`` (``fy = F(y)``), the Jacobian of F by
+    forward differences, one ``sweep`` (F) a variable; a fixed-point step where the
+    Jacobian is singular."""
+    n = len(y)
+    J = np.empty((n, n))
+    for i in range(n):
+        d = math.sqrt(np.finfo(float).eps) * max(1.0, abs(y[i]))
+        yi = y.copy()
+        yi[i] += d
+        J[:, i] = (np.array(sweep(yi), dtype=float) - fy) / d
+    try:
+        return y - np.linalg.solve(J - np.eye(n), fy - y)
+    except np.linalg.LinAlgError:
+        return fy
 
 
 def plan(components, connections, method: str, tol: float, max_iter: int,
@@ -132,8 +156,7 @@ class Loop:
 
     def norm(self, r, y) -> float:
         """The weighted RMS norm of the residual ``r`` at ``y``."""
-        w = self.tol * (1.0 + np.abs(y))
-        return float(np.sqrt(np.mean((r / w) ** 2)))
+        return weighted_rms(r, y, self.tol)
 
     def solve(self, k: int, sweep) -> None:
         """Solve the loop at tick ``k``: ``sweep(y) -> F(y)`` evaluates the members on
@@ -159,7 +182,7 @@ class Loop:
                                          "does not contract)" if self.method == "fixed-point"
                                          else ""))
             it += 1
-            y = fy if self.method == "fixed-point" else self._newton_step(y, fy, sweep)
+            y = fy if self.method == "fixed-point" else newton_step(y, fy, sweep)
             fy = np.array(sweep(y), dtype=float)
         self.solved += 1
         self.iterations += it
@@ -169,20 +192,6 @@ class Loop:
             self.trace.append((k, it, float(np.max(np.abs(fy - y), initial=0.0))))
         # the members are left evaluated on y, their outputs F(y): the step that follows
         # sets their inputs from these
-
-    @staticmethod
-    def _newton_step(y, fy, sweep):
-        n = len(y)
-        J = np.empty((n, n))
-        for i in range(n):
-            d = math.sqrt(np.finfo(float).eps) * max(1.0, abs(y[i]))
-            yi = y.copy()
-            yi[i] += d
-            J[:, i] = (np.array(sweep(yi), dtype=float) - fy) / d
-        try:
-            return y - np.linalg.solve(J - np.eye(n), fy - y)
-        except np.linalg.LinAlgError:
-            return fy  # a singular Jacobian: a fixed-point step instead
 
     def tick(self, k: int, deliver, step, out) -> None:
         """Solve the loop at tick ``k`` (its members evaluated without a step, on the

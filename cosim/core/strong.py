@@ -23,6 +23,7 @@ import numpy as np
 
 from cosim.core.connection import apply_chain
 from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.core.loops import newton_step, weighted_rms
 
 __all__ = ["StrongGroup", "ODE_HOOKS", "EVENT_TOL"]
 
@@ -111,22 +112,15 @@ class StrongGroup:
             self._sweep(t, xs, t0, [], outs)
             return outs
         y = np.array([outs[s][sp] for s, sp in self.tears], dtype=float)
+
+        def sweep(v):
+            return self._sweep(t, xs, t0, v, outs)
         for it in range(self.max_iter + 1):
-            fy = self._sweep(t, xs, t0, y, outs)
-            r = fy - y
-            if np.sqrt(np.mean((r / (self.tol * (1.0 + np.abs(y)))) ** 2)) <= 1.0:
+            fy = sweep(y)
+            if weighted_rms(fy - y, y, self.tol) <= 1.0:
                 self.iterations += it
                 return outs
-            J = np.empty((len(y), len(y)))
-            for j in range(len(y)):
-                d = math.sqrt(np.finfo(float).eps) * max(1.0, abs(y[j]))
-                yj = y.copy()
-                yj[j] += d
-                J[:, j] = (self._sweep(t, xs, t0, yj, outs) - fy) / d
-            try:
-                y = y - np.linalg.solve(J - np.eye(len(y)), r)
-            except np.linalg.LinAlgError:
-                y = fy
+            y = newton_step(y, fy, sweep)
         raise SimulationError(self.members[0].name, f"the algebraic loop inside the strong "
                               f"{self.name} did not converge at t = {t:.6g} s", time=t,
                               expected=f"a residual below {self.tol:g}")
