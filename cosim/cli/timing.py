@@ -63,7 +63,7 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
         "its own draws of the timing of one sampled component (default the controller): "
         "a sample taken JITTER after its nominal tick, its outputs published LATENCY "
         "after that, lost with probability DROP (docs/semantics.md, 'Timing'). Reports "
-        "each metric's mean, standard error and 5/50/95 %% quantiles and the quadratic "
+        "each metric's mean, standard error and 5/50/95 % quantiles and the quadratic "
         "cost J = sum h (x'Qx + u'Ru) with the controller's design weights; where the "
         "loop is linear (linear-di, --no-servo, the LQR, the true state) also the exact "
         "expected cost (jump-linear analysis). Writes DIR/runs.csv, DIR/summary.json, "
