@@ -69,6 +69,7 @@ class StrongGroup:
         self.rtol, self.atol, self.tol, self.max_iter = rtol, atol, tol, max_iter
         self.rhs_calls = 0
         self.iterations = 0
+        self._h_try = None  # the integrator's last step size
 
     def _order(self) -> list[int]:
         """Members whose outputs do not depend on their inputs first, then the others
@@ -156,8 +157,10 @@ class StrongGroup:
             nxt = [c.ode_next_event() for c in self.members]
             t_ev = min((e for e in nxt if e is not None and t < e), default=None)
             t_stop = t1 if t_ev is None or t_ev >= t1 else t_ev
+            # the step size the solver reached before: no new guess at every tick
             solver = DOP853(lambda tt, xx: self._rhs(tt, xx, t0), t, X, t_stop,
-                            rtol=self.rtol, atol=self.atol)
+                            rtol=self.rtol, atol=self.atol,
+                            first_step=min(self._h_try or (t_stop - t), t_stop - t))
             kind = None
             while solver.status == "running":
                 t_prev = solver.t
@@ -166,6 +169,7 @@ class StrongGroup:
                     raise SimulationError(self.members[0].name, f"the strong {self.name}: "
                                           f"integration failed: {msg}", time=solver.t,
                                           expected="a successful step")
+                self._h_try = getattr(solver, "h_abs", None) or self._h_try
                 z_new = self._indicators(solver.t, solver.y, t0)
                 crossed = np.flatnonzero(np.sign(z_new) != np.sign(z)) if len(z) else []
                 if len(crossed):
