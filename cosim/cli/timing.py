@@ -21,8 +21,8 @@ def _cmd(args) -> int:
     from cosim.studies.timings import parse_timing
     out = args.out or f"results/timing/{args.scenario}"
     timing = parse_timing(args.jitter, args.latency, args.drop, args.timing)
-    if args.trace:
-        timing = {"trace": args.trace}
+    if args.trace:  # with --jitter, --latency, --drop or --timing: refused by Timing
+        timing["trace"] = args.trace
     weights = None if args.q is None and args.r is None else (args.q, args.r)
     s = options.written(timing_study, out, args.scenario, plant=args.plant,
                         servo=not args.no_servo, component=args.component, timing=timing,

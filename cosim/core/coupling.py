@@ -91,6 +91,15 @@ class Coupling(abc.ABC):
         default, for ``t0 + tick * h``."""
         return None
 
+    def loop_report(self) -> list[dict]:
+        """What the last run's loops did (none by default)."""
+        return []
+
+    def loop_traces(self) -> dict:
+        """Loop name -> the (tick, iterations, residual) of every tick it was solved at,
+        for the loops that keep them (none by default)."""
+        return {}
+
     @abc.abstractmethod
     def ticks(self, run, order: list[Component], n_end: int | None, observers,
               progress) -> Iterator[int]:
@@ -163,6 +172,9 @@ class FixedStep(Coupling):
     def loop_report(self) -> list[dict]:
         """What the last run's loops did (:meth:`cosim.core.loops.Loop.report`)."""
         return [{"loop": lp.name, **lp.report()} for lp in self._loops]
+
+    def loop_traces(self) -> dict:
+        return {lp.name: lp.trace for lp in self._loops if lp.record}
 
     @staticmethod
     def wiring(run, comps):
@@ -266,12 +278,9 @@ class FixedStep(Coupling):
             return [(c, run.period[c.name], c.name, inb[c.name], plain[c.name],
                      other[c.name], conns_out[c.name]) for c in cs]
 
-        ft_sched = [e + (run.timing.get(e[2]),) for e in sched(order)]
-        if self._loops:
-            from cosim.core.loops import with_loops
-            ft_sched = with_loops(self._loops, ft_sched)
         pl_sched = sched(plants)
-        ft_sched, pl_sched_own, implicit, strong = self._groups(run, ft_sched, pl_sched)
+        ft_sched, pl_sched_own, implicit, strong = self._groups(
+            run, [e + (run.timing.get(e[2]),) for e in sched(order)], pl_sched)
         timed = [(name, run.timing[name], conns_out[name]) for _, _, name, *_ in ft_sched
                  if name in run.timing]
         # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
@@ -326,11 +335,14 @@ class FixedStep(Coupling):
             if progress is not None and k % 100 == 0:
                 progress(k, n_end)
 
-
     def _groups(self, run, ft_sched, pl_sched):
-        """``(ft_sched, pl_sched, implicit, strong)``: the schedules without the members
-        of the implicit coupling's loops and the strong coupling's group, which step
+        """``(ft_sched, pl_sched, implicit, strong)``: the schedules with each algebraic
+        loop as one entry (:func:`cosim.core.loops.with_loops`), without the members of
+        the implicit coupling's loops and the strong coupling's group, which step
         together, and those as ``(loop or group, period, member entries)``."""
+        if self._loops:
+            from cosim.core.loops import with_loops
+            ft_sched = with_loops(self._loops, ft_sched)
         implicit = self._implicit_schedule(run, ft_sched, pl_sched)
         strong = self._strong_schedule(run, pl_sched)
         if not (implicit or strong):

@@ -87,12 +87,11 @@ class ImplicitLoop(Loop):
         self.stepped = [c for c in self.members if not c.feedthrough]
         names = [c.name for c in self.members]
         into_stepped = {c.name for c in self.stepped}
-        self.tears = sorted({(conn.src.name, conn.src_port) for conn in connections
+        self._solver(sorted({(conn.src.name, conn.src_port) for conn in connections
                              if conn.delay == 0 and conn.src.name in names
                              and conn.dst.name in into_stepped},
-                            key=lambda t: (names.index(t[0]), t[1]))
-        self.tear_names = [f"{n}.{next(c for c in self.members if c.name == n).outputs[i]}"
-                           for n, i in self.tears]
+                            key=lambda t: (names.index(t[0]), t[1])),
+                     method, tol, max_iter, False)
         evaluated = {c.name: c for c in self.members if c.feedthrough}
         edges = {n: [conn.dst.name for conn in connections if conn.delay == 0
                      and conn.src.name == n and conn.dst.name in evaluated]
@@ -104,10 +103,6 @@ class ImplicitLoop(Loop):
                                      variable="coupling", expected="a loop through a "
                                      "component without feedthrough")
         self.evaluated = [evaluated[pt[0]] for pt in parts]
-        self.method, self.tol, self.max_iter, self.record = method, tol, max_iter, False
-        self.solved = self.iterations = self.max_iterations = 0
-        self.max_residual = 0.0
-        self.trace: list = []
 
     def tick(self, k: int, p: int, deliver, step, out, sched: dict, pending: dict) -> None:
         """Solve the loop over the step from tick ``k`` to ``k + p`` and step it on the

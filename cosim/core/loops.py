@@ -144,9 +144,15 @@ class Loop:
         tears = {(conn.src.name, conn.src_port) for conn in connections
                  if conn.delay == 0 and conn.src.name in pos and conn.dst.name in pos
                  and pos[conn.dst.name] <= pos[conn.src.name]}
-        self.tears = sorted(tears, key=lambda t: (pos[t[0]], t[1]))
-        self.tear_names = [f"{n}.{next(c for c in self.members if c.name == n).outputs[i]}"
-                           for n, i in self.tears]
+        self._solver(sorted(tears, key=lambda t: (pos[t[0]], t[1])), method, tol, max_iter,
+                     record)
+
+    def _solver(self, tears, method, tol, max_iter, record) -> None:
+        """The tear variables ``[(member name, output index)]`` and their names, how they
+        are solved, and the counts of a run."""
+        by_name = {c.name: c for c in self.members}
+        self.tears = tears
+        self.tear_names = [f"{n}.{by_name[n].outputs[i]}" for n, i in tears]
         self.method, self.tol, self.max_iter, self.record = method, tol, max_iter, record
         self.solved = 0             # ticks solved at
         self.iterations = 0         # iterations over all of them

@@ -231,11 +231,10 @@ class Run:
                                 for c in comps for e in c.events), key=lambda e: e[1])
         if self.pacer is not None:
             result.metrics["real_time"] = self.pacer.report()
-        report = getattr(self.coupling, "loop_report", lambda: [])()
+        report = self.coupling.loop_report()
         if report:  # the loops solved at every tick (cosim.core.loops, cosim.core.implicit)
             result.metrics["loops"] = report
-            result.loops = {lp.name: lp.trace for lp in getattr(self.coupling, "_loops", ())
-                            if lp.record}
+            result.loops = self.coupling.loop_traces()
         result.manipulations = list(self.applied)
         if error is None and self.ended is not None:  # a normal end, told once
             e = self.ended

@@ -16,7 +16,6 @@ An FMU that asks to end the simulation (FMI 2: Discard with the Terminated statu
 from __future__ import annotations
 
 
-from cosim.core.errors import ConfigurationError
 from cosim.fmi.archive import CS
 from cosim.fmi.instance import FMUInstance
 
@@ -47,26 +46,6 @@ class CoSimulationFMU(FMUInstance):
         """Outputs for the inputs just set, at the start time, without a step (the
         start values the jacobi coupling propagates; FMI allows reading them there)."""
         self._pull_outputs()
-
-    @property
-    def can_save_state(self) -> bool:
-        """Whether the FMU can get and set its state (its modelDescription's
-        ``canGetAndSetFMUstate``)."""
-        return bool(getattr(self.file.md.coSimulation, "canGetAndSetFMUstate", False))
-
-    def save_state(self):
-        """The FMU's state (``fmi2GetFMUstate``, ``fmi3GetFMUState``)."""
-        if not self.can_save_state:
-            raise ConfigurationError(self.name, f"{self.path} cannot get and set its "
-                                     "state", variable="canGetAndSetFMUstate",
-                                     expected="an FMU with canGetAndSetFMUstate")
-        return self._fmu.getFMUState()
-
-    def restore_state(self, state) -> None:
-        self._fmu.setFMUState(state)
-
-    def free_state(self, state) -> None:
-        self._fmu.freeFMUState(state)
 
     def evaluate(self, tick: int) -> None:
         """Outputs for the inputs just set, at the communication point of ``tick``,

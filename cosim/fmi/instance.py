@@ -330,6 +330,29 @@ class FMUInstance(Component):
                                           expected=f"an integer in [{lo}, {hi}]")
                 setter(vrs, values)
 
+    # --- the state, saved and put back (the implicit coupling's rollback)
+    @property
+    def can_save_state(self) -> bool:
+        """Whether the FMU can get and set its state (``canGetAndSetFMUstate`` of the
+        interface it runs through)."""
+        md = self.file.md
+        interface = md.coSimulation if self.kind == CS else md.modelExchange
+        return bool(getattr(interface, "canGetAndSetFMUstate", False))
+
+    def save_state(self):
+        """The FMU's state (``fmi2GetFMUstate``, ``fmi3GetFMUState``)."""
+        if not self.can_save_state:
+            raise ConfigurationError(self.name, f"{self.path} cannot get and set its "
+                                     "state", variable="canGetAndSetFMUstate",
+                                     expected="an FMU with canGetAndSetFMUstate")
+        return self._fmu.getFMUState()
+
+    def restore_state(self, state) -> None:
+        self._fmu.setFMUState(state)
+
+    def free_state(self, state) -> None:
+        self._fmu.freeFMUState(state)
+
     def _pull_outputs(self) -> None:
         if self._n_out:
             self._c_get(*self._get_args)

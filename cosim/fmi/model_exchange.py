@@ -33,7 +33,7 @@ from ctypes import c_double
 
 import numpy as np
 
-from cosim.core.errors import ConfigurationError, SimulationError
+from cosim.core.errors import SimulationError
 from cosim.fmi.archive import ME
 from cosim.fmi.instance import FMUInstance
 
@@ -89,31 +89,22 @@ class ModelExchangeFMU(FMUInstance):
         self._pull_outputs()
 
     # --- the implicit coupling's rollback (cosim.core.implicit)
-    @property
-    def can_save_state(self) -> bool:
-        """Whether the FMU can get and set its state (``canGetAndSetFMUstate``)."""
-        return bool(getattr(self.file.md.modelExchange, "canGetAndSetFMUstate", False))
-
     def save_state(self):
         """The FMU's state and this integrator's (states, next time event, indicators,
         the events recorded so far)."""
-        if not self.can_save_state:
-            raise ConfigurationError(self.name, f"{self.path} cannot get and set its "
-                                     "state", variable="canGetAndSetFMUstate",
-                                     expected="an FMU with canGetAndSetFMUstate")
         z = None if self._z is None else self._z.copy()
-        return (self._fmu.getFMUState(), np.array(self._x), self._t_event, z,
+        return (super().save_state(), np.array(self._x), self._t_event, z,
                 len(self.events), self._last_event, self._h_try)
 
     def restore_state(self, state) -> None:
         fmu_state, x, t_event, z, n_events, last, h_try = state
-        self._fmu.setFMUState(fmu_state)
+        super().restore_state(fmu_state)
         self._x, self._t_event, self._last_event, self._h_try = x.copy(), t_event, last, h_try
         self._z = None if z is None else z.copy()
         del self.events[n_events:]
 
     def free_state(self, state) -> None:
-        self._fmu.freeFMUState(state[0])
+        super().free_state(state[0])
 
     # --- the strong coupling's ODE hooks (cosim.core.strong): the FMU as one part of
     # --- a system integrated as one ODE

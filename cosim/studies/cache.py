@@ -20,7 +20,6 @@ import functools
 import hashlib
 import os
 import pickle
-import sys
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,8 +29,6 @@ __all__ = ["default_dir", "code_digest", "job_key", "kept", "Cached"]
 
 #: the source files whose change changes a run
 _SOURCES = (".py", ".c", ".h", ".json")
-#: the libraries whose version changes a run
-_LIBRARIES = ("numpy", "scipy", "fmpy", "exudyn", "control")
 #: failures that depend on the machine, not on the run: never kept
 _MACHINE = ("no answer from", "process died", "died on", "interrupted by the user")
 
@@ -55,14 +52,11 @@ def default_dir() -> str:
 @functools.lru_cache(maxsize=1)
 def code_digest() -> str:
     """sha256 of the package's source files (by path and content, in sorted order) and
-    of the Python and library versions."""
+    of the versions a summary's provenance records (Python's and the libraries')."""
     import cosim
+    from cosim.core.artifacts import versions
     root = os.path.dirname(os.path.abspath(cosim.__file__))
-    h = hashlib.sha256(sys.version.encode())
-    for lib in _LIBRARIES:
-        mod = sys.modules.get(lib)
-        h.update(f"{lib}={getattr(mod, '__version__', None) if mod else _version(lib)}"
-                 .encode())
+    h = hashlib.sha256(repr(sorted(versions().items())).encode())
     files = []
     for d, dirs, names in os.walk(root, followlinks=True):
         dirs[:] = sorted(x for x in dirs if x != "__pycache__")
@@ -72,14 +66,6 @@ def code_digest() -> str:
         with open(f, "rb") as fh:
             h.update(fh.read())
     return h.hexdigest()
-
-
-def _version(lib: str):
-    from importlib import metadata
-    try:
-        return metadata.version(lib)
-    except metadata.PackageNotFoundError:
-        return None
 
 
 def _feed(h, value) -> None:

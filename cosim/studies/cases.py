@@ -80,6 +80,11 @@ class Case:
         """Whether the record holds more than ``n`` rows."""
         return self.data is not None and len(self.data["time"]) > n
 
+    def ran(self) -> bool:
+        """Whether the run got past its first tick and did not fail (a run whose
+        contact assumption broke, or whose ball left the plate, ran)."""
+        return self.has_rows(1) and self.status != "failed"
+
 
 def _scenario(scenario, stop_time: float | None):
     scn = SCENARIOS[scenario] if isinstance(scenario, str) else scenario

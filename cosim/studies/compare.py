@@ -479,7 +479,7 @@ def _motion(data: dict, scn) -> dict:
 
 
 def _ran(case) -> bool:
-    return case is not None and case.has_rows(1) and case.status != "failed"
+    return case is not None and case.ran()
 
 
 def scenario_block(scn, ref: str, ms: list, phys: str | None, out_a: dict,

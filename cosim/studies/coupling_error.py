@@ -31,7 +31,6 @@ def coupling_runs(scn, out_a: dict):
     s, twin = scn.name, coupling_twin(scn)
     at_h = out_a.get((s, COUPLING_H)) or out_a.get((s, twin))
     at_2h = out_a.get((s, COUPLING_2H))
-    ran = [c is not None and c.has_rows(1) and c.status != "failed" for c in (at_h, at_2h)]
-    if not all(ran):
+    if not all(c is not None and c.ran() for c in (at_h, at_2h)):
         return None
     return at_h.data, at_2h.data

@@ -105,9 +105,8 @@ def coupling_uncertainty(at_h: dict, at_2h: dict, window_s) -> float:
     from the same run at 2h (``at_2h``, whose ticks are every other one of h):
     their largest distance at the common ticks / (2^p - 1), p :data:`COUPLING_ORDER`."""
     coarse = {k: np.asarray(v)[::2] for k, v in at_h.items()}
-    dev = distance(coarse, at_2h)
-    k = int(np.searchsorted(coarse["time"][:len(dev)], window_s[1], side="right"))
-    return float(dev[:max(1, k)].max()) / (2.0 ** COUPLING_ORDER - 1.0)
+    # the error of the 2h run is difference / (1 - 2^-p); the h run's is 2^p times less
+    return uncertainty(coarse, at_2h, window_s, COUPLING_ORDER) * 2.0 ** -COUPLING_ORDER
 
 
 def is_resolved(max_dev_m: float, uncertainty_m: float | None,

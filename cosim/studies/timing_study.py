@@ -25,7 +25,6 @@ expectation marked).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -34,6 +33,7 @@ import numpy as np
 
 from cosim.core.artifacts import Outcome
 from cosim.core.errors import ConfigurationError
+from cosim.core.ticks import to_ticks
 from cosim.core.timing import Timing
 from cosim.studies.scenarios import SCENARIOS, Scenario
 
@@ -128,8 +128,9 @@ def linear_loop(scn: Scenario, plant: str, servo: bool, component: str | None,
     if float(st.get("g", G)) != G:
         return "not computed: a gravity other than the design's"
     ball = Ball.from_settings(st, RENTSCH_BALL)
-    period = round(scn.controller_period / 1e-3)
-    t0 = round(ref["t0"] / 1e-3)
+    h = 1e-3  # the base step systems.build runs a scenario at
+    period = to_ticks("controller", "period", scn.controller_period, h, allow_zero=False)
+    t0 = round(ref["t0"] / h)
     if t0 % period:
         return "not computed: a reference step off the controller's sample ticks"
     ctrl = controller_factory(scn.controller, (0.0, 0.0))(ball, scn.controller_period)
@@ -148,7 +149,7 @@ def linear_loop(scn: Scenario, plant: str, servo: bool, component: str | None,
     reference = {"G": Gf, "S": S, "r0": [ref["u_from"] if t0 > 0 else ref["u_to"],
                                          ref["v_from"] if t0 > 0 else ref["v_to"]],
                  "steps": [(t0, [ref["u_to"], ref["v_to"]])] if t0 > 0 else []}
-    return {"A": A, "B": B, "K": K, "h": 1e-3, "period": period, "x0": x0,
+    return {"A": A, "B": B, "K": K, "h": h, "period": period, "x0": x0,
             "stop": scn.stop_time, "reference": reference}
 
 
