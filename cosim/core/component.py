@@ -39,6 +39,10 @@ Optional hooks, declared on :class:`Component` with defaults that do nothing:
     events                   what happened during the run: (time, what, ...) tuples
     clock                    how the run reckons a step's time (None: t0 + tick * h;
                              a component that passes time on, an FMU, uses it)
+    native() -> Native,      its step as the native tick loop makes it (an FMU's C
+    native_outputs(y),       functions, :mod:`cosim.core.native`); None where it has
+    native_failed(...)       none. The outputs read there handed back, and the error
+                             of a call that failed there raised as its own step would
 
 A hook is there when a subclass overrides it (:func:`overrides`); the master asks
 nothing else of a component.
@@ -46,11 +50,12 @@ nothing else of a component.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Sequence
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["Component", "partly_feedthrough", "overrides"]
+__all__ = ["Component", "Native", "NativeGroup", "partly_feedthrough", "overrides"]
 
 
 def partly_feedthrough(component) -> bool:
@@ -64,6 +69,42 @@ def overrides(component, hook: str) -> bool:
     """Whether ``component``'s class overrides the optional ``hook`` of
     :class:`Component` (``settle``, ``evaluate``, ``save_state``, ``set_parameter``)."""
     return getattr(type(component), hook) is not getattr(Component, hook)
+
+
+@dataclass(frozen=True)
+class NativeGroup:
+    """Ports moved in one C call (:mod:`cosim.core.native`): ``kind`` "Real", "Integer"
+    or "Boolean", the call's ``function`` name and ``address``, its value references
+    ``vr`` (a ctypes array) and their counts of references and of values, the port of
+    each entry, for outputs each entry's position among the values (None: its own),
+    and for integer inputs the range the type holds."""
+
+    kind: str
+    function: str
+    address: int
+    vr: object
+    nvr: int
+    nv: int
+    ports: list
+    pos: list | None = None
+    lo: float = 0.0
+    hi: float = 0.0
+
+
+@dataclass(frozen=True)
+class Native:
+    """A component's step in C (:mod:`cosim.core.native`): a Co-Simulation FMU's
+    instance, the address of its ``DoStep``, its input and output groups in the order
+    its own step calls them (:class:`NativeGroup`), and for FMI 3 the
+    ``terminateSimulation`` flag the step writes (a ctypes ``c_bool`` the component
+    reads when told the step asked to end)."""
+
+    fmi: int
+    instance: int
+    step: int
+    inputs: list
+    outputs: list
+    terminate: object = None
 
 
 class Component:
@@ -121,6 +162,19 @@ class Component:
         """Change the setting ``name`` during a run."""
         raise ConfigurationError(self.name, f"cannot set '{name}' during a run",
                                  variable=name, expected="a component with set_parameter")
+
+    def native(self) -> Native | None:
+        """The component's step in C, or None (the default): stepped by Python."""
+        return None
+
+    def native_outputs(self, y: list) -> None:
+        """The outputs the native loop read (what ``get_outputs`` returns next)."""
+
+    def native_failed(self, event: str, function: str, status: int, tick: int,
+                      n: int) -> None:
+        """Raise what the component's own ``set_inputs`` (``event`` "set") or
+        ``do_step`` ("get", "step", "terminate") raises where its call ``function``
+        returned ``status`` in the native loop."""
 
     # convenience, not used in the step loop
     def get(self, name: str) -> float:

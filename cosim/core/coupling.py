@@ -126,10 +126,14 @@ class FixedStep(Coupling):
         Iterations before a loop is said not to converge.
     record_loops : bool
         Keep each loop's iterations and residual at every tick (``result.loops``).
+    native : bool
+        Step the stretches where only components with a step in C are due in C
+        (:mod:`cosim.core.native`, the same bits); False: every tick in Python.
     """
 
     def __init__(self, loops: str | None = None, loop_tol: float = 1e-12,
-                 loop_max_iter: int = 100, record_loops: bool = False):
+                 loop_max_iter: int = 100, record_loops: bool = False, *,
+                 native: bool = True):
         from cosim.core.loops import LOOP_METHODS
         if loops is not None and loops not in LOOP_METHODS:
             raise ConfigurationError("master", f"loops={loops!r}", variable="loops",
@@ -142,6 +146,7 @@ class FixedStep(Coupling):
                                      variable="loop_max_iter", expected="a positive integer")
         self.loops, self.loop_tol = loops, float(loop_tol)
         self.loop_max_iter, self.record_loops = int(loop_max_iter), bool(record_loops)
+        self.native = bool(native)
         self._loops: list = []
 
     def __repr__(self) -> str:
@@ -286,8 +291,17 @@ class FixedStep(Coupling):
         # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
         # and published at tick k + p, so a zero-delay reader never sees them early.
         pending: dict[str, list] = {}
-        k = 0
+        native = self._native(run, ft_sched, pl_sched_own, observers, conns_out, step, stop,
+                              pending) if not (implicit or strong or timed) else None
+        k = native_at = 0
         while True:
+            if native is not None and k >= native_at:  # ticks without Python, in C
+                end = native.until(k)
+                if end > k:
+                    k = run.tick = native.stretch(k, end)
+                    if progress is not None:
+                        progress(k, n_end)
+                native_at = k + 1
             if pending:
                 for c, p, name, _, _, _, _ in pl_sched:
                     if k % p == 0 and name in pending:
@@ -334,6 +348,14 @@ class FixedStep(Coupling):
             run.tick = k
             if progress is not None and k % 100 == 0:
                 progress(k, n_end)
+
+    def _native(self, run, ft_sched, pl_sched, observers, conns_out, step, stop, pending):
+        """The native loop of this run (:class:`cosim.core.native.NativeLoop`), or None."""
+        if not self.native:
+            return None
+        from cosim.core.native import NativeLoop
+        return NativeLoop.plan(run, ft_sched, pl_sched, observers, conns_out, step, stop,
+                               pending)
 
     def _groups(self, run, ft_sched, pl_sched):
         """``(ft_sched, pl_sched, implicit, strong)``: the schedules with each algebraic

@@ -8,6 +8,7 @@ start of ``tick``, before any component samples, the master calls
 
 from __future__ import annotations
 
+import bisect
 import math
 
 from cosim.core.errors import ConfigurationError
@@ -39,6 +40,12 @@ class Schedule:
                                          + ", ".join(master.components))
             by_tick.setdefault(tick, []).append((str(target), value))
         self._by_tick = by_tick
+        self._ticks = sorted(by_tick)
 
     def due(self, tick: int):
         return self._by_tick.get(tick, ())
+
+    def next_due(self, tick: int) -> float:
+        """The first tick from ``tick`` with a manipulation (inf: none left)."""
+        i = bisect.bisect_left(self._ticks, tick)
+        return self._ticks[i] if i < len(self._ticks) else math.inf

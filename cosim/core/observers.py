@@ -161,6 +161,27 @@ class Recorder:
                 return conn.src.name, conn.src_port
         return None
 
+    def columns(self, master) -> list[tuple[str, str, int]]:
+        """Where each column is read, as ``("out" | "in", component, index)`` of the
+        tables of ``master`` (the run :meth:`start` was given)."""
+        return [("out" if table is master.output_values else "in", name, i)
+                for table, name, i in self._get]
+
+    def add_rows(self, ticks: np.ndarray, block: np.ndarray) -> None:
+        """Rows recorded elsewhere (the native tick loop), after the rows so far:
+        ``ticks`` ascending multiples of the decimation, ``block`` a row each."""
+        self._flush()
+        n = len(ticks)
+        with _held_interrupt():
+            if self._file is not None:
+                self._file.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
+                self._ticks = self._data = None
+            else:
+                self._data[self._base:self._base + n] = block
+                self._ticks[self._base:self._base + n] = ticks
+            self._base += n
+            self.rows += n
+
     def observe(self, tick: int) -> None:
         if tick % self.decimation:
             return

@@ -73,6 +73,13 @@ class Run:
         # process's start, is not stepping); a run that fails in set-up has none
         self._t_loop: float | None = None
         self._declared: list = []
+        #: whether stretches may run in C (:mod:`cosim.core.native`): a run to its stop
+        #: time may, a held one (:meth:`steps`) yields every tick to its holder
+        self.native = False
+        #: the manipulations the run applies (None: not known to the coupling)
+        self.manipulators_due: list | None = None
+        #: the ticks stepped in C
+        self.native_ticks = 0
 
     # --- the parts of a run, in order -----------------------------------------------
     def _assign(self, comps) -> None:
@@ -177,6 +184,7 @@ class Run:
             elif progress is False:
                 progress = None
             order = self._prepare(comps, n_end)
+            self.native, self.manipulators_due = True, manips
             self._t_loop = _time.perf_counter()
             self._loop(order, n_end, observers, manips, progress)
         except RunEnded as exc:  # an observer ended the run (the live view's stop)
@@ -231,6 +239,8 @@ class Run:
                                 for c in comps for e in c.events), key=lambda e: e[1])
         if self.pacer is not None:
             result.metrics["real_time"] = self.pacer.report()
+        if self.native_ticks:
+            result.metrics["native_ticks"] = self.native_ticks
         report = self.coupling.loop_report()
         if report:  # the loops solved at every tick (cosim.core.loops, cosim.core.implicit)
             result.metrics["loops"] = report

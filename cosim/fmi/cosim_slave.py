@@ -72,7 +72,67 @@ class CoSimulationFMU(FMUInstance):
         if not self.feedthrough:
             self._pull_outputs()
 
+    # --- the native tick loop (cosim.core.native) -----------------------------------
+    def native(self):
+        """The step in C: this instance and the functions fmpy loaded, its ports in
+        the groups its own step moves them in (FMI 3: Float64 ports only), where fmpy
+        logs no calls and the class steps as this one."""
+        cls = type(self)
+        v = self.file.standard.version[0]
+        if (self._fmu is None or self._fmu.fmiCallLogger is not None
+                or (v == "3" and (self._in_other or self._out_other))
+                or any(getattr(cls, m) is not getattr(CoSimulationFMU, m)
+                       for m in ("do_step", "set_inputs", "get_outputs"))):
+            return None
+        import ctypes
+        from cosim.core.component import Native, NativeGroup
+        dll = self._fmu.dll
+        vt = type(self._vr_in)._type_
+
+        def group(kind, io, vr, nvr, nv, ports, pos=None, lo=0.0, hi=0.0):
+            t = "Float64" if kind == "Real" and v == "3" else kind
+            name = f"fmi{v}{io}{t}"
+            return NativeGroup(kind, name, ctypes.cast(getattr(dll, name),
+                                                       ctypes.c_void_p).value,
+                               vr, nvr, nv, list(ports), pos, lo, hi)
+        ins, outs = [], []
+        if self._n_in:
+            ins.append(group("Real", "Set", self._vr_in, self._n_in, len(self._buf_in),
+                             self._in_real))
+        for _, vrs, idx, t in self._in_other:  # FMI 2: Integer (and Enumeration), Boolean
+            lo, hi = self._int_range.get(t, (0, 0))
+            ins.append(group(t, "Set", (vt * len(vrs))(*vrs), len(vrs), len(vrs), idx,
+                             lo=float(lo), hi=float(hi)))
+        if self._n_out:
+            outs.append(group("Real", "Get", self._vr_out, self._n_out, len(self._buf_out),
+                              self._out_real, self._out_where))
+        for _, vrs, pos, idx, nv in self._out_other:
+            outs.append(group(_type_of(self, idx[0]), "Get", (vt * len(vrs))(*vrs),
+                              len(vrs), nv, idx, pos))
+        step = ctypes.cast(getattr(dll, f"fmi{v}DoStep"), ctypes.c_void_p).value
+        return Native(fmi=int(v), instance=self._fmu.component, step=step, inputs=ins,
+                      outputs=outs, terminate=self._terminate)
+
+    def native_outputs(self, y: list) -> None:
+        self._y = y
+
+    def native_failed(self, event: str, function: str, status: int, tick: int,
+                      n: int) -> None:
+        if event == "terminate":  # the step went well and asked to end the simulation
+            self._ended(self.t0 + (tick + n) * self.h)
+        if event == "step":
+            function = f"fmi{self.file.standard.version[0]}DoStep"
+        exc = self._call_error(function=function, status=status)
+        if event == "step":
+            self._refused(exc, tick, n)
+        raise exc
+
     def _refused(self, exc, tick: int, n: int):
         if self.file.standard.ended_after_refusal(self._fmu, exc, self._terminate):
             self._ended(self.t0 + (tick + n) * self.h)
         self._step_failed(exc, self.t0 + tick * self.h)
+
+
+def _type_of(fmu: CoSimulationFMU, port: int) -> str:
+    """The FMI 2 type an output port is read as (Integer for an Enumeration)."""
+    return fmu.file.standard.port_type(fmu.ports.out_vars[port])

@@ -22,7 +22,6 @@ from __future__ import annotations
 __all__ = ["BLOCKS", "build", "build_all", "BuiltFMU", "source_dir", "default_out_dir",
            "compiler", "MODELS", "VERSIONS", "KINDS"]
 
-import contextlib
 import functools
 import hashlib
 import json
@@ -37,6 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
+from cosim.core.cbuild import compiler, compiler_id as _compiler_id, lock as _lock
 from cosim.core.errors import ConfigurationError
 
 #: the analytic plants (cosim/models) in C: each the twin of its Python form
@@ -436,26 +436,6 @@ def _wrapper(version: str) -> str:
     return "fmi2Functions.c" if version == "2.0" else "fmi3Functions.c"
 
 
-def compiler() -> str:
-    cc = os.environ.get("CC")
-    cands = [cc] if cc else ["cc", "gcc", "clang"]
-    for c in cands:
-        path = shutil.which(c)
-        if path:
-            return path
-    raise ConfigurationError("fmu-build", "no C compiler found", variable="CC",
-                             expected="cc or gcc on PATH, or $CC naming one")
-
-
-@functools.lru_cache(maxsize=None)
-def _compiler_id(cc: str) -> str:
-    try:
-        r = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
-        return r.stdout.splitlines()[0] if r.stdout else cc
-    except (OSError, subprocess.SubprocessError):
-        return cc
-
-
 CFLAGS = ["-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-fvisibility=hidden",
           "-Wall", "-Wextra", "-Wno-unused-parameter"]
 
@@ -479,18 +459,6 @@ def source_hash(model: str, version: str, src: Path | None = None, cc: str | Non
 
 def _fmu_path(out_dir: Path, model: str, version: str, spec: dict) -> Path:
     return out_dir / f"fmi{version[0]}" / f"{spec['model_identifier']}.fmu"
-
-
-@contextlib.contextmanager
-def _lock(out_dir: Path):
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with open(out_dir / ".build.lock", "w") as fh:
-        try:
-            import fcntl
-            fcntl.flock(fh, fcntl.LOCK_EX)
-        except ImportError:  # not POSIX: no lock
-            pass
-        yield
 
 
 def _build_one(model: str, version: str, out_dir: Path, src: Path, cc: str, digest: str) -> Path:

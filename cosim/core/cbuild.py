@@ -1,0 +1,93 @@
+"""C built on first use: the system compiler, a cache folder, a lock.
+
+The FMUs of ``cosim.models.fmu.build`` and the native tick loop
+(:mod:`cosim.core.native`) are compiled by the system C compiler (``$CC``, else ``cc``,
+``gcc`` or ``clang``) when first needed, into a cache keyed by the hash of what they are
+made from, under a lock so that parallel workers build once.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from cosim.core.errors import ConfigurationError
+
+__all__ = ["compiler", "compiler_id", "lock", "shared_library", "SHARED_EXTENSION"]
+
+#: the extension of a shared library on this platform
+SHARED_EXTENSION = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+
+
+def compiler() -> str:
+    """The C compiler: ``$CC``, else the first of cc, gcc and clang on PATH."""
+    cc = os.environ.get("CC")
+    cands = [cc] if cc else ["cc", "gcc", "clang"]
+    for c in cands:
+        path = shutil.which(c)
+        if path:
+            return path
+    raise ConfigurationError("fmu-build", "no C compiler found", variable="CC",
+                             expected="cc or gcc on PATH, or $CC naming one")
+
+
+@functools.lru_cache(maxsize=None)
+def compiler_id(cc: str) -> str:
+    """The first line of the compiler's ``--version`` (part of every build's hash)."""
+    try:
+        r = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=30)
+        return r.stdout.splitlines()[0] if r.stdout else cc
+    except (OSError, subprocess.SubprocessError):
+        return cc
+
+
+@contextlib.contextmanager
+def lock(out_dir: Path):
+    """An exclusive lock on ``out_dir`` (made if missing) over a block."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with open(out_dir / ".build.lock", "w") as fh:
+        try:
+            import fcntl
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        except ImportError:  # not POSIX: no lock
+            pass
+        yield
+
+
+def shared_library(name: str, sources: list[Path], out_dir: Path, flags: list[str]) -> Path:
+    """``out_dir/name-HASH.so`` compiled from ``sources`` with ``flags`` (reused while the
+    sources, the flags and the compiler are the same); ConfigurationError if it does not
+    compile."""
+    cc = compiler()
+    h = hashlib.sha256()
+    for f in sources:
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    h.update((compiler_id(cc) + "\0" + " ".join(flags)).encode())
+    target = out_dir / f"{name}-{h.hexdigest()[:16]}{SHARED_EXTENSION}"
+    if target.is_file():
+        return target
+    with lock(out_dir):
+        if target.is_file():  # another process built it meanwhile
+            return target
+        fd, part = tempfile.mkstemp(dir=out_dir, prefix=f".{name}-", suffix=SHARED_EXTENSION)
+        os.close(fd)
+        try:
+            r = subprocess.run([cc, *flags, *map(str, sources), "-o", part, "-lm"],
+                               capture_output=True, text=True)
+            if r.returncode != 0:
+                first = next((ln for ln in r.stderr.splitlines() if "error" in ln),
+                             r.stderr.strip())
+                raise ConfigurationError(name, f"compiling {name} failed: {first}",
+                                         variable=name, expected="sources that compile")
+            os.replace(part, target)
+        finally:
+            if os.path.exists(part):
+                os.unlink(part)
+    return target

@@ -1,0 +1,228 @@
+"""The native tick loop (cosim/core/native.py, native_loop.c) against the Python loop.
+
+Every case runs twice, ``FixedStep(native=True)`` and ``native=False``, and the records
+must be the same bits: values, ticks, status, the error's text. ``native_ticks`` says
+how many ticks C stepped, so that a case which silently fell back to Python fails.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from cosim.blocks.sources import Signal
+from cosim.core.component import Component
+from cosim.core.connection import GaussianNoise, Linear
+from cosim.core.coupling import Feedthrough, Jacobi
+from cosim.core.errors import CosimError, SimulationError
+from cosim.core.master import Master
+from cosim.core.native import library
+from cosim.fmi import fmu
+from cosim.models.fmu.build import build
+from fault_fmus.builder import VARIABLES, compile_probe, model_description, probe_fmu
+from helpers import REFERENCE_FMUS
+
+H = 1e-3
+pytestmark = pytest.mark.skipif(library() is None, reason="no C compiler for the loop")
+
+
+def signals(m):
+    """Every output and input of every component."""
+    return [f"{n}.{p}" for n, c in m.components.items() for p in c.outputs + c.inputs]
+
+
+def both(make, T, **run):
+    """The results of ``make(native)`` run natively and in Python (an error's result)."""
+    out = []
+    for native in (True, False):
+        m = make(native)
+        try:
+            r = m.run(T, record=signals(m), **run)
+        except CosimError as exc:
+            r = exc.result
+            r.error_text = str(exc)
+        out.append(r)
+    return out
+
+
+def assert_same_bits(a, b):
+    assert a.signals == b.signals
+    assert np.array_equal(a.ticks, b.ticks)
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s], equal_nan=True), s
+    assert (a.status, a.t_end) == (b.status, b.t_end)
+    assert getattr(a, "error_text", None) == getattr(b, "error_text", None)
+    assert "native_ticks" not in b.metrics
+
+
+def reference_pair(version, coupling):
+    """Dahlquist -> gain and offset -> Feedthrough (its Integer and Boolean ports too)."""
+    def make(native):
+        m = Master(h=H, coupling=coupling(native=native))
+        m.add(fmu(REFERENCE_FMUS / version / "Dahlquist.fmu", name="d", isolate=False))
+        m.add(fmu(REFERENCE_FMUS / version / "Feedthrough.fmu", name="f", isolate=False))
+        m.connect("d.x", "f.Float64_continuous_input", modifiers=[Linear(2.0, 0.5)])
+        if version == "2":
+            m.connect("d.x", "f.Int32_input", modifiers=[Linear(10.0, 0.0)])
+            m.connect("d.x", "f.Boolean_input", modifiers=[Linear(1.0, -0.5)])
+        return m
+    return make
+
+
+@pytest.mark.parametrize("coupling", [Feedthrough, Jacobi])
+@pytest.mark.parametrize("t0, every", [(0.0, 1), (0.25, 7)])
+def test_reference_fmus_fmi2(coupling, t0, every):
+    """Every tick but the last in C (the last ends the run in Python), the same bits,
+    from a start time off zero and with a decimated record too."""
+    a, b = both(reference_pair("2", coupling), t0 + 2.0, start_time=t0, every=every)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] == 2000
+    # the Integer input went through as round(10 x + 0), the Boolean as x - 0.5 != 0
+    # (the Feedthrough FMU's outputs are its inputs: at once, or a step later by jacobi)
+    lag = 0 if coupling is Feedthrough else 1
+    if every > 1:
+        return
+    n = len(a.ticks) - lag
+    assert np.array_equal(a["f.Int32_output"][lag:], np.round(a["f.Int32_input"])[:n])
+    assert np.array_equal(a["f.Boolean_output"][lag:], (a["f.Boolean_input"] != 0)[:n])
+
+
+@pytest.mark.parametrize("version", ["2.0", "3.0"])
+def test_own_plants_coupled_through_gains(version):
+    """The project's reduced and linear FMUs tilting each other (bench_ssp's system),
+    FMI 2.0 and 3.0, under jacobi: libcosim's nanosecond time arithmetic in C."""
+    def make(native):
+        m = Master(h=H, coupling=Jacobi(native=native))
+        for name in ("reduced", "linear"):
+            m.add(fmu(build(name, version).path, name=name, isolate=False))
+        for a, b in (("reduced", "linear"), ("linear", "reduced")):
+            m.connect(f"{a}.u", f"{b}.beta", modifiers=[Linear(0.05, 0.001)])
+            m.connect(f"{a}.u_dot", f"{b}.beta_dot", modifiers=[Linear(0.05, 0.001)])
+        return m
+    a, b = both(make, 2.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] == 2000
+    assert np.ptp(a["reduced.u"]) > 1e-4  # something moved
+
+
+def test_python_component_and_rates():
+    """A Python source every 10 ticks, an FMU plant every tick, an FMU every 5: Python
+    at the source's ticks only, C between, the same bits."""
+    def make(native):
+        m = Master(h=H, coupling=Feedthrough(native=native))
+        m.add(Signal("src", {"beta": lambda t: 0.01 * np.sin(3 * t),
+                             "beta_dot": lambda t: 0.03 * np.cos(3 * t)}), period=0.01)
+        m.add(fmu(build("reduced", "2.0").path, name="plant", isolate=False))
+        m.add(fmu(build("linear", "3.0").path, name="slow", isolate=False), period=0.005)
+        for p in ("beta", "beta_dot"):
+            m.connect(f"src.{p}", f"plant.{p}")
+        m.connect("plant.u", "slow.beta", modifiers=[Linear(0.5, 0.0)])
+        return m
+    a, b = both(make, 1.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] == 1000 - 100  # all but the source's 101 ticks, + 1
+    assert np.ptp(a["slow.u"]) > 0
+
+
+class Offset(Component):
+    """A Python block every 100 ticks: its input plus an offset one can manipulate."""
+
+    inputs, outputs, feedthrough = ("x",), ("y",), True
+
+    def __init__(self):
+        self.name, self.b, self.x = "offset", 0.0, 0.0
+
+    def set_inputs(self, values):
+        self.x = values[0]
+
+    def do_step(self, tick, n):
+        self.y = self.x + self.b
+
+    def get_outputs(self):
+        return [getattr(self, "y", 0.0)]
+
+    def set_parameter(self, name, value):
+        self.b = value
+
+
+def test_manipulations_enter_python_at_their_ticks():
+    def make(native):
+        m = reference_pair("2", Feedthrough)(native)
+        m.add(Offset(), period=0.1)
+        m.connect("d.x", "offset.x")
+        m.connect("offset.y", "f.Float64_discrete_input")
+        return m
+    manips = [(333, "offset.b", -2.0), (1234, "offset.b", -0.5)]
+    a, b = both(make, 2.0, manipulations=manips)
+    assert_same_bits(a, b)
+    # Python at the 21 ticks of the block, the 2 manipulations'; the rest in C
+    assert a.metrics["native_ticks"] == 2001 - 21 - 2
+    assert a.manipulations == b.manipulations == manips
+    assert a["f.Float64_discrete_output"][400] == a["d.x"][400] - 2.0
+
+
+def test_other_observers_and_the_switch_keep_python(monkeypatch):
+    make = reference_pair("2", Feedthrough)
+    m = make(True)
+    m.observe(type("Every", (), {"start": lambda s, r, n: None,
+                                 "observe": lambda s, k: None,
+                                 "finish": lambda s, k: None})())
+    assert "native_ticks" not in m.run(0.1, record=["d.x"]).metrics
+    monkeypatch.setenv("COSIM_NATIVE", "0")
+    assert "native_ticks" not in make(True).run(0.1, record=["d.x"]).metrics
+
+
+def test_noise_makes_its_target_python():
+    """A connection with noise is Python's; the rest stays in C where it can."""
+    def make(native):
+        m = reference_pair("2", Feedthrough)(native)
+        m.connections[0].modifiers.append(GaussianNoise(0.1))
+        return m
+    a, b = both(make, 0.5)
+    assert_same_bits(a, b)
+    assert "native_ticks" not in a.metrics  # the Feedthrough steps every tick in Python
+
+
+@pytest.fixture(scope="module")
+def probe_lib(tmp_path_factory):
+    return compile_probe(tmp_path_factory.mktemp("probe"))
+
+
+REAL_ONLY = [v for v in VARIABLES if v[1] == "Real"]
+
+
+@pytest.mark.parametrize("fault", ["discard_step 0.5", "terminate_step 0.5",
+                                   "error_step 0.25", "overflow 0.3", "warn_step 0.1"])
+def test_faults_end_the_run_as_in_python(fault, probe_lib, tmp_path):
+    """A refused step, an FMU ending the simulation, an output that is not finite, a
+    warning: raised or carried on at the same tick with the same text and rows."""
+    path = probe_fmu(tmp_path / "probe.fmu", probe_lib, fault,
+                     model_description(REAL_ONLY))
+
+    def make(native):
+        m = Master(h=H, coupling=Feedthrough(native=native))
+        m.add(fmu(path, name="probe", settings={"x": 0.7}, isolate=False))
+        m.add(fmu(REFERENCE_FMUS / "2" / "Dahlquist.fmu", name="d", isolate=False))
+        return m
+    a, b = both(make, 1.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] > 0
+    if fault.startswith(("discard", "error")):
+        assert a.status == "failed"
+        assert "returned" in a.error_text and "probe" in a.error_text
+    if fault.startswith("overflow"):
+        with pytest.raises(SimulationError, match=r"'probe', variable 'y', t=0.301 s: output is not finite"):
+            make(True).run(1.0)
+    if fault.startswith("terminate"):
+        assert a.status != "failed" and a.t_end == pytest.approx(0.5, abs=2 * H)
+
+
+def test_an_integer_input_out_of_its_range():
+    """Python's own conversion says so, natively too."""
+    def make(native):
+        m = reference_pair("2", Feedthrough)(native)
+        m.connections[1].modifiers[0] = Linear(1e10, 0.0)
+        return m
+    a, b = both(make, 0.5)
+    assert_same_bits(a, b)
+    assert "does not fit Integer" in a.error_text
