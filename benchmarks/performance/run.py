@@ -175,6 +175,9 @@ def main(argv=None):
                     "the median of the pairs' ratios counts (default 5)")
     ap.add_argument("--quick", action="store_true",
                     help="skip the compare-models / validity-map wall times")
+    ap.add_argument("--closed-loop", action="store_true",
+                    help="parts 1 and 2 only (the closed loop against the bare fmpy loop "
+                    "and libcosim)")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)
     T, n = args.seconds, round(args.seconds / H)
@@ -205,7 +208,7 @@ def main(argv=None):
     print(f"1. closed loop lqr-step on fmu:reduced, {T:g} s at 1 ms")
     c = res["closed_loop"]
     print(f"   master/bare {c['master_over_bare']:.2f} (median of {args.repeat} pairs of runs; "
-          f"target <= 1.3); fastest runs: bare fmpy loop {c['bare_fmpy_us_per_step']:.1f} "
+          f"target <= 0.5, issue 31); fastest runs: bare fmpy loop {c['bare_fmpy_us_per_step']:.1f} "
           f"us/step, master {c['master_us_per_step']:.1f} us/step")
     if t_lc is not None:
         print(f"2. libcosim with the same Python controller and servo "
@@ -213,6 +216,9 @@ def main(argv=None):
               f"{c['master_over_libcosim']:.2f} (target <= 1)")
     else:
         print(f"2. libcosim: skipped ({why})")
+    if args.closed_loop:
+        _write(args.out, res)
+        return res
 
     rtf = {}
     for name, entry in REGISTRY.items():
@@ -271,8 +277,12 @@ def main(argv=None):
     res["profile"] = prof
     print("5. profile of the closed loop (cProfile, by own time)")
     print("\n".join("   " + line for line in prof.splitlines()[:30]))
-    os.makedirs(args.out, exist_ok=True)
-    with open(os.path.join(args.out, "performance.json"), "w") as fh:
+    _write(args.out, res)
+
+
+def _write(folder: str, res: dict) -> None:
+    os.makedirs(folder, exist_ok=True)
+    with open(os.path.join(folder, "performance.json"), "w") as fh:
         json.dump(res, fh, indent=2)
 
 

@@ -291,8 +291,9 @@ class FixedStep(Coupling):
         # A plant's step from t_k computes its outputs at t_{k+p}: they are held back
         # and published at tick k + p, so a zero-delay reader never sees them early.
         pending: dict[str, list] = {}
-        native = self._native(run, ft_sched, pl_sched_own, observers, conns_out, step, stop,
-                              pending) if not (implicit or strong or timed) else None
+        native = self._native(run, ft_sched, pl_sched_own, observers, conns_out, step,
+                              deliver, stop, pending) \
+            if not (implicit or strong or timed) else None
         k = native_at = 0
         while True:
             if native is not None and k >= native_at:  # ticks without Python, in C
@@ -349,13 +350,14 @@ class FixedStep(Coupling):
             if progress is not None and k % 100 == 0:
                 progress(k, n_end)
 
-    def _native(self, run, ft_sched, pl_sched, observers, conns_out, step, stop, pending):
+    def _native(self, run, ft_sched, pl_sched, observers, conns_out, step, deliver, stop,
+                pending):
         """The native loop of this run (:class:`cosim.core.native.NativeLoop`), or None."""
         if not self.native:
             return None
         from cosim.core.native import NativeLoop
-        return NativeLoop.plan(run, ft_sched, pl_sched, observers, conns_out, step, stop,
-                               pending)
+        return NativeLoop.plan(run, ft_sched, pl_sched, observers, conns_out, step,
+                               deliver, stop, pending)
 
     def _groups(self, run, ft_sched, pl_sched):
         """``(ft_sched, pl_sched, implicit, strong)``: the schedules with each algebraic

@@ -42,7 +42,7 @@ MAX_STRETCH = 1 << 16
 #: the recorder's rows kept in C before Python takes them
 ROWS = 4096
 _EVENTS = {1: "set", 2: "get", 3: "step", 4: "terminate", 5: "nonfinite", 6: "rows",
-           7: "convert"}
+           7: "convert", 8: "python"}
 _KINDS = {"Real": 0, "Integer": 1, "Boolean": 2}
 FLAGS = ["-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra"]
 
@@ -60,7 +60,7 @@ class _Comp(ctypes.Structure):
                 ("nout", _I64), ("t0", _D), ("h", _D),
                 ("t0_ns", _I64), ("h_ns", _I64), ("out", _I64), ("in_", _I64),
                 ("y", _I64), ("n_ports_out", _I64), ("conn0", _I64), ("nconn", _I64),
-                ("terminate", ctypes.c_void_p), ("pending", _I64)]
+                ("terminate", ctypes.c_void_p), ("pending", _I64), ("python", _I64)]
 
 
 class _Conn(ctypes.Structure):
@@ -129,7 +129,8 @@ class NativeLoop:
     :meth:`plan`, which says None where the run has nothing for it."""
 
     @classmethod
-    def plan(cls, run, ft_sched, pl_sched, observers, conns_out, step, stop, pending):
+    def plan(cls, run, ft_sched, pl_sched, observers, conns_out, step, deliver, stop,
+             pending):
         if not (enabled() and getattr(run, "native", False)):
             return None
         manips = run.manipulators_due
@@ -154,8 +155,12 @@ class NativeLoop:
             return None
         if library() is None:
             return None
-        return cls(run, ft_sched, pl_sched, native, python, recs[0] if recs else None,
+        loop = cls(run, ft_sched, pl_sched, native, python, recs[0] if recs else None,
                    manips, step, stop, pending)
+        loop.deliver = deliver
+        if recs:  # the run's recorder sees its rows through the loop's (the same values)
+            observers[observers.index(recs[0])] = _Recording(loop, recs[0])
+        return loop
 
     def __init__(self, run, ft_sched, pl_sched, native, python, rec, manips, step, stop,
                  pending):
@@ -164,7 +169,10 @@ class NativeLoop:
         self.lib = library()
         comps = list(run.components.values())
         self.index = {c.name: i for i, c in enumerate(comps)}
-        self.python_periods = sorted({run.period[c.name] for c in python})
+        # Python is due at its plants' ticks; its components with feedthrough are
+        # entered from C at their place in the tick
+        self.python_periods = sorted({run.period[c.name] for c in python
+                                      if not c.feedthrough})
         # the value table: per component its outputs, inputs and the outputs it read
         self.offset, n = {}, 0
         for c in comps:
@@ -178,11 +186,19 @@ class NativeLoop:
         conns, mods = self._wire(comps)
         self._conns = (_Conn * max(len(conns), 1))(*conns)
         self._mods = (_D * max(2 * len(mods), 1))(*[x for ab in mods for x in ab])
-        ft = [self.index[e[2]] for e in ft_sched if e[2] in native]
+        ft = [self.index[e[2]] for e in ft_sched]
         pl = [self.index[e[2]] for e in pl_sched if e[2] in native]
         self._ft, self._pl = (_I64 * max(len(ft), 1))(*ft), (_I64 * max(len(pl), 1))(*pl)
         self.pl_names = [comps[i].name for i in pl]
         self.entries = {e[2]: e for e in list(ft_sched) + list(pl_sched)}
+        # per component Python steps from C: its schedule entry and the native sources
+        # of its inputs (name, offset of their outputs, count)
+        self.python_entries = {self.index[e[2]]: e for e in ft_sched if e[2] not in native}
+        self.sources = {i: sorted({(conn.src.name, self.offset[conn.src.name][0],
+                                    len(conn.src.outputs))
+                                   for conn in run.connections
+                                   if conn.dst is e[0] and conn.src.name in native})
+                        for i, e in self.python_entries.items()}
         self.L = _Loop(v=ctypes.addressof(self.v), comps=ctypes.addressof(self._c),
                        conns=ctypes.addressof(self._conns), mods=ctypes.addressof(self._mods),
                        ft=ctypes.addressof(self._ft), nft=len(ft),
@@ -228,9 +244,10 @@ class NativeLoop:
                     and (g.pos is None or g.pos == list(range(n_ports))))
         for c in comps:
             d = native.get(c.name)
+            s = self._c[self.index[c.name]]
+            s.period, s.python = run.period[c.name], int(d is None)
             if d is None:
                 continue
-            s = self._c[self.index[c.name]]
             o_out, o_in, o_y = self.offset[c.name]
             s.fmi, s.feedthrough, s.period = d.fmi, int(c.feedthrough), run.period[c.name]
             s.instance, s.step = d.instance, d.step
@@ -292,20 +309,42 @@ class NativeLoop:
             if ev.code == 0:
                 break
             k, phase = ev.tick, ev.phase
+            if ev.code == 8:  # a component Python steps, at its place in the tick
+                run.tick = k
+                try:
+                    self._python(k, ev.comp)
+                except BaseException:
+                    run.native_ticks += k - start
+                    raise
+                end = min(end, self.stop[0])
+                phase += 1
+                continue
             if _EVENTS[ev.code] == "rows":
                 self._take_rows()
                 continue
-            self._take_rows()
             self._unload(out, inb)
             run.tick, run.native_ticks, start = k, run.native_ticks + k - start, k
             self._event(k)  # raises, or a component ended the run: the tick goes on
             end = min(end, self.stop[0])
             self._load(out, inb)
             phase += 1
-        self._take_rows()
         self._unload(out, inb)
         run.native_ticks += end - start
         return end
+
+    def _python(self, k: int, i: int) -> None:
+        """Component ``i`` (Python's, with feedthrough) delivered and stepped at tick
+        ``k`` as the Python loop does it, the native outputs it reads brought to Python
+        before and its outputs and inputs to C after."""
+        v, out = self.v, self.run.output_values
+        c, p, name, buf, pl, ot, pub, _ = self.python_entries[i]
+        for src, o, n in self.sources[i]:
+            out[src] = v[o:o + n]
+        self.deliver(c, buf, pl, ot, k)
+        out[name] = y = self.step(c, k, p, pub)
+        o_out, o_in, _ = self.offset[name]
+        v[o_out:o_out + len(y)] = y
+        v[o_in:o_in + len(buf)] = buf
 
     def _event(self, k: int) -> None:
         """The event of ``self.ev`` at tick ``k``, raised or carried on by the Python
@@ -370,3 +409,36 @@ class NativeLoop:
             n = L.nrows
             self.rec.add_rows(self._row_ticks[:n].copy(), self._rows[:n, :L.ncols].copy())
             L.nrows = 0
+
+
+class _Recording:
+    """The recorder of a run with a native loop, in the run's observers: the rows of
+    the ticks Python steps are written where C writes its own, in tick order, and the
+    recorder takes them a block at a time (:meth:`Recorder.add_rows`), at the latest in
+    :meth:`finish`."""
+
+    def __init__(self, loop: NativeLoop, rec: Recorder):
+        self.loop, self.rec = loop, rec
+        self.decimation = rec.decimation
+        self.getters = [(loop.run.output_values if kind == "out" else loop.run.input_values,
+                         name, i) for kind, name, i in rec.columns(loop.run)]
+
+    def start(self, run, n_end) -> None:  # the recorder was started before the loop
+        pass
+
+    def observe(self, tick: int) -> None:
+        if tick % self.decimation:
+            return
+        loop = self.loop
+        L = loop.L
+        if L.nrows == L.max_rows:
+            loop._take_rows()
+        n = L.nrows
+        if self.getters:
+            loop._rows[n, :L.ncols] = [table[name][i] for table, name, i in self.getters]
+        loop._row_ticks[n] = tick
+        L.nrows = n + 1
+
+    def finish(self, tick: int) -> None:
+        self.loop._take_rows()
+        self.rec.finish(tick)

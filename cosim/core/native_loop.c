@@ -54,6 +54,7 @@ typedef struct {
     int64_t conn0, nconn;    /* its inputs' connections */
     bool *terminate;         /* FMI 3's terminateSimulation flag (the component's own) */
     int64_t pending;         /* a plant's read outputs wait for their tick */
+    int64_t python;          /* stepped by Python, entered at its phase (EV_PYTHON) */
 } Comp;
 
 typedef struct {
@@ -82,7 +83,7 @@ typedef struct {
 
 /* what stopped a stretch before its end */
 enum { EV_NONE = 0, EV_SET = 1, EV_GET = 2, EV_STEP = 3, EV_TERMINATE = 4,
-       EV_NONFINITE = 5, EV_ROWS = 6, EV_CONVERT = 7 };
+       EV_NONFINITE = 5, EV_ROWS = 6, EV_CONVERT = 7, EV_PYTHON = 8 };
 
 typedef struct {
     int64_t code, tick, phase, comp, status, port;
@@ -202,9 +203,10 @@ static int64_t step_comp(const Loop *L, Comp *c, int64_t k, int64_t *status, int
 }
 
 /* The phases of a tick, as FixedStep.ticks orders them: 0 the plants' outputs of this
- * tick published; 1 + j the j-th component with feedthrough delivered and stepped;
- * 1 + nft + j the j-th plant delivered; 1 + nft + npl the recorder; 2 + nft + npl + j
- * the j-th plant stepped. */
+ * tick published; 1 + j the j-th component with feedthrough delivered and stepped
+ * (one that Python steps is handed to Python there: EV_PYTHON); 1 + nft + j the j-th
+ * plant delivered; 1 + nft + npl the recorder; 2 + nft + npl + j the j-th plant
+ * stepped. */
 int64_t cosim_native_run(Loop *L, int64_t k0, int64_t k1, int64_t phase0, Event *ev) {
     const int64_t nft = L->nft, npl = L->npl;
     const int64_t p_rec = 1 + nft + npl, p_step = p_rec + 1;
@@ -224,6 +226,7 @@ int64_t cosim_native_run(Loop *L, int64_t k0, int64_t k1, int64_t phase0, Event 
         for (int64_t j = from > 1 ? from - 1 : 0; j < nft; j++) {
             Comp *c = &L->comps[L->ft[j]];
             if (k % c->period) continue;
+            if (c->python) return stop_at(ev, EV_PYTHON, k, 1 + j, L->ft[j], 0, -1);
             deliver(L, c);
             int64_t status = 0, port = -1;
             int64_t e = set_inputs(L, c, &status, &port);

@@ -50,10 +50,7 @@ def _twin(c, scn, h: float, version: str):
             "K_u1": ku1, "K_u2": ku2, "k0_u": c.k0_u, "K_v1": kv1, "K_v2": kv2,
             "k0_v": c.k0_v})
     if type(c) is PlateServo:
-        p, (a0, b0) = c.p, c._start
-        return fmu(build("servo", version).path, name=c.name, settings={
-            "wn": p.wn, "zeta": p.zeta, "angle_max": p.angle_max, "rate_max": p.rate_max,
-            "accel_max": p.accel_max, "h": h, "alpha0": a0, "beta0": b0})
+        return systems.servo_twin(c, h, version)
     raise ConfigurationError(c.name, f"is a {type(c).__name__}, which has no FMU twin",
                              variable="component", expected="the reference, the LQR state "
                              "feedback, the servo and an FMU plant (scenarios without a "

@@ -154,13 +154,13 @@ def run_scenario(name, plant: str | None = None, seed: int = 0, servo: bool = Tr
                                  expected="one of: " + ", ".join(SCENARIOS))
     if timing and timed in (None, "controller"):
         scn = dataclasses.replace(scn, timing={**(scn.timing or {}), **timing})
+    if coupling is not None:  # the system is built for its coupling (the servo's twin)
+        scn = dataclasses.replace(scn, coupling=coupling)
     master, rec = build(scn, plant, settings, h=h, seed=seed, servo=servo,
                         controller=controller,
                         mapping=mapping)
     if timing and timed not in (None, "controller"):
         master.retime(timed, Timing(**timing))
-    if coupling is not None:
-        master.coupling = coupling
     if loops is not None:
         master.loops = loops
     session = None

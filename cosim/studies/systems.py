@@ -84,6 +84,32 @@ def check_plant(scn: "Scenario", plant: str, wanted: tuple[str, ...] | None = No
                                  expected="a plant of kind " + " or ".join(wanted) + ": "
                                  + ", ".join(n for n, e in registry.REGISTRY.items()
                                              if e.input_kind in wanted))
+def servo_twin(servo: PlateServo, h: float, version: str = "2.0"):
+    """The C twin of ``servo``, an FMU built from ``models/fmu/servo`` with its
+    parameters: the Python servo to the bit (tests/unit/fmi/test_fmu_blocks.py)."""
+    from cosim.fmi import fmu
+    from cosim.models.fmu.build import build as build_fmu
+    p, (a0, b0) = servo.p, servo._start
+    return fmu(build_fmu("servo", version).path, name=servo.name, settings={
+        "wn": p.wn, "zeta": p.zeta, "angle_max": p.angle_max, "rate_max": p.rate_max,
+        "accel_max": p.accel_max, "h": h, "alpha0": a0, "beta0": b0})
+
+
+def plate_servo(params: ServoParams, plant, h: float, coupling=None):
+    """The plate servo of a robot scenario: its C twin (:func:`servo_twin`) where the
+    plant is a Co-Simulation FMU in this process and the coupling ``feedthrough``, so
+    that the native tick loop (:mod:`cosim.core.native`) steps servo and plant between
+    the controller's samples; the Python servo otherwise (the couplings that step a
+    component with feedthrough as one without read an FMU's outputs after its step,
+    the Python servo's before: the two are twins under ``feedthrough`` only)."""
+    from cosim.fmi.cosim_slave import CoSimulationFMU
+    servo = PlateServo(params=params)
+    name = getattr(coupling, "name", coupling) or "feedthrough"
+    if type(plant) is not CoSimulationFMU or name != "feedthrough":
+        return servo
+    return servo_twin(servo, h, plant.file.standard.version)
+
+
 def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
           h: float = 1e-3, seed: int = 0, servo: bool = True,
           controller=None, mapping: dict | None = None) -> tuple[Master, Recorder]:
@@ -139,7 +165,7 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     for s in ctrl.inputs:
         m.connect(f"reference.{s}" if s.endswith("_ref") else f"{source}.{s}", f"{c}.{s}")
     if servo:
-        m.add(PlateServo(params=servo_params))
+        m.add(plate_servo(servo_params, p, h, scn.coupling))
         for cmd in ROBOT_COMMANDS:
             m.connect(f"{c}.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:

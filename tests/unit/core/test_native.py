@@ -106,8 +106,8 @@ def test_own_plants_coupled_through_gains(version):
 
 
 def test_python_component_and_rates():
-    """A Python source every 10 ticks, an FMU plant every tick, an FMU every 5: Python
-    at the source's ticks only, C between, the same bits."""
+    """A Python source every 10 ticks, an FMU plant every tick, an FMU every 5: every
+    tick in C, which hands the source to Python at its place in its ticks."""
     def make(native):
         m = Master(h=H, coupling=Feedthrough(native=native))
         m.add(Signal("src", {"beta": lambda t: 0.01 * np.sin(3 * t),
@@ -120,7 +120,7 @@ def test_python_component_and_rates():
         return m
     a, b = both(make, 1.0)
     assert_same_bits(a, b)
-    assert a.metrics["native_ticks"] == 1000 - 100  # all but the source's 101 ticks, + 1
+    assert a.metrics["native_ticks"] == 1000  # all but the last, which ends the run
     assert np.ptp(a["slow.u"]) > 0
 
 
@@ -155,8 +155,8 @@ def test_manipulations_enter_python_at_their_ticks():
     manips = [(333, "offset.b", -2.0), (1234, "offset.b", -0.5)]
     a, b = both(make, 2.0, manipulations=manips)
     assert_same_bits(a, b)
-    # Python at the 21 ticks of the block, the 2 manipulations'; the rest in C
-    assert a.metrics["native_ticks"] == 2001 - 21 - 2
+    # Python at the 2 manipulations' ticks and the last; the block entered from C
+    assert a.metrics["native_ticks"] == 2001 - 2 - 1
     assert a.manipulations == b.manipulations == manips
     assert a["f.Float64_discrete_output"][400] == a["d.x"][400] - 2.0
 
@@ -226,3 +226,60 @@ def test_an_integer_input_out_of_its_range():
     a, b = both(make, 0.5)
     assert_same_bits(a, b)
     assert "does not fit Integer" in a.error_text
+
+
+class Drift(Component):
+    """A Python plant every 10 ticks (no feedthrough): y integrates u."""
+
+    inputs, outputs = ("u",), ("y",)
+
+    def __init__(self, fail_at=None):
+        self.name, self.fail_at, self.y, self.u = "drift", fail_at, 0.0, 0.0
+
+    def set_inputs(self, values):
+        self.u = values[0]
+
+    def do_step(self, tick, n):
+        if self.fail_at is not None and tick >= self.fail_at:
+            raise RuntimeError("the integrator diverged")
+        self.y += self.u * n * 1e-3
+
+    def get_outputs(self):
+        return [self.y]
+
+
+@pytest.mark.parametrize("fail_at", [None, 730])
+def test_a_python_plant_and_its_failure(fail_at):
+    """A Python plant: Python at its ticks, C between; its failure ends the run as in
+    the Python loop, with the rows before it."""
+    def make(native):
+        m = reference_pair("2", Feedthrough)(native)
+        m.add(Drift(fail_at), period=0.01)
+        m.connect("f.Float64_continuous_output", "drift.u")
+        m.connect("drift.y", "f.Float64_discrete_input")
+        return m
+    a, b = both(make, 1.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] == (900 if fail_at is None else 730 - 73)
+    if fail_at:
+        assert "'drift'" in a.error_text and "the integrator diverged" in a.error_text
+
+
+@pytest.mark.parametrize("scenario, plant", [("lqr-step", "fmu:reduced"),
+                                             ("lqr-step", "fmu3:full"),
+                                             ("rentsch-circle", "fmu:full")])
+def test_scenarios_on_fmu_plants(scenario, plant):
+    """The closed loops on FMU plants (the servo's C twin beside them, the Python
+    controller and reference entered from C): the same bits as every tick in Python."""
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build as build_system
+    out = []
+    for native in (True, False):
+        m, rec = build_system(SCENARIOS[scenario], plant)
+        m.coupling = type(m.coupling)(native=native)
+        run = m.run(1.0, record=False)
+        out.append((rec.result(run.status), run))
+    (a, run_a), (b, run_b) = out
+    assert_same_bits(a, b)
+    assert run_a.metrics["native_ticks"] == 1000 and "native_ticks" not in run_b.metrics
+    assert type(m.components["servo"]).__name__ == "CoSimulationFMU"
