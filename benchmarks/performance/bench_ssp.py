@@ -38,6 +38,11 @@ REFERENCE_FMUS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shar
                               "reference-fmus", "2")
 #: the systems: their recorded signals' decimation (1: every step)
 EVERY = {"plants": 1, "reference": 1000, "lqr-step": 1000}
+#: the signal whose last value each run reports (the same bits where the peers agree)
+PROBE = {"plants": "reduced.u", "reference": "dahlquist.x", "lqr-step": "plant.u"}
+#: the longest run of a system (s): the two plants tilt each other off the plate after
+#: about 17 s, where the reduced FMU refuses its step
+LONGEST = {"plants": 10.0}
 
 
 def _ssd(name: str, elements: str, connections: str, seconds: float) -> str:
@@ -124,10 +129,10 @@ def write_lqr_ssd(folder: str, seconds: float) -> str:
 SYSTEMS = {"plants": write_ssd, "reference": write_reference_ssd, "lqr-step": write_lqr_ssd}
 
 
-def libcosim(folder: str, seconds: float, every: int = 1):
+def libcosim(folder: str, seconds: float, every: int = 1, probe: str = ""):
     """Seconds per step of libcosim's own loop (``simulate_until``) stepping the SSD,
-    a time-series observer on every output of every FMU (every ``every`` steps), and
-    the first output of the first FMU at the end."""
+    a time-series observer on every output of every FMU, and the value of ``probe``
+    ("component.output") at the end."""
     try:
         from libcosimpy.CosimEnums import CosimVariableCausality, CosimVariableType
         from libcosimpy.CosimExecution import CosimExecution
@@ -145,10 +150,11 @@ def libcosim(folder: str, seconds: float, every: int = 1):
     first = None
     for info in ex.slave_infos():
         for v in ex.slave_variables(info.index):
-            if v.causality == CosimVariableCausality.OUTPUT and \
-                    v.type == CosimVariableType.REAL:
+            if v.causality == CosimVariableCausality.OUTPUT.value and \
+                    v.type == CosimVariableType.REAL.value:
                 series.start_time_series(info.index, v.reference, CosimVariableType.REAL)
-                first = first or (info.index, v.reference)
+                if f"{info.name.decode()}.{v.name.decode()}" == probe:
+                    first = (info.index, v.reference)
     t = time.perf_counter()
     ex.simulate_until(int(round(seconds * 1e9)))  # libcosim counts nanoseconds
     dt = (time.perf_counter() - t) / n
@@ -157,7 +163,7 @@ def libcosim(folder: str, seconds: float, every: int = 1):
     return dt, last
 
 
-def ecos(folder: str, seconds: float, every: int = 1):
+def ecos(folder: str, seconds: float, every: int = 1, probe: str = ""):
     """Seconds per step of ecos (ecospy) stepping the SSD (``step_until``; nothing
     recorded: its CSV writer would time the disk)."""
     try:
@@ -169,47 +175,52 @@ def ecos(folder: str, seconds: float, every: int = 1):
     t = time.perf_counter()
     sim.step_until(seconds)
     dt = (time.perf_counter() - t) / round(seconds / H)
+    last = sim.get_real(probe.replace(".", "::", 1)) if probe else None
     sim.terminate()
     sim.free()
-    return dt, None
+    return dt, last
 
 
-def ours(folder: str, seconds: float, isolate: bool, native: bool = True, every: int = 1):
+def ours(folder: str, seconds: float, isolate: bool, native: bool = True, every: int = 1,
+         probe: str = ""):
     """Seconds per step of this master running the SSD (the step loop's wall time), the
-    first recorded output at the end, and the ticks the native loop stepped."""
+    last value of ``probe`` (else the first recorded output), the ticks the native loop
+    stepped, and the probe's name."""
     from cosim.core.coupling import COUPLINGS
     from cosim.ssp import load_ssp, output_signals
     m = load_ssp(folder, isolate=isolate)
     m.coupling = COUPLINGS[m.coupling.name](native=native)
     sig = output_signals(m)
     r = m.run(seconds, record=sig, every=every)
-    return (r.wall_s / round(seconds / H), float(r[sig[0]][-1]),
-            r.metrics.get("native_ticks", 0))
+    probe = probe if probe in sig else sig[0]
+    return (r.wall_s / round(seconds / H), float(r[probe][-1]),
+            r.metrics.get("native_ticks", 0), probe)
 
 
 RUNS = ("libcosim", "ecos", "native", "python", "isolated")
 
 
-def _measure(folder: str, seconds: float, every: int, repeat: int) -> dict:
+def _measure(folder: str, seconds: float, every: int, repeat: int, probe: str) -> dict:
     best = dict.fromkeys(RUNS)
     last, notes, native_ticks = {}, {}, 0
     for _ in range(repeat):
-        for key in RUNS:
+        for key in ("native", "python", "isolated", "libcosim", "ecos"):
             if key in ("libcosim", "ecos"):
-                dt, val = (libcosim if key == "libcosim" else ecos)(folder, seconds, every)
+                dt, val = (libcosim if key == "libcosim" else ecos)(folder, seconds, every,
+                                                                  probe)
                 if dt is None:
                     notes[key] = val
                     continue
             else:
-                dt, val, ticks = ours(folder, seconds, key == "isolated", key != "python",
-                                      every)
+                dt, val, ticks, probe = ours(folder, seconds, key == "isolated",
+                                             key != "python", every, probe)
                 native_ticks = max(native_ticks, ticks) if key == "native" else native_ticks
             last[key] = val
             best[key] = min(dt, best[key] or dt)
     us = {k: None if v is None else v * 1e6 for k, v in best.items()}
     ratios = {f"{k}_to_{peer}": us[k] / us[peer] for k in ("native", "python", "isolated")
               for peer in ("libcosim", "ecos") if us[k] and us[peer]}
-    return {"us_per_step": us, "ratios": ratios, "final_first_output": last,
+    return {"us_per_step": us, "ratios": ratios, "probe": probe, "final_probe": last,
             "native_ticks": native_ticks, "notes": notes}
 
 
@@ -224,8 +235,11 @@ def main(argv=None) -> dict:
     out = {"seconds": args.seconds, "h_s": H, "repeat": args.repeat, "systems": {}}
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.systems.split(","):
-            folder = SYSTEMS[name](os.path.join(tmp, name), args.seconds)
-            out["systems"][name] = _measure(folder, args.seconds, EVERY[name], args.repeat)
+            seconds = min(args.seconds, LONGEST.get(name, args.seconds))
+            folder = SYSTEMS[name](os.path.join(tmp, name), seconds)
+            out["systems"][name] = {"seconds": seconds,
+                                    **_measure(folder, seconds, EVERY[name], args.repeat,
+                                               PROBE[name])}
             print(name, json.dumps(out["systems"][name]["us_per_step"]), flush=True)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     with open(args.out, "w") as fh:
