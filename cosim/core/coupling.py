@@ -294,15 +294,10 @@ class FixedStep(Coupling):
         native = self._native(run, ft_sched, pl_sched_own, observers, conns_out, step,
                               deliver, stop, pending) \
             if not (implicit or strong or timed) else None
-        k = native_at = 0
+        k = 0
         while True:
-            if native is not None and k >= native_at:  # ticks without Python, in C
-                end = native.until(k)
-                if end > k:
-                    k = run.tick = native.stretch(k, end)
-                    if progress is not None:
-                        progress(k, n_end)
-                native_at = k + 1
+            if native is not None and k >= native.next_at:  # ticks without Python, in C
+                k = native.advance(k, progress, n_end)
             if pending:
                 for c, p, name, _, _, _, _ in pl_sched:
                     if k % p == 0 and name in pending:

@@ -288,6 +288,20 @@ class NativeLoop:
         L.max_rows = ROWS
 
     # --- a stretch -------------------------------------------------------------------
+    #: the first tick the loop looks for a stretch at again
+    next_at = 0
+
+    def advance(self, k: int, progress, n_end) -> int:
+        """From tick ``k`` the ticks up to the next one Python is due at stepped in C
+        (none where it is due at ``k``); returns that tick (``progress`` told)."""
+        end = self.until(k)
+        if end > k:
+            k = self.run.tick = self.stretch(k, end)
+            if progress is not None:
+                progress(k, n_end)
+        self.next_at = k + 1
+        return k
+
     def until(self, k: int) -> int:
         """The first tick from ``k`` at which Python is due (``k`` itself if it is)."""
         end = min(self.stop[0], k + MAX_STRETCH)

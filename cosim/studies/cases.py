@@ -20,7 +20,7 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.plants.registry import REGISTRY
-from cosim.studies.cache import Cached
+from cosim.studies.cache import Cached, CachedFiles
 from cosim.studies.run import run_scenario
 from cosim.studies.scenarios import SCENARIOS
 
@@ -246,8 +246,9 @@ def _scenario_files(out_dir: str, scenario: str, runs: dict, reference: str,
 
 @dataclass(frozen=True)
 class FilesDone:
-    """A :class:`FilesJob` done: its own wall time."""
+    """A :class:`FilesJob` done: its own wall time; ``cached``: copied from the cache."""
     files_s: float
+    cached: bool = False
 
 
 @dataclass(frozen=True)
@@ -270,6 +271,8 @@ def job_cost(job) -> float:
     together): simulated seconds, doubled for the multibody plants and refined runs."""
     if isinstance(job, Cached):  # read in no time when it is there
         return 0.01 if os.path.isfile(job.path) else job_cost(job.job)
+    if isinstance(job, CachedFiles):
+        return 0.01 if job.there() else 0.5
     if isinstance(job, FilesJob):
         return 0.5
     scn = SCENARIOS[job.scenario] if isinstance(job.scenario, str) else job.scenario

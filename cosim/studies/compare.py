@@ -27,7 +27,7 @@ from cosim.plants.registry import REGISTRY, physical_plant
 from cosim.studies.coupling_error import (COUPLING_2H, COUPLING_H, H, coupling_runs,
                                           coupling_twin)
 from cosim.studies import deviation as D
-from cosim.studies.cache import Cached, default_dir as cache_dir
+from cosim.studies.cache import Cached, CachedFiles, default_dir as cache_dir
 from cosim.studies.cases import FilesJob, ReplayJob, RunJob, job_cost, refined_settings
 from cosim.studies.claims import rentsch_41
 from cosim.studies.engine import Engine, resolve_jobs
@@ -356,8 +356,10 @@ def compare_models(scenarios=None, models=None, reference: str | None = None,
             runs_a[(s, COUPLING_2H)] = RunJob(scns[s], twin, settings, seed, h=2 * H)
     folder = (cache_dir() if cache is True else os.fspath(cache)) if cache else None
 
-    def cached(job):  # a run from the cache, where it is there
-        return job if folder is None or isinstance(job, FilesJob) else Cached.of(job, folder)
+    def cached(job):  # a run (or a scenario's files) from the cache, where it is there
+        if folder is None:
+            return job
+        return (CachedFiles if isinstance(job, FilesJob) else Cached).of(job, folder)
     runs_a = {k: cached(j) for k, j in runs_a.items()}
     t_start = time.perf_counter()
     workers = resolve_jobs(jobs)
@@ -421,8 +423,10 @@ def _cache_info(folder, out_a: dict, out_b: dict) -> dict | None:
     if folder is None:
         return None
     done = [o for k, o in (*out_a.items(), *out_b.items()) if k[1:2] != ("files",)]
+    files = [o for k, o in out_b.items() if k[1:2] == ("files",)]
     return {"dir": folder, "runs": len(done),
-            "reused": sum(bool(getattr(o, "cached", False)) for o in done)}
+            "reused": sum(bool(getattr(o, "cached", False)) for o in done),
+            "files": len(files), "files_reused": sum(o.cached for o in files)}
 
 
 def second_round(scn, ref: str, ms: list, phys: str | None, out_a: dict, settings: dict,

@@ -22,7 +22,7 @@ def test_a_second_comparison_reuses_every_run_and_gives_the_same_numbers(tmp_pat
     assert first.cache["reused"] == 0 and first.cache["runs"] >= 3
     again = compare_models(**ARGS, cache=str(tmp_path))
     assert again.cache == {"dir": str(tmp_path), "runs": first.cache["runs"],
-                           "reused": first.cache["runs"]}
+                           "reused": first.cache["runs"], "files": 0, "files_reused": 0}
     fresh = compare_models(**ARGS)
     assert fresh.cache is None
     assert json.dumps(again.scenarios) == json.dumps(first.scenarios) \
@@ -64,11 +64,17 @@ def test_the_command_caches_by_default_and_no_cache_refuses_it(tmp_path, monkeyp
         s = json.loads((out / "summary.json").read_text())
         if i == 0:
             assert s["cache"]["reused"] == 0 and s["cache"]["dir"] == str(tmp_path / "cache")
+            assert s["cache"]["files"] == 1 and s["cache"]["files_reused"] == 0
         elif i == 1:
             assert s["cache"]["reused"] == s["cache"]["runs"]
+            assert s["cache"]["files_reused"] == s["cache"]["files"] == 1
         else:
             assert s["cache"] is None
     assert any((tmp_path / "cache").iterdir())
+    # the scenario's files copied from the cache are the bytes drawn without it
+    for name in ("trajectories/lqr-step.csv", "lqr-step.png"):
+        made, copied, fresh = ((tmp_path / f"o{i}" / name).read_bytes() for i in range(3))
+        assert made == copied == fresh, name
 
 
 @pytest.mark.parametrize("env, want", [({"COSIM_CACHE_DIR": "/x/y"}, "/x/y"),
