@@ -12,7 +12,8 @@ The files live in ``$COSIM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/ballplate-
 runs`` (``~/.cache/ballplate-cosim/runs``): one pickle a run, written atomically; the
 default suite keeps about 90 MB there. A scenario's files (its trajectories' CSV and its
 figure) are kept too, under ``files/``, keyed by the code and the runs they are drawn
-from, and copied from there when those are the same. Delete the folder to empty it.
+from (:class:`cosim.studies.cases.CachedFiles`), and copied from there when those are
+the same. Delete the folder to empty it.
 """
 
 from __future__ import annotations
@@ -22,15 +23,12 @@ import functools
 import hashlib
 import os
 import pickle
-import shutil
-import tempfile
-import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-__all__ = ["default_dir", "code_digest", "job_key", "kept", "Cached", "CachedFiles"]
+__all__ = ["default_dir", "code_digest", "job_key", "digest", "kept", "Cached"]
 
 #: the source files whose change changes a run
 _SOURCES = (".py", ".c", ".h", ".json")
@@ -100,8 +98,14 @@ def _feed(h, value) -> None:
 
 def job_key(job) -> str:
     """The cache key of a job: everything its run depends on."""
+    return digest(job)
+
+
+def digest(value) -> str:
+    """sha256 of the code (:func:`code_digest`) and ``value`` (arrays by their bytes,
+    dataclasses and dicts field by field, a user's FMU file by its content)."""
     h = hashlib.sha256(code_digest().encode())
-    _feed(h, job)
+    _feed(h, value)
     return h.hexdigest()
 
 
@@ -136,54 +140,3 @@ class Cached:
                 pickle.dump(case, fh, protocol=pickle.HIGHEST_PROTOCOL)
             os.replace(tmp, self.path)
         return case
-
-
-@dataclass(frozen=True)
-class CachedFiles:
-    """A scenario's files job (:class:`cosim.studies.cases.FilesJob`) whose files are
-    copied from ``path`` when they are there, else made and kept there: the same code
-    and the same runs draw the same bytes."""
-    job: Any
-    path: str
-
-    @classmethod
-    def of(cls, job, folder: str) -> "CachedFiles":
-        h = hashlib.sha256(code_digest().encode())
-        _feed(h, (job.scenario, job.runs, job.reference, job.plot))
-        return cls(job, os.path.join(folder, "files", h.hexdigest()[:40]))
-
-    def __getattr__(self, name):  # the job's fields
-        if name.startswith("__") or name in ("job", "path"):
-            raise AttributeError(name)
-        return getattr(self.job, name)
-
-    def names(self) -> list[str]:
-        """The files the job writes, relative to its folder."""
-        s = self.job.scenario
-        return [os.path.join("trajectories", f"{s}.csv")] + ([f"{s}.png"] if self.job.plot
-                                                              else [])
-
-    def there(self) -> bool:
-        return all(os.path.isfile(os.path.join(self.path, n)) for n in self.names())
-
-    def run(self):
-        from cosim.studies.cases import FilesDone
-        t0 = time.perf_counter()
-        out = self.job.out_dir
-        if self.there():
-            os.makedirs(os.path.join(out, "trajectories"), exist_ok=True)
-            for n in self.names():
-                shutil.copyfile(os.path.join(self.path, n), os.path.join(out, n))
-            return FilesDone(time.perf_counter() - t0, cached=True)
-        done = self.job.run()
-        parent = os.path.dirname(self.path)
-        os.makedirs(parent, exist_ok=True)
-        tmp = tempfile.mkdtemp(dir=parent, prefix=".part-")
-        try:
-            os.makedirs(os.path.join(tmp, "trajectories"))
-            for n in self.names():
-                shutil.copyfile(os.path.join(out, n), os.path.join(tmp, n))
-            os.replace(tmp, self.path)
-        except OSError:  # kept by another process meanwhile
-            shutil.rmtree(tmp, ignore_errors=True)
-        return done

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import shutil
+import tempfile
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -20,12 +22,12 @@ import numpy as np
 
 from cosim.core.errors import ConfigurationError, CosimError
 from cosim.plants.registry import REGISTRY
-from cosim.studies.cache import Cached, CachedFiles
+from cosim.studies.cache import Cached, digest
 from cosim.studies.run import run_scenario
 from cosim.studies.scenarios import SCENARIOS
 
 __all__ = ["run_case", "replay_case", "refined_settings", "CONTACT_KEYS", "Case", "RunJob",
-           "ReplayJob", "FilesJob", "FilesDone", "job_cost"]
+           "ReplayJob", "FilesJob", "FilesDone", "CachedFiles", "job_cost"]
 
 #: the contact figures of a run (cosim.studies.metrics.contact_metrics)
 CONTACT_KEYS = ("min_normal_force_n", "max_friction_demand", "contact_lost_at_s", "slip_at_s")
@@ -264,6 +266,55 @@ class FilesJob:
     def run(self) -> FilesDone:
         return _scenario_files(self.out_dir, self.scenario, self.runs, self.reference,
                                self.plot)
+
+
+@dataclass(frozen=True)
+class CachedFiles:
+    """A scenario's files job (:class:`cosim.studies.cases.FilesJob`) whose files are
+    copied from ``path`` when they are there, else made and kept there: the same code
+    and the same runs draw the same bytes."""
+    job: Any
+    path: str
+
+    @classmethod
+    def of(cls, job, folder: str) -> "CachedFiles":
+        key = digest((job.scenario, job.runs, job.reference, job.plot))
+        return cls(job, os.path.join(folder, "files", key[:40]))
+
+    def __getattr__(self, name):  # the job's fields
+        if name.startswith("__") or name in ("job", "path"):
+            raise AttributeError(name)
+        return getattr(self.job, name)
+
+    def names(self) -> list[str]:
+        """The files the job writes, relative to its folder."""
+        s = self.job.scenario
+        return [os.path.join("trajectories", f"{s}.csv")] + ([f"{s}.png"] if self.job.plot
+                                                              else [])
+
+    def there(self) -> bool:
+        return all(os.path.isfile(os.path.join(self.path, n)) for n in self.names())
+
+    def run(self):
+        t0 = time.perf_counter()
+        out = self.job.out_dir
+        if self.there():
+            os.makedirs(os.path.join(out, "trajectories"), exist_ok=True)
+            for n in self.names():
+                shutil.copyfile(os.path.join(self.path, n), os.path.join(out, n))
+            return FilesDone(time.perf_counter() - t0, cached=True)
+        done = self.job.run()
+        parent = os.path.dirname(self.path)
+        os.makedirs(parent, exist_ok=True)
+        tmp = tempfile.mkdtemp(dir=parent, prefix=".part-")
+        try:
+            os.makedirs(os.path.join(tmp, "trajectories"))
+            for n in self.names():
+                shutil.copyfile(os.path.join(out, n), os.path.join(tmp, n))
+            os.replace(tmp, self.path)
+        except OSError:  # kept by another process meanwhile
+            shutil.rmtree(tmp, ignore_errors=True)
+        return done
 
 
 def job_cost(job) -> float:

@@ -27,8 +27,9 @@ from cosim.plants.registry import REGISTRY, physical_plant
 from cosim.studies.coupling_error import (COUPLING_2H, COUPLING_H, H, coupling_runs,
                                           coupling_twin)
 from cosim.studies import deviation as D
-from cosim.studies.cache import Cached, CachedFiles, default_dir as cache_dir
-from cosim.studies.cases import FilesJob, ReplayJob, RunJob, job_cost, refined_settings
+from cosim.studies.cache import Cached, default_dir as cache_dir
+from cosim.studies.cases import (CachedFiles, FilesJob, ReplayJob, RunJob, job_cost,
+                                 refined_settings)
 from cosim.studies.claims import rentsch_41
 from cosim.studies.engine import Engine, resolve_jobs
 from cosim.studies.scenarios import SCENARIOS
