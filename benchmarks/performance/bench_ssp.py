@@ -15,7 +15,8 @@ alternating, best of ``--repeat``: libcosim (libcosimpy, ``simulate_until``, a
 time-series observer on the recorded outputs), ecos (ecospy, ``step_until``), and this
 master in-process with the native tick loop (cosim/core/native.py), in-process with
 every tick in Python (``native=False``, the reference the native loop keeps the bits
-of), and with every FMU in a child process (the default for a user's FMUs). A peer that
+of), and with every FMU in one child process (the default for a user's FMUs), the loop
+running there (``isolated``) or every tick a round trip (``isolated_python``). A peer that
 is not installed is reported as such (ecospy needs Debian's libtbb12).
 
 Run:  .venv/bin/python -m benchmarks.performance.bench_ssp [--seconds 20] [--repeat 3]
@@ -197,14 +198,14 @@ def ours(folder: str, seconds: float, isolate: bool, native: bool = True, every:
             r.metrics.get("native_ticks", 0), probe)
 
 
-RUNS = ("libcosim", "ecos", "native", "python", "isolated")
+RUNS = ("libcosim", "ecos", "native", "python", "isolated", "isolated_python")
 
 
 def _measure(folder: str, seconds: float, every: int, repeat: int, probe: str) -> dict:
     best = dict.fromkeys(RUNS)
     last, notes, native_ticks = {}, {}, 0
     for _ in range(repeat):
-        for key in ("native", "python", "isolated", "libcosim", "ecos"):
+        for key in ("native", "python", "isolated", "isolated_python", "libcosim", "ecos"):
             if key in ("libcosim", "ecos"):
                 dt, val = (libcosim if key == "libcosim" else ecos)(folder, seconds, every,
                                                                   probe)
@@ -212,13 +213,14 @@ def _measure(folder: str, seconds: float, every: int, repeat: int, probe: str) -
                     notes[key] = val
                     continue
             else:
-                dt, val, ticks, probe = ours(folder, seconds, key == "isolated",
-                                             key != "python", every, probe)
+                dt, val, ticks, probe = ours(folder, seconds, key.startswith("isolated"),
+                                             not key.endswith("python"), every, probe)
                 native_ticks = max(native_ticks, ticks) if key == "native" else native_ticks
             last[key] = val
             best[key] = min(dt, best[key] or dt)
     us = {k: None if v is None else v * 1e6 for k, v in best.items()}
-    ratios = {f"{k}_to_{peer}": us[k] / us[peer] for k in ("native", "python", "isolated")
+    ratios = {f"{k}_to_{peer}": us[k] / us[peer]
+              for k in ("native", "python", "isolated", "isolated_python")
               for peer in ("libcosim", "ecos") if us[k] and us[peer]}
     return {"us_per_step": us, "ratios": ratios, "probe": probe, "final_probe": last,
             "native_ticks": native_ticks, "notes": notes}

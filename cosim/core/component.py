@@ -55,7 +55,8 @@ from typing import Sequence
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["Component", "Native", "NativeGroup", "partly_feedthrough", "overrides"]
+__all__ = ["Component", "Native", "NativeGroup", "Remote", "partly_feedthrough",
+           "overrides"]
 
 
 def partly_feedthrough(component) -> bool:
@@ -105,6 +106,16 @@ class Native:
     inputs: list
     outputs: list
     terminate: object = None
+
+
+@dataclass(frozen=True)
+class Remote:
+    """A component's step in C in another process (an isolated FMU's child): ``host``
+    the component whose process it is, ``slot`` this one's place there. The native loop
+    runs there over all of that process's components (:mod:`cosim.core.native`)."""
+
+    host: object
+    slot: int
 
 
 class Component:

@@ -12,75 +12,30 @@ run, and at every event of a call (a refused step, an FMU that ends the simulati
 output that is not finite), which is then raised or carried on by the Python step's own
 code (:meth:`FixedStep.stepper <cosim.core.coupling.FixedStep.stepper>`).
 
-The Python loop stays the reference and the fallback: without a C compiler, with
+The C side (the tables as data, the loop in this process or in an isolated FMU's child,
+the library) is :mod:`cosim.core.native_engine`. The Python loop stays the reference and
+the fallback: without a C compiler, with
 ``COSIM_NATIVE=0`` in the environment or ``FixedStep(native=False)`` every tick is
-Python's. A live run (a pacer) and a held run (``Master.stepping``) are Python's too.
+Python's. A live run (a pacer) and a held run (``Master.stepping``) are Python's too;
+FMUs in a child process run the loop there where they all share one
+(:class:`~cosim.core.native_engine.RemoteEngine`).
 """
+
 
 from __future__ import annotations
 
-import ctypes
-import functools
-import logging
 import os
-from pathlib import Path
 
-import numpy as np
-
-from cosim.core.connection import Linear
-from cosim.core.errors import ConfigurationError
+from cosim.core.component import Remote
+from cosim.core.native_engine import (EVENTS, Engine, RemoteEngine, _gains, library,
+                                      tables)
 from cosim.core.observers import Recorder
 from cosim.core.ticks import NanosecondClock
 
 __all__ = ["enabled", "library", "NativeLoop"]
 
-log = logging.getLogger("cosim.native")
-
-_I64, _D = ctypes.c_int64, ctypes.c_double
 #: the longest stretch between two entries into Python (a Ctrl-C waits for its end)
 MAX_STRETCH = 1 << 16
-#: the recorder's rows kept in C before Python takes them
-ROWS = 4096
-_EVENTS = {1: "set", 2: "get", 3: "step", 4: "terminate", 5: "nonfinite", 6: "rows",
-           7: "convert", 8: "python"}
-_KINDS = {"Real": 0, "Integer": 1, "Boolean": 2}
-FLAGS = ["-shared", "-fPIC", "-O2", "-std=c99", "-ffp-contract=off", "-Wall", "-Wextra"]
-
-
-class _Group(ctypes.Structure):
-    _fields_ = [("kind", _I64), ("fn", ctypes.c_void_p), ("vr", ctypes.c_void_p),
-                ("nvr", _I64), ("nv", _I64), ("n", _I64), ("ports", ctypes.c_void_p),
-                ("pos", ctypes.c_void_p), ("identity", _I64), ("lo", _D), ("hi", _D)]
-
-
-class _Comp(ctypes.Structure):
-    _fields_ = [("fmi", ctypes.c_int), ("feedthrough", ctypes.c_int),
-                ("clock", ctypes.c_int), ("period", _I64), ("instance", ctypes.c_void_p),
-                ("step", ctypes.c_void_p), ("in0", _I64), ("nin", _I64), ("out0", _I64),
-                ("nout", _I64), ("t0", _D), ("h", _D),
-                ("t0_ns", _I64), ("h_ns", _I64), ("out", _I64), ("in_", _I64),
-                ("y", _I64), ("n_ports_out", _I64), ("conn0", _I64), ("nconn", _I64),
-                ("terminate", ctypes.c_void_p), ("pending", _I64), ("python", _I64)]
-
-
-class _Conn(ctypes.Structure):
-    _fields_ = [("dst", _I64), ("src", _I64), ("mod0", _I64), ("nmod", _I64)]
-
-
-class _Loop(ctypes.Structure):
-    _fields_ = [("v", ctypes.c_void_p), ("comps", ctypes.c_void_p),
-                ("conns", ctypes.c_void_p), ("mods", ctypes.c_void_p),
-                ("groups", ctypes.c_void_p), ("dbuf", ctypes.c_void_p),
-                ("ibuf", ctypes.c_void_p),
-                ("ft", ctypes.c_void_p), ("nft", _I64), ("pl", ctypes.c_void_p),
-                ("npl", _I64), ("cols", ctypes.c_void_p), ("ncols", _I64),
-                ("decimation", _I64), ("rows", ctypes.c_void_p),
-                ("row_ticks", ctypes.c_void_p), ("nrows", _I64), ("max_rows", _I64)]
-
-
-class _Event(ctypes.Structure):
-    _fields_ = [("code", _I64), ("tick", _I64), ("phase", _I64), ("comp", _I64),
-                ("status", _I64), ("port", _I64)]
 
 
 def enabled() -> bool:
@@ -88,40 +43,8 @@ def enabled() -> bool:
     return os.environ.get("COSIM_NATIVE", "1") not in ("0", "no", "false", "off")
 
 
-def _cache_dir() -> Path:
-    env = os.environ.get("COSIM_NATIVE_DIR")
-    if env:
-        return Path(env)
-    root = Path(__file__).resolve().parent.parent.parent
-    if (root / "pyproject.toml").is_file() and (root / "cosim").is_dir():
-        return root / "build" / "native"
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "ballplate-cosim" / "native"
-
-
-@functools.lru_cache(maxsize=None)
-def library():
-    """The compiled loop (built on first use; None where it cannot be, said once)."""
-    from cosim.core.cbuild import shared_library
-    try:
-        path = shared_library("native_loop", [Path(__file__).with_name("native_loop.c")],
-                              _cache_dir(), FLAGS)
-        lib = ctypes.CDLL(str(path))
-    except (ConfigurationError, OSError) as exc:
-        log.info("the native tick loop is not available (%s): every tick in Python", exc)
-        return None
-    f = lib.cosim_native_run
-    f.argtypes = [ctypes.POINTER(_Loop), _I64, _I64, _I64, ctypes.POINTER(_Event)]
-    f.restype = _I64
-    return lib
-
-
-def _gains(conn) -> list | None:
-    """The (factor, offset) chain of a connection the loop can carry (no delay, gains
-    only), else None."""
-    if conn.delay or not all(type(m) is Linear for m in conn.modifiers):
-        return None
-    return [(m.factor, m.offset) for m in conn.modifiers]
+class _NoRemote(Exception):
+    """The child cannot run the native loop over its FMUs."""
 
 
 class NativeLoop:
@@ -153,10 +76,17 @@ class NativeLoop:
         python = [c for c in comps if c.name not in native]
         if not native or any(run.period[c.name] == 1 for c in python):
             return None
+        hosts = {id(d.host) for d in native.values() if isinstance(d, Remote)}
+        if hosts and (len(hosts) > 1 or len(hosts) != len({id(d.host) if isinstance(
+                d, Remote) else 0 for d in native.values()})):
+            return None  # in one process: the loop cannot call across processes
         if library() is None:
             return None
-        loop = cls(run, ft_sched, pl_sched, native, python, recs[0] if recs else None,
-                   manips, step, stop, pending)
+        try:
+            loop = cls(run, ft_sched, pl_sched, native, python, recs[0] if recs else None,
+                       manips, step, stop, pending)
+        except _NoRemote:
+            return None
         loop.deliver = deliver
         if recs:  # the run's recorder sees its rows through the loop's (the same values)
             observers[observers.index(recs[0])] = _Recording(loop, recs[0])
@@ -166,30 +96,16 @@ class NativeLoop:
                  pending):
         self.run, self.rec, self.manips, self.step, self.stop = run, rec, manips, step, stop
         self.pending = pending
-        self.lib = library()
         comps = list(run.components.values())
         self.index = {c.name: i for i, c in enumerate(comps)}
         # Python is due at its plants' ticks; its components with feedthrough are
         # entered from C at their place in the tick
         self.python_periods = sorted({run.period[c.name] for c in python
                                       if not c.feedthrough})
-        # the value table: per component its outputs, inputs and the outputs it read
-        self.offset, n = {}, 0
-        for c in comps:
-            no, ni = len(c.outputs), len(c.inputs)
-            self.offset[c.name] = (n, n + no, n + no + ni)
-            n += 2 * no + ni
-        self.v = (_D * max(n, 1))()
+        self.plan = plan = tables(run, ft_sched, pl_sched, native, rec)
+        self.offset = {c["name"]: (c["out"], c["in"], c["y"]) for c in plan["comps"]}
         self.comps = [c for c in comps if c.name in native]
-        self._descriptors = native
-        self._c = (_Comp * len(comps))()
-        conns, mods = self._wire(comps)
-        self._conns = (_Conn * max(len(conns), 1))(*conns)
-        self._mods = (_D * max(2 * len(mods), 1))(*[x for ab in mods for x in ab])
-        ft = [self.index[e[2]] for e in ft_sched]
-        pl = [self.index[e[2]] for e in pl_sched if e[2] in native]
-        self._ft, self._pl = (_I64 * max(len(ft), 1))(*ft), (_I64 * max(len(pl), 1))(*pl)
-        self.pl_names = [comps[i].name for i in pl]
+        self.pl_names = [comps[i].name for i in plan["pl"]]
         self.entries = {e[2]: e for e in list(ft_sched) + list(pl_sched)}
         # per component Python steps from C: its schedule entry and the native sources
         # of its inputs (name, offset of their outputs, count)
@@ -199,93 +115,16 @@ class NativeLoop:
                                    for conn in run.connections
                                    if conn.dst is e[0] and conn.src.name in native})
                         for i, e in self.python_entries.items()}
-        self.L = _Loop(v=ctypes.addressof(self.v), comps=ctypes.addressof(self._c),
-                       conns=ctypes.addressof(self._conns), mods=ctypes.addressof(self._mods),
-                       ft=ctypes.addressof(self._ft), nft=len(ft),
-                       pl=ctypes.addressof(self._pl), npl=len(pl))
-        self.functions: list[str] = []
-        self._fill(comps, native)
-        self._record(rec)
-        self.ev = _Event()
-
-    def _wire(self, comps):
-        conns, mods = [], []
-        for c in comps:
-            if c.name not in self._descriptors:
-                continue
-            _, i_in, _ = self.offset[c.name]
-            start = len(conns)
-            for conn in self.run.connections:
-                if conn.dst is not c:
-                    continue
-                src = self.offset[conn.src.name][0] + conn.src_port
-                g = _gains(conn)
-                conns.append(_Conn(i_in + conn.dst_port, src, len(mods), len(g)))
-                mods.extend(g)
-            self._c[self.index[c.name]].conn0 = start
-            self._c[self.index[c.name]].nconn = len(conns) - start
-        return conns, mods
-
-    def _fill(self, comps, native) -> None:
-        run, groups, keep = self.run, [], []
-
-        def add(g, identity):
-            ports = (_I64 * max(len(g.ports), 1))(*g.ports)
-            pos = (_I64 * max(len(g.pos), 1))(*g.pos) if g.pos is not None else None
-            keep.extend([ports, pos, g.vr])
-            groups.append(_Group(_KINDS[g.kind], g.address, ctypes.addressof(g.vr), g.nvr,
-                                 g.nv, len(g.ports), ctypes.addressof(ports),
-                                 ctypes.addressof(pos) if pos is not None else None,
-                                 int(identity), g.lo, g.hi))
-            self.functions.append(g.function)
-
-        def plain(g, n_ports):
-            return (g.kind == "Real" and g.nv == n_ports and g.ports == list(range(n_ports))
-                    and (g.pos is None or g.pos == list(range(n_ports))))
-        for c in comps:
-            d = native.get(c.name)
-            s = self._c[self.index[c.name]]
-            s.period, s.python = run.period[c.name], int(d is None)
-            if d is None:
-                continue
-            o_out, o_in, o_y = self.offset[c.name]
-            s.fmi, s.feedthrough, s.period = d.fmi, int(c.feedthrough), run.period[c.name]
-            s.instance, s.step = d.instance, d.step
-            s.in0, s.nin = len(groups), len(d.inputs)
-            for g in d.inputs:
-                add(g, plain(g, len(c.inputs)))
-            s.out0, s.nout = len(groups), len(d.outputs)
-            for g in d.outputs:
-                add(g, plain(g, len(c.outputs)))
-            s.t0, s.h = run.t0, run.h
-            if type(c.clock) is NanosecondClock:
-                s.clock, s.t0_ns, s.h_ns = 2, c.clock.t0_ns, c.clock.h_ns
-            else:
-                s.clock = 0 if run.t0 == 0.0 else 1
-            s.out, s.in_, s.y, s.n_ports_out = o_out, o_in, o_y, len(c.outputs)
-            s.terminate = ctypes.addressof(d.terminate) if d.terminate is not None else None
-        self._groups = (_Group * max(len(groups), 1))(*groups)
-        self._keep = keep
-        width = max([g.nv for g in groups] + [1])
-        self._dbuf, self._ibuf = (_D * width)(), (ctypes.c_int32 * width)()
-        L = self.L
-        L.groups, L.dbuf, L.ibuf = (ctypes.addressof(self._groups),
-                                    ctypes.addressof(self._dbuf), ctypes.addressof(self._ibuf))
-
-    def _record(self, rec) -> None:
-        if rec is None:
-            return
-        cols = []
-        for kind, name, i in rec.columns(self.run):
-            o_out, o_in, _ = self.offset[name]
-            cols.append((o_out if kind == "out" else o_in) + i)
-        self._cols = (_I64 * max(len(cols), 1))(*cols)
-        self._rows = np.zeros((ROWS, max(len(cols), 1)))
-        self._row_ticks = np.zeros(ROWS, dtype=np.int64)
-        L = self.L
-        L.cols, L.ncols, L.decimation = ctypes.addressof(self._cols), len(cols), rec.decimation
-        L.rows, L.row_ticks = self._rows.ctypes.data, self._row_ticks.ctypes.data
-        L.max_rows = ROWS
+        remote = [d for d in native.values() if isinstance(d, Remote)]
+        if remote:
+            self.engine = RemoteEngine(plan, remote[0].host,
+                                       {self.index[n]: d.slot for n, d in native.items()},
+                                       {self.index[n]: run.components[n] for n in native})
+            if not self.engine.ok:
+                raise _NoRemote
+        else:
+            self.engine = Engine(plan, {self.index[n]: d for n, d in native.items()})
+        self.v = self.engine.v
 
     # --- a stretch -------------------------------------------------------------------
     #: the first tick the loop looks for a stretch at again
@@ -314,12 +153,17 @@ class NativeLoop:
     def stretch(self, k: int, end: int) -> int:
         """Ticks ``k`` to ``end - 1`` stepped in C; returns the tick reached (``end``, or
         less where a component ended the run)."""
-        run, ev, L = self.run, self.ev, self.L
+        run, engine = self.run, self.engine
         out, inb = run.output_values, run.input_values
         self._load(out, inb)
         phase, start = 0, k
         while True:
-            self.lib.cosim_native_run(ctypes.byref(L), k, end, phase, ctypes.byref(ev))
+            try:
+                ev = engine.run(k, end, phase)
+            except BaseException:  # a child that died or hung: the tick it was in
+                run.tick = max(k, int(engine.watch[0]))
+                run.native_ticks += run.tick - start
+                raise
             if ev.code == 0:
                 break
             k, phase = ev.tick, ev.phase
@@ -333,7 +177,7 @@ class NativeLoop:
                 end = min(end, self.stop[0])
                 phase += 1
                 continue
-            if _EVENTS[ev.code] == "rows":
+            if EVENTS[ev.code] == "rows":
                 self._take_rows()
                 continue
             self._unload(out, inb)
@@ -361,16 +205,19 @@ class NativeLoop:
         v[o_in:o_in + len(buf)] = buf
 
     def _event(self, k: int) -> None:
-        """The event of ``self.ev`` at tick ``k``, raised or carried on by the Python
+        """The engine's event at tick ``k``, raised or carried on by the Python
         step (:meth:`FixedStep.stepper`), the component's own error where it has one."""
-        ev, run = self.ev, self.run
-        what = _EVENTS[ev.code]
+        ev, run = self.engine.ev, self.run
+        what = EVENTS[ev.code]
         c = list(run.components.values())[ev.comp]
         p = run.period[c.name]
+        if getattr(self.engine, "remote", False):  # the child's step said what it was
+            return self._replay(k, c, p, lambda tick, n: c.native_replay(
+                self.engine.outcome))
         if what == "convert":  # a value its type does not hold: the component's own
             c.set_inputs(run.input_values[c.name])  # conversion says so, and raises
         if what in ("set", "convert"):
-            c.native_failed("set", self.functions[ev.port], ev.status, k, p)
+            c.native_failed("set", self.engine.functions[ev.port], ev.status, k, p)
         o_y = self.offset[c.name][2]
         y = self.v[o_y:o_y + len(c.outputs)]
 
@@ -378,12 +225,17 @@ class NativeLoop:
             if what == "nonfinite":
                 c.native_outputs(y)
             else:
-                c.native_failed(what, self.functions[ev.port] if what == "get" else "",
-                                ev.status, tick, n)
+                c.native_failed(what, self.engine.functions[ev.port] if what == "get"
+                                else "", ev.status, tick, n)
+        self._replay(k, c, p, replay)
+
+    def _replay(self, k: int, c, p: int, replay) -> None:
+        """Component ``c``'s step at tick ``k`` as :meth:`FixedStep.stepper` makes it,
+        its call's outcome given by ``replay`` (raised or carried on)."""
+        run = self.run
         c.do_step = replay
         try:
-            e = self.entries[c.name]
-            y = self.step(c, k, p, e[6])
+            y = self.step(c, k, p, self.entries[c.name][6])
         finally:
             del c.do_step
         if c.feedthrough:
@@ -400,10 +252,10 @@ class NativeLoop:
             v[o_in:o_in + len(w)] = w
         for name in self.pl_names:
             y = pending.pop(name, None)
-            s = self._c[self.index[name]]
-            s.pending = y is not None
+            self.engine.set_pending(self.index[name], y is not None)
             if y is not None:
-                v[s.y:s.y + len(y)] = y
+                o_y = self.offset[name][2]
+                v[o_y:o_y + len(y)] = y
 
     def _unload(self, out, inb) -> None:
         v, pending = self.v, self.pending
@@ -414,15 +266,14 @@ class NativeLoop:
             inb[c.name][:] = v[o_in:o_in + len(c.inputs)]
             y = v[o_y:o_y + no]
             c.native_outputs(y)
-            if self._c[self.index[c.name]].pending:
+            if self.engine.pending(self.index[c.name]):
                 pending[c.name] = list(y)
 
     def _take_rows(self) -> None:
-        L = self.L
-        if self.rec is not None and L.nrows:
-            n = L.nrows
-            self.rec.add_rows(self._row_ticks[:n].copy(), self._rows[:n, :L.ncols].copy())
-            L.nrows = 0
+        if self.rec is not None:
+            rows = self.engine.take_rows()
+            if rows is not None:
+                self.rec.add_rows(*rows)
 
 
 class _Recording:
@@ -444,14 +295,14 @@ class _Recording:
         if tick % self.decimation:
             return
         loop = self.loop
-        L = loop.L
-        if L.nrows == L.max_rows:
+        e = loop.engine
+        if e.L.nrows == e.L.max_rows:
             loop._take_rows()
-        n = L.nrows
+        n = e.L.nrows
         if self.getters:
-            loop._rows[n, :L.ncols] = [table[name][i] for table, name, i in self.getters]
-        loop._row_ticks[n] = tick
-        L.nrows = n + 1
+            e.rows[n, :e.L.ncols] = [table[name][i] for table, name, i in self.getters]
+        e.row_ticks[n] = tick
+        e.L.nrows = n + 1
 
     def finish(self, tick: int) -> None:
         self.loop._take_rows()

@@ -79,7 +79,18 @@ typedef struct {
     double *rows;
     int64_t *row_ticks;
     int64_t nrows, max_rows;
+    volatile int64_t *watch; /* before every call: tick, component, call, a count; after
+                                a row the rows held (a page the master reads when the
+                                process dies or hangs) */
 } Loop;
+
+/* the calls a watch names */
+enum { CALL_SET = 1, CALL_GET = 2, CALL_STEP = 3 };
+
+static void mark(const Loop *L, int64_t k, int64_t comp, int64_t call) {
+    volatile int64_t *w = L->watch;
+    w[0] = k; w[1] = comp; w[2] = call; w[3] += 1;
+}
 
 /* what stopped a stretch before its end */
 enum { EV_NONE = 0, EV_SET = 1, EV_GET = 2, EV_STEP = 3, EV_TERMINATE = 4,
@@ -190,15 +201,23 @@ static int64_t stop_at(Event *ev, int64_t code, int64_t k, int64_t phase, int64_
  * with feedthrough, the outputs read, then the step; for a plant the step, then the
  * outputs read. Returns an event code, EV_NONE if all went well (*port: the group of a
  * failed read, the port of an output that is not finite). */
-static int64_t step_comp(const Loop *L, Comp *c, int64_t k, int64_t *status, int64_t *port) {
+static int64_t step_comp(const Loop *L, Comp *c, int64_t i, int64_t k, int64_t *status,
+                         int64_t *port) {
     int64_t e;
-    if (c->feedthrough && (e = get_outputs(L, c, status, port)) != EV_NONE) return e;
+    if (c->feedthrough) {
+        mark(L, k, i, CALL_GET);
+        if ((e = get_outputs(L, c, status, port)) != EV_NONE) return e;
+    }
+    mark(L, k, i, CALL_STEP);
     const int s = do_step(c, k, c->period);
     if (s > 1) { *status = s; return EV_STEP; }
     if (c->terminate && *c->terminate) { *status = s; return EV_TERMINATE; }
-    if (!c->feedthrough && (e = get_outputs(L, c, status, port)) != EV_NONE) return e;
-    const int64_t i = nonfinite(L, c);
-    if (i >= 0) { *port = i; return EV_NONFINITE; }
+    if (!c->feedthrough) {
+        mark(L, k, i, CALL_GET);
+        if ((e = get_outputs(L, c, status, port)) != EV_NONE) return e;
+    }
+    const int64_t bad = nonfinite(L, c);
+    if (bad >= 0) { *port = bad; return EV_NONFINITE; }
     return EV_NONE;
 }
 
@@ -229,9 +248,10 @@ int64_t cosim_native_run(Loop *L, int64_t k0, int64_t k1, int64_t phase0, Event 
             if (c->python) return stop_at(ev, EV_PYTHON, k, 1 + j, L->ft[j], 0, -1);
             deliver(L, c);
             int64_t status = 0, port = -1;
+            mark(L, k, L->ft[j], CALL_SET);
             int64_t e = set_inputs(L, c, &status, &port);
             if (e != EV_NONE) return stop_at(ev, e, k, 1 + j, L->ft[j], status, port);
-            e = step_comp(L, c, k, &status, &port);
+            e = step_comp(L, c, L->ft[j], k, &status, &port);
             if (e != EV_NONE) return stop_at(ev, e, k, 1 + j, L->ft[j], status, port);
             memcpy(v + c->out, v + c->y, (size_t)c->n_ports_out * sizeof(double));
         }
@@ -241,22 +261,24 @@ int64_t cosim_native_run(Loop *L, int64_t k0, int64_t k1, int64_t phase0, Event 
                 if (k % c->period) continue;
                 deliver(L, c);
                 int64_t status = 0, port = -1;
+                mark(L, k, L->pl[j], CALL_SET);
                 const int64_t e = set_inputs(L, c, &status, &port);
                 if (e != EV_NONE) return stop_at(ev, e, k, 1 + nft + j, L->pl[j], status, port);
             }
-            if (L->ncols && k % L->decimation == 0) {
+            if (L->max_rows && k % L->decimation == 0) {
                 if (L->nrows == L->max_rows)  /* full: Python takes the rows, then on */
                     return stop_at(ev, EV_ROWS, k, p_rec, -1, 0, -1);
                 double *row = L->rows + L->nrows * L->ncols;
                 for (int64_t i = 0; i < L->ncols; i++) row[i] = v[L->cols[i]];
                 L->row_ticks[L->nrows++] = k;
+                L->watch[4] = L->nrows;
             }
         }
         for (int64_t j = from > p_step ? from - p_step : 0; j < npl; j++) {
             Comp *c = &L->comps[L->pl[j]];
             if (k % c->period) continue;
             int64_t status = 0, port = -1;
-            const int64_t e = step_comp(L, c, k, &status, &port);
+            const int64_t e = step_comp(L, c, L->pl[j], k, &status, &port);
             if (e != EV_NONE) return stop_at(ev, e, k, p_step + j, L->pl[j], status, port);
             c->pending = 1;
         }

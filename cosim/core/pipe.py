@@ -39,7 +39,7 @@ class Op:
     (the slot the next messages are for), ``SETTLE`` (inputs, outputs again before the
     first step), ``EVALUATE`` (tick and inputs, the outputs for them without a step: an
     algebraic loop's iteration), ``EVENTS`` (the events so far), ``READ`` and ``WRITE`` (variables),
-    ``TERMINATE``. Child -> master: ``OUTPUTS`` (doubles), ``VALUE`` (pickled), ``ENDED``
+    ``TERMINATE``, ``NATIVE`` and ``STRETCH`` (the native loop's, below). Child -> master: ``OUTPUTS`` (doubles), ``VALUE`` (pickled), ``ENDED``
     (the FMU ended the simulation: time, message, outputs), ``BATCH_ENDED`` (slot, time,
     message, outputs so far), ``ERROR`` (:func:`dump_error`). A study's isolation:
     ``CALL`` (a pickled function and its arguments) and ``ANSWER`` (pickled ``(ok,
@@ -62,6 +62,12 @@ class Op:
     ERROR = b"E"
     CALL = b"Q"
     ANSWER = b"A"
+    #: the native tick loop in the child (cosim.core.native): its tables (pickled;
+    #: answered by a pickled True or False) and a stretch (pickled tick, end, phase, the
+    #: value table and the plants' pending flags; answered by ``VALUE``: the event, the
+    #: value table, the flags, the rows and, for a failed call, its outcome)
+    NATIVE = b"N"
+    STRETCH = b"Z"
 
 
 def pack(op: bytes, payload: bytes = b"") -> bytes:

@@ -56,7 +56,9 @@ class Child:
                          Op.SETUP: self.setup, Op.SETTLE: self.settle,
                          Op.EVALUATE: self.evaluate,
                          Op.EVENTS: self.events, Op.READ: self.read, Op.WRITE: self.write,
-                         Op.TERMINATE: self.terminate}
+                         Op.TERMINATE: self.terminate, Op.NATIVE: self.native,
+                         Op.STRETCH: self.stretch}
+        self.engine = None      # the native loop over this process's FMUs
 
     def reply(self, op: bytes, payload: bytes = b"") -> None:
         send(self.wfd, pack(op, payload))
@@ -140,6 +142,40 @@ class Child:
         name, value = pickle.loads(data[5:])
         self.comp.set_value(name, value)
         self.value(None)
+
+    def native(self, data: bytes) -> None:
+        """``NATIVE``: the native loop's tables over this process's FMUs (True), or
+        False where one of them has no step in C."""
+        import mmap
+        from cosim.core.native_engine import Engine
+        plan, slots, watch = pickle.loads(data[5:])
+        comps = {i: self.slots[slot][0] for i, slot in slots.items()}
+        native = {i: c.native() for i, c in comps.items()}
+        if any(d is None for d in native.values()):
+            self.value(False)
+            return
+        from cosim.core.native_engine import page_size
+        fd = os.open(watch, os.O_RDWR)
+        self._page = mmap.mmap(fd, page_size(plan))
+        os.close(fd)
+        self.engine, self.engine_comps = Engine(plan, native, page=self._page), comps
+        self.value(True)
+
+    def stretch(self, data: bytes) -> None:
+        """``STRETCH``: the native loop from a tick and phase to an end or an event; a
+        failed call's outcome as this process's step of the FMU would have it."""
+        import ctypes
+        from cosim.core.native_engine import outcome
+        e = self.engine
+        k, end, phase, v, pending = pickle.loads(data[5:])
+        ctypes.memmove(e.v, v, len(v))
+        for i, flag in pending.items():
+            e.set_pending(i, flag)
+        ev = e.run(k, end, phase)  # the rows are in the page the master reads
+        e.L.nrows = 0
+        fields = (ev.code, ev.tick, ev.phase, ev.comp, ev.status, ev.port)
+        result = outcome(e, ev, self.engine_comps.get(ev.comp)) if ev.code else None
+        self.value((fields, bytes(e.v), {i: e.pending(i) for i in pending}, result))
 
     def terminate(self, data: bytes) -> bool:
         comp = self.comp

@@ -339,6 +339,61 @@ class IsolatedFMU(Component):
     def get_outputs(self):
         return self._y
 
+    # --- the native tick loop in the child (cosim.core.native.RemoteEngine) ------------
+    def native(self):
+        """The step in C in the child: a Co-Simulation FMU's, run there over all the
+        FMUs of its process (its group's)."""
+        from cosim.core.component import Remote
+        if self.kind != "CoSimulation" or self._proc is None:
+            return None
+        host = self.group.owner if self.group is not None else self
+        return Remote(host=host, slot=self.slot)
+
+    def native_outputs(self, y: list) -> None:
+        self._y = y
+
+    def native_replay(self, outcome) -> None:
+        """The outcome of a call that failed in the child's native loop, as this
+        component's step: the child's error raised, its end of the simulation, or the
+        outputs it read."""
+        if outcome[0] == "error":
+            raise load_error(outcome[1])
+        if outcome[0] == "ended":
+            _, t, message, self._y = outcome
+            end_of_simulation(self, t, message)
+        self._y = outcome[1]
+
+    def native_call(self, payload) -> bool:
+        """The native loop's tables to the child (``NATIVE``): whether it runs them."""
+        op, body = self._call(pack(Op.NATIVE, pickle.dumps(payload)),
+                              "the native loop's set-up", self.t0)
+        return bool(pickle.loads(self._answer(op, body, self.t0)))
+
+    def native_stretch(self, payload, watch, members: dict) -> tuple:
+        """A stretch of the native loop in the child (``STRETCH``), its reply. The child
+        writes the tick, the component and the call into ``watch`` before every call:
+        no reply while calls go on is a long stretch; no call for ``step_timeout`` is a
+        hang, ended as one (the FMU named); a dead child is named by the call it died
+        in."""
+        send(self._wfd, pack(Op.STRETCH, pickle.dumps(payload)))
+        seen = None
+        while not self._poll.poll(self._timeout_ms):
+            if int(watch[3]) != seen:
+                seen = int(watch[3])
+                continue
+            c, what, t = _watched(watch, members)
+            self._kill()
+            raise SimulationError(c.name, f"no answer from {what} at t = {t:g} s after "
+                                  f"{self.step_timeout:g} s ({c.path}); the FMU process "
+                                  "was killed", time=t, expected="an FMU that answers")
+        try:
+            data = recv_exactly(self._rfd, os.read(self._rfd, 1 << 16))
+        except (EOFError, BrokenPipeError, ConnectionResetError):
+            c, what, t = _watched(watch, members)
+            raise c._died(what, t) from None
+        op, body = data[4:5], data[5:]
+        return pickle.loads(self._answer(op, body, self.t0))
+
     def settle(self) -> None:
         """The child's outputs for the inputs just set, at the start time."""
         self._choose()
@@ -394,6 +449,14 @@ class IsolatedFMU(Component):
             except subprocess.TimeoutExpired:
                 self._kill()
         self._close()
+
+
+def _watched(watch, members: dict):
+    """(component, call, time) of the call the child's native loop was in."""
+    c = members[int(watch[1])]
+    what = {1: "the set of its inputs", 2: "the get of its outputs"}.get(int(watch[2]),
+                                                                       c._step_fn)
+    return c, what, c.t0 + int(watch[0]) * c.h
 
 
 class ChildGroup:

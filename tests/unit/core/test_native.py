@@ -7,6 +7,8 @@ how many ticks C stepped, so that a case which silently fell back to Python fail
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -283,3 +285,78 @@ def test_scenarios_on_fmu_plants(scenario, plant):
     assert_same_bits(a, b)
     assert run_a.metrics["native_ticks"] == 1000 and "native_ticks" not in run_b.metrics
     assert type(m.components["servo"]).__name__ == "CoSimulationFMU"
+
+
+def test_a_record_without_signals_keeps_its_ticks():
+    def make(native):
+        return reference_pair("2", Feedthrough)(native)
+    a, b = (make(n).run(0.5, record=[], every=10) for n in (True, False))
+    assert np.array_equal(a.ticks, b.ticks) and len(a.ticks) == 51
+    assert a.metrics["native_ticks"] == 500
+
+
+# --- FMUs in a child process: the loop runs there, a stretch a round trip ----------------
+
+def test_isolated_fmus_run_the_loop_in_their_child(tmp_path):
+    """An SSP's FMUs in one child process: the same bits as the Python loop over the
+    same child and as the loop in this process, every tick but the last in the child."""
+    import ssp_files as S
+    from cosim.ssp import load_ssp, output_signals
+    ins = [S.connector("beta", "input"), S.connector("beta_dot", "input")]
+    outs = [S.connector(n, "output") for n in ("u", "u_dot")]
+    elements = [S.component(n, f"{n}.fmu", ins + outs) for n in ("reduced", "linear")]
+    links = [S.connection(f"{a}.{p}", f"{b}.{q}", 0.05, 0.001)
+             for a, b in (("reduced", "linear"), ("linear", "reduced"))
+             for p, q in (("u", "beta"), ("u_dot", "beta_dot"))]
+    folder = S.write(tmp_path / "pair", S.ssd(S.system("pair", elements, links), stop=2.0,
+                                               base_step=H),
+                     fmus=[build(n, "2.0").path for n in ("reduced", "linear")]).parent
+    (folder / "ballplate_reduced.fmu").rename(folder / "reduced.fmu")
+    (folder / "ballplate_linear.fmu").rename(folder / "linear.fmu")
+    out = {}
+    for key, isolate, native in (("child", True, True), ("python", True, False),
+                                 ("here", False, True)):
+        m = load_ssp(folder, isolate=isolate)
+        m.coupling = type(m.coupling)(native=native)
+        out[key] = m.run(2.0, record=output_signals(m))
+    assert_same_bits(out["child"], out["python"])
+    for s in out["child"].signals:
+        assert np.array_equal(out["child"][s], out["here"][s]), s
+    assert out["child"].metrics["native_ticks"] == out["here"].metrics["native_ticks"] == 2000
+
+
+@pytest.mark.parametrize("fault", ["discard_step 0.5", "terminate_step 0.5",
+                                   "error_step 0.25", "overflow 0.3", "segv_step 0.3",
+                                   "abort_step 0.2"])
+def test_isolated_faults_end_the_run_as_in_python(fault, probe_lib, tmp_path):
+    """A refused step, an end, a non-finite output, a crash of the child: the same
+    error, time and rows as the Python loop stepping the same child (a crash named by
+    the call the child's loop was in, from the page it writes before every call)."""
+    path = probe_fmu(tmp_path / "probe.fmu", probe_lib, fault,
+                     model_description(REAL_ONLY))
+
+    def make(native):
+        m = Master(h=H, coupling=Feedthrough(native=native))
+        m.add(fmu(path, name="probe", settings={"x": 0.7}, isolate=True))
+        return m
+    a, b = both(make, 1.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] > 0
+    if fault.startswith(("segv", "abort")):
+        assert "the FMU process died with signal" in a.error_text and len(a.ticks) > 100
+
+
+def test_an_isolated_fmu_that_hangs_is_killed_and_named(probe_lib, tmp_path):
+    """No call done for ``step_timeout``: the child is killed, the FMU and the time
+    named as the Python loop names them, the rows before kept."""
+    path = probe_fmu(tmp_path / "probe.fmu", probe_lib, "hang_step 0.05",
+                     model_description(REAL_ONLY))
+
+    def make(native):
+        m = Master(h=H, coupling=Feedthrough(native=native))
+        m.add(fmu(path, name="probe", settings={"x": 0.7}, isolate=True, step_timeout=0.5))
+        return m
+    a, b = both(make, 1.0)
+    assert_same_bits(a, b)
+    assert re.search(r"'probe', t=0.050 s: no answer from fmi2DoStep at t = 0.05 s after "
+                     r"0.5 s", a.error_text) and len(a.ticks) == 51

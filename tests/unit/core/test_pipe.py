@@ -76,4 +76,4 @@ def test_messages_on_a_stream_and_on_a_descriptor():
 def test_the_operation_codes_are_one_byte_each_and_distinct():
     codes = {k: v for k, v in vars(Op).items() if k.isupper()}
     assert all(isinstance(v, bytes) and len(v) == 1 for v in codes.values())
-    assert len(set(codes.values())) == len(codes) == 17
+    assert len(set(codes.values())) == len(codes) == 19
