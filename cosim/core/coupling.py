@@ -31,7 +31,8 @@ from typing import ClassVar, Iterator
 
 from cosim.core.component import Component, overrides, partly_feedthrough
 from cosim.core.connection import apply_chain
-from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
+from cosim.core.errors import (ConfigurationError, CosimError, RunEnded, SimulationError,
+                               inputs_refused)
 from cosim.core.ticks import NanosecondClock
 
 __all__ = ["Coupling", "FixedStep", "Feedthrough", "Jacobi", "Implicit", "Strong",
@@ -218,6 +219,26 @@ class FixedStep(Coupling):
             ob.start(run, n_end)
 
     @staticmethod
+    def deliverer(run):
+        """``deliver(component, buf, plain, other, k)``: a component's inputs at tick
+        ``k`` into ``buf`` (the plain connections copied, the others through
+        ``Connection.value_at``) and set; a refusal named with its time."""
+        out = run.output_values
+
+        def deliver(c, buf, plain_c, other_c, k):
+            for dp, sn, sp in plain_c:
+                buf[dp] = out[sn][sp]
+            for conn in other_c:
+                buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
+            try:
+                c.set_inputs(buf)
+            except CosimError:
+                raise
+            except Exception as exc:  # an FMU that refused its inputs, named
+                raise inputs_refused(c, exc, run.t0 + k * run.h) from exc
+        return deliver
+
+    @staticmethod
     def stepper(run, stop: list):
         """``step(component, k, n, publish) -> outputs``: one step of a component from
         tick ``k`` over ``n`` ticks, its failure named, a non-finite output refused, its
@@ -265,13 +286,7 @@ class FixedStep(Coupling):
         conns_in, conns_out, plain, other = self.wiring(run, comps)
         self.start(run, comps, conns_in, observers, n_end)
         out, inb = run.output_values, run.input_values
-
-        def deliver(c, buf, plain_c, other_c, k):
-            for dp, sn, sp in plain_c:
-                buf[dp] = out[sn][sp]
-            for conn in other_c:
-                buf[conn.dst_port] = conn.value_at(k, out[conn.src.name][conn.src_port])
-            c.set_inputs(buf)
+        deliver = self.deliverer(run)
 
         stop = [n_end if n_end is not None else math.inf]
         step = self.stepper(run, stop)

@@ -85,3 +85,15 @@ class Interrupted(SimulationError):
 
 class SimulationFailed(SimulationError):
     """A study (a sweep point, a comparison) whose run failed; names the model."""
+
+
+def inputs_refused(component, exc: Exception, time: float) -> SimulationError:
+    """The error of ``component`` whose ``set_inputs`` failed at ``time`` with ``exc``
+    (an FMU that refused its inputs), named as a failed step is, with the component's
+    last message where it keeps one (an FMU's log)."""
+    last = getattr(component, "last_message", None)
+    said = f": {last()}" if callable(last) else ""
+    err = SimulationError(component.name, f"setting the inputs failed: {exc}{said}",
+                          time=time, expected="inputs the component accepts")
+    err.__cause__ = exc
+    return err

@@ -27,6 +27,7 @@ from __future__ import annotations
 import os
 
 from cosim.core.component import Remote
+from cosim.core.errors import CosimError, inputs_refused
 from cosim.core.native_engine import (EVENTS, Engine, RemoteEngine, _gains, library,
                                       tables)
 from cosim.core.observers import Recorder
@@ -214,10 +215,15 @@ class NativeLoop:
         if getattr(self.engine, "remote", False):  # the child's step said what it was
             return self._replay(k, c, p, lambda tick, n: c.native_replay(
                 self.engine.outcome))
-        if what == "convert":  # a value its type does not hold: the component's own
-            c.set_inputs(run.input_values[c.name])  # conversion says so, and raises
         if what in ("set", "convert"):
-            c.native_failed("set", self.engine.functions[ev.port], ev.status, k, p)
+            try:  # a value its type does not hold: the component's own conversion says so
+                if what == "convert":
+                    c.set_inputs(run.input_values[c.name])
+                c.native_failed("set", self.engine.functions[ev.port], ev.status, k, p)
+            except CosimError:
+                raise
+            except Exception as exc:  # as the Python loop's delivery names it
+                raise inputs_refused(c, exc, run.t0 + k * run.h) from exc
         o_y = self.offset[c.name][2]
         y = self.v[o_y:o_y + len(c.outputs)]
 

@@ -47,7 +47,8 @@ class _Comp(ctypes.Structure):
                 ("nout", _I64), ("t0", _D), ("h", _D),
                 ("t0_ns", _I64), ("h_ns", _I64), ("out", _I64), ("in_", _I64),
                 ("y", _I64), ("n_ports_out", _I64), ("conn0", _I64), ("nconn", _I64),
-                ("terminate", ctypes.c_void_p), ("pending", _I64), ("python", _I64)]
+                ("terminate", ctypes.c_void_p), ("pending", _I64), ("python", _I64),
+                ("set_at_step", _I64)]
 
 
 class _Conn(ctypes.Structure):
@@ -192,6 +193,7 @@ class Engine:
             s = self._c[i]
             s.period, s.python, s.conn0, s.nconn = e["period"], int(e["python"]), \
                 e["conn0"], e["nconn"]
+            s.set_at_step = int(e.get("set_at_step", False))
             d = native.get(i)
             if d is None:
                 continue
@@ -339,7 +341,10 @@ class RemoteEngine:
             os.ftruncate(fd, page_size(plan))
             self._page = mmap.mmap(fd, page_size(plan))
             self.watch, self._child_ticks, self._child_rows = page_views(self._page, plan)
-            self.ok = host.native_call((plan, slots, path))
+            # the child sets a plant's inputs at its step, as it does stepping it alone
+            child_plan = {**plan, "comps": [{**e, "set_at_step": not e["feedthrough"]}
+                                            for e in plan["comps"]]}
+            self.ok = host.native_call((child_plan, slots, path))
         finally:
             os.close(fd)
             os.unlink(path)  # both processes have it mapped

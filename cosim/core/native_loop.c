@@ -55,6 +55,8 @@ typedef struct {
     bool *terminate;         /* FMI 3's terminateSimulation flag (the component's own) */
     int64_t pending;         /* a plant's read outputs wait for their tick */
     int64_t python;          /* stepped by Python, entered at its phase (EV_PYTHON) */
+    int64_t set_at_step;     /* a plant's inputs set at its step, not at its delivery
+                                (an isolated FMU's child sets them there) */
 } Comp;
 
 typedef struct {
@@ -260,6 +262,7 @@ int64_t cosim_native_run(Loop *L, int64_t k0, int64_t k1, int64_t phase0, Event 
                 Comp *c = &L->comps[L->pl[j]];
                 if (k % c->period) continue;
                 deliver(L, c);
+                if (c->set_at_step) continue;
                 int64_t status = 0, port = -1;
                 mark(L, k, L->pl[j], CALL_SET);
                 const int64_t e = set_inputs(L, c, &status, &port);
@@ -278,7 +281,12 @@ int64_t cosim_native_run(Loop *L, int64_t k0, int64_t k1, int64_t phase0, Event 
             Comp *c = &L->comps[L->pl[j]];
             if (k % c->period) continue;
             int64_t status = 0, port = -1;
-            const int64_t e = step_comp(L, c, L->pl[j], k, &status, &port);
+            int64_t e = EV_NONE;
+            if (c->set_at_step) {
+                mark(L, k, L->pl[j], CALL_SET);
+                e = set_inputs(L, c, &status, &port);
+            }
+            if (e == EV_NONE) e = step_comp(L, c, L->pl[j], k, &status, &port);
             if (e != EV_NONE) return stop_at(ev, e, k, p_step + j, L->pl[j], status, port);
             c->pending = 1;
         }

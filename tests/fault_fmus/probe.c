@@ -123,6 +123,10 @@ fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 }
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]) {
     Probe *p = (Probe *)c;
+    if (is(p, "error_set")) {
+        say(p, fmi2Error, "logStatusError", "input refused");
+        return fmi2Error;
+    }
     for (size_t i = 0; i < n; i++) {
         if (vr[i] == 0) p->x = v[i];
         else if (vr[i] == 2) p->k = v[i];

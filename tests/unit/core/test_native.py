@@ -194,7 +194,8 @@ REAL_ONLY = [v for v in VARIABLES if v[1] == "Real"]
 
 
 @pytest.mark.parametrize("fault", ["discard_step 0.5", "terminate_step 0.5",
-                                   "error_step 0.25", "overflow 0.3", "warn_step 0.1"])
+                                   "error_step 0.25", "overflow 0.3", "warn_step 0.1",
+                                   "error_set 0.4"])
 def test_faults_end_the_run_as_in_python(fault, probe_lib, tmp_path):
     """A refused step, an FMU ending the simulation, an output that is not finite, a
     warning: raised or carried on at the same tick with the same text and rows."""
@@ -209,9 +210,12 @@ def test_faults_end_the_run_as_in_python(fault, probe_lib, tmp_path):
     a, b = both(make, 1.0)
     assert_same_bits(a, b)
     assert a.metrics["native_ticks"] > 0
-    if fault.startswith(("discard", "error")):
+    if fault.startswith(("discard", "error_step")):
         assert a.status == "failed"
         assert "returned" in a.error_text and "probe" in a.error_text
+    if fault.startswith("error_set"):  # named with its time and the FMU's own message
+        assert re.search(r"'probe', t=0.400 s: setting the inputs failed: fmi2SetReal "
+                         r"failed .*: input refused", a.error_text)
     if fault.startswith("overflow"):
         with pytest.raises(SimulationError, match=r"'probe', variable 'y', t=0.301 s: output is not finite"):
             make(True).run(1.0)
@@ -327,7 +331,7 @@ def test_isolated_fmus_run_the_loop_in_their_child(tmp_path):
 
 @pytest.mark.parametrize("fault", ["discard_step 0.5", "terminate_step 0.5",
                                    "error_step 0.25", "overflow 0.3", "segv_step 0.3",
-                                   "abort_step 0.2"])
+                                   "abort_step 0.2", "error_set 0.4"])
 def test_isolated_faults_end_the_run_as_in_python(fault, probe_lib, tmp_path):
     """A refused step, an end, a non-finite output, a crash of the child: the same
     error, time and rows as the Python loop stepping the same child (a crash named by
