@@ -20,10 +20,23 @@ from pathlib import Path
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["compiler", "compiler_id", "lock", "shared_library", "SHARED_EXTENSION"]
+__all__ = ["compiler", "compiler_id", "lock", "shared_library", "cache_dir",
+           "SHARED_EXTENSION"]
 
 #: the extension of a shared library on this platform
 SHARED_EXTENSION = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
+
+
+def cache_dir(name: str, env: str) -> Path:
+    """Where built ``name`` artefacts live: ``$env`` if set, else ``build/NAME`` of the
+    checkout this package runs from, else ``$XDG_CACHE_HOME/ballplate-cosim/NAME``."""
+    if os.environ.get(env):
+        return Path(os.environ[env])
+    root = Path(__file__).resolve().parents[2]
+    if (root / "pyproject.toml").is_file() and (root / "cosim").is_dir():
+        return root / "build" / name
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "ballplate-cosim" / name
 
 
 def compiler() -> str:

@@ -77,9 +77,7 @@ class NativeLoop:
         python = [c for c in comps if c.name not in native]
         if not native or any(run.period[c.name] == 1 for c in python):
             return None
-        hosts = {id(d.host) for d in native.values() if isinstance(d, Remote)}
-        if hosts and (len(hosts) > 1 or len(hosts) != len({id(d.host) if isinstance(
-                d, Remote) else 0 for d in native.values()})):
+        if len({id(d.host) if isinstance(d, Remote) else None for d in native.values()}) > 1:
             return None  # in one process: the loop cannot call across processes
         if library() is None:
             return None

@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 
 from cosim.core.connection import Linear
-from cosim.core.errors import ConfigurationError, CosimError, RunEnded, SimulationError
+from cosim.core.errors import ConfigurationError
 from cosim.core.ticks import NanosecondClock
 
-__all__ = ["library", "tables", "Engine", "RemoteEngine", "outcome", "page_size",
-           "page_views", "EVENTS", "ROWS"]
+__all__ = ["library", "tables", "Engine", "RemoteEngine", "page_size", "page_views",
+           "EVENTS", "ROWS"]
 
 log = logging.getLogger("cosim.native")
 
@@ -72,24 +72,13 @@ class _Event(ctypes.Structure):
                 ("status", _I64), ("port", _I64)]
 
 
-def _cache_dir() -> Path:
-    env = os.environ.get("COSIM_NATIVE_DIR")
-    if env:
-        return Path(env)
-    root = Path(__file__).resolve().parent.parent.parent
-    if (root / "pyproject.toml").is_file() and (root / "cosim").is_dir():
-        return root / "build" / "native"
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "ballplate-cosim" / "native"
-
-
 @functools.lru_cache(maxsize=None)
 def library():
     """The compiled loop (built on first use; None where it cannot be, said once)."""
-    from cosim.core.cbuild import shared_library
+    from cosim.core.cbuild import cache_dir, shared_library
     try:
         path = shared_library("native_loop", [Path(__file__).with_name("native_loop.c")],
-                              _cache_dir(), FLAGS)
+                              cache_dir("native", "COSIM_NATIVE_DIR"), FLAGS)
         lib = ctypes.CDLL(str(path))
     except (ConfigurationError, OSError) as exc:
         log.info("the native tick loop is not available (%s): every tick in Python", exc)
@@ -153,7 +142,8 @@ def tables(run, ft_sched, pl_sched, native, rec) -> dict:
 class Engine:
     """The C loop of a run's :func:`tables`, with the components' C steps
     (index -> :class:`~cosim.core.component.Native`), in the process that holds them;
-    ``watch`` (an address) is where it says which call it is in."""
+    ``page`` (:func:`page_size` bytes, shared with the master) holds the rows and the
+    watch where it says which call it is in, else a buffer of its own does."""
 
     def __init__(self, plan: dict, native: dict, page=None):
         self.lib, self.plan = library(), plan
@@ -269,43 +259,6 @@ def page_views(buf, plan: dict):
     return watch, ticks, rows
 
 
-def outcome(engine: Engine, ev, c):
-    """What the step of ``c`` in this process makes of ``engine``'s event ``ev``, as
-    an isolated FMU's child reports it (:mod:`cosim.fmi.child`): ``("error", payload)``,
-    ``("ended", time, message, outputs)`` or ``("outputs", outputs)``; None for an event
-    that is no call's."""
-    from cosim.core.pipe import dump_error
-    what = EVENTS.get(ev.code)
-    if c is None or what in ("python", "rows"):
-        return None
-    e = engine.plan["comps"][ev.comp]
-    y = engine.v[e["y"]:e["y"] + e["n_out"]]
-    if what == "nonfinite":
-        return ("outputs", y)
-    tick, n = ev.tick, e["period"]
-    try:
-        if what == "convert":  # the component's own conversion says what is wrong
-            c.set_inputs(engine.v[e["in"]:e["y"]])
-        try:
-            c.native_failed("set" if what == "convert" else what,
-                            engine.functions[ev.port] if what in ("set", "get", "convert")
-                            else "", ev.status, tick, n)
-        except (CosimError, RunEnded):
-            raise
-        except Exception as exc:
-            if what in ("set", "convert"):
-                raise
-            raise SimulationError(c.name, f"step failed: {exc}",
-                                  time=c.t0 + tick * c.h) from exc
-    except RunEnded as exc:
-        return ("ended", exc.time, getattr(exc, "message", exc.detail), list(c.get_outputs()))
-    except Exception as exc:
-        if not isinstance(exc, CosimError):  # named as the child names it
-            exc = SimulationError(c.name, f"{type(exc).__name__}: {exc}")
-        return ("error", dump_error(exc))
-    return ("error", dump_error(SimulationError(c.name, f"{what} failed")))
-
-
 class _Rows:
     """The row buffer's counters of a :class:`RemoteEngine` (an :class:`Engine`'s are
     its C struct's)."""
@@ -318,7 +271,7 @@ class RemoteEngine:
     """The C loop of a run's :func:`tables` in the child process of isolated FMUs
     (``host`` its component, ``slots`` plan index -> slot there, ``members`` plan index
     -> component here): a stretch a round trip; the child reports a failed call's
-    outcome (:func:`outcome`), and where it dies or hangs the page it writes before
+    outcome (:meth:`cosim.fmi.child.Child.outcome`), and where it dies or hangs the page it writes before
     every call names the component, the call and the time."""
 
     remote = True

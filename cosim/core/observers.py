@@ -171,16 +171,9 @@ class Recorder:
         """Rows recorded elsewhere (the native tick loop), after the rows so far:
         ``ticks`` ascending multiples of the decimation, ``block`` a row each."""
         self._flush()
-        n = len(ticks)
         with _held_interrupt():
-            if self._file is not None:
-                self._file.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
-                self._ticks = self._data = None
-            else:
-                self._data[self._base:self._base + n] = block
-                self._ticks[self._base:self._base + n] = ticks
-            self._base += n
-            self.rows += n
+            self._store(np.ascontiguousarray(block, dtype=np.float64), ticks)
+        self.rows += len(ticks)
 
     def observe(self, tick: int) -> None:
         if tick % self.decimation:
@@ -205,14 +198,19 @@ class Recorder:
                 block[:, cols] = np.frombuffer(buf, dtype=np.float64,
                                                count=n * width).reshape(n, width)[:, idx]
                 del buf[:n * width]  # (the view above is gone: the buffer may shrink)
-            if self._file is not None:
-                self._file.write(block.tobytes())
-                self._ticks = self._data = None  # mapped anew on the next read
-            else:
-                self._data[self._base:self._base + n] = block
-                self._ticks[self._base:self._base + n] = self._pending_ticks
-            self._base += n
+            self._store(block, self._pending_ticks)
             self._pending_ticks = []
+
+    def _store(self, block: np.ndarray, ticks) -> None:
+        """Rows after those stored: to the spool file, or into the arrays."""
+        n = len(block)
+        if self._file is not None:
+            self._file.write(block.tobytes())
+            self._ticks = self._data = None  # mapped anew on the next read
+        else:
+            self._data[self._base:self._base + n] = block
+            self._ticks[self._base:self._base + n] = ticks
+        self._base += n
 
     def finish(self, tick: int) -> None:
         self._flush()

@@ -42,6 +42,15 @@ def _stepped(comp, tick: int, n: int) -> None:
                               time=comp.t0 + tick * comp.h) from exc
 
 
+def _named(exc: Exception, comp) -> CosimError:
+    """``exc`` as the master names it: a CosimError as it is, anything else (a read of
+    a variable that is not there, ...) a SimulationError of ``comp``."""
+    if isinstance(exc, CosimError):
+        return exc
+    return SimulationError(comp.name if comp is not None else "fmu",
+                           f"{type(exc).__name__}: {exc}")
+
+
 class Child:
     """The FMUs of one child process and the answers to the master's messages."""
 
@@ -165,7 +174,6 @@ class Child:
         """``STRETCH``: the native loop from a tick and phase to an end or an event; a
         failed call's outcome as this process's step of the FMU would have it."""
         import ctypes
-        from cosim.core.native_engine import outcome
         e = self.engine
         k, end, phase, v, pending = pickle.loads(data[5:])
         ctypes.memmove(e.v, v, len(v))
@@ -174,8 +182,37 @@ class Child:
         ev = e.run(k, end, phase)  # the rows are in the page the master reads
         e.L.nrows = 0
         fields = (ev.code, ev.tick, ev.phase, ev.comp, ev.status, ev.port)
-        result = outcome(e, ev, self.engine_comps.get(ev.comp)) if ev.code else None
+        result = self.outcome(ev, self.engine_comps.get(ev.comp)) if ev.code else None
         self.value((fields, bytes(e.v), {i: e.pending(i) for i in pending}, result))
+
+    def outcome(self, ev, c):
+        """What this process's step of ``c`` (``STEP``, ``BATCH``) makes of the native
+        loop's event ``ev``: ``("error", payload)``, ``("ended", time, message,
+        outputs)`` or ``("outputs", outputs)``; None for an event that is no call's."""
+        from cosim.core.native_engine import EVENTS
+        e, what = self.engine, EVENTS.get(ev.code)
+        if c is None or what in ("python", "rows"):
+            return None
+        entry = e.plan["comps"][ev.comp]
+        y = e.v[entry["y"]:entry["y"] + entry["n_out"]]
+        if what == "nonfinite":  # the master's step says so, as for its own outputs
+            return ("outputs", y)
+        function = e.functions[ev.port] if what in ("set", "get", "convert") else ""
+        try:
+            if what in ("set", "convert"):  # set before the step, outside it
+                if what == "convert":  # the component's own conversion says what is wrong
+                    c.set_inputs(e.v[entry["in"]:entry["y"]])
+                c.native_failed("set", function, ev.status, ev.tick, entry["period"])
+            c.do_step = lambda tick, n: c.native_failed(what, function, ev.status, tick, n)
+            try:
+                _stepped(c, ev.tick, entry["period"])
+            finally:
+                del c.do_step
+        except FMUEnded as exc:
+            return ("ended", exc.time, exc.message, list(c.get_outputs()))
+        except Exception as exc:
+            return ("error", dump_error(_named(exc, c)))
+        return ("error", dump_error(SimulationError(c.name, f"{what} failed")))
 
     def terminate(self, data: bytes) -> bool:
         comp = self.comp
@@ -190,10 +227,7 @@ class Child:
 
     def fail(self, exc: Exception) -> None:
         """An error back to the master, named as the master would name it."""
-        if not isinstance(exc, CosimError):  # a read of a variable that is not there, ...
-            name = self.comp.name if self.comp is not None else "fmu"
-            exc = SimulationError(name, f"{type(exc).__name__}: {exc}")
-        self.reply(Op.ERROR, dump_error(exc))
+        self.reply(Op.ERROR, dump_error(_named(exc, self.comp)))
 
 
 def serve(rfd: int, wfd: int) -> None:

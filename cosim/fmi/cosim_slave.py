@@ -120,12 +120,10 @@ class CoSimulationFMU(FMUInstance):
                       n: int) -> None:
         if event == "terminate":  # the step went well and asked to end the simulation
             self._ended(self.t0 + (tick + n) * self.h)
-        if event == "step":
-            function = f"fmi{self.file.standard.version[0]}DoStep"
-        exc = self._call_error(function=function, status=status)
-        if event == "step":
-            self._refused(exc, tick, n)
-        raise exc
+        if event == "step":  # raises: the end it asked for, or the refusal
+            self._refused(self._call_error(function=f"fmi{self.file.standard.version[0]}"
+                                           "DoStep", status=status), tick, n)
+        raise self._call_error(function=function, status=status)
 
     def _refused(self, exc, tick: int, n: int):
         if self.file.standard.ended_after_refusal(self._fmu, exc, self._terminate):

@@ -269,22 +269,15 @@ class FilesJob:
 
 
 @dataclass(frozen=True)
-class CachedFiles:
+class CachedFiles(Cached):
     """A scenario's files job (:class:`cosim.studies.cases.FilesJob`) whose files are
     copied from ``path`` when they are there, else made and kept there: the same code
     and the same runs draw the same bytes."""
-    job: Any
-    path: str
 
     @classmethod
     def of(cls, job, folder: str) -> "CachedFiles":
         key = digest((job.scenario, job.runs, job.reference, job.plot))
         return cls(job, os.path.join(folder, "files", key[:40]))
-
-    def __getattr__(self, name):  # the job's fields
-        if name.startswith("__") or name in ("job", "path"):
-            raise AttributeError(name)
-        return getattr(self.job, name)
 
     def names(self) -> list[str]:
         """The files the job writes, relative to its folder."""
@@ -320,10 +313,10 @@ class CachedFiles:
 def job_cost(job) -> float:
     """A rough price of a job, to start the longest first (two workers then finish
     together): simulated seconds, doubled for the multibody plants and refined runs."""
-    if isinstance(job, Cached):  # read in no time when it is there
-        return 0.01 if os.path.isfile(job.path) else job_cost(job.job)
     if isinstance(job, CachedFiles):
         return 0.01 if job.there() else 0.5
+    if isinstance(job, Cached):  # read in no time when it is there
+        return 0.01 if os.path.isfile(job.path) else job_cost(job.job)
     if isinstance(job, FilesJob):
         return 0.5
     scn = SCENARIOS[job.scenario] if isinstance(job.scenario, str) else job.scenario

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
-from cosim.core.cbuild import compiler, compiler_id as _compiler_id, lock as _lock
+from cosim.core.cbuild import cache_dir, compiler, compiler_id as _compiler_id, lock as _lock
 from cosim.core.errors import ConfigurationError
 
 #: the analytic plants (cosim/models) in C: each the twin of its Python form
@@ -66,14 +66,7 @@ def source_dir() -> Path:
 
 
 def default_out_dir() -> Path:
-    env = os.environ.get("COSIM_FMU_DIR")
-    if env:
-        return Path(env)
-    root = source_dir().parent.parent
-    if (root / "pyproject.toml").is_file() and (root / "models" / "fmu").is_dir():
-        return root / "build" / "fmu"
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "ballplate-cosim" / "fmu"
+    return cache_dir("fmu", "COSIM_FMU_DIR")
 
 
 def fmi_header_dir() -> Path:
