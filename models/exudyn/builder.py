@@ -154,6 +154,9 @@ def set_body_rows(s, qs, r: float, slip: bool = True) -> None:
     sp, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], r)
     # ObjectConnectorCoordinateVector: X1 q1 - X0 q0 - offset = 0
     off = sum(map(mul, npl + nb, qs)) - g
+    # the rows on the coordinates that are free (p0, p1, the ball's), for
+    # consistent_accelerations
+    s.rows = ((npl[3], npl[4], *nb), (sp[0][3], sp[0][4], *sb[0]), (sp[1][3], sp[1][4], *sb[1]))
     mbs = s.mbs
     mbs.SetObjectParameter(s.normal, "scalingMarker0", ([-x for x in npl],))
     mbs.SetObjectParameter(s.normal, "scalingMarker1", (nb,))
@@ -162,6 +165,62 @@ def set_body_rows(s, qs, r: float, slip: bool = True) -> None:
         mbs.SetObjectParameter(s.slip, "scalingMarker0", ([-x for x in sp[0]],
                                                           [-x for x in sp[1]]))
         mbs.SetObjectParameter(s.slip, "scalingMarker1", sb)
+
+
+def consistent_accelerations(s) -> list:
+    """The accelerations of the force-driven system at its current state and loads that
+    satisfy its constraints at acceleration level: Exudyn's initial-acceleration solve
+    (``computeInitialAccelerations``), M a + C^T lambda = f, C a = 0, done here.
+
+    M and f (the loads, gravity and the plate's gyroscopic terms) are Exudyn's; C are the
+    contact rows last set (``set_body_rows``, ``s.rows``: on the free coordinates) and the coordinate constraints
+    that hold the plate's x, y, z and p2, whose accelerations are therefore zero. Exudyn's
+    own solve also differentiates every constraint's Jacobian numerically for the
+    quadratic velocity term (C' q')' , which is exactly zero here (the connectors are
+    linear in the coordinates, their rows held over a step): that derivative was three
+    quarters of its cost. The rest is a Schur complement on the eight free coordinates
+    (p0, p1; the ball's six), whose mass matrix is the plate's 2x2 block and the ball's
+    diagonal: the same equations, rounded differently (measured 4e-16 of 6.6 rad/s^2).
+    """
+    sv = s.solver
+    sv.ComputeMassMatrix(s.mbs)
+    M = sv.GetSystemMassMatrix()
+    (m00, m01), (m10, m11) = M[3:5, 3:5].tolist()   # floats: numpy scalars are slow
+    d6, d7, d8, d9, d10, d11 = M.diagonal()[6:12].tolist()
+    sv.ComputeODE2RHS(s.mbs)
+    f = sv.GetSystemResidual().tolist()
+    det = m00 * m11 - m01 * m10
+    i00, i01, i10, i11 = m11 / det, -m01 / det, -m10 / det, m00 / det
+
+    def minv(x):  # M^-1 x, x on the free coordinates (plate p0, p1, then the ball's six)
+        return (i00 * x[0] + i01 * x[1], i10 * x[0] + i11 * x[1], x[2] / d6, x[3] / d7,
+                x[4] / d8, x[5] / d9, x[6] / d10, x[7] / d11)
+
+    r0, r1, r2 = s.rows
+    Y0, Y1, Y2 = minv(r0), minv(r1), minv(r2)
+    y = minv((f[3], f[4], *f[6:12]))
+    s01, s02, s12 = _dot8(r0, Y1), _dot8(r0, Y2), _dot8(r1, Y2)
+    l0, l1, l2 = _solve3(((_dot8(r0, Y0), s01, s02), (s01, _dot8(r1, Y1), s12),
+                          (s02, s12, _dot8(r2, Y2))), (_dot8(r0, y), _dot8(r1, y), _dot8(r2, y)))
+    a = [yk - l0 * u0 - l1 * u1 - l2 * u2 for yk, u0, u1, u2 in zip(y, Y0, Y1, Y2)]
+    return [0.0, 0.0, 0.0, a[0], a[1], 0.0, *a[2:]]
+
+
+def _dot8(x, y):
+    return (x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3] + x[4] * y[4]
+            + x[5] * y[5] + x[6] * y[6] + x[7] * y[7])
+
+
+def _solve3(S, b):
+    """S x = b for a 3x3 system by Cramer's rule (S = C M^-1 C^T is symmetric positive
+    definite and well conditioned here: the rows are unit vectors of the contact frame)."""
+    (a, bb, c), (d, e, f), (g, h, k) = S
+    A, B, C = e * k - f * h, f * g - d * k, d * h - e * g
+    det = a * A + bb * B + c * C
+    x0 = (b[0] * A + bb * (f * b[2] - b[1] * k) + c * (b[1] * h - e * b[2])) / det
+    x1 = (a * (b[1] * k - f * b[2]) + b[0] * B + c * (d * b[2] - b[1] * g)) / det
+    x2 = (a * (e * b[2] - b[1] * h) + bb * (b[1] * g - d * b[2]) + b[0] * C) / det
+    return x0, x1, x2
 
 
 def build_system(spec, w0, h, name):

@@ -38,8 +38,8 @@ from cosim.models.rentsch_full import kinematic_reaction
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
-from .builder import (finalize, predicted, predicted_centre, read_state, set_body_rows,
-                      set_plate_rows)
+from .builder import (consistent_accelerations, finalize, predicted, predicted_centre,
+                      read_state, set_body_rows, set_plate_rows, simulation_settings)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 
 #: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
@@ -249,6 +249,10 @@ class ExudynBallPlate(Component):
                                   + s.solver.GetErrorString().strip(), time=0.0)
         s.initialised = True
         s.loads_applied = [0.0, 0.0]   # the loads the system was built and initialised with
+        if not self._kin:   # what _apply_forces initialises with
+            s.keep = simulation_settings(s.exu, self.spec.solver, s.hs)
+            s.keep.timeIntegration.generalizedAlpha.computeInitialAccelerations = False
+            s.initial = s.exu.ConfigurationType.Initial
         read_state(s)
         if self._kin:
             self._set_kinematic(0.0, predict=False)   # pose at t = 0 for the outputs
@@ -262,29 +266,35 @@ class ExudynBallPlate(Component):
         jump as a ramp over the step and keep a velocity error of (1 - gamma) h times the
         jump of the acceleration (measured: 1.5e-5 rad in the plate angle after one tick
         of 3 N, halving only with the step). So the solver's accelerations are computed
-        anew for the current state and the new forces -- Exudyn's initial-acceleration
-        step, which keeps positions and velocities -- and a held force is integrated to
-        second order like a smooth one (1e-11 rad after that tick). The constraints of
-        the force-driven plant do not depend on time, so Exudyn's initial accelerations
-        are consistent (those of the kinematic plant would miss the plate's motion).
+        anew for the current state and the new forces -- the equations of Exudyn's
+        initial-acceleration step, solved here (``consistent_accelerations``, without
+        its numerical derivative of the constraints, which is zero here) -- and a held
+        force is integrated to second order like a smooth one (1e-11 rad after that
+        tick). The constraints of the force-driven plant do not depend on time, so these
+        accelerations are consistent (those of the kinematic plant would miss the
+        plate's motion).
         """
         s = self._sys
         F1, F2 = self.w
         s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
         s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
         s.loads_applied = list(self.w)
-        # Exudyn's initial-acceleration step starts from the system's initial state: make
-        # the current state the initial one first
-        sd, initial = s.sd, s.exu.ConfigurationType.Initial
+        s.a = a = consistent_accelerations(s)
+        # Exudyn sets its algorithmic accelerations only where it initialises, from the
+        # initial state (they have no setter): the current state with the new
+        # accelerations becomes the initial one, and the solver initialises from it
+        # without a solve of its own (s.keep: computeInitialAccelerations off)
+        sd, initial = s.sd, s.initial
         sd.SetODE2Coordinates(s.q, configuration=initial)
         sd.SetODE2Coordinates_t(s.v, configuration=initial)
+        sd.SetODE2Coordinates_tt(a, configuration=initial)
         it = s.it
-        t, hs = it.currentTime, it.currentStepSize
-        s.solver.InitializeSolverInitialConditions(s.mbs, s.settings)
-        it.currentTime, it.currentStepSize = t, hs   # it also sets the clock back to 0
+        t = it.currentTime
+        s.solver.InitializeSolverInitialConditions(s.mbs, s.keep)
+        # it also sets the clock back to 0; the step size it sets, s.keep's one step over
+        # [0, hs], is hs, which every step starts from (do_step)
+        it.currentTime = t
         self.force_jumps += 1
-        # positions and velocities are the ones just set: only the accelerations are new
-        s.a = sd.GetODE2Coordinates_tt().tolist()
 
     def _carry_over_jump(self) -> None:
         """Move the ball with the plate where the new inputs do not continue its motion.

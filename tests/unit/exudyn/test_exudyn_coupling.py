@@ -23,6 +23,7 @@ from cosim.plants.analytic import ModelPlant  # noqa: E402
 from cosim.core.master import Master  # noqa: E402
 from cosim.models import Ball, RentschFull  # noqa: E402
 from cosim.models.exudyn import make_exudyn_ker_plant, make_exudyn_plant  # noqa: E402
+from cosim.models.exudyn.builder import consistent_accelerations  # noqa: E402
 from cosim.core.observers import Recorder  # noqa: E402
 from cosim.blocks.servo import PlateServo  # noqa: E402
 
@@ -167,3 +168,37 @@ def test_second_setup_restarts_from_the_initial_state(kind):
     second = _record(plant, inputs)
     assert first == second
     assert first[0] != first[-1]
+
+
+def test_force_jump_accelerations_are_exudyns_initial_accelerations():
+    """The force-driven plant solves for the accelerations a new force causes itself
+    (models/exudyn/builder.py, ``consistent_accelerations``) instead of Exudyn's
+    initial-acceleration step, which also differentiates the constraints numerically.
+    At states along a forced run and for forces it has not seen, the two agree to
+    rounding, on the plate's angular and the ball's accelerations alike."""
+    plant = make_exudyn_ker_plant({**BALL_SET, "plate.half_u": "inf", "plate.half_v": "inf",
+                                   "u0": 0.05, "v0": -0.03})
+    plant.setup(H)
+    rng = np.random.default_rng(7)
+    s = plant._sys
+    worst = 0.0
+    for k in range(300):
+        plant.set_inputs(list(rng.uniform(-0.5, 0.5, 2)))
+        plant.do_step(k, 1)
+        if k % 50 == 49:
+            F1, F2 = rng.uniform(-2.0, 2.0, 2)
+            s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
+            s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
+            ours = np.array(consistent_accelerations(s))
+            initial = s.exu.ConfigurationType.Initial
+            s.sd.SetODE2Coordinates(s.q, configuration=initial)
+            s.sd.SetODE2Coordinates_t(s.v, configuration=initial)
+            t = s.it.currentTime
+            s.solver.InitializeSolverInitialConditions(s.mbs, s.settings)  # Exudyn's solve
+            s.it.currentTime = t
+            theirs = s.sd.GetODE2Coordinates_tt()
+            assert np.abs(theirs).max() > 1.0          # rad/s^2: the forces act
+            worst = max(worst, np.abs(ours - theirs).max() / np.abs(theirs).max())
+            plant.w = [F1, F2]
+            s.loads_applied = [F1, F2]
+    assert worst < 1e-14
