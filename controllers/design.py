@@ -26,12 +26,14 @@ import functools
 import math
 from dataclasses import dataclass, field
 
-import control
 import numpy as np
 from scipy.optimize import brentq
 
 from cosim.core.errors import ConfigurationError
+from cosim.core.lazy import lazy
 from cosim.models.ball import Ball, G
+
+control = lazy("control")   # python-control: 2.6 s to import (cosim/core/lazy.py)
 
 
 class DesignError(ConfigurationError):

@@ -32,13 +32,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import control
 import numpy as np
 
 from .design import DesignError, bandwidth, plate_axis_plant, second_order_poles
 from cosim.core.component import Component
 from cosim.core.errors import ConfigurationError
+from cosim.core.lazy import lazy
 from cosim.models.ball import Ball, G
+
+control = lazy("control")   # python-control: 2.6 s to import (cosim/core/lazy.py)
 
 #: Rentsch §4.4/4.5 billiard ball (Appendix D, beamDcontrdesign.m)
 SOLID_BALL = Ball(m=0.1, r=0.027, hollow=False)
