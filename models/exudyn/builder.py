@@ -173,14 +173,16 @@ def consistent_accelerations(s) -> list:
     (``computeInitialAccelerations``), M a + C^T lambda = f, C a = 0, done here.
 
     M and f (the loads, gravity and the plate's gyroscopic terms) are Exudyn's; C are the
-    contact rows last set (``set_body_rows``, ``s.rows``: on the free coordinates) and the coordinate constraints
-    that hold the plate's x, y, z and p2, whose accelerations are therefore zero. Exudyn's
-    own solve also differentiates every constraint's Jacobian numerically for the
-    quadratic velocity term (C' q')' , which is exactly zero here (the connectors are
-    linear in the coordinates, their rows held over a step): that derivative was three
-    quarters of its cost. The rest is a Schur complement on the eight free coordinates
-    (p0, p1; the ball's six), whose mass matrix is the plate's 2x2 block and the ball's
-    diagonal: the same equations, rounded differently (measured 4e-16 of 6.6 rad/s^2).
+    contact rows last set (``set_body_rows``; ``s.rows``, on the free coordinates) and
+    the coordinate constraints that hold the plate's x, y, z and p2, whose accelerations
+    are therefore zero. Exudyn's own solve also differentiates every constraint's
+    Jacobian numerically, for the quadratic velocity term (d/dq (C q')) q', which is
+    exactly zero here (the connectors are linear in the coordinates, their rows held over
+    a step): that derivative was three quarters of its cost. The rest is a Schur
+    complement on the eight free coordinates (p0, p1; the ball's six), whose mass matrix
+    is the plate's 2x2 block and the ball's diagonal: S lambda = C M^-1 f with
+    S = C M^-1 C^T, then a = M^-1 (f - C^T lambda). The same equations, rounded
+    differently (measured: 4e-16 of 6.6 rad/s^2).
     """
     sv = s.solver
     sv.ComputeMassMatrix(s.mbs)

@@ -284,7 +284,8 @@ class ExudynBallPlate(Component):
         # initial state (they have no setter): the current state with the new
         # accelerations becomes the initial one, and the solver initialises from it
         # without a solve of its own (s.keep: computeInitialAccelerations off)
-        sd, initial = s.sd, s.initial   # positional: a keyword costs pybind 3.7k instructions a call
+        # positional: a keyword costs pybind 3.7k instructions a call
+        sd, initial = s.sd, s.initial
         sd.SetODE2Coordinates(s.q, initial)
         sd.SetODE2Coordinates_t(s.v, initial)
         sd.SetODE2Coordinates_tt(a, initial)
