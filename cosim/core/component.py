@@ -43,6 +43,10 @@ Optional hooks, declared on :class:`Component` with defaults that do nothing:
     native_outputs(y),       functions, :mod:`cosim.core.native`); None where it has
     native_failed(...)       none. The outputs read there handed back, and the error
                              of a call that failed there raised as its own step would
+    gather(members, periods) a class method, called once per run before the set-ups
+                             with the run's components of the class and their periods
+                             (ticks): what they must agree on before they start (the
+                             child process isolated FMUs share)
 
 A hook is there when a subclass overrides it (:func:`overrides`); the master asks
 nothing else of a component.
@@ -177,6 +181,11 @@ class Component:
     def native(self) -> Native | None:
         """The component's step in C, or None (the default): stepped by Python."""
         return None
+
+    @classmethod
+    def gather(cls, members: list, periods: dict) -> None:
+        """Before a run's set-ups: its components of this class (``members``, in the
+        system's order) and their periods in ticks (nothing by default)."""
 
     def native_outputs(self, y: list) -> None:
         """The outputs the native loop read (what ``get_outputs`` returns next)."""

@@ -115,9 +115,15 @@ class Run:
         order = self.coupling.order(comps, self.connections)
         self.timing = self._timing(n_end)
         clock = self.coupling.clock(self.h, self.t0)
+        kinds: dict = {}
         for c in comps:
             c.t0 = self.t0  # time is t0 + tick * h for every component
             c.clock = clock
+            kinds.setdefault(type(c), []).append(c)
+        for kind, members in kinds.items():
+            gather = getattr(kind, "gather", None)   # a component need not subclass ours
+            if gather is not None:
+                gather(members, self.period)
         for c in comps:
             try:
                 c.setup(self.h)

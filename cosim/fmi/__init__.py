@@ -57,7 +57,10 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     group : ChildGroup, optional
         Isolated FMUs: share this group's child process with its other FMUs (one
         round trip a tick for those due together; :class:`cosim.fmi.isolated.ChildGroup`,
-        what an SSP system's FMUs use).
+        what an SSP system's FMUs use). Default: the run's isolated FMUs without a group
+        share one child process, each stepped alone in it
+        (:meth:`cosim.fmi.isolated.IsolatedFMU.gather`), unless the FMU can be
+        instantiated only once per process; ``ChildGroup()`` gives it one of its own.
     input_motion : object, optional
         Model Exchange: how the inputs move inside a communication step
         (``input_motion.bind(inputs)`` returns ``motion(w, tau)``; picklable, for the

@@ -146,6 +146,13 @@ class FMUFile:
                                      expected="a binary for " + self.platform + "; it has: "
                                      + (", ".join(have) if have else "no binaries"))
 
+    def once_per_process(self, kind: str) -> bool:
+        """Whether the FMU declares that it can be instantiated only once per process
+        (FMI's ``canBeInstantiatedOnlyOncePerProcess``): it then needs a process of its
+        own."""
+        el = self.md.coSimulation if kind == CS else self.md.modelExchange
+        return bool(el is not None and el.canBeInstantiatedOnlyOncePerProcess)
+
     def model_identifier(self, kind: str) -> str:
         el = self.md.coSimulation if kind == CS else self.md.modelExchange
         return el.modelIdentifier

@@ -364,3 +364,75 @@ def test_an_isolated_fmu_that_hangs_is_killed_and_named(probe_lib, tmp_path):
     assert_same_bits(a, b)
     assert re.search(r"'probe', t=0.050 s: no answer from fmi2DoStep at t = 0.05 s after "
                      r"0.5 s", a.error_text) and len(a.ticks) == 51
+
+
+def isolated_pair(extra=None):
+    """Dahlquist -> gain -> Feedthrough, each FMU added alone and isolated (no group),
+    as a user adds FMUs of other tools; ``extra(m)`` adds more."""
+    def make(native):
+        m = Master(h=H, coupling=Feedthrough(native=native))
+        m.add(fmu(REFERENCE_FMUS / "2" / "Dahlquist.fmu", name="d", isolate=True))
+        m.add(fmu(REFERENCE_FMUS / "2" / "Feedthrough.fmu", name="f", isolate=True))
+        m.connect("d.x", "f.Float64_continuous_input", modifiers=[Linear(2.0, 0.5)])
+        if extra is not None:
+            extra(m)
+        return m
+    return make
+
+
+def test_isolated_fmus_added_one_by_one_share_a_child():
+    """Isolated FMUs without a group are gathered into one child process per run
+    (IsolatedFMU.gather), where the loop runs over all of them: the same bits as the
+    Python loop over that child and as both FMUs in this process."""
+    make = isolated_pair()
+    a, b = both(make, 2.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] == 2000
+    m = make(True)
+    here = Master(h=H)
+    here.add(fmu(REFERENCE_FMUS / "2" / "Dahlquist.fmu", name="d", isolate=False))
+    here.add(fmu(REFERENCE_FMUS / "2" / "Feedthrough.fmu", name="f", isolate=False))
+    here.connect("d.x", "f.Float64_continuous_input", modifiers=[Linear(2.0, 0.5)])
+    c = here.run(2.0, record=signals(here))
+    for s in c.signals:
+        assert np.array_equal(a[s], c[s]), s
+    m.run(0.01)
+    d, f = m.components["d"], m.components["f"]
+    assert d.group is f.group and d.group.gathered and (d.slot, f.slot) == (0, 1)
+
+
+def test_a_crash_among_gathered_fmus_is_named_by_its_fmu(probe_lib, tmp_path):
+    """The gathered FMUs step one round trip each where Python steps them, so a crash is
+    named by the FMU that crashed, natively (the child's page) and in Python alike."""
+    path = probe_fmu(tmp_path / "probe.fmu", probe_lib, "segv_step 0.3",
+                     model_description(REAL_ONLY))
+    a, b = both(isolated_pair(lambda m: m.add(fmu(path, name="probe", isolate=True,
+                                                  settings={"x": 0.7}))), 1.0)
+    assert_same_bits(a, b)
+    assert a.metrics["native_ticks"] > 0
+    assert re.search(r"component 'probe', t=0.300 s: the FMU process died with signal "
+                     r"SIGSEGV during fmi2DoStep", a.error_text), a.error_text
+
+
+def test_an_fmu_instantiated_once_per_process_keeps_its_own(monkeypatch):
+    """An FMU that declares canBeInstantiatedOnlyOncePerProcess is not gathered: with
+    it the run's FMUs are in two processes, which the loop does not cross (Python steps
+    the run), and the results are the same bits."""
+    from cosim.fmi.archive import FMUFile
+    once = FMUFile(REFERENCE_FMUS / "2" / "Dahlquist.fmu", "d")
+    monkeypatch.setattr(once.md.coSimulation, "canBeInstantiatedOnlyOncePerProcess", True)
+
+    def make(native):
+        m = Master(h=H, coupling=Feedthrough(native=native))
+        m.add(fmu(once, name="d", isolate=True))
+        m.add(fmu(REFERENCE_FMUS / "2" / "Feedthrough.fmu", name="f", isolate=True))
+        m.connect("d.x", "f.Float64_continuous_input", modifiers=[Linear(2.0, 0.5)])
+        return m
+    a, b = both(make, 0.5)
+    assert_same_bits(a, b)
+    assert "native_ticks" not in a.metrics
+    m = make(True)
+    m.run(0.01)
+    assert m.components["d"].group is None and m.components["f"].group is None
+    assert np.array_equal(a["f.Float64_continuous_output"],
+                          both(isolated_pair(), 0.5)[0]["f.Float64_continuous_output"])
