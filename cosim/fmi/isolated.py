@@ -34,6 +34,7 @@ import signal
 import struct
 import subprocess
 import sys
+import time
 import weakref
 from pathlib import Path
 
@@ -397,15 +398,20 @@ class IsolatedFMU(Component):
         hang, ended as one (the FMU named); a dead child is named by the call it died
         in."""
         send(self._wfd, pack(Op.STRETCH, pickle.dumps(payload)))
-        seen = None
-        while not self._poll.poll(self._timeout_ms):
+        # each FMU's own timeout counts for its calls (the FMUs of a process may differ)
+        wait_ms = min(m.step_timeout for m in members.values()) * 1000.0
+        seen, since = None, time.monotonic()
+        while not self._poll.poll(wait_ms):
+            now = time.monotonic()
             if int(watch[3]) != seen:
-                seen = int(watch[3])
+                seen, since = int(watch[3]), now
                 continue
             c, what, t = _watched(watch, members)
+            if now - since < c.step_timeout:
+                continue
             self._kill()
             raise SimulationError(c.name, f"no answer from {what} at t = {t:g} s after "
-                                  f"{self.step_timeout:g} s ({c.path}); the FMU process "
+                                  f"{c.step_timeout:g} s ({c.path}); the FMU process "
                                   "was killed", time=t, expected="an FMU that answers")
         try:
             data = recv_exactly(self._rfd, os.read(self._rfd, 1 << 16))

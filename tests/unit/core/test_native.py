@@ -401,17 +401,23 @@ def test_isolated_fmus_added_one_by_one_share_a_child():
     assert d.group is f.group and d.group.gathered and (d.slot, f.slot) == (0, 1)
 
 
-def test_a_crash_among_gathered_fmus_is_named_by_its_fmu(probe_lib, tmp_path):
-    """The gathered FMUs step one round trip each where Python steps them, so a crash is
-    named by the FMU that crashed, natively (the child's page) and in Python alike."""
-    path = probe_fmu(tmp_path / "probe.fmu", probe_lib, "segv_step 0.3",
-                     model_description(REAL_ONLY))
+@pytest.mark.parametrize("fault, text", [
+    ("segv_step 0.3", r"component 'probe', t=0.300 s: the FMU process died with signal "
+                      r"SIGSEGV during fmi2DoStep"),
+    ("hang_step 0.05", r"component 'probe', t=0.050 s: no answer from fmi2DoStep at "
+                       r"t = 0.05 s after 0.5 s")])
+def test_a_failure_among_gathered_fmus_is_named_by_its_fmu(fault, text, probe_lib,
+                                                             tmp_path):
+    """The gathered FMUs step one round trip each where Python steps them, so a crash or
+    a hang is named by the FMU that had it, natively (the child's page) and in Python
+    alike, and the others end with the child."""
+    path = probe_fmu(tmp_path / "probe.fmu", probe_lib, fault, model_description(REAL_ONLY))
     a, b = both(isolated_pair(lambda m: m.add(fmu(path, name="probe", isolate=True,
-                                                  settings={"x": 0.7}))), 1.0)
+                                                  settings={"x": 0.7}, step_timeout=0.5))),
+                1.0)
     assert_same_bits(a, b)
     assert a.metrics["native_ticks"] > 0
-    assert re.search(r"component 'probe', t=0.300 s: the FMU process died with signal "
-                     r"SIGSEGV during fmi2DoStep", a.error_text), a.error_text
+    assert re.search(text, a.error_text), a.error_text
 
 
 def test_an_fmu_instantiated_once_per_process_keeps_its_own(monkeypatch):
