@@ -380,15 +380,24 @@ def isolated_pair(extra=None):
     return make
 
 
+def runs(make, T):
+    """``both`` keeping the masters: ((native result, master), (Python result, master))."""
+    out = []
+    for native in (True, False):
+        m = make(native)
+        out.append((m.run(T, record=signals(m)), m))
+    return out
+
+
 def test_isolated_fmus_added_one_by_one_share_a_child():
     """Isolated FMUs without a group are gathered into one child process per run
     (IsolatedFMU.gather), where the loop runs over all of them: the same bits as the
     Python loop over that child and as both FMUs in this process."""
-    make = isolated_pair()
-    a, b = both(make, 2.0)
+    (a, m), (b, _) = runs(isolated_pair(), 2.0)
     assert_same_bits(a, b)
     assert a.metrics["native_ticks"] == 2000
-    m = make(True)
+    d, f = m.components["d"], m.components["f"]
+    assert d.group is f.group and d.group.gathered and (d.slot, f.slot) == (0, 1)
     here = Master(h=H)
     here.add(fmu(REFERENCE_FMUS / "2" / "Dahlquist.fmu", name="d", isolate=False))
     here.add(fmu(REFERENCE_FMUS / "2" / "Feedthrough.fmu", name="f", isolate=False))
@@ -396,9 +405,6 @@ def test_isolated_fmus_added_one_by_one_share_a_child():
     c = here.run(2.0, record=signals(here))
     for s in c.signals:
         assert np.array_equal(a[s], c[s]), s
-    m.run(0.01)
-    d, f = m.components["d"], m.components["f"]
-    assert d.group is f.group and d.group.gathered and (d.slot, f.slot) == (0, 1)
 
 
 @pytest.mark.parametrize("fault, text", [
@@ -434,11 +440,11 @@ def test_an_fmu_instantiated_once_per_process_keeps_its_own(monkeypatch):
         m.add(fmu(REFERENCE_FMUS / "2" / "Feedthrough.fmu", name="f", isolate=True))
         m.connect("d.x", "f.Float64_continuous_input", modifiers=[Linear(2.0, 0.5)])
         return m
-    a, b = both(make, 0.5)
+    (a, m), (b, _) = runs(make, 0.2)
     assert_same_bits(a, b)
     assert "native_ticks" not in a.metrics
-    m = make(True)
-    m.run(0.01)
     assert m.components["d"].group is None and m.components["f"].group is None
-    assert np.array_equal(a["f.Float64_continuous_output"],
-                          both(isolated_pair(), 0.5)[0]["f.Float64_continuous_output"])
+    gathered = isolated_pair()(True)
+    c = gathered.run(0.2, record=signals(gathered))
+    assert c.metrics["native_ticks"] == 200
+    assert np.array_equal(a["f.Float64_continuous_output"], c["f.Float64_continuous_output"])
