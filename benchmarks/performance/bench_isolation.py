@@ -7,7 +7,17 @@ step). Also the component alone (set_inputs / do_step / get_outputs, no master) 
 ways, and a bare pipe echo between two processes (the transport's floor). The runs
 alternate (a, b, a, b, ...) and the best of ``--repeat`` is kept, because on a shared
 machine the slowest runs measure the neighbours. The target is (b)/(a) <= 2.
+
+A user's pair of FMUs, each added alone (the Reference-FMUs Dahlquist -> gain ->
+Feedthrough, ``fmu(...)`` twice): in this process, isolated as by default (one child
+process for the run's isolated FMUs, the native loop running there), and isolated with
+a group each (``group=ChildGroup()``: a child each, a round trip a step each, what every
+isolated FMU had before they were gathered). A step's cost is the difference of a run
+of ``--pair-seconds`` + 1 s and one of 1 s (their loops, ``Result.wall_s``), divided by the
+ticks between, so that neither the children's start nor their end is in it; the whole
+1 s run is reported beside it.
 Run:  .venv/bin/python -m benchmarks.performance.bench_isolation [--seconds 5]
+      [--pair-seconds 60]
 Writes results/benchmarks/isolation.json.
 """
 
@@ -57,10 +67,52 @@ def pipe_echo(n: int) -> float:
     return dt
 
 
+REFERENCE_FMUS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared",
+                              "reference-fmus", "2")
+
+
+def user_pair(how: str, T: float) -> tuple[float, float]:
+    """(the whole run, its loop: ``Result.wall_s``, from after the set-ups) in seconds
+    of ``T`` s of Dahlquist -> gain -> Feedthrough, the two FMUs added alone: ``how``
+    "here" (in this process), "gathered" (isolated, the default) or "apart" (isolated,
+    a child each)."""
+    from cosim.core.connection import Linear
+    from cosim.core.master import Master
+    from cosim.fmi import fmu
+    from cosim.fmi.isolated import ChildGroup
+    m = Master(h=H)
+    for path, name in (("Dahlquist.fmu", "d"), ("Feedthrough.fmu", "f")):
+        kw = {"isolate": how != "here"}
+        if how == "apart":
+            kw["group"] = ChildGroup()
+        m.add(fmu(os.path.join(REFERENCE_FMUS, path), name=name, **kw))
+    m.connect("d.x", "f.Float64_continuous_input", modifiers=[Linear(2.0, 0.5)])
+    t0 = time.perf_counter()
+    r = m.run(T, record=["f.Float64_continuous_output"], every=1000)
+    return time.perf_counter() - t0, r.wall_s
+
+
+def pair_rows(seconds: float, repeat: int) -> list:
+    """Per way of running the pair: the cost a step (s: the loops' difference) and the
+    whole 1 s run (its start included)."""
+    rows = []
+    for how in ("here", "gathered", "apart"):
+        short = [user_pair(how, 1.0) for _ in range(repeat)]
+        long = min(user_pair(how, 1.0 + seconds)[1] for _ in range(repeat))
+        rows.append({"how": how,
+                     "step_s": (long - min(s[1] for s in short)) / round(seconds / H),
+                     "run_1s_s": min(s[0] for s in short)})
+    return rows
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each, best kept")
+    ap.add_argument("--pair-seconds", type=float, default=60.0,
+                    help="simulated seconds of the user's pair beyond its 1 s run (default "
+                    "60: a step costs well under a microsecond there, and the runs' own "
+                    "noise is some milliseconds)")
     ap.add_argument("--out", default="results/benchmarks", help="output folder")
     args = ap.parse_args(argv)
     T, n = args.seconds, round(args.seconds / H)
@@ -90,10 +142,19 @@ def main(argv=None):
         print(f"{r['plant']:<14}{r['us_per_step_in']:>12.1f}{r['us_per_step_isolated']:>10.1f}"
               f"{r['ratio_master']:>7.2f}{r['alone_in_s'] / n * 1e6:>10.1f}"
               f"{r['alone_iso_s'] / n * 1e6:>11.1f}{r['ratio_alone']:>7.2f}")
+    pair = pair_rows(args.pair_seconds, args.repeat)
+    here = pair[0]["step_s"]
+    print("A user's two FMUs added alone (Dahlquist -> gain -> Feedthrough): us per step "
+          "(the loop of a run of T + 1 s less that of 1 s), over in-process, and the whole "
+          "1 s run:")
+    for r in pair:
+        print(f"  {r['how']:<10}{r['step_s'] * 1e6:>10.2f}{r['step_s'] / here:>8.1f}x"
+              f"{r['run_1s_s']:>8.2f} s")
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "isolation.json"), "w") as fh:
         json.dump({"seconds": T, "repeat": args.repeat, "pipe_round_trip_s": echo,
-                   "rows": rows}, fh, indent=2)
+                   "rows": rows, "pair_seconds": args.pair_seconds, "user_pair": pair},
+                  fh, indent=2)
 
 
 if __name__ == "__main__":
