@@ -448,3 +448,39 @@ def test_an_fmu_instantiated_once_per_process_keeps_its_own(monkeypatch):
     c = gathered.run(0.2, record=signals(gathered))
     assert c.metrics["native_ticks"] == 200
     assert np.array_equal(a["f.Float64_continuous_output"], c["f.Float64_continuous_output"])
+
+
+def test_a_gathered_group_runs_again_to_the_same_bits():
+    """A second run of the same master starts the gathered child again (the group is
+    kept) and gives the same bits; an FMU added between the runs joins the group."""
+    m = isolated_pair()(True)
+    first = m.run(0.5, record=signals(m))
+    second = m.run(0.5, record=signals(m))
+    for s in first.signals:
+        assert np.array_equal(first[s], second[s]), s
+    m.add(fmu(REFERENCE_FMUS / "2" / "Dahlquist.fmu", name="d2", isolate=True))
+    third = m.run(0.5, record=signals(m))
+    assert m.components["d2"].group is m.components["d"].group
+    assert third.metrics["native_ticks"] == 500
+    assert np.array_equal(third["d2.x"], third["d.x"])
+
+
+def test_model_exchange_among_gathered_fmus_is_stepped_by_python():
+    """A Model Exchange FMU shares the gathered child but has no step in C: Python steps
+    the run, and the record is the same bits as with every FMU in this process."""
+    def make(isolate):
+        m = Master(h=H)
+        m.add(fmu(REFERENCE_FMUS / "2" / "Dahlquist.fmu", name="d", isolate=isolate))
+        m.add(fmu(REFERENCE_FMUS / "2" / "VanDerPol.fmu", name="vdp", isolate=isolate,
+                  kind="ModelExchange"))
+        m.add(fmu(REFERENCE_FMUS / "2" / "Feedthrough.fmu", name="f", isolate=isolate))
+        m.connect("vdp.x0", "f.Float64_continuous_input")
+        return m
+    m = make(True)
+    a = m.run(0.5, record=signals(m))
+    assert m.components["vdp"].group is m.components["d"].group is m.components["f"].group
+    assert "native_ticks" not in a.metrics
+    here = make(False)
+    b = here.run(0.5, record=signals(here))
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s]), s
