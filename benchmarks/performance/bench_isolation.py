@@ -15,7 +15,8 @@ a group each (``group=ChildGroup()``: a child each, a round trip a step each, wh
 isolated FMU had before they were gathered). A step's cost is the difference of a run
 of ``--pair-seconds`` + 1 s and one of 1 s (their loops, ``Result.wall_s``), divided by the
 ticks between, so that neither the children's start nor their end is in it; the whole
-1 s run is reported beside it.
+1 s run is reported beside it. Last, the closed loop ``lqr-step`` on ``fmu:reduced`` with
+the plant in this process and isolated (the servo's C twin then isolated beside it).
 Run:  .venv/bin/python -m benchmarks.performance.bench_isolation [--seconds 5]
       [--pair-seconds 60]
 Writes results/benchmarks/isolation.json.
@@ -105,6 +106,17 @@ def pair_rows(seconds: float, repeat: int) -> list:
     return rows
 
 
+def closed_loop(isolate: bool, T: float) -> float:
+    """The loop's seconds (``Result.wall_s``) of ``T`` s of ``lqr-step`` on
+    ``fmu:reduced``, the plant in this process or isolated (then the servo's C twin is
+    isolated beside it, in the same child: ``cosim.studies.systems.plate_servo``)."""
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build
+    m, _ = build(SCENARIOS["lqr-step"], "fmu:reduced",
+                 {ISOLATE: "true"} if isolate else {})
+    return m.run(T, record=False).wall_s
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=description(__doc__))
     ap.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per run")
@@ -150,10 +162,18 @@ def main(argv=None):
     for r in pair:
         print(f"  {r['how']:<10}{r['step_s'] * 1e6:>10.2f}{r['step_s'] / here:>8.1f}x"
               f"{r['run_1s_s']:>8.2f} s")
+    loop = {}
+    for iso in (False, True):
+        short = min(closed_loop(iso, 1.0) for _ in range(args.repeat))
+        loop[iso] = (min(closed_loop(iso, 1.0 + T) for _ in range(args.repeat)) - short) / n
+    print(f"lqr-step on fmu:reduced (the Python LQR every 10 ticks): in this process "
+          f"{loop[False] * 1e6:.1f} us a tick, isolated {loop[True] * 1e6:.1f} us "
+          f"({loop[True] / loop[False]:.1f}x)")
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "isolation.json"), "w") as fh:
         json.dump({"seconds": T, "repeat": args.repeat, "pipe_round_trip_s": echo,
-                   "rows": rows, "pair_seconds": args.pair_seconds, "user_pair": pair},
+                   "rows": rows, "pair_seconds": args.pair_seconds, "user_pair": pair,
+                   "closed_loop_tick_s": {"in_process": loop[False], "isolated": loop[True]}},
                   fh, indent=2)
 
 

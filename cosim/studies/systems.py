@@ -84,30 +84,40 @@ def check_plant(scn: "Scenario", plant: str, wanted: tuple[str, ...] | None = No
                                  expected="a plant of kind " + " or ".join(wanted) + ": "
                                  + ", ".join(n for n, e in registry.REGISTRY.items()
                                              if e.input_kind in wanted))
-def servo_twin(servo: PlateServo, h: float, version: str = "2.0"):
+def servo_twin(servo: PlateServo, h: float, version: str = "2.0", isolate: bool = False):
     """The C twin of ``servo``, an FMU built from ``models/fmu/servo`` with its
-    parameters: the Python servo to the bit (tests/unit/fmi/test_fmu_blocks.py)."""
+    parameters: the Python servo to the bit (tests/unit/fmi/test_fmu_blocks.py);
+    ``isolate``: in a child process (the one of the run's other isolated FMUs)."""
     from cosim.fmi import fmu
     from cosim.models.fmu.build import build as build_fmu
     p, (a0, b0) = servo.p, servo._start
     return fmu(build_fmu("servo", version).path, name=servo.name, settings={
         "wn": p.wn, "zeta": p.zeta, "angle_max": p.angle_max, "rate_max": p.rate_max,
-        "accel_max": p.accel_max, "h": h, "alpha0": a0, "beta0": b0})
+        "accel_max": p.accel_max, "h": h, "alpha0": a0, "beta0": b0}, isolate=isolate)
 
 
 def plate_servo(params: ServoParams, plant, h: float, coupling=None):
     """The plate servo of a robot scenario: its C twin (:func:`servo_twin`) where the
-    plant is a Co-Simulation FMU in this process and the coupling ``feedthrough``, so
-    that the native tick loop (:mod:`cosim.core.native`) steps servo and plant between
-    the controller's samples; the Python servo otherwise (the couplings that step a
-    component with feedthrough as one without read an FMU's outputs after its step,
-    the Python servo's before: the two are twins under ``feedthrough`` only)."""
+    plant is a Co-Simulation FMU and the coupling ``feedthrough``, so that the native
+    tick loop (:mod:`cosim.core.native`) steps servo and plant between the controller's
+    samples -- in this process, or for an isolated plant (a user's FMU) in the child
+    process the twin then shares with it (``IsolatedFMU.gather``); the Python servo
+    otherwise (the couplings that step a component with feedthrough as one without read
+    an FMU's outputs after its step, the Python servo's before: the two are twins under
+    ``feedthrough`` only)."""
     from cosim.fmi.cosim_slave import CoSimulationFMU
+    from cosim.fmi.isolated import IsolatedFMU
     servo = PlateServo(params=params)
     name = getattr(coupling, "name", coupling) or "feedthrough"
-    if type(plant) is not CoSimulationFMU or name != "feedthrough":
+    if name != "feedthrough":
         return servo
-    return servo_twin(servo, h, plant.file.standard.version)
+    if type(plant) is CoSimulationFMU:
+        return servo_twin(servo, h, plant.file.standard.version)
+    if (type(plant) is IsolatedFMU and plant.kind == "CoSimulation"
+            and (plant.group is None or plant.group.gathered)
+            and not plant.file.once_per_process(plant.kind)):
+        return servo_twin(servo, h, plant.file.standard.version, isolate=True)
+    return servo
 
 
 def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,

@@ -291,6 +291,27 @@ def test_scenarios_on_fmu_plants(scenario, plant):
     assert type(m.components["servo"]).__name__ == "CoSimulationFMU"
 
 
+def test_a_closed_loop_on_an_isolated_fmu_plant_runs_in_its_child():
+    """A user's FMU plant (isolated): the servo's C twin is isolated beside it, the two
+    are gathered into one child process, and the loop runs there between the Python
+    controller's samples: the same bits as the plant in this process, natively or not."""
+    from cosim.studies.scenarios import SCENARIOS
+    from cosim.studies.systems import build as build_system
+    out = []
+    for settings, native in (({"fmu:isolate": "true"}, True), ({}, True), ({}, False)):
+        m, rec = build_system(SCENARIOS["lqr-step"], "fmu:reduced", settings)
+        m.coupling = type(m.coupling)(native=native)
+        run = m.run(1.0, record=False)
+        out.append((rec.result(run.status), run, m))
+    (a, run_a, m_a), (b, _, _), (c, _, _) = out
+    servo, plant = m_a.components["servo"], m_a.components["plant"]
+    assert type(servo).__name__ == type(plant).__name__ == "IsolatedFMU"
+    assert servo.group is plant.group and servo.group.gathered
+    assert run_a.metrics["native_ticks"] == 1000
+    for s in a.signals:
+        assert np.array_equal(a[s], b[s]) and np.array_equal(a[s], c[s]), s
+
+
 def test_a_record_without_signals_keeps_its_ticks():
     def make(native):
         return reference_pair("2", Feedthrough)(native)
