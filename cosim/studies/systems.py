@@ -96,14 +96,16 @@ def servo_twin(servo: PlateServo, h: float, version: str = "2.0", isolate: bool 
         "accel_max": p.accel_max, "h": h, "alpha0": a0, "beta0": b0}, isolate=isolate)
 
 
-def plate_servo(params: ServoParams, plant, h: float, coupling=None):
+def plate_servo(params: ServoParams, plant, h: float, coupling=None, native: bool = True):
     """The plate servo of a robot scenario: its C twin (:func:`servo_twin`) where the
     plant is a Co-Simulation FMU and the coupling ``feedthrough``, so that the native
     tick loop (:mod:`cosim.core.native`) steps servo and plant between the controller's
     samples -- in this process, or for an isolated plant (a user's FMU) in the child
-    process the twin then shares with it (``IsolatedFMU.gather``); the Python servo
-    otherwise (the couplings that step a component with feedthrough as one without read
-    an FMU's outputs after its step, the Python servo's before: the two are twins under
+    process the twin then shares with it (``IsolatedFMU.gather``), unless the run
+    cannot step them natively (``native`` False: delayed commands, a timing), where an
+    isolated twin would cost a round trip a tick; the Python servo otherwise (the
+    couplings that step a component with feedthrough as one without read an FMU's
+    outputs after its step, the Python servo's before: the two are twins under
     ``feedthrough`` only)."""
     from cosim.fmi.cosim_slave import CoSimulationFMU
     from cosim.fmi.isolated import IsolatedFMU
@@ -113,7 +115,7 @@ def plate_servo(params: ServoParams, plant, h: float, coupling=None):
         return servo
     if type(plant) is CoSimulationFMU:
         return servo_twin(servo, h, plant.file.standard.version)
-    if (type(plant) is IsolatedFMU and plant.kind == "CoSimulation"
+    if (native and type(plant) is IsolatedFMU and plant.kind == "CoSimulation"
             and (plant.group is None or plant.group.gathered)
             and not plant.file.once_per_process(plant.kind)):
         return servo_twin(servo, h, plant.file.standard.version, isolate=True)
@@ -175,7 +177,8 @@ def build(scn: Scenario, plant: str | None = None, settings: dict | None = None,
     for s in ctrl.inputs:
         m.connect(f"reference.{s}" if s.endswith("_ref") else f"{source}.{s}", f"{c}.{s}")
     if servo:
-        m.add(plate_servo(servo_params, p, h, scn.coupling))
+        m.add(plate_servo(servo_params, p, h, scn.coupling,
+                          native=not delay and not scn.timing))
         for cmd in ROBOT_COMMANDS:
             m.connect(f"{c}.{cmd}", f"servo.{cmd}", delay=delay)
         for s in p.inputs:
