@@ -154,9 +154,7 @@ def set_body_rows(s, qs, r: float, slip: bool = True) -> None:
     sp, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], r)
     # ObjectConnectorCoordinateVector: X1 q1 - X0 q0 - offset = 0
     off = sum(map(mul, npl + nb, qs)) - g
-    # the rows on the coordinates that are free (p0, p1, the ball's), for
-    # consistent_accelerations
-    s.rows = ((npl[3], npl[4], *nb), (sp[0][3], sp[0][4], *sb[0]), (sp[1][3], sp[1][4], *sb[1]))
+    s.rows = (sp, sb, npl, nb)   # the rows set, for consistent_accelerations
     mbs = s.mbs
     mbs.SetObjectParameter(s.normal, "scalingMarker0", ([-x for x in npl],))
     mbs.SetObjectParameter(s.normal, "scalingMarker1", (nb,))
@@ -173,7 +171,7 @@ def consistent_accelerations(s) -> list:
     (``computeInitialAccelerations``), M a + C^T lambda = f, C a = 0, done here.
 
     M and f (the loads, gravity and the plate's gyroscopic terms) are Exudyn's; C are the
-    contact rows last set (``set_body_rows``; ``s.rows``, on the free coordinates) and
+    contact rows last set (``set_body_rows``, ``s.rows``) and
     the coordinate constraints that hold the plate's x, y, z and p2, whose accelerations
     are therefore zero. Exudyn's own solve also differentiates every constraint's
     Jacobian numerically, for the quadratic velocity term (d/dq (C q')) q', which is
@@ -198,7 +196,10 @@ def consistent_accelerations(s) -> list:
         return (i00 * x[0] + i01 * x[1], i10 * x[0] + i11 * x[1], x[2] / d6, x[3] / d7,
                 x[4] / d8, x[5] / d9, x[6] / d10, x[7] / d11)
 
-    r0, r1, r2 = s.rows
+    sp, sb, npl, nb = s.rows   # on the free coordinates: p0, p1, the ball's six
+    r0 = (npl[3], npl[4], *nb)
+    r1 = (sp[0][3], sp[0][4], *sb[0])
+    r2 = (sp[1][3], sp[1][4], *sb[1])
     Y0, Y1, Y2 = minv(r0), minv(r1), minv(r2)
     y = minv((f[3], f[4], *f[6:12]))
     s01, s02, s12 = _dot8(r0, Y1), _dot8(r0, Y2), _dot8(r1, Y2)
