@@ -161,21 +161,26 @@ class IsolatedFMU(Component):
         """One child process for the isolated FMUs of a run that were given no group
         (the FMUs of a user's system, added one by one), so that the native tick loop
         can run there over all of them (:mod:`cosim.core.native`). Each still steps in a
-        round trip of its own where Python steps the run (``ChildGroup(batch=False)``):
-        a crash, a hang or an error is named by its FMU as in a process of its own. An
-        FMU that declares it can be instantiated only once per process keeps its own; so
-        does one with a group of its own (``fmu(..., group=ChildGroup())``). A group
-        gathered once is kept for the next runs, joined by FMUs added since."""
-        free = [m for m in members if m.group is None
-                and not m.file.once_per_process(m.kind)]
+        round trip of its own where Python steps the run (``ChildGroup(gathered=True)``):
+        a crash, a hang or an error is named by its FMU as in a process of its own. Not
+        gathered: what :attr:`may_gather` refuses (``fmu(..., group=ChildGroup())`` keeps
+        an FMU apart). A group is kept for the next runs, joined by FMUs added since."""
+        free = [m for m in members if m.group is None and m.may_gather]
         gathered = [m.group for m in members if m.group is not None and m.group.gathered]
         if not free or (len(free) < 2 and not gathered):
             return
-        group = gathered[0] if gathered else ChildGroup(batch=False, gathered=True)
+        group = gathered[0] if gathered else ChildGroup(gathered=True)
         for m in free:
             m.group, m.slot = group, group.join(m)
         for m in group.members:
             group.set_period(m.name, periods.get(m.name, 1))
+
+    @property
+    def may_gather(self) -> bool:
+        """Whether :meth:`gather` may put (or has put) this FMU in a child with others:
+        no group of its own, no ``canBeInstantiatedOnlyOncePerProcess``."""
+        return ((self.group is None or self.group.gathered)
+                and not self.file.once_per_process(self.kind))
 
     # --- the child ---------------------------------------------------------------------
     def _start_child(self) -> None:
@@ -498,13 +503,11 @@ class ChildGroup:
     ends the run as for one FMU, named by the component whose step saw it. Each
     member's period in ticks is told with :meth:`set_period` (default 1).
 
-    ``batch=False``: every FMU steps alone, as in a process of its own (a crash named by
-    its FMU); the group is then only the process, which the native loop runs in.
-    ``gathered``: made by :meth:`IsolatedFMU.gather` (not by the user or an SSP).
-    """
+    ``gathered`` (by :meth:`IsolatedFMU.gather`): every FMU steps alone, as in a process
+    of its own, the group only the process the native loop runs in."""
 
-    def __init__(self, batch: bool = True, gathered: bool = False):
-        self.batch, self.gathered = batch, gathered
+    def __init__(self, gathered: bool = False):
+        self.gathered = gathered
         self.members: list = []
         self.period: dict[str, int] = {}
         self.owner = None
@@ -546,7 +549,7 @@ class ChildGroup:
             return
         due = [m for m in self.members if m._proc is not None and not m.feedthrough
                and tick % self.period.get(m.name, 1) == 0] \
-            if self.batch and not member.feedthrough else [member]
+            if not (self.gathered or member.feedthrough) else [member]
         if member not in due:
             due = [member]
         key = tuple(m.slot for m in due)

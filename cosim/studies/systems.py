@@ -116,8 +116,7 @@ def plate_servo(params: ServoParams, plant, h: float, coupling=None, native: boo
     if type(plant) is CoSimulationFMU:
         return servo_twin(servo, h, plant.file.standard.version)
     if (native and type(plant) is IsolatedFMU and plant.kind == "CoSimulation"
-            and (plant.group is None or plant.group.gathered)
-            and not plant.file.once_per_process(plant.kind)):
+            and plant.may_gather):
         return servo_twin(servo, h, plant.file.standard.version, isolate=True)
     return servo
 
