@@ -35,7 +35,7 @@ import time
 from benchmarks.performance.bench_fmu import component_alone as alone
 from benchmarks.performance.bench_plants import component_in_master as in_master
 from cosim.plants.fmu_plants import ISOLATE, make_fmu_plant
-from benchmarks.performance import description
+from benchmarks.performance import REFERENCE_FMUS, description
 
 H = 1e-3
 UNBOUNDED = {"plate.half_u": "inf", "plate.half_v": "inf"}
@@ -66,10 +66,6 @@ def pipe_echo(n: int) -> float:
     os.close(r2)
     _unpin_master()
     return dt
-
-
-REFERENCE_FMUS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared",
-                              "reference-fmus", "2")
 
 
 def user_pair(how: str, T: float) -> tuple[float, float]:

@@ -31,12 +31,10 @@ import os
 import shutil
 import tempfile
 import time
-from benchmarks.performance import description
+from benchmarks.performance import REFERENCE_FMUS, description
 
 H = 1e-3
 OUTS = ("u", "v", "u_dot", "v_dot")
-REFERENCE_FMUS = os.path.join(os.path.dirname(__file__), "..", "..", "..", "shared",
-                              "reference-fmus", "2")
 #: the systems: their recorded signals' decimation (1: every step)
 EVERY = {"plants": 1, "reference": 1000, "lqr-step": 1000}
 #: the signal whose last value each run reports (the same bits where the peers agree)

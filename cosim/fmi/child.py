@@ -156,14 +156,13 @@ class Child:
         """``NATIVE``: the native loop's tables over this process's FMUs (True), or
         False where one of them has no step in C."""
         import mmap
-        from cosim.core.native_engine import Engine
+        from cosim.core.native_engine import Engine, page_size
         plan, slots, watch = pickle.loads(data[5:])
         comps = {i: self.slots[slot][0] for i, slot in slots.items()}
         native = {i: c.native() for i, c in comps.items()}
         if any(d is None for d in native.values()):
             self.value(False)
             return
-        from cosim.core.native_engine import page_size
         fd = os.open(watch, os.O_RDWR)
         self._page = mmap.mmap(fd, page_size(plan))
         os.close(fd)
