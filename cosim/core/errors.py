@@ -93,7 +93,5 @@ def inputs_refused(component, exc: Exception, time: float) -> SimulationError:
     last message where it keeps one (an FMU's log)."""
     last = getattr(component, "last_message", None)
     said = f": {last()}" if callable(last) else ""
-    err = SimulationError(component.name, f"setting the inputs failed: {exc}{said}",
-                          time=time, expected="inputs the component accepts")
-    err.__cause__ = exc
-    return err
+    return SimulationError(component.name, f"setting the inputs failed: {exc}{said}",
+                           time=time, expected="inputs the component accepts")

@@ -156,38 +156,33 @@ class NativeLoop:
         out, inb = run.output_values, run.input_values
         self._load(out, inb)
         phase, start = 0, k
-        while True:
-            try:
-                ev = engine.run(k, end, phase)
-            except BaseException:  # a child that died or hung: the tick it was in
-                run.tick = max(k, int(engine.watch[0]))
-                run.native_ticks += run.tick - start
-                raise
-            if ev.code == 0:
-                break
-            k, phase = ev.tick, ev.phase
-            if ev.code == 8:  # a component Python steps, at its place in the tick
-                run.tick = k
+        try:  # the ticks stepped here, counted once, up to the tick the run reached
+            while True:
                 try:
-                    self._python(k, ev.comp)
-                except BaseException:
-                    run.native_ticks += k - start
+                    ev = engine.run(k, end, phase)
+                except BaseException:  # a child that died or hung: the tick it was in
+                    run.tick = max(k, int(engine.watch[0]))
                     raise
+                if ev.code == 0:
+                    break
+                k, phase = ev.tick, ev.phase
+                if EVENTS[ev.code] == "rows":
+                    self._take_rows()
+                    continue
+                run.tick = k
+                if ev.code == 8:  # a component Python steps, at its place in the tick
+                    self._python(k, ev.comp)
+                else:
+                    self._unload(out, inb)
+                    self._event(k)  # raises, or a component ended the run: it goes on
+                    self._load(out, inb)
                 end = min(end, self.stop[0])
                 phase += 1
-                continue
-            if EVENTS[ev.code] == "rows":
-                self._take_rows()
-                continue
             self._unload(out, inb)
-            run.tick, run.native_ticks, start = k, run.native_ticks + k - start, k
-            self._event(k)  # raises, or a component ended the run: the tick goes on
-            end = min(end, self.stop[0])
-            self._load(out, inb)
-            phase += 1
-        self._unload(out, inb)
-        run.native_ticks += end - start
-        return end
+            run.tick = end
+            return end
+        finally:
+            run.native_ticks += run.tick - start
 
     def _python(self, k: int, i: int) -> None:
         """Component ``i`` (Python's, with feedthrough) delivered and stepped at tick
