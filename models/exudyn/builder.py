@@ -41,6 +41,7 @@ from operator import mul
 
 import numpy as np
 
+from .compiled import rows as compiled_rows
 from .kinematics import (ball_rows, coupled_rows, mat_vec, omega_local,
                          plate_velocity_terms, rot_xyz)
 
@@ -54,7 +55,9 @@ def attach_solver(s, exu, opts) -> None:
     (:func:`simulation_settings`), the solver, and the system's data and the solver's
     iteration record kept as ``s.sd``, ``s.it`` (each attribute read of
     ``mbs.systemData`` or ``solver.it`` makes a new Python wrapper, which the step loop
-    would otherwise pay several times a step)."""
+    would otherwise pay several times a step); ``s.fast``, the compiled rows
+    (:mod:`.compiled`) or None."""
+    s.fast = compiled_rows()
     s.settings = simulation_settings(exu, opts, s.hs)
     s.solver = exu.MainSolverImplicitSecondOrder()
     s.sd = s.mbs.systemData
@@ -139,10 +142,16 @@ def set_plate_rows(s, A, W, c, r: float, slip: bool = True) -> None:
     (``slip``) the no-slip rows with the plate's velocity at the contact point as their
     offset."""
     rows, nrow = ball_rows(A, r)
+    off, _ = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r) if slip else (None, None)
+    set_plate_parameters(s, (nrow,), rows, off)
+
+
+def set_plate_parameters(s, nrow, rows, off) -> None:
+    """The parameters of :func:`set_plate_rows` into the connectors (``off`` None: no
+    slip rows; ``compiled.rows().plate_rows`` makes them too)."""
     mbs = s.mbs
-    mbs.SetObjectParameter(s.normal, "scalingMarker1", (nrow,))
-    if slip:
-        off, _ = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r)
+    mbs.SetObjectParameter(s.normal, "scalingMarker1", nrow)
+    if off is not None:
         mbs.SetObjectParameter(s.slip, "scalingMarker1", rows)
         mbs.SetObjectParameter(s.slip, "offset", off)
 
@@ -151,18 +160,42 @@ def set_body_rows(s, qs, r: float, slip: bool = True) -> None:
     """The contact rows of a plate that is a body (the force-driven plants) at the
     configuration ``qs`` (plate node, then ball): the normal row linearised there,
     grad g . q = grad g . qs - g, and (``slip``) the no-slip rows."""
+    p = (body_parameters(qs, r) if s.fast is None
+         else s.fast.body_rows(qs, qs, qs, 0.0, r, False))
+    _set_body_parameters(s, p, slip)
+
+
+def body_parameters(qs, r: float) -> tuple:
+    """What :func:`set_body_rows` sets: the normal connector's scalingMarker0,
+    scalingMarker1 and offset, the slip connector's scalingMarker0 and scalingMarker1,
+    and the three rows on the free coordinates (p0, p1, the ball's six; 24 floats) that
+    :func:`consistent_accelerations` reads (``compiled.rows().body_rows``, the same)."""
     sp, sb, npl, nb, g = coupled_rows(qs[:6], qs[6:], r)
     # ObjectConnectorCoordinateVector: X1 q1 - X0 q0 - offset = 0
     off = sum(map(mul, npl + nb, qs)) - g
-    s.rows = (sp, sb, npl, nb)   # the rows set, for consistent_accelerations
+    rows = (npl[3], npl[4], *nb, sp[0][3], sp[0][4], *sb[0], sp[1][3], sp[1][4], *sb[1])
+    return (([-x for x in npl],), (nb,), (off,), ([-x for x in sp[0]], [-x for x in sp[1]]),
+            sb, rows)
+
+
+def set_predicted_body_rows(s, dt: float, r: float) -> None:
+    """:func:`set_body_rows` with slip at ``predicted(s.q, s.v, s.a, dt)``, the same bits
+    (compiled, the prediction too)."""
+    if s.fast is None:
+        set_body_rows(s, predicted(s.q, s.v, s.a, dt), r)
+    else:
+        _set_body_parameters(s, s.fast.body_rows(s.q, s.v, s.a, dt, r, True), True)
+
+
+def _set_body_parameters(s, p, slip: bool) -> None:
+    n0, n1, off, s0, s1, s.rows = p   # the rows on the free coordinates, for the solve
     mbs = s.mbs
-    mbs.SetObjectParameter(s.normal, "scalingMarker0", ([-x for x in npl],))
-    mbs.SetObjectParameter(s.normal, "scalingMarker1", (nb,))
-    mbs.SetObjectParameter(s.normal, "offset", (off,))
+    mbs.SetObjectParameter(s.normal, "scalingMarker0", n0)
+    mbs.SetObjectParameter(s.normal, "scalingMarker1", n1)
+    mbs.SetObjectParameter(s.normal, "offset", off)
     if slip:
-        mbs.SetObjectParameter(s.slip, "scalingMarker0", ([-x for x in sp[0]],
-                                                          [-x for x in sp[1]]))
-        mbs.SetObjectParameter(s.slip, "scalingMarker1", sb)
+        mbs.SetObjectParameter(s.slip, "scalingMarker0", s0)
+        mbs.SetObjectParameter(s.slip, "scalingMarker1", s1)
 
 
 def consistent_accelerations(s) -> list:
@@ -184,11 +217,18 @@ def consistent_accelerations(s) -> list:
     """
     sv = s.solver
     sv.ComputeMassMatrix(s.mbs)
-    M = sv.GetSystemMassMatrix()
+    sv.ComputeODE2RHS(s.mbs)
+    M, f = sv.GetSystemMassMatrix(), sv.GetSystemResidual()
+    return (schur_accelerations if s.fast is None else s.fast.accelerations)(M, f, s.rows)
+
+
+def schur_accelerations(M, f, rows) -> list:
+    """The accelerations of :func:`consistent_accelerations` from the mass matrix ``M``
+    (12 x 12), the right-hand side ``f`` and the 24 floats of :func:`body_parameters`'
+    rows (``compiled.rows().accelerations``, the same)."""
     (m00, m01), (m10, m11) = M[3:5, 3:5].tolist()   # floats: numpy scalars are slow
     d6, d7, d8, d9, d10, d11 = M.diagonal()[6:12].tolist()
-    sv.ComputeODE2RHS(s.mbs)
-    f = sv.GetSystemResidual().tolist()
+    f = f.tolist()
     det = m00 * m11 - m01 * m10
     i00, i01, i10, i11 = m11 / det, -m01 / det, -m10 / det, m00 / det
 
@@ -196,10 +236,7 @@ def consistent_accelerations(s) -> list:
         return (i00 * x[0] + i01 * x[1], i10 * x[0] + i11 * x[1], x[2] / d6, x[3] / d7,
                 x[4] / d8, x[5] / d9, x[6] / d10, x[7] / d11)
 
-    sp, sb, npl, nb = s.rows   # on the free coordinates: p0, p1, the ball's six
-    r0 = (npl[3], npl[4], *nb)
-    r1 = (sp[0][3], sp[0][4], *sb[0])
-    r2 = (sp[1][3], sp[1][4], *sb[1])
+    r0, r1, r2 = rows[:8], rows[8:16], rows[16:]
     Y0, Y1, Y2 = minv(r0), minv(r1), minv(r2)
     y = minv((f[3], f[4], *f[6:12]))
     s01, s02, s12 = _dot8(r0, Y1), _dot8(r0, Y2), _dot8(r1, Y2)

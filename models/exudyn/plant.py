@@ -38,8 +38,10 @@ from cosim.models.rentsch_full import kinematic_reaction
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
-from .builder import (consistent_accelerations, finalize, predicted, predicted_centre,
-                      read_state, set_body_rows, set_plate_rows, simulation_settings)
+from .compiled import ker_parameters
+from .builder import (consistent_accelerations, finalize, predicted_centre,
+                      read_state, set_body_rows, set_plate_parameters, set_plate_rows,
+                      set_predicted_body_rows, simulation_settings)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 
 #: (angle, rate, acceleration) indices of alpha and beta in KINEMATIC_INPUTS
@@ -234,6 +236,8 @@ class ExudynBallPlate(Component):
         s = self._sys = build_system(self.spec, w0, self.h, self.name)
         s.initialised = False
         self._built_with = list(w0)
+        if s.fast is not None and not self._kin:
+            s.ker_p = ker_parameters(self._ker_model)   # for s.fast.ker_forces
         # constraint rows at the initial configuration, then the solver's initialisation
         # (initial accelerations); the state it leaves is t = 0
         sd = s.sd
@@ -336,6 +340,11 @@ class ExudynBallPlate(Component):
     def _set_kinematic(self, tau: float, predict: bool = True) -> None:
         """Plate pose at tau after the step's start; contact rows for that instant."""
         s = self._sys
+        if s.fast is not None:  # the same, compiled
+            s.pose, nrow, rows, off = s.fast.plate_rows(self.w, tau, s.q, s.v, s.a, s.hs,
+                                                        self.spec.ball.r, predict)
+            set_plate_parameters(s, nrow, rows, off)
+            return
         al, ald, _, be, bed, _ = extrapolate(self.w, _TRIPLES, tau)
         A = rot_xyz(al, be, 0.0)
         W = omega_local(al, be, 0.0, ald, bed, 0.0)
@@ -347,8 +356,10 @@ class ExudynBallPlate(Component):
     def _set_coupled(self, predict: bool = True) -> None:
         """Contact rows of the force-driven case at the predicted configuration."""
         s = self._sys
-        set_body_rows(s, predicted(s.q, s.v, s.a, s.hs) if predict else s.q,
-                      self.spec.ball.r)
+        if predict:
+            set_predicted_body_rows(s, s.hs, self.spec.ball.r)
+        else:
+            set_body_rows(s, s.q, self.spec.ball.r)
 
     # --- outputs -----------------------------------------------------------------------
     def plate_state(self):
@@ -358,8 +369,11 @@ class ExudynBallPlate(Component):
             al, be, ald, bed, A, W = s.pose
             return A, W, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (al, be, ald, bed)
         q, v = s.q, s.v
-        A = rot_xyz(q[3], q[4], q[5])
-        W = omega_local(q[3], q[4], q[5], v[3], v[4], v[5])
+        if s.fast is not None:
+            A, W = s.fast.body_pose(q, v)
+        else:
+            A = rot_xyz(q[3], q[4], q[5])
+            W = omega_local(q[3], q[4], q[5], v[3], v[4], v[5])
         return A, W, (q[0], q[1], q[2]), (v[0], v[1], v[2]), (q[3], q[4], v[3], v[4])
 
     def _compute_outputs(self):
@@ -367,13 +381,17 @@ class ExudynBallPlate(Component):
         A, W, xp, vp, (p0, p1, p0d, p1d) = self.plate_state()
         i = s.ball_index
         q, v = s.q, s.v
-        rho = mat_t_vec(A, (q[i] - xp[0], q[i + 1] - xp[1], q[i + 2] - xp[2]))
-        vrel = mat_t_vec(A, (v[i] - vp[0], v[i + 1] - vp[1], v[i + 2] - vp[2]))
-        wxr = cross(W, rho)
-        ud, vd = vrel[0] - wxr[0], vrel[1] - wxr[1]
-        wb = mat_t_vec(A, (v[i + 3], v[i + 4], v[i + 5]))
+        if s.fast is not None:
+            rho0, rho1, _, ud, vd, *wb = s.fast.relative(A, W, xp, vp, q, v, i)
+        else:
+            rho = mat_t_vec(A, (q[i] - xp[0], q[i + 1] - xp[1], q[i + 2] - xp[2]))
+            vrel = mat_t_vec(A, (v[i] - vp[0], v[i + 1] - vp[1], v[i + 2] - vp[2]))
+            wxr = cross(W, rho)
+            ud, vd = vrel[0] - wxr[0], vrel[1] - wxr[1]
+            wb = mat_t_vec(A, (v[i + 3], v[i + 4], v[i + 5]))
+            rho0, rho1 = rho[0], rho[1]
         sp = self.spec
-        u, vv = rho[0], rho[1] - sp.d
+        u, vv = rho0, rho1 - sp.d
         if self._kin:
             # the plate's accelerations over the tick are the held inputs'
             w = (p0, p0d, self.w[2], p1, p1d, self.w[5])
@@ -382,7 +400,10 @@ class ExudynBallPlate(Component):
                     math.hypot(F_u, F_v)]
         # ker: theta_y = p0 (about x), theta_x = -p1 (about the turned y axis)
         X = (u, ud, -p1, -p1d, vv, vd, p0, p0d, wb[2])
-        F_n, F_u, F_v = contact_forces_ker_full(self._ker_model, X, self.w)
+        if s.fast is not None:
+            F_n, F_u, F_v = s.fast.ker_forces(s.ker_p, X, self.w)
+        else:
+            F_n, F_u, F_v = contact_forces_ker_full(self._ker_model, X, self.w)
         return [u, vv, ud, vd, -p1, p0, -p1d, p0d, wb[0], wb[1], wb[2], F_n, F_u, F_v,
                 math.hypot(F_u, F_v)]
 

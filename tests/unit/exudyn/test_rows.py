@@ -1,0 +1,134 @@
+"""The compiled rows (models/exudyn/rows.c, ker_forces.c) against their Python twins, bit
+for bit: each function on random states (hypothesis), and whole runs of the Exudyn
+plants with and without them.
+
+The compiled functions are the Python expressions term for term, so any difference, even
+in the last bit or the sign of a zero, is a bug in the C (or a compiler that fuses
+operations): these compare the bit patterns, not the values.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from cosim.models import Ball
+from cosim.models.contact import contact_forces_ker_full
+from cosim.models.exudyn import compiled
+from cosim.models.exudyn.builder import (body_parameters, predicted, predicted_centre,
+                                         schur_accelerations)
+from cosim.models.exudyn.kinematics import (ball_rows, cross, mat_t_vec, omega_local,
+                                            plate_velocity_terms, rot_xyz)
+from cosim.models.ker import KerParams
+from cosim.models.ker_full import KerFull
+from cosim.models.motion import extrapolate
+
+fast = compiled.rows()
+pytestmark = pytest.mark.skipif(fast is None, reason="the compiled rows could not be built")
+
+SET = settings(max_examples=150, deadline=None, derandomize=True)
+angle = st.floats(-0.6, 0.6)
+small = st.floats(-0.3, 0.3)
+rate = st.floats(-5.0, 5.0)
+
+
+def bits(x):
+    """The bit patterns of every float in a nested structure (tuples and lists alike)."""
+    if isinstance(x, (tuple, list)):
+        return tuple(bits(y) for y in x)
+    return struct.pack("<d", x)
+
+
+def state(n, elements):
+    return st.lists(elements, min_size=n, max_size=n)
+
+
+@SET
+@given(q=state(12, small), v=state(12, rate), a=state(12, st.floats(-50.0, 50.0)),
+       hs=st.sampled_from([1e-3, 5e-4, 0.0]), predict=st.booleans())
+def test_body_rows_are_the_python_rows(q, v, a, hs, predict):
+    # a plate angle of exactly zero, and -0.0, are where signs of zeros differ first
+    q[5] = 0.0
+    ours = fast.body_rows(q, v, a, hs, 0.02, predict)
+    qs = predicted(q, v, a, hs) if predict else q
+    assert bits(ours) == bits(body_parameters(qs, 0.02))
+
+
+@SET
+@given(w=state(6, st.floats(-3.0, 3.0)), tau=st.sampled_from([0.0, 2.5e-4, 1e-3]),
+       q=state(6, small), v=state(6, rate), a=state(6, st.floats(-50.0, 50.0)),
+       predict=st.booleans())
+def test_plate_rows_are_the_python_rows(w, tau, q, v, a, predict):
+    pose, nrow, rows, off = fast.plate_rows(w, tau, q, v, a, 1e-3, 0.02, predict)
+    al, ald, _, be, bed, _ = extrapolate(w, ((0, 1, 2), (3, 4, 5)), tau)
+    A = rot_xyz(al, be, 0.0)
+    W = omega_local(al, be, 0.0, ald, bed, 0.0)
+    c = predicted_centre(q, v, a, 1e-3) if predict else (q[0], q[1], q[2])
+    slip, n = ball_rows(A, 0.02)
+    assert bits(pose) == bits((al, be, ald, bed, A, W))
+    assert bits((nrow, rows)) == bits(((n,), slip))
+    assert bits(off) == bits(plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), 0.02)[0])
+
+
+@SET
+@given(q=state(12, small), v=state(12, rate), i=st.sampled_from([0, 6]))
+def test_relative_and_body_pose_are_the_python_geometry(q, v, i):
+    A, W = fast.body_pose(q, v)
+    assert bits((A, W)) == bits((rot_xyz(q[3], q[4], q[5]),
+                                 omega_local(q[3], q[4], q[5], v[3], v[4], v[5])))
+    xp, vp = (q[0], q[1], q[2]), (v[0], v[1], v[2])
+    rho = mat_t_vec(A, (q[i] - xp[0], q[i + 1] - xp[1], q[i + 2] - xp[2]))
+    vrel = mat_t_vec(A, (v[i] - vp[0], v[i + 1] - vp[1], v[i + 2] - vp[2]))
+    wxr = cross(W, rho)
+    wb = mat_t_vec(A, (v[i + 3], v[i + 4], v[i + 5]))
+    assert bits(fast.relative(A, W, xp, vp, q, v, i)) == bits(
+        (*rho, vrel[0] - wxr[0], vrel[1] - wxr[1], *wb))
+
+
+@SET
+@given(p=state(2, angle), q=state(12, small), seed=st.integers(0, 2 ** 32 - 1))
+def test_accelerations_are_the_python_schur_solve(p, q, seed):
+    rng = np.random.default_rng(seed)
+    M = np.diag(rng.uniform(0.01, 1.0, 12))
+    M[3, 4] = M[4, 3] = 0.1 * math.sin(p[0]) * min(M[3, 3], M[4, 4])   # the plate's block
+    f = rng.normal(size=12)
+    rows = body_parameters(q, 0.02)[5]
+    ours = fast.accelerations(M, f, rows)
+    assert bits(ours) == bits(schur_accelerations(M, f, rows))
+
+
+def test_accelerations_refuse_what_is_not_a_float64_matrix():
+    with pytest.raises(ValueError, match="M: expected 144 float64 values"):
+        fast.accelerations(np.eye(12, dtype=np.float32), np.zeros(12), [0.0] * 24)
+    with pytest.raises(ValueError, match="rows: expected 24 floats"):
+        fast.accelerations(np.eye(12), np.zeros(12), [0.0] * 23)
+
+
+@SET
+@given(X=st.tuples(small, rate, angle, rate, small, rate, angle, rate, st.floats(-50, 50)),
+       F=st.tuples(st.floats(-5.0, 5.0), st.floats(-5.0, 5.0)), hollow=st.booleans())
+def test_ker_forces_are_contact_forces_ker_full(X, F, hollow):
+    model = KerFull(ball=Ball(m=0.085, r=0.025, hollow=hollow), plate=KerParams(),
+                    half_sizes=None, J_pz=0.07)
+    ours = fast.ker_forces(compiled.ker_parameters(model), X, F)
+    assert bits(ours) == bits(contact_forces_ker_full(model, X, F))
+
+
+@pytest.mark.parametrize("scenario, plant", [("ker-test1", "exudyn-ker"),
+                                             ("plate-wave", "exudyn")])
+def test_a_run_is_the_same_bits_without_them(monkeypatch, scenario, plant):
+    import cosim
+    runs = []
+    for flag in ("1", "0"):
+        monkeypatch.setenv("COSIM_COMPILED_ROWS", flag)
+        runs.append(cosim.run_scenario(scenario, plant=plant, stop_time=0.3))
+    monkeypatch.setenv("COSIM_COMPILED_ROWS", "0")
+    assert compiled.rows() is None
+    assert runs[0].status == runs[1].status and runs[0].error == runs[1].error
+    assert runs[0].signals == runs[1].signals and "F_n" in runs[0].signals
+    for name in runs[0].signals:
+        assert np.array_equal(runs[0][name], runs[1][name]), name
