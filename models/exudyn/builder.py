@@ -49,6 +49,8 @@ from .kinematics import (ball_rows, coupled_rows, mat_vec, omega_local,
 class System:
     """What the component keeps of a built system (a plain namespace)."""
 
+    fast = None   # the compiled rows, once attach_solver has run
+
 
 def attach_solver(s, exu, opts) -> None:
     """The solver of a built system ``s`` (``s.mbs``, ``s.hs``): its settings

@@ -64,7 +64,7 @@ from cosim.core.settings import check_keys, parse_float
 
 from . import KINEMATIC_KEYS, _common, _half_sizes
 from .builder import (attach_solver, finalize, predicted, predicted_centre, read_state,
-                      set_plate_rows)
+                      set_plate_parameters, set_plate_rows)
 from .kinematics import carry_with_plate, cross, mat_t_vec, mat_vec, omega_local, rot_xyz
 from .plant import KINEMATIC_OUTPUTS, PlantSpec
 
@@ -118,6 +118,8 @@ def _root(f, ta, fa, tb, fb, tol=1e-14, it=60):
 
 class _System:
     """What a built plant holds of its Exudyn system (attributes set by the builder)."""
+
+    fast = None   # the compiled rows, once attach_solver has run
 
 
 class ExudynContactPlate(Component):
@@ -281,6 +283,9 @@ class ExudynContactPlate(Component):
                 b0 + b1 * tau + 0.5 * b2 * tau * tau, b1 + b2 * tau, b2)
 
     def _pose(self, tau):
+        fast = self._sys.fast
+        if fast is not None:   # the same, compiled
+            return fast.inputs_pose(self.w, tau)
         w = self._inputs_at(tau)
         A = rot_xyz(w[0], w[3], 0.0)
         W = omega_local(w[0], w[3], 0.0, w[1], w[4], 0.0)
@@ -299,6 +304,9 @@ class ExudynContactPlate(Component):
         A, W = self._plate(q, v, tau)
         r = self.spec.ball.r
         i = self._bi
+        fast = self._sys.fast
+        if fast is not None:   # the same, compiled
+            return (A, W, *fast.contact_relative(A, W, q, v, i, r))
         rho = mat_t_vec(A, q[i:i + 3])
         vl = mat_t_vec(A, v[i:i + 3])
         wr = cross(W, rho)
@@ -496,7 +504,11 @@ class ExudynContactPlate(Component):
             return
         _, A, W = self._pose(tau)
         r = self.spec.ball.r
-        set_plate_rows(s, A, W, predicted_centre(q, v, a, dt), r, slip=phase == ROLL)
+        if s.fast is not None:   # the same, compiled
+            nrow, rows, off = s.fast.pose_rows(A, W, q, v, a, dt, r)
+            set_plate_parameters(s, nrow, rows, off if phase == ROLL else None)
+        else:
+            set_plate_rows(s, A, W, predicted_centre(q, v, a, dt), r, slip=phase == ROLL)
         if phase == ROLL:
             return
         # slide: Coulomb friction at the state predicted for the step's end (the

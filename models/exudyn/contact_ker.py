@@ -87,13 +87,17 @@ class ExudynContactKerPlate(ExudynContactPlate):
 
     def do_step(self, tick: int, n: int) -> None:
         s = self._sys
-        F1, F2 = self.w
-        s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
-        s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
+        if self.w != s.loads_applied:   # Ker's controller holds its forces 10 ticks
+            F1, F2 = s.loads_applied = list(self.w)
+            s.mbs.SetLoadParameter(s.loads[0], "loadVector", [0.0, 0.0, F1])
+            s.mbs.SetLoadParameter(s.loads[1], "loadVector", [0.0, 0.0, F2])
         super().do_step(tick, n)
 
     # --- the plate is a body ---------------------------------------------------------
     def _plate(self, q, v, tau):
+        fast = self._sys.fast
+        if fast is not None and v is not None:   # the same, compiled
+            return fast.body_pose(q, v)
         A = rot_xyz(q[3], q[4], q[5])
         W = None if v is None else omega_local(q[3], q[4], q[5], v[3], v[4], v[5])
         return A, W
@@ -344,6 +348,7 @@ class ExudynContactKerPlate(ExudynContactPlate):
         s.q, s.v, s.a = q, v, [0.0] * 12
         for i, load in enumerate(s.loads):
             mbs.SetLoadParameter(load, "loadVector", [0.0, 0.0, self.w[i]])
+        s.loads_applied = list(self.w)
         phase = FLY if self.gap0 > 0.0 else self._contact_phase(q, v, 0.0)
         self._tau = 0.0
         self._restart(q, v, 0.0, phase)

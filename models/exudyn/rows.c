@@ -214,6 +214,22 @@ static PyObject *body_rows(PyObject *self, PyObject *const *args, Py_ssize_t nar
                          tuple(rows, 24));
 }
 
+/* builder.set_plate_rows's parameters ((nrow,), slip rows, offset) for the plate at
+ * pose A, rate W and the ball centre c */
+static PyObject *plate_parameters(const double *A, const double *W, const double *c,
+                                  double r) {
+    double slip[12], nrow[6];
+    ball_rows(A, r, slip, nrow);
+    /* kinematics.plate_velocity_terms(A, W, c, (0, 0, 0), r) */
+    const double d[3] = {c[0] - 0.0, c[1] - 0.0, c[2] - 0.0};
+    double P[3];
+    mat_t_vec(A, d, P);
+    P[2] -= r;
+    const double off[2] = {W[1] * P[2] - W[2] * P[1], -W[0] * P[2] + W[2] * P[0]};
+    return Py_BuildValue("((N)(NN)N)", tuple(nrow, 6), tuple(slip, 6), tuple(slip + 6, 6),
+                         tuple(off, 2));
+}
+
 /* plate_rows(w, tau, q, v, a, hs, r, predict) -> (pose, normal scalingMarker1, slip
  * scalingMarker1, slip offset): the kinematic plant's _set_kinematic -- the plate at
  * tau into the step (motion.extrapolate of the held triples (0, 1, 2), (3, 4, 5)), its
@@ -244,16 +260,74 @@ static PyObject *plate_rows(PyObject *self, PyObject *const *args, Py_ssize_t na
     } else {
         memcpy(c, q, sizeof c);
     }
-    double slip[12], nrow[6];
-    ball_rows(A, r, slip, nrow);
-    /* kinematics.plate_velocity_terms(A, W, c, (0, 0, 0), r) */
-    const double d[3] = {c[0] - 0.0, c[1] - 0.0, c[2] - 0.0};
-    double P[3];
-    mat_t_vec(A, d, P);
-    P[2] -= r;
-    const double off[2] = {W[1] * P[2] - W[2] * P[1], -W[0] * P[2] + W[2] * P[0]};
-    return Py_BuildValue("((ddddNN)(N)(NN)N)", al, be, ald, bed, matrix3(A), tuple(W, 3),
-                         tuple(nrow, 6), tuple(slip, 6), tuple(slip + 6, 6), tuple(off, 2));
+    PyObject *params = plate_parameters(A, W, c, r);
+    if (!params) return NULL;
+    PyObject *out = Py_BuildValue("((ddddNN)OOO)", al, be, ald, bed, matrix3(A), tuple(W, 3),
+                                  PyTuple_GET_ITEM(params, 0), PyTuple_GET_ITEM(params, 1),
+                                  PyTuple_GET_ITEM(params, 2));
+    Py_DECREF(params);
+    return out;
+}
+
+/* pose_rows(A, W, q, v, a, dt, r) -> (normal scalingMarker1, slip scalingMarker1, slip
+ * offset): builder.set_plate_rows(s, A, W, predicted_centre(q, v, a, dt), r) (the contact
+ * plant's rows at its own pose) */
+static PyObject *pose_rows(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (check_nargs(nargs, 7, "pose_rows")) return NULL;
+    double A[9], W[3], q[3], v[3], a[3], c[3];
+    if (matrix3_in(args[0], A) || doubles(args[1], W, 3, "W") || doubles(args[2], q, 3, "q")
+        || doubles(args[3], v, 3, "v") || doubles(args[4], a, 3, "a"))
+        return NULL;
+    const double dt = PyFloat_AsDouble(args[5]), r = PyFloat_AsDouble(args[6]);
+    if (PyErr_Occurred()) return NULL;
+    predicted(q, v, a, dt, c, 3);
+    return plate_parameters(A, W, c, r);
+}
+
+/* inputs_pose(w, tau) -> (inputs at tau, A, Omega): the contact plant's _pose, its held
+ * triples moved tau into the step (ExudynContactPlate._inputs_at) */
+static PyObject *inputs_pose(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (check_nargs(nargs, 2, "inputs_pose")) return NULL;
+    double w[6], A[9], W[3];
+    if (doubles(args[0], w, 6, "w")) return NULL;
+    const double tau = PyFloat_AsDouble(args[1]);
+    if (tau == -1.0 && PyErr_Occurred()) return NULL;
+    const double x[6] = {w[0] + w[1] * tau + 0.5 * w[2] * tau * tau, w[1] + w[2] * tau, w[2],
+                         w[3] + w[4] * tau + 0.5 * w[5] * tau * tau, w[4] + w[5] * tau, w[5]};
+    rot_xyz(x[0], x[3], 0.0, A);
+    omega_local(x[3], 0.0, x[1], x[4], 0.0, W);
+    return Py_BuildValue("(NNN)", tuple(x, 6), matrix3(A), tuple(W, 3));
+}
+
+/* contact_relative(A, W, q, v, i, r) -> (rho, rho', omega, dv): the contact plant's
+ * _relative -- the centre in plate axes, its plate-frame rate, the ball's angular
+ * velocity in plate axes and the slip velocity of its lowest point */
+static PyObject *contact_relative(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (check_nargs(nargs, 6, "contact_relative")) return NULL;
+    double A[9], W[3], q[12], v[12];
+    const Py_ssize_t i = PyLong_AsSsize_t(args[4]);
+    const double r = PyFloat_AsDouble(args[5]);
+    if (PyErr_Occurred() || matrix3_in(args[0], A) || doubles(args[1], W, 3, "W")) return NULL;
+    if (i < 0 || i > 6) {
+        PyErr_SetString(PyExc_ValueError, "contact_relative: the ball's index is 0 or 6");
+        return NULL;
+    }
+    if (doubles(args[2], q, i + 3, "q") || doubles(args[3], v, i + 6, "v")) return NULL;
+    double rho[3], vl[3], wl[3];
+    mat_t_vec(A, q + i, rho);
+    mat_t_vec(A, v + i, vl);
+    const double wr[3] = {W[1] * rho[2] - W[2] * rho[1], W[2] * rho[0] - W[0] * rho[2],
+                          W[0] * rho[1] - W[1] * rho[0]};
+    const double rd[3] = {vl[0] - wr[0], vl[1] - wr[1], vl[2] - wr[2]};
+    mat_t_vec(A, v + i + 3, wl);
+    const double P[3] = {rho[0], rho[1], rho[2] - r};
+    const double wp[3] = {W[1] * P[2] - W[2] * P[1], W[2] * P[0] - W[0] * P[2],
+                          W[0] * P[1] - W[1] * P[0]};
+    const double dv[3] = {vl[0] - r * wl[1] - wp[0], vl[1] + r * wl[0] - wp[1], vl[2] - wp[2]};
+    return Py_BuildValue("(NNNN)", tuple(rho, 3), tuple(rd, 3), tuple(wl, 3), tuple(dv, 3));
 }
 
 /* body_pose(q, v) -> (A, Omega): the plate node's rotation and its angular velocity in
@@ -392,6 +466,12 @@ static PyMethodDef methods[] = {
      "body_rows(q, v, a, hs, r, predict): builder.set_body_rows's parameters and rows"},
     {"plate_rows", (PyCFunction)(void (*)(void))plate_rows, METH_FASTCALL,
      "plate_rows(w, tau, q, v, a, hs, r, predict): the kinematic plate's pose and rows"},
+    {"pose_rows", (PyCFunction)(void (*)(void))pose_rows, METH_FASTCALL,
+     "pose_rows(A, W, q, v, a, dt, r): builder.set_plate_rows's parameters"},
+    {"inputs_pose", (PyCFunction)(void (*)(void))inputs_pose, METH_FASTCALL,
+     "inputs_pose(w, tau): the contact plant's plate at tau"},
+    {"contact_relative", (PyCFunction)(void (*)(void))contact_relative, METH_FASTCALL,
+     "contact_relative(A, W, q, v, i, r): the contact plant's ball relative to the plate"},
     {"body_pose", (PyCFunction)(void (*)(void))body_pose, METH_FASTCALL,
      "body_pose(q, v): the plate body's (A, Omega)"},
     {"relative", (PyCFunction)(void (*)(void))relative, METH_FASTCALL,

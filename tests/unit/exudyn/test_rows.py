@@ -48,6 +48,32 @@ def state(n, elements):
 
 
 @SET
+@given(w=state(6, st.floats(-3.0, 3.0)), tau=st.sampled_from([0.0, 2.5e-4, 1e-3]),
+       q=state(12, small), v=state(12, rate), a=state(6, st.floats(-50.0, 50.0)),
+       i=st.sampled_from([0, 6]))
+def test_the_contact_plants_geometry_is_the_python_geometry(w, tau, q, v, a, i):
+    """ExudynContactPlate's _pose, _relative and the rows of _set_phase_terms."""
+    x = (w[0] + w[1] * tau + 0.5 * w[2] * tau * tau, w[1] + w[2] * tau, w[2],
+         w[3] + w[4] * tau + 0.5 * w[5] * tau * tau, w[4] + w[5] * tau, w[5])
+    A = rot_xyz(x[0], x[3], 0.0)
+    W = omega_local(x[0], x[3], 0.0, x[1], x[4], 0.0)
+    assert bits(fast.inputs_pose(w, tau)) == bits((x, A, W))
+    r = 0.02
+    rho = mat_t_vec(A, q[i:i + 3])
+    vl = mat_t_vec(A, v[i:i + 3])
+    wr = cross(W, rho)
+    wl = mat_t_vec(A, v[i + 3:i + 6])
+    wp = cross(W, (rho[0], rho[1], rho[2] - r))
+    dv = (vl[0] - r * wl[1] - wp[0], vl[1] + r * wl[0] - wp[1], vl[2] - wp[2])
+    assert bits(fast.contact_relative(A, W, q, v, i, r)) == bits(
+        (rho, (vl[0] - wr[0], vl[1] - wr[1], vl[2] - wr[2]), wl, dv))
+    c = predicted_centre(q, v, a, tau)
+    slip, n = ball_rows(A, r)
+    off = plate_velocity_terms(A, W, c, (0.0, 0.0, 0.0), r)[0]
+    assert bits(fast.pose_rows(A, W, q, v, a, tau, r)) == bits(((n,), slip, off))
+
+
+@SET
 @given(q=state(12, small), v=state(12, rate), a=state(12, st.floats(-50.0, 50.0)),
        hs=st.sampled_from([1e-3, 5e-4, 0.0]), predict=st.booleans())
 def test_body_rows_are_the_python_rows(q, v, a, hs, predict):
@@ -116,6 +142,49 @@ def test_ker_forces_are_contact_forces_ker_full(X, F, hollow):
                     half_sizes=None, J_pz=0.07)
     ours = fast.ker_forces(compiled.ker_parameters(model), X, F)
     assert bits(ours) == bits(contact_forces_ker_full(model, X, F))
+
+
+def _drive(make, inputs, n):
+    """Outputs and phase changes of a plant stepped n ticks with inputs(t)."""
+    p = make()
+    p.setup(1e-3)
+    rows = []
+    for k in range(n):
+        p.set_inputs(inputs(k * 1e-3))
+        p.do_step(k, 1)
+        rows.append(list(p.get_outputs()))
+    p.terminate()
+    return rows, list(p.events)
+
+
+def _bouncing_on_a_rocking_plate():
+    from cosim.models.exudyn.contact import make_exudyn_contact_plant
+    W = 2 * math.pi
+    return (lambda: make_exudyn_contact_plant({"gap0": 0.01, "contact.mu": 0.1}),
+            lambda t: (0.3 * math.sin(W * t), 0.3 * W * math.cos(W * t),
+                       -0.3 * W * W * math.sin(W * t), 0.0, 0.0, 0.0), 1500)
+
+
+def _dropped_on_the_force_driven_plate():
+    from cosim.models.exudyn.contact_ker import make_exudyn_contact_ker_plant
+    return (lambda: make_exudyn_contact_ker_plant({"gap0": 0.02, "u0": 0.05, "v0": 0.025,
+                                                  "contact.mu": 0.05}),
+            lambda t: (0.05 * math.sin(5 * t), 0.0), 500)   # it slides from 0.30 s
+
+
+@pytest.mark.parametrize("case", [_bouncing_on_a_rocking_plate,
+                                  _dropped_on_the_force_driven_plate])
+def test_the_contact_plants_are_the_same_bits_without_them(monkeypatch, case):
+    """Flight, impacts, rolling and sliding (each phase's own rows and forces)."""
+    make, inputs, n = case()
+    runs = []
+    for flag in ("1", "0"):
+        monkeypatch.setenv("COSIM_COMPILED_ROWS", flag)
+        runs.append(_drive(make, inputs, n))
+    (rows, events), (rows0, events0) = runs
+    assert {b for _, _, b in events} >= {"impact", "roll", "slide"}, events
+    assert events == events0
+    assert bits(rows) == bits(rows0)
 
 
 @pytest.mark.parametrize("scenario, plant", [("ker-test1", "exudyn-ker"),
