@@ -1,7 +1,9 @@
 """C built on first use: the system compiler, a cache folder, a lock.
 
-The FMUs of ``cosim.models.fmu.build`` and the native tick loop
-(:mod:`cosim.core.native`) are compiled by the system C compiler (``$CC``, else ``cc``,
+The FMUs of ``cosim.models.fmu.build``, the native tick loop
+(:mod:`cosim.core.native`) and the compiled twins of the plants' Python arithmetic
+(:func:`python_extension`: ``models/exudyn/compiled.py``, ``cosim/plants/compiled.py``)
+are compiled by the system C compiler (``$CC``, else ``cc``,
 ``gcc`` or ``clang``) when first needed, into a cache keyed by the hash of what they are
 made from, under a lock so that parallel workers build once.
 """
@@ -20,8 +22,8 @@ from pathlib import Path
 
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["compiler", "compiler_id", "lock", "shared_library", "cache_dir",
-           "SHARED_EXTENSION"]
+__all__ = ["compiler", "compiler_id", "lock", "shared_library", "python_extension",
+           "cache_dir", "SHARED_EXTENSION"]
 
 #: the extension of a shared library on this platform
 SHARED_EXTENSION = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
@@ -104,3 +106,33 @@ def shared_library(name: str, sources: list[Path], out_dir: Path, flags: list[st
             if os.path.exists(part):
                 os.unlink(part)
     return target
+
+
+#: the same bits as Python's float arithmetic: no contraction to fused multiply-adds, and
+#: no sin/cos builtins (gcc fuses the sine and cosine of one angle into one sincos call)
+PYTHON_FLOAT_FLAGS = ["-O2", "-ffp-contract=off", "-fno-builtin-sin", "-fno-builtin-cos"]
+
+
+def python_extension(name: str, sources: list[Path], out_dir: Path, flags: list[str]):
+    """The CPython extension module ``name`` (its ``PyInit_<name>``) compiled from
+    ``sources`` with ``flags`` and :data:`PYTHON_FLOAT_FLAGS` against this interpreter's
+    headers (:func:`shared_library`: reused while they are the same), imported; a
+    ConfigurationError where it cannot be (no compiler, no Python headers, an error)."""
+    import importlib.machinery
+    import importlib.util
+    import sysconfig
+    include = sysconfig.get_paths()["include"]
+    if not (Path(include) / "Python.h").is_file():
+        raise ConfigurationError(name, "no Python headers", variable="include",
+                                 expected=f"Python.h in {include}")
+    path = shared_library(name, sources, out_dir,
+                          ["-shared", "-fPIC", *PYTHON_FLOAT_FLAGS, *flags, "-I" + include])
+    loader = importlib.machinery.ExtensionFileLoader(name, str(path))
+    spec = importlib.util.spec_from_file_location(name, str(path), loader=loader)
+    module = importlib.util.module_from_spec(spec)
+    try:
+        loader.exec_module(module)
+    except ImportError as exc:
+        raise ConfigurationError(name, f"loading {name} failed: {exc}", variable=name,
+                                 expected="an extension this interpreter loads") from exc
+    return module

@@ -8,6 +8,7 @@ import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.errors import SimulationError
+from cosim.plants.compiled import stepper
 from cosim.models.motion import extrapolate, kinematic_triples
 from cosim.core.settings import parse_int
 from cosim.models.plate import ensure_on_plate
@@ -76,6 +77,7 @@ class ModelPlant(Component):
         self._pos = [self.outputs.index(n) for n in model.position] if self._half else []
         self._edges = tuple(zip(self._pos, self._half)) if self._half else ()
         self._x0 = [float(v) for v in model.initial_state(self.initial, w0)]
+        self._rk4 = None
         self.reset()
 
     def reset(self) -> None:
@@ -86,20 +88,26 @@ class ModelPlant(Component):
 
     def setup(self, h: float) -> None:
         self.h = h
+        self._rk4 = stepper(self.model)   # the loop below on the model's C twin, or None
         self.reset()
 
     def set_inputs(self, values):
         self.w = list(values)
 
     def do_step(self, tick: int, n: int) -> None:
-        f = self.model.rhs
         s = self.h / self.substeps
+        steps = n * self.substeps
+        w, tr = self.w, self._triples
+        if self._rk4 is not None:   # the same loop compiled (cosim.plants.compiled)
+            self.x = x = self._rk4.step(self.x, w, tr, steps, s)
+            self._output(tick, n, x, extrapolate(w, tr, s) if steps == 1
+                         else extrapolate(w, tr, n * self.h))
+            return
+        f = self.model.rhs
         # (0.5 * s) * k and (s / 6) * (...) are how Python groups the classic form's
         # products, so hoisting them changes no bit
         hs, s6 = 0.5 * s, s / 6.0
         x = self.x
-        steps = n * self.substeps
-        w, tr = self.w, self._triples
         for j in range(steps):
             t0 = j * s
             w0 = extrapolate(w, tr, t0)
@@ -113,7 +121,10 @@ class ModelPlant(Component):
         self.x = x
         # one RK4 step a tick (the default) ends at t0 + s = 0.0 + h = n h exactly: its
         # last stage's inputs are the step end's
-        we = w1 if steps == 1 else extrapolate(w, tr, n * self.h)
+        self._output(tick, n, x, w1 if steps == 1 else extrapolate(w, tr, n * self.h))
+
+    def _output(self, tick: int, n: int, x, we) -> None:
+        """The outputs at the step's end (state ``x``, inputs ``we``), checked."""
         self._y = y = self.model.output(x, we)
         total = sum(y)  # finite when every output is: the search only when it is not
         if total - total != 0.0 and not all(math.isfinite(v) for v in y):

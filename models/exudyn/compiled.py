@@ -16,12 +16,8 @@ of a tick of the force-driven plant (``benchmarks/README.md``).
 from __future__ import annotations
 
 import functools
-import hashlib
-import importlib.machinery
-import importlib.util
 import logging
 import os
-import sysconfig
 from pathlib import Path
 
 from cosim.core.errors import ConfigurationError
@@ -30,70 +26,33 @@ __all__ = ["rows", "enabled", "ker_parameters"]
 
 log = logging.getLogger("cosim.models.exudyn")
 
-#: the same bits as Python's float arithmetic: no contraction to fused multiply-adds, and
-#: no sin/cos builtins (gcc fuses the sine and cosine of one angle into sincos)
-FLAGS = ["-shared", "-fPIC", "-O2", "-ffp-contract=off", "-fno-builtin-sin",
-         "-fno-builtin-cos", "-Wall", "-Wextra", "-Wno-missing-field-initializers"]
-
 
 def enabled() -> bool:
     """Whether the compiled rows may be used (``COSIM_COMPILED_ROWS=0`` refuses them)."""
     return os.environ.get("COSIM_COMPILED_ROWS", "1") not in ("0", "no", "false", "off")
 
 
-def _sources(out_dir: Path) -> tuple[list[Path], list[str]]:
-    """The C files and the include flags: ker-full's variables.h generated into
-    ``out_dir`` (named by its hash, which the flags carry into the library's hash with
-    that of the FMU sources' shared header)."""
-    from cosim.models.fmu import build
-    here = Path(__file__).parent
-    header = build.gen_header(build.load_spec("ker_full"), "exudyn-ker")
-    common = build.source_dir() / "common"
-    digest = hashlib.sha256(header.encode()
-                            + (common / "model.h").read_bytes()).hexdigest()[:16]
-    gen = out_dir / f"ker_full-{digest}"
-    if not (gen / "variables.h").is_file():
-        gen.mkdir(parents=True, exist_ok=True)
-        part = gen / f".variables.h.{os.getpid()}"
-        part.write_text(header)
-        os.replace(part, gen / "variables.h")
-    sources = [here / "rows.c", here / "ker_forces.c",
-               build.source_dir() / "ker_full" / "model.c"]
-    return sources, [f"-DKER_FULL_HEADERS={digest}", "-I" + str(gen), "-I" + str(common)]
-
-
 @functools.lru_cache(maxsize=None)
 def _load():
-    from cosim.core.cbuild import cache_dir, shared_library
-    include = sysconfig.get_paths()["include"]
+    from cosim.core.cbuild import cache_dir, python_extension
+    from cosim.models.fmu.build import equations
+    here = Path(__file__).parent
     try:
-        if not (Path(include) / "Python.h").is_file():
-            raise ConfigurationError("exudyn-rows", "no Python headers", variable="include",
-                                     expected=f"Python.h in {include}")
         out_dir = cache_dir("exudyn", "COSIM_EXUDYN_DIR")
-        sources, flags = _sources(out_dir)
-        path = shared_library("rows", sources, out_dir, [*FLAGS, *flags, "-I" + include])
-        loader = importlib.machinery.ExtensionFileLoader("_rows", str(path))
-        spec = importlib.util.spec_from_file_location("_rows", str(path), loader=loader)
-        module = importlib.util.module_from_spec(spec)
-        loader.exec_module(module)
-    except (ConfigurationError, OSError, ImportError) as exc:
+        sources, flags = equations("ker_full", out_dir)
+        return python_extension("_rows", [here / "rows.c", here / "ker_forces.c", *sources],
+                                out_dir, ["-Wall", "-Wextra", *flags])
+    except (ConfigurationError, OSError) as exc:
         log.info("the compiled contact rows are not available (%s): Python computes them", exc)
         return None
-    return module
-
-
-@functools.lru_cache(maxsize=None)
-def _ker_full_refs() -> dict:
-    from cosim.models.fmu import build
-    return {v["name"]: v["vr"] for v in build.variables(build.load_spec("ker_full"))}
 
 
 def ker_parameters(model) -> list:
     """The variables ``ker_forces`` reads, by the ker-full FMU's value references, from a
     :class:`~cosim.models.ker_full.KerFull` (the ball's own c, not the FMU's
     recomputation of it)."""
-    refs = _ker_full_refs()
+    from cosim.models.fmu.build import value_references
+    refs = value_references("ker_full")
     p = [0.0] * len(refs)
     pl = model.plate
     for name, value in (("ball.m", model.ball.m), ("ball.r", model.ball.r), ("g", model.g),

@@ -20,7 +20,7 @@ The FMI headers are fmpy's (``fmpy/c-code``), not copies kept in this repository
 from __future__ import annotations
 
 __all__ = ["BLOCKS", "build", "build_all", "BuiltFMU", "source_dir", "default_out_dir",
-           "compiler", "MODELS", "VERSIONS", "KINDS"]
+           "compiler", "MODELS", "VERSIONS", "KINDS", "equations", "value_references"]
 
 import functools
 import hashlib
@@ -528,3 +528,28 @@ def build_all(out_dir: str | Path | None = None, force: bool = False) -> list[Bu
     """Every FMU of ``models/fmu``: the plants (both interfaces) and the discrete
     blocks (Co-Simulation), for FMI 2.0 and 3.0."""
     return [build(m, v, out_dir, force) for v in VERSIONS for m in MODELS + BLOCKS]
+
+
+def equations(model: str, out_dir: Path) -> tuple[list[Path], list[str]]:
+    """A model's C equations for a build other than its FMU (the compiled twins of the
+    Python plants): its ``model.c`` and the compiler flags that find ``model.h`` and the
+    ``variables.h`` its model.json generates (written into ``out_dir``, in a folder named
+    by the hash of the headers, which the flags carry into the build's own hash)."""
+    spec = load_spec(model)
+    header = gen_header(spec, f"{model}-equations")
+    common = source_dir() / "common"
+    digest = hashlib.sha256(header.encode() + (common / "model.h").read_bytes()).hexdigest()[:16]
+    gen = Path(out_dir) / f"{model}-{digest}"
+    if not (gen / "variables.h").is_file():
+        gen.mkdir(parents=True, exist_ok=True)
+        part = gen / f".variables.h.{os.getpid()}"
+        part.write_text(header)
+        os.replace(part, gen / "variables.h")
+    return ([source_dir() / model / "model.c"],
+            [f"-DMODEL_HEADERS={digest}", "-I" + str(gen), "-I" + str(common)])
+
+
+@functools.lru_cache(maxsize=None)
+def value_references(model: str) -> dict[str, int]:
+    """The value reference of each of a model's variables, by name."""
+    return {v["name"]: v["vr"] for v in variables(load_spec(model))}

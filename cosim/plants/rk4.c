@@ -1,0 +1,165 @@
+/* The analytic plant's RK4 (cosim/plants/analytic.py, ModelPlant.do_step) on a model's C
+ * equations: the model_derivatives of the lightweight FMUs (models/fmu/<model>/model.c,
+ * with the variables.h its model.json generates), as a CPython extension, one per model
+ * (cosim/plants/compiled.py builds it; RK4_MODULE names it).
+ *
+ * Every expression is do_step's and extrapolate's (cosim/models/motion.py), in their
+ * order, and the FMU models are the Python models term for term, so a step gives the same
+ * bits as the Python one (compiled with -ffp-contract=off and without the sin/cos
+ * builtins; tests/unit/models/test_compiled_rk4.py compares the two bit for bit). */
+
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include "model.h"
+
+#define CAT(a, b) a##b
+#define INIT(name) CAT(PyInit_, name)
+#define STR2(x) #x
+#define STR(x) STR2(x)
+
+static int doubles(PyObject *seq, double *out, Py_ssize_t n, const char *what) {
+    PyObject *fast = PySequence_Fast(seq, what);
+    if (!fast) return -1;
+    if (PySequence_Fast_GET_SIZE(fast) != n) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd floats", what, n);
+        Py_DECREF(fast);
+        return -1;
+    }
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    for (Py_ssize_t k = 0; k < n; k++) {
+        PyObject *x = items[k];
+        out[k] = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
+        if (out[k] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(fast);
+            return -1;
+        }
+    }
+    Py_DECREF(fast);
+    return 0;
+}
+
+/* motion.extrapolate(w, triples, tau) into out (w itself at tau = 0 or without triples) */
+static void extrapolate(const double *w, const int *tr, int ntr, double tau, double *out) {
+    memcpy(out, w, sizeof(double) * N_INPUTS);
+    if (tau == 0.0) return;
+    for (int k = 0; k < ntr; k++) {
+        const int i = tr[3 * k], j = tr[3 * k + 1], l = tr[3 * k + 2];
+        const double a = w[i], ad = w[j], add = w[l];
+        out[i] = a + ad * tau + 0.5 * add * tau * tau;
+        out[j] = ad + add * tau;
+    }
+}
+
+/* step(p, x, w, triples, steps, s) -> x: ModelPlant.do_step's RK4 loop, steps steps of s
+ * seconds from x with the inputs w held (their triples extrapolated), the parameters p
+ * by the FMU model's value references */
+static PyObject *step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 6) {
+        PyErr_SetString(PyExc_TypeError, "step(p, x, w, triples, steps, s)");
+        return NULL;
+    }
+    double p[N_VARS], x[N_STATES], w[N_INPUTS + 1];
+    int tr[3 * 4];
+    if (doubles(args[0], p, N_VARS, "p") || doubles(args[1], x, N_STATES, "x")
+        || doubles(args[2], w, N_INPUTS, "w"))
+        return NULL;
+    PyObject *trf = PySequence_Fast(args[3], "triples");
+    if (!trf) return NULL;
+    const Py_ssize_t ntr = PySequence_Fast_GET_SIZE(trf);
+    if (ntr > 4) {
+        Py_DECREF(trf);
+        PyErr_SetString(PyExc_ValueError, "triples: at most 4");
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < ntr; k++) {
+        PyObject *t = PySequence_Fast_GET_ITEM(trf, k);
+        for (int m = 0; m < 3; m++) {
+            PyObject *o = PySequence_GetItem(t, m);
+            const long v = o ? PyLong_AsLong(o) : -1;
+            Py_XDECREF(o);
+            if (v < 0 || v >= N_INPUTS) {
+                Py_DECREF(trf);
+                if (!PyErr_Occurred())
+                    PyErr_SetString(PyExc_ValueError, "triples: input indices");
+                return NULL;
+            }
+            tr[3 * k + m] = (int)v;
+        }
+    }
+    Py_DECREF(trf);
+    const long steps = PyLong_AsLong(args[4]);
+    const double s = PyFloat_AsDouble(args[5]);
+    if (PyErr_Occurred()) return NULL;
+    /* (0.5 * s) * k and (s / 6) * (...) are how Python groups the classic form's products */
+    const double hs = 0.5 * s, s6 = s / 6.0;
+    double w0[N_INPUTS + 1], wm[N_INPUTS + 1], w1[N_INPUTS + 1];
+    double k1[N_STATES], k2[N_STATES], k3[N_STATES], k4[N_STATES], y[N_STATES];
+    for (long j = 0; j < steps; j++) {
+        const double t0 = j * s;
+        extrapolate(w, tr, (int)ntr, t0, w0);
+        extrapolate(w, tr, (int)ntr, t0 + 0.5 * s, wm);
+        extrapolate(w, tr, (int)ntr, t0 + s, w1);
+        model_derivatives(p, x, w0, k1);
+        for (int i = 0; i < N_STATES; i++) y[i] = x[i] + hs * k1[i];
+        model_derivatives(p, y, wm, k2);
+        for (int i = 0; i < N_STATES; i++) y[i] = x[i] + hs * k2[i];
+        model_derivatives(p, y, wm, k3);
+        for (int i = 0; i < N_STATES; i++) y[i] = x[i] + s * k3[i];
+        model_derivatives(p, y, w1, k4);
+        for (int i = 0; i < N_STATES; i++)
+            x[i] = x[i] + s6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+    PyObject *out = PyList_New(N_STATES);
+    if (!out) return NULL;
+    for (int i = 0; i < N_STATES; i++) {
+        PyObject *f = PyFloat_FromDouble(x[i]);
+        if (!f) {
+            Py_DECREF(out);
+            return NULL;
+        }
+        PyList_SET_ITEM(out, i, f);
+    }
+    return out;
+}
+
+/* derivatives(p, x, w) -> dx: the model's equations alone (for the tests) */
+static PyObject *derivatives(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "derivatives(p, x, w)");
+        return NULL;
+    }
+    double p[N_VARS], x[N_STATES], w[N_INPUTS + 1], dx[N_STATES];
+    if (doubles(args[0], p, N_VARS, "p") || doubles(args[1], x, N_STATES, "x")
+        || doubles(args[2], w, N_INPUTS, "w"))
+        return NULL;
+    model_derivatives(p, x, w, dx);
+    PyObject *out = PyList_New(N_STATES);
+    if (!out) return NULL;
+    for (int i = 0; i < N_STATES; i++) PyList_SET_ITEM(out, i, PyFloat_FromDouble(dx[i]));
+    return out;
+}
+
+static PyMethodDef methods[] = {
+    {"step", (PyCFunction)(void (*)(void))step, METH_FASTCALL,
+     "step(p, x, w, triples, steps, s): ModelPlant.do_step's RK4 on the C equations"},
+    {"derivatives", (PyCFunction)(void (*)(void))derivatives, METH_FASTCALL,
+     "derivatives(p, x, w): the model's right-hand side"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, STR(RK4_MODULE),
+                                    "An analytic plant's RK4 on its C equations.", -1,
+                                    methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC INIT(RK4_MODULE)(void) {
+    PyObject *m = PyModule_Create(&module);
+    if (m && (PyModule_AddIntConstant(m, "N_VARS", N_VARS) < 0
+              || PyModule_AddIntConstant(m, "N_STATES", N_STATES) < 0
+              || PyModule_AddIntConstant(m, "N_INPUTS", N_INPUTS) < 0)) {
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
