@@ -2,7 +2,7 @@
 
 The FMUs of ``cosim.models.fmu.build``, the native tick loop
 (:mod:`cosim.core.native`) and the compiled twins of the plants' Python arithmetic
-(:func:`python_extension`: ``models/exudyn/compiled.py``, ``cosim/plants/compiled.py``)
+(:func:`python_extension`: ``models/compiled.py``, ``models/exudyn/compiled.py``)
 are compiled by the system C compiler (``$CC``, else ``cc``,
 ``gcc`` or ``clang``) when first needed, into a cache keyed by the hash of what they are
 made from, under a lock so that parallel workers build once.

@@ -8,7 +8,7 @@ import numpy as np
 
 from cosim.core.component import Component
 from cosim.core.errors import SimulationError
-from cosim.plants.compiled import stepper
+from cosim.models.compiled import stepper
 from cosim.models.motion import extrapolate, kinematic_triples
 from cosim.core.settings import parse_int
 from cosim.models.plate import ensure_on_plate
@@ -98,7 +98,7 @@ class ModelPlant(Component):
         s = self.h / self.substeps
         steps = n * self.substeps
         w, tr = self.w, self._triples
-        if self._rk4 is not None:   # the same loop compiled (cosim.plants.compiled)
+        if self._rk4 is not None:   # the same loop compiled (cosim.models.compiled)
             self.x = x = self._rk4.step(self.x, w, tr, steps, s)
             self._output(tick, n, x, extrapolate(w, tr, s) if steps == 1
                          else extrapolate(w, tr, n * self.h))

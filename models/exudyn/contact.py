@@ -58,7 +58,7 @@ from cosim.models.plate import BallOffPlate
 from cosim.models.base import KINEMATIC_INPUTS
 from cosim.models.contact import (MU_DEFAULT, RESTITUTION_DEFAULT, normal_force,
                                   parse_contact_mu)
-from cosim.models.rentsch_full import kinematic_reaction
+from cosim.models.compiled import kinematic_reaction
 
 from cosim.core.settings import check_keys, parse_float
 

@@ -39,7 +39,7 @@ import numpy as np
 from cosim.core.errors import ConfigurationError
 from cosim.models.base import FORCE_INPUTS
 from cosim.models.contact import MU_DEFAULT, RESTITUTION_DEFAULT, parse_contact_mu
-from cosim.models.rentsch_full import kinematic_reaction
+from cosim.models.compiled import kinematic_reaction
 from cosim.models.ker import KER_BALL, KerParams
 
 from cosim.core.settings import check_keys, parse_float

@@ -34,7 +34,7 @@ from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
 from cosim.models.plate import ensure_on_plate
 from cosim.models.contact import MU_DEFAULT, contact_forces_ker_full
-from cosim.models.rentsch_full import kinematic_reaction
+from cosim.models.compiled import kinematic_reaction
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 

@@ -1,4 +1,4 @@
-"""The analytic plants' compiled RK4 (cosim/plants/rk4.c on the FMU models' model.c)
+"""The analytic plants' compiled RK4 (models/compiled.c on the FMU models' model.c)
 against the Python loop of ModelPlant, bit for bit: each model's C equations against its
 Python ones on random states (hypothesis), and stepped plants with and without it.
 
@@ -9,6 +9,7 @@ compare bit patterns, not values.
 
 from __future__ import annotations
 
+import functools
 import math
 import struct
 
@@ -22,7 +23,7 @@ from cosim.models.ker_full import KerFull
 from cosim.models.linear import RentschDoubleIntegrator, RentschLinear
 from cosim.models.rentsch_full import RentschFull
 from cosim.models.rentsch_reduced import RentschReduced
-from cosim.plants import compiled
+from cosim.models import compiled
 from cosim.plants.analytic import ModelPlant
 
 SOLID, HOLLOW = Ball(m=0.1, r=0.02, hollow=False), Ball(m=0.05, r=0.03, hollow=True)
@@ -98,3 +99,14 @@ def test_the_stepper_refuses_what_is_not_its_model():
         c.step([0.0] * 4, [0.0] * 6, [], 1, 1e-3)
     with pytest.raises(ValueError, match="triples: input indices"):
         c.step([0.0] * 5, [0.0] * 6, [(0, 1, 9)], 1, 1e-3)
+
+
+@SET
+@given(state=st.lists(st.floats(-2.0, 2.0), min_size=5, max_size=5),
+       w=st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6),
+       ball=st.sampled_from([SOLID, HOLLOW]), d=st.sampled_from([0.0, 0.02]))
+def test_the_kinematic_reaction_is_the_python_one(state, w, ball, d):
+    from cosim.models.rentsch_full import kinematic_reaction
+    ours = compiled.kinematic_reaction(ball, 9.81, d)
+    assert isinstance(ours, functools.partial)    # the compiled one
+    assert bits(ours(state, w)) == bits(kinematic_reaction(ball, 9.81, d)(state, w))

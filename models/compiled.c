@@ -1,7 +1,8 @@
 /* The analytic plant's RK4 (cosim/plants/analytic.py, ModelPlant.do_step) on a model's C
  * equations: the model_derivatives of the lightweight FMUs (models/fmu/<model>/model.c,
  * with the variables.h its model.json generates), as a CPython extension, one per model
- * (cosim/plants/compiled.py builds it; RK4_MODULE names it).
+ * (models/compiled.py builds it; RK4_MODULE names it); for the plate models, their
+ * contact force too.
  *
  * Every expression is do_step's and extrapolate's (cosim/models/motion.py), in their
  * order, and the FMU models are the Python models term for term, so a step gives the same
@@ -142,11 +143,37 @@ static PyObject *derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n
     return out;
 }
 
+#if HAS_PLATE && KINEMATIC_INPUTS && N_POSITIONS == 2
+/* reaction(p, x, w) -> (F_n, F_u, F_v): the contact force of a plate model whose states
+ * begin u, v, u', v' (Newton's law for the centre r above the plate with the model's own
+ * u'', v''; model_outputs' F before its magnitude), models/rentsch_full.py's
+ * kinematic_reaction for the full model */
+static PyObject *reaction(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
+    (void)self;
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "reaction(p, x, w)");
+        return NULL;
+    }
+    double p[N_VARS], x[N_STATES], w[N_INPUTS], dx[N_STATES], F[3];
+    if (doubles(args[0], p, N_VARS, "p") || doubles(args[1], x, N_STATES, "x")
+        || doubles(args[2], w, N_INPUTS, "w"))
+        return NULL;
+    model_derivatives(p, x, w, dx);
+    contact_force(p[VR_ball_m], p[VR_g], p[VR_d], p[VR_ball_r], x[0], x[1], x[2], x[3], w,
+                  dx[2], dx[3], F);
+    return Py_BuildValue("(ddd)", F[0], F[1], F[2]);
+}
+#endif
+
 static PyMethodDef methods[] = {
     {"step", (PyCFunction)(void (*)(void))step, METH_FASTCALL,
      "step(p, x, w, triples, steps, s): ModelPlant.do_step's RK4 on the C equations"},
     {"derivatives", (PyCFunction)(void (*)(void))derivatives, METH_FASTCALL,
      "derivatives(p, x, w): the model's right-hand side"},
+#if HAS_PLATE && KINEMATIC_INPUTS && N_POSITIONS == 2
+    {"reaction", (PyCFunction)(void (*)(void))reaction, METH_FASTCALL,
+     "reaction(p, x, w): the contact force (F_n, F_u, F_v)"},
+#endif
     {NULL, NULL, 0, NULL}};
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, STR(RK4_MODULE),

@@ -1,4 +1,4 @@
-"""The analytic plants' RK4 on their models' C equations (``rk4.c`` beside this module).
+"""The analytic models' RK4 on their C equations (``compiled.c`` beside this module).
 
 :class:`~cosim.plants.analytic.ModelPlant` integrates a model of :mod:`cosim.models` by
 RK4 in Python: four evaluations of its equations a tick, about a hundred instructions a
@@ -10,6 +10,10 @@ checkout or ``$COSIM_PLANTS_DIR``): the same bits as the Python loop
 (``tests/unit/models/test_compiled_rk4.py`` compares the two), several times faster.
 Where it cannot be built, for a model of a class of its own (a subclass may change the
 equations) or with ``COSIM_COMPILED_RK4=0``, the Python loop runs.
+
+:func:`kinematic_reaction` is :func:`cosim.models.rentsch_full.kinematic_reaction` on
+the full model's C equations, with the same fallback: the contact force the Exudyn
+plants report (and the contact plants' rolling test) every step.
 """
 
 from __future__ import annotations
@@ -19,14 +23,15 @@ import logging
 import os
 
 from cosim.core.errors import ConfigurationError
+from cosim.models.ball import G, Ball
 from cosim.models.beam import BeamLinear, BeamNonlinear
 from cosim.models.ker import KerCoupled, KerDecoupled
 from cosim.models.ker_full import KerFull
 from cosim.models.linear import RentschDoubleIntegrator, RentschLinear
-from cosim.models.rentsch_full import RentschFull
+from cosim.models.rentsch_full import RentschFull, kinematic_reaction as _python_reaction
 from cosim.models.rentsch_reduced import RentschReduced
 
-__all__ = ["stepper", "enabled", "Stepper"]
+__all__ = ["stepper", "enabled", "Stepper", "kinematic_reaction"]
 
 log = logging.getLogger("cosim.plants")
 
@@ -73,7 +78,7 @@ def _module(fmu_model: str):
     try:
         out_dir = cache_dir("plants", "COSIM_PLANTS_DIR")
         sources, flags = equations(fmu_model, out_dir)
-        return python_extension(name, [Path(__file__).with_name("rk4.c"), *sources], out_dir,
+        return python_extension(name, [Path(__file__).with_name("compiled.c"), *sources], out_dir,
                                 ["-Wall", f"-DRK4_MODULE={name}", *flags])
     except (ConfigurationError, OSError) as exc:
         log.info("the compiled RK4 of %s is not available (%s): Python integrates it",
@@ -88,6 +93,8 @@ class Stepper:
     def __init__(self, module, p: list):
         self._step, self.p = module.step, p
         self.derivatives = functools.partial(module.derivatives, p)
+        if hasattr(module, "reaction"):   # (x, w) -> (F_n, F_u, F_v), the plate models
+            self.reaction = functools.partial(module.reaction, p)
 
     def step(self, x, w, triples, steps: int, s: float) -> list:
         return self._step(self.p, x, w, triples, steps, s)
@@ -109,3 +116,11 @@ def stepper(model) -> Stepper | None:
     for name, value in params(model).items():
         p[refs[name]] = float(value)
     return Stepper(module, p)
+
+
+def kinematic_reaction(ball: Ball, g: float = G, d: float = 0.0):
+    """:func:`cosim.models.rentsch_full.kinematic_reaction` (a function (state, inputs) ->
+    (F_n, F_u, F_v), the same bits) on the full model's C equations where they are
+    there, else the Python one."""
+    c = stepper(RentschFull(ball, d=d, g=g))
+    return _python_reaction(ball, g, d) if c is None else c.reaction
