@@ -45,10 +45,13 @@ class RentschLinear(PlantModel):
         a, ad, add, b, bd, bdd = w
         return [x[2], x[3], self._cg * b - self._rr * bdd, -self._cg * a + self._rr * add]
 
-    def output(self, x, w):
-        _, _, udd, vdd = self.rhs(x, w)
-        return list(x) + list(normal_and_tangential(
-            contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd)))
+    def output(self, x, w, F=None):
+        """The state and (F_n, F_t); ``F``, the contact force where it is known (the
+        compiled twin's, models/compiled.py: the same bits)."""
+        if F is None:
+            _, _, udd, vdd = self.rhs(x, w)
+            F = contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd)
+        return list(x) + list(normal_and_tangential(F))
 
 
 class RentschDoubleIntegrator(RentschLinear):

@@ -106,8 +106,14 @@ class RentschFull(PlantModel):
         return dx, ou, ov, reaction(self.ball.m, (Au, Av, Aw), (gu, gv, -g * ca * cb),
                                     udd, vdd)
 
-    def output(self, x, w):
-        _, ou, ov, F = self.rhs(x, w, forces=True)
+    def output(self, x, w, F=None):
+        """The state, (omega_u, omega_v) and (F_n, F_t); ``F``, the contact force where it
+        is known (the compiled twin's, models/compiled.py: the same bits)."""
+        if F is None:
+            _, ou, ov, F = self.rhs(x, w, forces=True)
+        else:   # eq 3.40 as rhs writes it: ou = Wu - v'/r, ov = Wv + u'/r
+            r = self.ball.r
+            ou, ov = w[1] * math.cos(w[3]) - x[3] / r, w[4] + x[2] / r
         F_n, F_t = normal_and_tangential(F)
         return [x[0], x[1], x[2], x[3], ou, ov, x[4], F_n, F_t]
 

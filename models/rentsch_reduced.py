@@ -55,7 +55,11 @@ class RentschReduced(PlantModel):
                    - 2.0 * u * ad * bd * cb - 2.0 * ud * ad * sb)
         return [ud, vd, udd, vdd]
 
-    def output(self, x, w):
+    def output(self, x, w, F=None):
+        """The state and (F_n, F_t); ``F``, the contact force where it is known (the
+        compiled twin's, models/compiled.py: the same bits)."""
+        if F is not None:
+            return list(x) + list(normal_and_tangential(F))
         _, _, udd, vdd = self.rhs(x, w)
         return list(x) + list(normal_and_tangential(
             contact_forces_given_accel(self.ball, self.g, self.d, x, w, udd, vdd)))
