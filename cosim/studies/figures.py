@@ -105,6 +105,7 @@ def plot_scenario(path, scenario, runs, reference) -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import NullLocator
     fig, axes = plt.subplots(3, 1, figsize=(8, 9), sharex=True)
     ref = runs[reference]
     # a plot needs no more than a couple of thousand points a line; the data files keep all
@@ -125,10 +126,14 @@ def plot_scenario(path, scenario, runs, reference) -> None:
     axes[1].set_ylabel("v [m]")
     axes[2].set_ylabel(f"|p - p_{reference}| [m] (closed loop)")
     axes[2].set_xlabel("time [s]")
+    # no minor ticks on the deviation's decades, and one legend (the colours are the
+    # same in all three panels): the two were 40 % of drawing a figure, the per-scenario
+    # files a fifth of compare-models' work
+    axes[2].yaxis.set_minor_locator(NullLocator())
     for ax in axes:
         ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=8)
+    if axes[0].get_legend_handles_labels()[0]:
+        axes[0].legend(fontsize=8)
     axes[0].set_title(f"compare-models: {scenario}")
     fig.subplots_adjust(left=0.12, right=0.97, top=0.95, bottom=0.06, hspace=0.08)
     fig.savefig(path, dpi=80)
