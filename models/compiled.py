@@ -87,17 +87,21 @@ def _module(fmu_model: str):
 
 
 class Stepper:
-    """A model's compiled RK4: ``step(x, w, triples, steps, s)`` is ModelPlant.do_step's
-    loop (the new state as a list)."""
+    """A model's compiled equations: ``step(x, w, triples, steps, s)`` is
+    ModelPlant.do_step's loop (the new state as a list), ``derivatives(x, w)`` the
+    model's rhs and, for the plate models, ``reaction(x, w)`` its contact force
+    (F_n, F_u, F_v); None where the model has none. Pickled as its model (the extension
+    is built again, or not, where it is unpickled)."""
 
-    def __init__(self, module, p: list):
-        self._step, self.p = module.step, p
+    def __init__(self, model, module, p: list):
+        self.model, self.p = model, p
+        self.step = functools.partial(module.step, p)
         self.derivatives = functools.partial(module.derivatives, p)
-        if hasattr(module, "reaction"):   # (x, w) -> (F_n, F_u, F_v), the plate models
-            self.reaction = functools.partial(module.reaction, p)
+        self.reaction = (functools.partial(module.reaction, p) if hasattr(module, "reaction")
+                         else None)
 
-    def step(self, x, w, triples, steps: int, s: float) -> list:
-        return self._step(self.p, x, w, triples, steps, s)
+    def __reduce__(self):
+        return stepper, (self.model,)
 
 
 def stepper(model) -> Stepper | None:
@@ -115,7 +119,7 @@ def stepper(model) -> Stepper | None:
     p = [0.0] * module.N_VARS
     for name, value in params(model).items():
         p[refs[name]] = float(value)
-    return Stepper(module, p)
+    return Stepper(model, module, p)
 
 
 def kinematic_reaction(ball: Ball, g: float = G, d: float = 0.0):

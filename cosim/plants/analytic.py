@@ -77,7 +77,7 @@ class ModelPlant(Component):
         self._pos = [self.outputs.index(n) for n in model.position] if self._half else []
         self._edges = tuple(zip(self._pos, self._half)) if self._half else ()
         self._x0 = [float(v) for v in model.initial_state(self.initial, w0)]
-        self._rk4 = self._reaction = None
+        self._rk4 = None
         self.reset()
 
     def reset(self) -> None:
@@ -89,8 +89,6 @@ class ModelPlant(Component):
     def setup(self, h: float) -> None:
         self.h = h
         self._rk4 = stepper(self.model)   # the loop below on the model's C twin, or None
-        # and the contact force of the plate models' outputs
-        self._reaction = getattr(self._rk4, "reaction", None)
         self.reset()
 
     def set_inputs(self, values):
@@ -127,8 +125,10 @@ class ModelPlant(Component):
 
     def _output(self, tick: int, n: int, x, we) -> None:
         """The outputs at the step's end (state ``x``, inputs ``we``), checked."""
-        self._y = y = (self.model.output(x, we) if self._reaction is None
-                       else self.model.output(x, we, self._reaction(x, we)))
+        # the plate models' contact force from the C twin, where there is one
+        F = self._rk4.reaction if self._rk4 is not None else None
+        self._y = y = (self.model.output(x, we) if F is None
+                       else self.model.output(x, we, F(x, we)))
         total = sum(y)  # finite when every output is: the search only when it is not
         if total - total != 0.0 and not all(math.isfinite(v) for v in y):
             bad = next(nm for nm, v in zip(self.outputs, y) if not math.isfinite(v))

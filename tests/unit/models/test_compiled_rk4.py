@@ -93,6 +93,23 @@ def test_a_model_of_a_class_of_its_own_keeps_the_python_loop():
     assert compiled.stepper(RentschFull()) is not None
 
 
+def test_a_set_up_plant_pickles_and_steps_on(tmp_path):
+    """A Stepper pickles as its model: a plant taken to another process goes on alike."""
+    import pickle
+    import subprocess
+    import sys
+    p = ModelPlant(RentschFull(HOLLOW))
+    p.setup(1e-3)
+    p.set_inputs([0.1, 0.2, 0.3, -0.1, 0.0, 0.5])
+    (tmp_path / "p.pkl").write_bytes(pickle.dumps(p))
+    p.do_step(0, 3)
+    code = ("import pickle, sys; p = pickle.load(open(sys.argv[1], 'rb'));"
+            "assert p._rk4 is not None; p.do_step(0, 3); print(repr(p.get_outputs()))")
+    out = subprocess.run([sys.executable, "-c", code, str(tmp_path / "p.pkl")],
+                         capture_output=True, text=True, check=True).stdout
+    assert out.strip() == repr(p.get_outputs())
+
+
 def test_the_stepper_refuses_what_is_not_its_model():
     c = compiled.stepper(RentschFull())
     with pytest.raises(ValueError, match="x: expected 5 floats"):
