@@ -9,35 +9,17 @@
  * bits as the Python one (compiled with -ffp-contract=off and without the sin/cos
  * builtins; tests/unit/models/test_compiled_rk4.py compares the two bit for bit). */
 
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
-
 #include "model.h"
+#include "pyfloats.h"
 
 #define CAT(a, b) a##b
 #define INIT(name) CAT(PyInit_, name)
 #define STR2(x) #x
 #define STR(x) STR2(x)
 
+/* exactly n floats of a list or tuple */
 static int doubles(PyObject *seq, double *out, Py_ssize_t n, const char *what) {
-    PyObject *fast = PySequence_Fast(seq, what);
-    if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd floats", what, n);
-        Py_DECREF(fast);
-        return -1;
-    }
-    PyObject **items = PySequence_Fast_ITEMS(fast);
-    for (Py_ssize_t k = 0; k < n; k++) {
-        PyObject *x = items[k];
-        out[k] = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
-        if (out[k] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(fast);
-            return -1;
-        }
-    }
-    Py_DECREF(fast);
-    return 0;
+    return pyfloats_in(seq, out, n, 1, what);
 }
 
 /* motion.extrapolate(w, triples, tau) into out (w itself at tau = 0 or without triples) */
@@ -112,17 +94,7 @@ static PyObject *step(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
         for (int i = 0; i < N_STATES; i++)
             x[i] = x[i] + s6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
     }
-    PyObject *out = PyList_New(N_STATES);
-    if (!out) return NULL;
-    for (int i = 0; i < N_STATES; i++) {
-        PyObject *f = PyFloat_FromDouble(x[i]);
-        if (!f) {
-            Py_DECREF(out);
-            return NULL;
-        }
-        PyList_SET_ITEM(out, i, f);
-    }
-    return out;
+    return pyfloats_out(x, N_STATES, 1);
 }
 
 /* derivatives(p, x, w) -> dx: the model's equations alone (for the tests) */
@@ -137,10 +109,7 @@ static PyObject *derivatives(PyObject *self, PyObject *const *args, Py_ssize_t n
         || doubles(args[2], w, N_INPUTS, "w"))
         return NULL;
     model_derivatives(p, x, w, dx);
-    PyObject *out = PyList_New(N_STATES);
-    if (!out) return NULL;
-    for (int i = 0; i < N_STATES; i++) PyList_SET_ITEM(out, i, PyFloat_FromDouble(dx[i]));
-    return out;
+    return pyfloats_out(dx, N_STATES, 1);
 }
 
 #if HAS_PLATE && KINEMATIC_INPUTS && N_POSITIONS == 2

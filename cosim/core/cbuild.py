@@ -116,7 +116,7 @@ PYTHON_FLOAT_FLAGS = ["-O2", "-ffp-contract=off", "-fno-builtin-sin", "-fno-buil
 def python_extension(name: str, sources: list[Path], out_dir: Path, flags: list[str]):
     """The CPython extension module ``name`` (its ``PyInit_<name>``) compiled from
     ``sources`` with ``flags`` and :data:`PYTHON_FLOAT_FLAGS` against this interpreter's
-    headers (:func:`shared_library`: reused while they are the same), imported; a
+    headers and ``pyfloats.h`` beside this module (:func:`shared_library`: reused while they are the same), imported; a
     ConfigurationError where it cannot be (no compiler, no Python headers, an error)."""
     import importlib.machinery
     import importlib.util
@@ -125,8 +125,11 @@ def python_extension(name: str, sources: list[Path], out_dir: Path, flags: list[
     if not (Path(include) / "Python.h").is_file():
         raise ConfigurationError(name, "no Python headers", variable="include",
                                  expected=f"Python.h in {include}")
+    here = Path(__file__).parent   # pyfloats.h, the floats in and out
+    digest = hashlib.sha256((here / "pyfloats.h").read_bytes()).hexdigest()[:16]
     path = shared_library(name, sources, out_dir,
-                          ["-shared", "-fPIC", *PYTHON_FLOAT_FLAGS, *flags, "-I" + include])
+                          ["-shared", "-fPIC", *PYTHON_FLOAT_FLAGS, *flags, "-I" + include,
+                           "-I" + str(here), f"-DPYFLOATS_H={digest}"])
     loader = importlib.machinery.ExtensionFileLoader(name, str(path))
     spec = importlib.util.spec_from_file_location(name, str(path), loader=loader)
     module = importlib.util.module_from_spec(spec)

@@ -13,59 +13,18 @@
  * Why: the Python arithmetic was a third of a tick of the force-driven plant
  * (benchmarks/README.md); a float operation in Python costs about 100 instructions. */
 
-#define PY_SSIZE_T_CLEAN
-#include <Python.h>
 #include <math.h>
 
-/* n floats of a list or tuple (the state lists of read_state, the inputs) */
+#include "pyfloats.h"
+
+/* the state lists of read_state and the inputs: at least the floats a function reads */
 static int doubles(PyObject *seq, double *out, Py_ssize_t n, const char *what) {
-    PyObject *fast = PySequence_Fast(seq, what);
-    if (!fast) return -1;
-    if (PySequence_Fast_GET_SIZE(fast) < n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd floats", what, n);
-        Py_DECREF(fast);
-        return -1;
-    }
-    PyObject **items = PySequence_Fast_ITEMS(fast);
-    for (Py_ssize_t k = 0; k < n; k++) {
-        PyObject *x = items[k];
-        out[k] = PyFloat_CheckExact(x) ? PyFloat_AS_DOUBLE(x) : PyFloat_AsDouble(x);
-        if (out[k] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(fast);
-            return -1;
-        }
-    }
-    Py_DECREF(fast);
-    return 0;
+    return pyfloats_in(seq, out, n, 0, what);
 }
 
-static PyObject *tuple(const double *x, Py_ssize_t n) {
-    PyObject *t = PyTuple_New(n);
-    if (!t) return NULL;
-    for (Py_ssize_t k = 0; k < n; k++) {
-        PyObject *f = PyFloat_FromDouble(x[k]);
-        if (!f) {
-            Py_DECREF(t);
-            return NULL;
-        }
-        PyTuple_SET_ITEM(t, k, f);
-    }
-    return t;
-}
+static PyObject *tuple(const double *x, Py_ssize_t n) { return pyfloats_out(x, n, 0); }
 
-static PyObject *list(const double *x, Py_ssize_t n) {
-    PyObject *t = PyList_New(n);
-    if (!t) return NULL;
-    for (Py_ssize_t k = 0; k < n; k++) {
-        PyObject *f = PyFloat_FromDouble(x[k]);
-        if (!f) {
-            Py_DECREF(t);
-            return NULL;
-        }
-        PyList_SET_ITEM(t, k, f);
-    }
-    return t;
-}
+static PyObject *list(const double *x, Py_ssize_t n) { return pyfloats_out(x, n, 1); }
 
 static int check_nargs(Py_ssize_t nargs, Py_ssize_t want, const char *name) {
     if (nargs == want) return 0;
