@@ -33,7 +33,7 @@ from cosim.models.rentsch_reduced import RentschReduced
 
 __all__ = ["stepper", "enabled", "Stepper", "kinematic_reaction"]
 
-log = logging.getLogger("cosim.plants")
+log = logging.getLogger("cosim.models")
 
 
 def _ball(m) -> dict:
