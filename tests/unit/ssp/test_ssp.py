@@ -133,6 +133,24 @@ def test_jacobi_equals_libcosim_with_the_fmus_isolated(tmp_path):
         assert _close_to(r[s][1:], theirs[s]), s
 
 
+def test_an_fmu_instantiated_once_per_process_gets_a_child_of_its_own(tmp_path, monkeypatch):
+    """The system's isolated FMUs share one child, but one that declares
+    canBeInstantiatedOnlyOncePerProcess (here VanDerPol, by a patched description) has
+    its own, and the results are those of all in this process."""
+    from cosim.fmi.archive import FMUFile
+    p = S.write(tmp_path, chain(hint=0.2), FMUS)
+    _, inproc = run(p)
+    plain = FMUFile.once_per_process
+    monkeypatch.setattr(FMUFile, "once_per_process",
+                        lambda self, kind: "VanDerPol" in self.path or plain(self, kind))
+    m, r = run(p, isolate=True)
+    groups = {n: c.group for n, c in m.components.items()}
+    assert groups["dq"] is groups["ft1"] is groups["ft2"]
+    assert groups["vdp"] is not groups["dq"] and groups["vdp"] is not None
+    for s in ["dq.x", f"ft2.{FT_OUT}", "ft2.Float64_discrete_output", "vdp.x0"]:
+        assert np.array_equal(r[s], inproc[s]), s
+
+
 def test_jacobi_equals_libcosim_on_our_plant_fmu_with_an_ssv(tmp_path):
     """The reduced plant (FMI 2.0, ours) tilted by VanDerPol and Dahlquist through
     gains, its start position from an .ssv file; 1 ms for 1 s."""
