@@ -1,6 +1,6 @@
 """The Exudyn plants' arithmetic between two solver steps, compiled (``rows.c`` beside
 this module): the contact rows, the accelerations after a force jump, the ball relative
-to the plate, and Ker's contact force (``ker_forces.c``: the ker-full FMU's own
+to the plate, and Ker's contact force (the ker-full FMU's own
 ``models/fmu/ker_full/model.c``, with the header its ``model.json`` generates).
 
 It is a CPython extension built on first use by the system C compiler
@@ -40,7 +40,7 @@ def _load():
     try:
         out_dir = cache_dir("exudyn", "COSIM_EXUDYN_DIR")
         sources, flags = equations("ker_full", out_dir)
-        return python_extension("_rows", [here / "rows.c", here / "ker_forces.c", *sources],
+        return python_extension("_rows", [here / "rows.c", *sources],
                                 out_dir, ["-Wall", "-Wextra", *flags])
     except (ConfigurationError, OSError) as exc:
         log.info("the compiled contact rows are not available (%s): Python computes them", exc)

@@ -1,8 +1,8 @@
 /* The Exudyn plants' arithmetic between two solver steps, compiled: the contact rows
  * (models/exudyn/kinematics.py and builder.py, whose Python is the reference and the
  * fallback), the solve of the accelerations after a force jump
- * (builder.consistent_accelerations), the ball's state relative to the plate and (in
- * ker_forces.c) Ker's contact force (the plant's outputs).
+ * (builder.consistent_accelerations), the ball's state relative to the plate and Ker's
+ * contact force (the plant's outputs, from the ker-full FMU's model.c).
  *
  * Every expression is the Python one, term for term and in its order, so that the
  * results are the same bits (the library is compiled with -ffp-contract=off and without
@@ -15,6 +15,7 @@
 
 #include <math.h>
 
+#include "model.h"   /* the ker-full FMU's variables (models/exudyn/compiled.py) */
 #include "pyfloats.h"
 
 /* the state lists of read_state and the inputs: at least the floats a function reads */
@@ -398,9 +399,8 @@ static PyObject *accelerations(PyObject *self, PyObject *const *args, Py_ssize_t
     return list(out, 12);
 }
 
-/* ker_forces.c: the ker-full FMU's contact force */
-extern const int ker_full_nvars;
-void ker_full_forces(const double *p, const double *X, const double *w, double *F);
+/* models/fmu/ker_full/model.c: the ker-full FMU's contact force */
+void ker_full_contact_force(const double *p, const double *X, const double *w, double *F);
 
 /* ker_forces(p, X, w) -> (F_n, F_u, F_v): models/contact.py's contact_forces_ker_full
  * with the ker-full FMU's physics; p, its variables by value reference (as
@@ -408,15 +408,11 @@ void ker_full_forces(const double *p, const double *X, const double *w, double *
 static PyObject *ker_forces(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
     if (check_nargs(nargs, 3, "ker_forces")) return NULL;
-    double p[128], X[9], w[2], F[3];
-    if (ker_full_nvars > 128) {
-        PyErr_SetString(PyExc_RuntimeError, "ker_forces: too many variables");
+    double p[N_VARS], X[N_STATES], w[N_INPUTS], F[3];
+    if (doubles(args[0], p, N_VARS, "p") || doubles(args[1], X, N_STATES, "X")
+        || doubles(args[2], w, N_INPUTS, "w"))
         return NULL;
-    }
-    if (doubles(args[0], p, ker_full_nvars, "p") || doubles(args[1], X, 9, "X")
-        || doubles(args[2], w, 2, "w"))
-        return NULL;
-    ker_full_forces(p, X, w, F);
+    ker_full_contact_force(p, X, w, F);
     return tuple(F, 3);
 }
 

@@ -95,15 +95,22 @@ void model_derivatives(const double *p, const double *X, const double *w, double
     dx[8] = r0[4];
 }
 
-/* F_n, F_t: the force R of the plate on the ball (Newton's law for the centre, r above
- * the plate) with this model's own accelerations, plate angles as the gimbal's -- the
- * Python twin is models/contact.py, contact_forces_ker_full. */
-void model_outputs(double *p, const double *X, const double *w) {
-    double dx[N_STATES], F[3];
+/* F = (F_n, F_u, F_v): the force R of the plate on the ball (Newton's law for the
+ * centre, r above the plate) with this model's own accelerations, plate angles as the
+ * gimbal's -- the Python twin is models/contact.py, contact_forces_ker_full (and the
+ * outputs of the multibody plant exudyn-ker, models/exudyn/rows.c). */
+void ker_full_contact_force(const double *p, const double *X, const double *w, double *F) {
+    double dx[N_STATES];
     model_derivatives(p, X, w, dx);
     const double kin[6] = {X[6], X[7], dx[7], -X[2], -X[3], -dx[3]};
     contact_force(p[VR_ball_m], p[VR_g], 0.0, p[VR_ball_r], X[0], X[4], X[1], X[5], kin,
                   dx[1], dx[5], F);
+}
+
+/* F_n, F_t of ker_full_contact_force */
+void model_outputs(double *p, const double *X, const double *w) {
+    double F[3];
+    ker_full_contact_force(p, X, w, F);
     p[VR_F_n] = F[0];
     p[VR_F_t] = hypot(F[1], F[2]);
 }

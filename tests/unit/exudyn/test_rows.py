@@ -1,6 +1,6 @@
-"""The compiled rows (models/exudyn/rows.c, ker_forces.c) against their Python twins, bit
-for bit: each function on random states (hypothesis), and whole runs of the Exudyn
-plants with and without them.
+"""The compiled rows (models/exudyn/rows.c, with the ker-full FMU's model.c) against
+their Python twins, bit for bit: each function on random states (hypothesis), and whole
+runs of the Exudyn plants with and without them.
 
 The compiled functions are the Python expressions term for term, so any difference, even
 in the last bit or the sign of a zero, is a bug in the C (or a compiler that fuses
