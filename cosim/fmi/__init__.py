@@ -61,6 +61,7 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
         share one child process, each stepped alone in it
         (:meth:`cosim.fmi.isolated.IsolatedFMU.gather`), unless the FMU can be
         instantiated only once per process; ``ChildGroup()`` gives it one of its own.
+        Such an FMU does not share a group given here either: it gets one of its own.
     input_motion : object, optional
         Model Exchange: how the inputs move inside a communication step
         (``input_motion.bind(inputs)`` returns ``motion(w, tau)``; picklable, for the
@@ -94,7 +95,7 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     """
     from cosim.fmi.archive import CS, ME, FMUFile
     from cosim.fmi.cosim_slave import CoSimulationFMU
-    from cosim.fmi.isolated import IsolatedFMU
+    from cosim.fmi.isolated import ChildGroup, IsolatedFMU
     from cosim.fmi.model_exchange import ModelExchangeFMU
     if isolate is not None and not isinstance(isolate, bool):
         raise ConfigurationError(name, f"isolate={isolate!r}", variable="isolate",
@@ -120,4 +121,6 @@ def fmu(path, *, name: str, mapping: dict | None = None, settings: dict | None =
     local = cls(f, name, **kw)
     if isolate is None:
         isolate = not f.in_process_by_default
+    if group is not None and f.once_per_process(kind):
+        group = ChildGroup()   # its globals are never shared: a process of its own
     return IsolatedFMU(local, kw, step_timeout, group=group) if isolate else local

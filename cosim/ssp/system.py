@@ -176,7 +176,7 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
     from cosim.fmi.isolated import ChildGroup
     system = read_ssp(path)
     group = ChildGroup()  # the system's isolated FMUs share one child process (but those
-    #                       instantiated only once per process)
+    #                       instantiated only once per process: cosim.fmi.fmu)
     chosen = choose_coupling(system, coupling)
     _apply_settings(system, dict(settings or {}))
     step = h if h is not None else (system.base_step or 1e-3)
@@ -203,14 +203,11 @@ def load_ssp(path, *, coupling: str | None = None, h: float | None = None,
                 raise SSPError(system.file, f"parameter '{comp.name}.{p}'", "the FMU "
                                f"{os.path.basename(comp.source)} has no such variable",
                                expected="a parameter of the FMU")
-        # an FMU instantiated only once per process gets a child of its own (its globals
-        # would be shared with the others')
-        g = ChildGroup() if f.once_per_process(comp.kind or f.default_kind()) else group
         try:
             c = fmu(f, name=comp.name, settings=comp.parameters, isolate=isolate,
-                    kind=comp.kind, step_timeout=step_timeout, group=g)
+                    kind=comp.kind, step_timeout=step_timeout, group=group)
             master.add(c, period=comp.step_hint)
-            g.set_period(comp.name, master.period[comp.name])
+            group.set_period(comp.name, master.period[comp.name])
         except ConfigurationError as exc:
             what = f"{element}, variable '{exc.variable}'" if exc.variable else element
             raise SSPError(system.file, what, exc.detail, expected=exc.expected) from None
