@@ -76,13 +76,14 @@ def lock(out_dir: Path):
         yield
 
 
-def shared_library(name: str, sources: list[Path], out_dir: Path, flags: list[str]) -> Path:
+def shared_library(name: str, sources: list[Path], out_dir: Path, flags: list[str],
+                   headers: tuple = ()) -> Path:
     """``out_dir/name-HASH.so`` compiled from ``sources`` with ``flags`` (reused while the
-    sources, the flags and the compiler are the same); ConfigurationError if it does not
-    compile."""
+    sources, the ``headers`` they include, the flags and the compiler are the same);
+    ConfigurationError if it does not compile."""
     cc = compiler()
     h = hashlib.sha256()
-    for f in sources:
+    for f in (*sources, *headers):
         h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
     h.update((compiler_id(cc) + "\0" + " ".join(flags)).encode())
     target = out_dir / f"{name}-{h.hexdigest()[:16]}{SHARED_EXTENSION}"
@@ -126,10 +127,9 @@ def python_extension(name: str, sources: list[Path], out_dir: Path, flags: list[
         raise ConfigurationError(name, "no Python headers", variable="include",
                                  expected=f"Python.h in {include}")
     here = Path(__file__).parent   # pyfloats.h, the floats in and out
-    digest = hashlib.sha256((here / "pyfloats.h").read_bytes()).hexdigest()[:16]
     path = shared_library(name, sources, out_dir,
                           ["-shared", "-fPIC", *PYTHON_FLOAT_FLAGS, *flags, "-I" + include,
-                           "-I" + str(here), f"-DPYFLOATS_H={digest}"])
+                           "-I" + str(here)], headers=(here / "pyfloats.h",))
     loader = importlib.machinery.ExtensionFileLoader(name, str(path))
     spec = importlib.util.spec_from_file_location(name, str(path), loader=loader)
     module = importlib.util.module_from_spec(spec)

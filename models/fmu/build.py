@@ -534,7 +534,7 @@ def equations(model: str, out_dir: Path) -> tuple[list[Path], list[str]]:
     """A model's C equations for a build other than its FMU (the compiled twins of the
     Python plants): its ``model.c`` and the compiler flags that find ``model.h`` and the
     ``variables.h`` its model.json generates (written into ``out_dir``, in a folder named
-    by the hash of the headers, which the flags carry into the build's own hash)."""
+    by the hash of the headers: the include flag carries it into the build's own hash)."""
     spec = load_spec(model)
     header = gen_header(spec, f"{model}-equations")
     common = source_dir() / "common"
@@ -546,7 +546,7 @@ def equations(model: str, out_dir: Path) -> tuple[list[Path], list[str]]:
         part.write_text(header)
         os.replace(part, gen / "variables.h")
     return ([source_dir() / model / "model.c"],
-            [f"-DMODEL_HEADERS={digest}", "-I" + str(gen), "-I" + str(common)])
+            ["-I" + str(gen), "-I" + str(common)])
 
 
 @functools.lru_cache(maxsize=None)
