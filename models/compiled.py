@@ -20,8 +20,8 @@ from __future__ import annotations
 
 import functools
 import logging
-import os
 
+from cosim.core.cbuild import switched_on
 from cosim.core.errors import ConfigurationError
 from cosim.models.ball import G, Ball
 from cosim.models.beam import BeamLinear, BeamNonlinear
@@ -31,7 +31,7 @@ from cosim.models.linear import RentschDoubleIntegrator, RentschLinear
 from cosim.models.rentsch_full import RentschFull, kinematic_reaction as _python_reaction
 from cosim.models.rentsch_reduced import RentschReduced
 
-__all__ = ["stepper", "enabled", "Stepper", "kinematic_reaction"]
+__all__ = ["stepper", "enabled", "Stepper", "kinematic_reaction", "twin_parameters"]
 
 log = logging.getLogger("cosim.models")
 
@@ -65,7 +65,7 @@ _TWINS = {
 
 def enabled() -> bool:
     """Whether the compiled RK4 may be used (``COSIM_COMPILED_RK4=0`` refuses it)."""
-    return os.environ.get("COSIM_COMPILED_RK4", "1") not in ("0", "no", "false", "off")
+    return switched_on("COSIM_COMPILED_RK4")
 
 
 @functools.lru_cache(maxsize=None)
@@ -104,22 +104,27 @@ class Stepper:
         return stepper, (self.model,)
 
 
+def twin_parameters(model) -> tuple[str, list] | None:
+    """(its FMU model, the values its C equations read, by that FMU's value references)
+    of a model of :mod:`cosim.models`; None for a class without a C twin."""
+    twin = _TWINS.get(type(model))
+    if twin is None:
+        return None
+    from cosim.models.fmu.build import value_references
+    fmu_model, params = twin
+    refs = value_references(fmu_model)
+    p = [0.0] * len(refs)
+    for name, value in params(model).items():
+        p[refs[name]] = float(value)
+    return fmu_model, p
+
+
 def stepper(model) -> Stepper | None:
     """The compiled RK4 of ``model`` (a model of :mod:`cosim.models`), or None where there
     is none (see the module's doc)."""
-    twin = _TWINS.get(type(model))
-    if twin is None or not enabled():
-        return None
-    fmu_model, params = twin
-    module = _module(fmu_model)
-    if module is None:
-        return None
-    from cosim.models.fmu.build import value_references
-    refs = value_references(fmu_model)
-    p = [0.0] * module.N_VARS
-    for name, value in params(model).items():
-        p[refs[name]] = float(value)
-    return Stepper(model, module, p)
+    twin = twin_parameters(model) if enabled() else None
+    module = _module(twin[0]) if twin is not None else None
+    return None if module is None else Stepper(model, module, twin[1])
 
 
 def kinematic_reaction(ball: Ball, g: float = G, d: float = 0.0):

@@ -23,7 +23,7 @@ from pathlib import Path
 from cosim.core.errors import ConfigurationError
 
 __all__ = ["compiler", "compiler_id", "lock", "shared_library", "python_extension",
-           "cache_dir", "SHARED_EXTENSION"]
+           "cache_dir", "switched_on", "SHARED_EXTENSION"]
 
 #: the extension of a shared library on this platform
 SHARED_EXTENSION = {"win32": ".dll", "darwin": ".dylib"}.get(sys.platform, ".so")
@@ -39,6 +39,12 @@ def cache_dir(name: str, env: str) -> Path:
         return root / "build" / name
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return Path(base) / "ballplate-cosim" / name
+
+
+def switched_on(env: str) -> bool:
+    """Whether the compiled path that ``$env`` switches may run: unless it is 0, no,
+    false or off (``COSIM_NATIVE``, ``COSIM_COMPILED_RK4``, ``COSIM_COMPILED_ROWS``)."""
+    return os.environ.get(env, "1") not in ("0", "no", "false", "off")
 
 
 def compiler() -> str:

@@ -24,8 +24,8 @@ FMUs in a child process run the loop there where they all share one
 
 from __future__ import annotations
 
-import os
 
+from cosim.core.cbuild import switched_on
 from cosim.core.component import Remote
 from cosim.core.errors import CosimError, inputs_refused
 from cosim.core.native_engine import (EVENTS, Engine, RemoteEngine, _gains, library,
@@ -41,7 +41,7 @@ MAX_STRETCH = 1 << 16
 
 def enabled() -> bool:
     """Whether the native loop may run (``COSIM_NATIVE=0`` refuses it)."""
-    return os.environ.get("COSIM_NATIVE", "1") not in ("0", "no", "false", "off")
+    return switched_on("COSIM_NATIVE")
 
 
 class _NoRemote(Exception):

@@ -17,19 +17,19 @@ from __future__ import annotations
 
 import functools
 import logging
-import os
 from pathlib import Path
 
+from cosim.core.cbuild import switched_on
 from cosim.core.errors import ConfigurationError
 
-__all__ = ["rows", "enabled", "ker_parameters"]
+__all__ = ["rows", "enabled"]
 
 log = logging.getLogger("cosim.models.exudyn")
 
 
 def enabled() -> bool:
     """Whether the compiled rows may be used (``COSIM_COMPILED_ROWS=0`` refuses them)."""
-    return os.environ.get("COSIM_COMPILED_ROWS", "1") not in ("0", "no", "false", "off")
+    return switched_on("COSIM_COMPILED_ROWS")
 
 
 @functools.lru_cache(maxsize=None)
@@ -45,23 +45,6 @@ def _load():
     except (ConfigurationError, OSError) as exc:
         log.info("the compiled contact rows are not available (%s): Python computes them", exc)
         return None
-
-
-def ker_parameters(model) -> list:
-    """The variables ``ker_forces`` reads, by the ker-full FMU's value references, from a
-    :class:`~cosim.models.ker_full.KerFull` (the ball's own c, not the FMU's
-    recomputation of it)."""
-    from cosim.models.fmu.build import value_references
-    refs = value_references("ker_full")
-    p = [0.0] * len(refs)
-    pl = model.plate
-    for name, value in (("ball.m", model.ball.m), ("ball.r", model.ball.r), ("g", model.g),
-                        ("c", model.ball.c), ("plate.J_px", pl.J_px), ("plate.J_py", pl.J_py),
-                        ("plate.J_pz", model.J_pz), ("actuator.a1", pl.a1),
-                        ("actuator.b1", pl.b1), ("actuator.a2", pl.a2),
-                        ("actuator.b2", pl.b2)):
-        p[refs[name]] = float(value)
-    return p
 
 
 def rows():

@@ -34,11 +34,10 @@ from cosim.models.ball import Ball, G
 from cosim.models.base import FORCE_INPUTS, KINEMATIC_INPUTS
 from cosim.models.plate import ensure_on_plate
 from cosim.models.contact import MU_DEFAULT, contact_forces_ker_full
-from cosim.models.compiled import kinematic_reaction
+from cosim.models.compiled import kinematic_reaction, twin_parameters
 from cosim.models.ker import KerParams
 from cosim.models.ker_full import KerFull
 
-from .compiled import ker_parameters
 from .builder import (consistent_accelerations, finalize, predicted_centre,
                       read_state, set_body_rows, set_plate_parameters, set_plate_rows,
                       set_predicted_body_rows, simulation_settings)
@@ -237,7 +236,7 @@ class ExudynBallPlate(Component):
         s.initialised = False
         self._built_with = list(w0)
         if s.fast is not None and not self._kin:
-            s.ker_p = ker_parameters(self._ker_model)   # for s.fast.ker_forces
+            s.ker_p = twin_parameters(self._ker_model)[1]   # for s.fast.ker_forces
         # constraint rows at the initial configuration, then the solver's initialisation
         # (initial accelerations); the state it leaves is t = 0
         sd = s.sd

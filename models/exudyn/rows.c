@@ -404,7 +404,7 @@ void ker_full_contact_force(const double *p, const double *X, const double *w, d
 
 /* ker_forces(p, X, w) -> (F_n, F_u, F_v): models/contact.py's contact_forces_ker_full
  * with the ker-full FMU's physics; p, its variables by value reference (as
- * models/exudyn/compiled.py's ker_parameters fills them) */
+ * models/compiled.py's twin_parameters fills them) */
 static PyObject *ker_forces(PyObject *self, PyObject *const *args, Py_ssize_t nargs) {
     (void)self;
     if (check_nargs(nargs, 3, "ker_forces")) return NULL;

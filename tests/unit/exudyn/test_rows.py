@@ -18,6 +18,7 @@ from hypothesis import given, settings, strategies as st
 
 from cosim.models import Ball
 from cosim.models.contact import contact_forces_ker_full
+from cosim.models.compiled import twin_parameters
 from cosim.models.exudyn import compiled
 from cosim.models.exudyn.builder import (body_parameters, predicted, predicted_centre,
                                          schur_accelerations)
@@ -140,7 +141,7 @@ def test_accelerations_refuse_what_is_not_a_float64_matrix():
 def test_ker_forces_are_contact_forces_ker_full(X, F, hollow):
     model = KerFull(ball=Ball(m=0.085, r=0.025, hollow=hollow), plate=KerParams(),
                     half_sizes=None, J_pz=0.07)
-    ours = fast.ker_forces(compiled.ker_parameters(model), X, F)
+    ours = fast.ker_forces(twin_parameters(model)[1], X, F)
     assert bits(ours) == bits(contact_forces_ker_full(model, X, F))
 
 
