@@ -59,6 +59,13 @@ static void mat_t_vec(const double *A, const double *x, double *y) {
     y[2] = A[2] * x[0] + A[5] * x[1] + A[8] * x[2];
 }
 
+/* kinematics.cross: a x b */
+static void cross(const double *a, const double *b, double *y) {
+    y[0] = a[1] * b[2] - a[2] * b[1];
+    y[1] = a[2] * b[0] - a[0] * b[2];
+    y[2] = a[0] * b[1] - a[1] * b[0];
+}
+
 /* kinematics.ball_rows: the two no-slip rows (2 x 6) and the normal row (6) */
 static void ball_rows(const double *A, double r, double *slip, double *nrow) {
     const double t1[3] = {A[0], A[3], A[6]}, t2[3] = {A[1], A[4], A[7]};
@@ -279,13 +286,12 @@ static PyObject *contact_relative(PyObject *self, PyObject *const *args, Py_ssiz
     double rho[3], vl[3], wl[3];
     mat_t_vec(A, q + i, rho);
     mat_t_vec(A, v + i, vl);
-    const double wr[3] = {W[1] * rho[2] - W[2] * rho[1], W[2] * rho[0] - W[0] * rho[2],
-                          W[0] * rho[1] - W[1] * rho[0]};
+    double wr[3], wp[3];
+    cross(W, rho, wr);
     const double rd[3] = {vl[0] - wr[0], vl[1] - wr[1], vl[2] - wr[2]};
     mat_t_vec(A, v + i + 3, wl);
     const double P[3] = {rho[0], rho[1], rho[2] - r};
-    const double wp[3] = {W[1] * P[2] - W[2] * P[1], W[2] * P[0] - W[0] * P[2],
-                          W[0] * P[1] - W[1] * P[0]};
+    cross(W, P, wp);
     const double dv[3] = {vl[0] - r * wl[1] - wp[0], vl[1] + r * wl[0] - wp[1], vl[2] - wp[2]};
     return Py_BuildValue("(NNNN)", tuple(rho, 3), tuple(rd, 3), tuple(wl, 3), tuple(dv, 3));
 }
@@ -320,13 +326,12 @@ static PyObject *relative(PyObject *self, PyObject *const *args, Py_ssize_t narg
     if (doubles(args[4], q, i + 3, "q") || doubles(args[5], v, i + 6, "v")) return NULL;
     const double dq[3] = {q[i] - xp[0], q[i + 1] - xp[1], q[i + 2] - xp[2]};
     const double dv[3] = {v[i] - vp[0], v[i + 1] - vp[1], v[i + 2] - vp[2]};
-    double rho[3], vrel[3], wb[3];
+    double rho[3], vrel[3], wb[3], wxr[3];
     mat_t_vec(A, dq, rho);
     mat_t_vec(A, dv, vrel);
-    /* kinematics.cross(W, rho) */
-    const double wxr0 = W[1] * rho[2] - W[2] * rho[1], wxr1 = W[2] * rho[0] - W[0] * rho[2];
+    cross(W, rho, wxr);
     mat_t_vec(A, v + i + 3, wb);
-    const double out[8] = {rho[0], rho[1], rho[2], vrel[0] - wxr0, vrel[1] - wxr1,
+    const double out[8] = {rho[0], rho[1], rho[2], vrel[0] - wxr[0], vrel[1] - wxr[1],
                            wb[0], wb[1], wb[2]};
     return tuple(out, 8);
 }
