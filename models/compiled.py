@@ -18,6 +18,7 @@ plants report (and the contact plants' rolling test) every step.
 
 from __future__ import annotations
 
+import array
 import functools
 import logging
 
@@ -94,6 +95,8 @@ class Stepper:
     is built again, or not, where it is unpickled)."""
 
     def __init__(self, model, module, p: list):
+        # a float64 array: the C reads it at every step by one copy, not float by float
+        p = array.array("d", p)
         self.model, self.p = model, p
         self.step = functools.partial(module.step, p)
         self.derivatives = functools.partial(module.derivatives, p)

@@ -8,9 +8,22 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
-/* n floats of a list or tuple into out; exact: it must hold n (else at least n) */
+/* n floats of a list or tuple, or of a float64 buffer (an array('d'): a parameter
+ * vector read every step, copied whole), into out; exact: it must hold n (else at
+ * least n) */
 static inline int pyfloats_in(PyObject *seq, double *out, Py_ssize_t n, int exact,
                               const char *what) {
+    if (!PyList_Check(seq) && !PyTuple_Check(seq) && PyObject_CheckBuffer(seq)) {
+        Py_buffer view;
+        if (PyObject_GetBuffer(seq, &view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+        const Py_ssize_t len = view.len / 8;
+        const int ok = view.itemsize == 8 && view.format && view.format[0] == 'd'
+                       && view.format[1] == 0 && (exact ? len == n : len >= n);
+        if (ok) memcpy(out, view.buf, sizeof(double) * (size_t)n);
+        PyBuffer_Release(&view);
+        if (!ok) PyErr_Format(PyExc_ValueError, "%s: expected %zd floats", what, n);
+        return ok ? 0 : -1;
+    }
     PyObject *fast = PySequence_Fast(seq, what);
     if (!fast) return -1;
     const Py_ssize_t len = PySequence_Fast_GET_SIZE(fast);

@@ -24,6 +24,7 @@ that state and is far less accurate.)
 
 from __future__ import annotations
 
+import array
 import math
 from dataclasses import dataclass, field
 
@@ -236,7 +237,8 @@ class ExudynBallPlate(Component):
         s.initialised = False
         self._built_with = list(w0)
         if s.fast is not None and not self._kin:
-            s.ker_p = twin_parameters(self._ker_model)[1]   # for s.fast.ker_forces
+            # for s.fast.ker_forces: a float64 array, read by one copy at every step
+            s.ker_p = array.array("d", twin_parameters(self._ker_model)[1])
         # constraint rows at the initial configuration, then the solver's initialisation
         # (initial accelerations); the state it leaves is t = 0
         sd = s.sd

@@ -128,6 +128,18 @@ def test_accelerations_are_the_python_schur_solve(p, q, seed):
     assert bits(ours) == bits(schur_accelerations(M, f, rows))
 
 
+def test_a_parameter_vector_is_read_from_a_float64_array_or_refused():
+    import array
+    model = KerFull(J_pz=0.07)
+    p = twin_parameters(model)[1]
+    X, F = (0.01, 0.1, 0.02, -0.1, 0.03, 0.2, -0.01, 0.05, 1.0), (0.3, -0.2)
+    assert bits(fast.ker_forces(array.array("d", p), X, F)) == bits(fast.ker_forces(p, X, F))
+    with pytest.raises(ValueError, match=f"p: expected {len(p)} floats"):
+        fast.ker_forces(array.array("d", p[:-1]), X, F)
+    with pytest.raises(ValueError, match=f"p: expected {len(p)} floats"):
+        fast.ker_forces(array.array("f", p), X, F)
+
+
 def test_accelerations_refuse_what_is_not_a_float64_matrix():
     with pytest.raises(ValueError, match="M: expected 144 float64 values"):
         fast.accelerations(np.eye(12, dtype=np.float32), np.zeros(12), [0.0] * 24)
